@@ -1,0 +1,1 @@
+"""gimbalpin: kinematics of a camera on a stabilized 2-axis gimbal carried by a UAV."""

@@ -1,0 +1,106 @@
+"""The exception tree of gimbalpin.
+
+Every error raised on purpose by gimbalpin derives from :class:`GimbalpinError`, so that a caller
+(and the command line) can catch one class. Each error carries the offending field or name and a
+message that says what was expected and how to fix it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+__all__ = [
+    "GimbalpinError",
+    "InputFileError",
+    "InvalidInputError",
+    "MissingNameError",
+    "RigError",
+    "SingularityError",
+]
+
+
+class GimbalpinError(Exception):
+    """Root of all errors raised on purpose by gimbalpin."""
+
+
+class InvalidInputError(GimbalpinError, ValueError):
+    """A value given by the user is malformed.
+
+    Attributes:
+        field: dotted name of the offending field, e.g. ``"body.quaternion"``.
+        expected: what a valid value looks like.
+        got: a short description of what was given (optional).
+    """
+
+    def __init__(self, field: str, expected: str, got: str | None = None) -> None:
+        self.field = field
+        self.expected = expected
+        self.got = got
+        message = f"{field}: expected {expected}"
+        if got is not None:
+            message += f", got {got}"
+        super().__init__(message)
+
+
+class InputFileError(GimbalpinError, OSError):
+    """A file named by the user is missing, unreadable or not in the expected format.
+
+    Attributes:
+        path: the file as given.
+        reason: what went wrong and how to fix it.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.reason}"
+
+
+class RigError(GimbalpinError):
+    """The robot description cannot serve as a camera rig (parse error, wrong joint type, ...)."""
+
+
+class MissingNameError(RigError, KeyError):
+    """A joint or frame that the rig needs is not in the URDF.
+
+    Attributes:
+        kind: ``"joint"`` or ``"frame"``.
+        name: the missing name.
+        available: the names of that kind that the URDF has.
+        source: where the model came from (a path), for the message.
+    """
+
+    def __init__(self, kind: str, name: str, available: Iterable[str], source: str = "") -> None:
+        self.kind = kind
+        self.name = name
+        self.available = sorted(available)
+        self.source = source
+        where = f" in {source}" if source else ""
+        listed = ", ".join(self.available) if self.available else "(none)"
+        super().__init__(
+            f"no {kind} named {name!r}{where}; the URDF has these {kind}s: {listed}"
+        )
+
+    def __str__(self) -> str:  # KeyError would quote the whole message otherwise
+        return str(self.args[0])
+
+
+class SingularityError(GimbalpinError, ArithmeticError):
+    """The requested quantity is undefined at this state (e.g. body pitch at +-90 deg).
+
+    Attributes:
+        quantity: what could not be computed.
+        measure: the value of the conditioning measure at this state.
+        threshold: the documented threshold below which the state is refused.
+    """
+
+    def __init__(self, quantity: str, measure: float, threshold: float, hint: str) -> None:
+        self.quantity = quantity
+        self.measure = float(measure)
+        self.threshold = float(threshold)
+        super().__init__(
+            f"{quantity} is singular here (conditioning {measure:.3g} < {threshold:.3g}): {hint}"
+        )
