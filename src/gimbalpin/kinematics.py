@@ -35,6 +35,7 @@ __all__ = [
     "CameraMotion",
     "FrameMotion",
     "camera_motion",
+    "frame_pose",
     "frame_twist",
     "reference_frame",
 ]
@@ -183,6 +184,27 @@ def camera_motion(rig: Rig, state: State) -> CameraMotion:
         stabilizer=_frame_motion(rig, "stabilizer_frame"),
         body=_frame_motion(rig, "base_link"),
     )
+
+
+def frame_pose(rig: Rig, state: State, frame: str = "camera") -> pin.SE3:
+    """Pose of a rig frame from the angles alone (no velocities): ``framesForwardKinematics``.
+
+    Args:
+        rig: the rig.
+        state: the state (only its pose and gimbal angles are used).
+        frame: ``"camera"``, ``"optical"``, ``"stabilizer"`` or ``"body"``.
+
+    Returns:
+        ``pin.SE3`` W_M_F (a copy): rotation R_wf (F to W) and the origin p_f_w [m].
+    """
+    if frame not in _FRAME_ROLE:
+        raise InvalidInputError("frame", f"one of {sorted(_FRAME_ROLE)}", repr(frame))
+    from .stabilizer import solve_angles
+
+    q = solve_angles(rig, state)
+    fid = rig.frame_ids[_FRAME_ROLE[frame]]
+    pin.forwardKinematics(rig.model, rig.data, q)
+    return pin.updateFramePlacement(rig.model, rig.data, fid).copy()
 
 
 def frame_twist(

@@ -226,6 +226,46 @@ class Rig:
         oMb = data.oMf[self.frame_ids["base_link"]]
         return oMb.actInv(data.oMf[self.frame_ids[role]])
 
+    def note_geometry(self) -> np.ndarray:
+        """The stabilizer offset B_t_S if this rig has the note's geometry, else raise RigError.
+
+        The note's closed form (:mod:`gimbalpin.derivation`) applies when: B is the root joint's
+        frame; stabilizer roll (axis x) -> pitch (axis y) -> gimbal yaw (axis z) -> gimbal
+        pitch (axis y) form a chain; only the first joint's placement is offset (by B_t_S, no
+        rotation); and S and C are the bodies of the stabilizer pitch and gimbal pitch joints.
+
+        Returns:
+            (3,) B_t_S = B_t_C, expressed in B [m].
+        """
+        model = self.model
+        chain = ["stabilizer_roll", "stabilizer_pitch", "gimbal_yaw", "gimbal_pitch"]
+        axes = {"stabilizer_roll": (1.0, 0.0, 0.0), "stabilizer_pitch": (0.0, 1.0, 0.0),
+                "gimbal_yaw": (0.0, 0.0, 1.0), "gimbal_pitch": (0.0, 1.0, 0.0)}
+        reasons = []
+        parent = 1
+        for i, role in enumerate(chain):
+            slot = self.joints[role]
+            if model.parents[slot.joint_id] != parent:
+                reasons.append(f"{slot.name!r} is not the child of the previous joint in the chain")
+            if not np.allclose(slot.axis, axes[role], atol=1e-12):
+                reasons.append(f"{slot.name!r} has axis {list(slot.axis)}, the note's is "
+                               f"{list(axes[role])}")
+            M = model.jointPlacements[slot.joint_id]
+            if not np.allclose(M.rotation, np.eye(3), atol=1e-12):
+                reasons.append(f"{slot.name!r} has a rotated origin")
+            if i > 0 and not np.allclose(M.translation, 0.0, atol=1e-12):
+                reasons.append(f"{slot.name!r} has an offset origin (the note has C at S's origin)")
+            parent = slot.joint_id
+        for role, joint_role in (("base_link", None), ("stabilizer_frame", "stabilizer_pitch"),
+                                 ("camera_frame", "gimbal_pitch")):
+            frame = model.frames[self.frame_ids[role]]
+            want = 1 if joint_role is None else self.joints[joint_role].joint_id
+            if frame.parentJoint != want or not frame.placement.isIdentity(1e-12):
+                reasons.append(f"frame {frame.name!r} is not the body frame of its joint")
+        if reasons:
+            raise RigError("the note's closed form does not apply to this rig: " + "; ".join(reasons))
+        return model.jointPlacements[self.joints["stabilizer_roll"].joint_id].translation.copy()
+
     def configuration(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """Pinocchio (q, v) of a state, with the stabilizer solved (see :mod:`.stabilizer`).
 

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "STABILIZER_SINGULARITY_TOL",
+    "solve_angles",
     "solve_configuration",
     "stabilizer_angles",
     "stabilizer_rates",
@@ -135,6 +136,22 @@ def stabilizer_rates(rig: Rig, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v
 
 
+def solve_angles(rig: Rig, state: State) -> np.ndarray:
+    """Pinocchio configuration q (nq,) of a state, the stabilizer angles levelled (eq. (3)).
+
+    Layout: [p_b_w [m], quaternion x y z w of R_wb, joint angles [rad] by joint index].
+    """
+    _check_geometry(rig)
+    joints = rig.joints
+    q = _base_configuration(rig, state.p_b_w, state.R_wb)
+    q[joints["stabilizer_roll"].idx_q], q[joints["stabilizer_pitch"].idx_q] = stabilizer_angles(
+        state.R_wb
+    )
+    q[joints["gimbal_yaw"].idx_q] = state.alpha
+    q[joints["gimbal_pitch"].idx_q] = state.beta
+    return q
+
+
 def solve_configuration(rig: Rig, state: State) -> tuple[np.ndarray, np.ndarray]:
     """Pinocchio (q, v) of a state, the stabilizer levelled (angles eq. (3), rates constrained).
 
@@ -146,14 +163,8 @@ def solve_configuration(rig: Rig, state: State) -> tuple[np.ndarray, np.ndarray]
         q: (nq,) = [p_b_w, quaternion x y z w of R_wb, joint angles by joint index] [m, -, rad];
         v: (nv,) = [R_wb^T v_b_w (B axes) [m/s], omega_b_b [rad/s], joint rates [rad/s]].
     """
-    _check_geometry(rig)
     joints = rig.joints
-    q = _base_configuration(rig, state.p_b_w, state.R_wb)
-    q[joints["stabilizer_roll"].idx_q], q[joints["stabilizer_pitch"].idx_q] = stabilizer_angles(
-        state.R_wb
-    )
-    q[joints["gimbal_yaw"].idx_q] = state.alpha
-    q[joints["gimbal_pitch"].idx_q] = state.beta
+    q = solve_angles(rig, state)
     v = np.zeros(rig.model.nv)
     v[0:3] = state.R_wb.T @ state.v_b_w  # free-flyer linear velocity is expressed in B
     v[3:6] = state.omega_b_b

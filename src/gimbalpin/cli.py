@@ -1,0 +1,314 @@
+"""The ``gimbalpin`` command line: ``demo``, ``velocity``, ``check``.
+
+``main(argv)`` returns the exit code (0 success, 1 a check failed, 2 bad input, 3 internal
+error). Errors are printed as one line on stderr, never a traceback (set ``GIMBALPIN_DEBUG=1``
+to see one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+import numpy as np
+
+from . import __version__
+from .errors import GimbalpinError, RigError
+
+FRAMES_HELP = """\
+frames and units (details: README, "Frames and conventions"):
+  W  world, z up (gravity -z)                    B  body base_link: x forward, y left, z up
+  S  stabilizer: level, with the body's yaw      C  camera_link: x = optical axis, y left, z up
+  O  camera_optical_frame: z forward, x right, y down (ROS optical)
+  body position W_p_B [m] and linear velocity W_v_B [m/s] in W; body angular velocity
+  B_omega_B [rad/s] in B (IMU); attitude rpy [rad] with R_WB = Rz(yaw) Ry(pitch) Rx(roll), or
+  quaternion [x, y, z, w]; gimbal yaw/pitch [rad] and rates [rad/s] relative to S.
+  twists are [linear (m/s); angular (rad/s)]."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {n}")
+    return n
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``gimbalpin``."""
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = _Parser(
+        prog="gimbalpin",
+        description="Kinematics of a camera on a stabilized 2-axis gimbal carried by a UAV: "
+        "the camera twist (Pinocchio) and the velocity of a world point in the camera frame, "
+        "checked against the note's hand derivation and finite differences.",
+        epilog=FRAMES_HELP,
+        formatter_class=fmt,
+    )
+    parser.add_argument("--version", action="version", version=f"gimbalpin {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    def add_urdf(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--urdf", metavar="PATH", default=None,
+                       help="rig URDF with the default rig's joint and frame names "
+                            "(default: the bundled urdf/uav_gimbal.urdf)")
+
+    p = sub.add_parser(
+        "demo", help="the main job on the bundled rig and a built-in scenario",
+        description="Load the rig, solve the stabilizer for a built-in flight state, and print "
+        "the camera pose and twist, the point's camera-frame velocity, and the difference "
+        "between Pinocchio and the note's hand derivation.",
+        epilog=FRAMES_HELP, formatter_class=fmt,
+    )
+    add_urdf(p)
+    p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser(
+        "velocity", help="camera twist and a point's camera-frame velocity for a state file",
+        description="Read a state file (JSON: body pose and velocity, gimbal angles and rates, "
+        "a world point) and print the camera pose, its twist, and the point's position and "
+        "velocity in the camera and optical frames, with the hand derivation beside Pinocchio.",
+        epilog=FRAMES_HELP + "\n\nstate file:\n  " + _STATE_FILE_HELP, formatter_class=fmt,
+    )
+    p.add_argument("state", metavar="STATE.json", help="the state file")
+    add_urdf(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_velocity)
+
+    p = sub.add_parser(
+        "check", help="compare Pinocchio, the hand derivation and finite differences",
+        description="Draw random states (distribution: gimbalpin.check.sample_scenarios) and "
+        "report, per quantity, the worst difference between routes and against 5-point "
+        "central finite differences along the exact motion. Exit code 1 if any difference "
+        "exceeds its tolerance (routes 1e-12, finite differences 1e-7, scaled by max(1, |x|)).",
+        epilog=FRAMES_HELP, formatter_class=fmt,
+    )
+    p.add_argument("--samples", type=_positive_int, default=1000, metavar="N",
+                   help="number of random states (default 1000)")
+    p.add_argument("--seed", type=_int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_urdf(p)
+    p.set_defaults(func=_cmd_check)
+    return parser
+
+
+_STATE_FILE_HELP = (
+    '{"body": {"position": [..], "rpy": [r, p, y] | "quaternion": [x, y, z, w], '
+    '"linear_velocity": [..], "angular_velocity": [..]},\n   "gimbal": {"yaw": a, "pitch": b, '
+    '"yaw_rate": ad, "pitch_rate": bd},\n   "point": {"position": [..], "velocity": [..]}}'
+)
+
+
+# ---------------------------------------------------------------------- commands
+def _load_rig(path: str | None) -> Any:
+    from .rig import Rig
+
+    return Rig.default() if path is None else Rig.from_urdf(path)
+
+
+def _evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
+    """Everything ``velocity`` and ``demo`` report, as the documented JSON object."""
+    from . import derivation
+    from .kinematics import camera_motion
+    from .points import point_position, point_velocity
+
+    st = scenario.state
+    m = camera_motion(rig, st)
+    cam = m.camera
+    out: dict[str, Any] = {
+        "camera": {
+            "frame": cam.name,
+            "position": cam.p_f_w.tolist(),
+            "rotation": cam.R_wf.tolist(),
+            "twist_local": {"linear": cam.twist_local[:3].tolist(),
+                            "angular": cam.twist_local[3:].tolist()},
+            "twist_world": {"linear": cam.twist_local_world_aligned[:3].tolist(),
+                            "angular": cam.twist_local_world_aligned[3:].tolist()},
+            "twist_spatial": {"linear": cam.twist_world[:3].tolist(),
+                              "angular": cam.twist_world[3:].tolist()},
+        },
+        "point": {
+            "position_world": scenario.p_i_w.tolist(),
+            "velocity_world": scenario.v_i_w.tolist(),
+            "position_camera": point_position(m, scenario.p_i_w).tolist(),
+            "velocity_camera": point_velocity(m, scenario.p_i_w, scenario.v_i_w).tolist(),
+            "position_optical": point_position(m, scenario.p_i_w, "optical").tolist(),
+            "velocity_optical": point_velocity(
+                m, scenario.p_i_w, scenario.v_i_w, "optical").tolist(),
+        },
+        "stabilizer": {
+            "roll": float(m.q[rig.joints["stabilizer_roll"].idx_q]),
+            "pitch": float(m.q[rig.joints["stabilizer_pitch"].idx_q]),
+            "roll_rate": float(m.v[rig.joints["stabilizer_roll"].idx_v]),
+            "pitch_rate": float(m.v[rig.joints["stabilizer_pitch"].idx_v]),
+            "angular_velocity_world": m.stabilizer.omega_f_w.tolist(),
+        },
+        "units": "m, m/s, rad/s; twist_local in C; twist_world = velocity of C's origin and "
+                 "angular velocity in W axes (Pinocchio LOCAL_WORLD_ALIGNED); twist_spatial = "
+                 "Pinocchio WORLD (linear part: velocity of the point at W's origin)",
+    }
+    try:
+        t_bs = rig.note_geometry()
+    except RigError as exc:
+        out["hand_derivation"] = {"velocity_camera": None, "applies": False, "reason": str(exc)}
+        out["max_abs_difference"] = None
+        return out
+    h = derivation.derive(st, t_bs, scenario.p_i_w, scenario.v_i_w)
+    assert h.pdot_i_c is not None and h.p_i_c is not None
+    out["hand_derivation"] = {
+        "applies": True,
+        "velocity_camera": h.pdot_i_c.tolist(),
+        "position_camera": h.p_i_c.tolist(),
+        "camera_rotation": h.R_wc.tolist(),
+        "camera_position": h.p_c_w.tolist(),
+        "camera_angular_velocity_world": h.omega_c_w.tolist(),
+        "camera_velocity_world": h.v_c_w.tolist(),
+        "stabilizer_angular_velocity_world": h.omega_s_w.tolist(),
+        "remark1_residual": h.remark1_residual,
+    }
+    pairs = [
+        (h.R_wc, cam.R_wf), (h.p_c_w, cam.p_f_w), (h.omega_c_w, cam.omega_f_w),
+        (h.v_c_w, cam.v_f_w), (h.p_i_c, out["point"]["position_camera"]),
+        (h.pdot_i_c, out["point"]["velocity_camera"]),
+    ]
+    out["max_abs_difference"] = max(
+        float(np.max(np.abs(np.asarray(a) - np.asarray(b)))) for a, b in pairs
+    )
+    return out
+
+
+def _vec(v: Sequence[float], unit: str) -> str:
+    return "[" + ", ".join(f"{x:+10.5f}" for x in v) + f"] {unit}"
+
+
+def _format_result(res: dict[str, Any]) -> str:
+    c, p = res["camera"], res["point"]
+    lines = [
+        f"camera frame C ({c['frame']}):",
+        f"  position in W, W_p_C        {_vec(c['position'], 'm')}",
+        "  rotation R_WC (C to W)      " + _vec(c["rotation"][0], ""),
+        "                              " + _vec(c["rotation"][1], ""),
+        "                              " + _vec(c["rotation"][2], ""),
+        f"  twist in C (LOCAL)      v   {_vec(c['twist_local']['linear'], 'm/s')}",
+        f"                          w   {_vec(c['twist_local']['angular'], 'rad/s')}",
+        f"  twist in W axes (LWA)   v   {_vec(c['twist_world']['linear'], 'm/s')}",
+        f"                          w   {_vec(c['twist_world']['angular'], 'rad/s')}",
+        "stabilizer: roll joint {:+.5f} rad at {:+.5f} rad/s, pitch joint {:+.5f} rad at "
+        "{:+.5f} rad/s".format(res["stabilizer"]["roll"], res["stabilizer"]["roll_rate"],
+                               res["stabilizer"]["pitch"], res["stabilizer"]["pitch_rate"]),
+        f"point i at W_p_i {_vec(p['position_world'], 'm')}, moving {_vec(p['velocity_world'], 'm/s')}:",
+        f"  in C:  C_p_i    {_vec(p['position_camera'], 'm')}",
+        f"         C_pdot_i {_vec(p['velocity_camera'], 'm/s')}",
+        f"  in O:  O_p_i    {_vec(p['position_optical'], 'm')}",
+        f"         O_pdot_i {_vec(p['velocity_optical'], 'm/s')}",
+    ]
+    h = res["hand_derivation"]
+    if h.get("applies"):
+        lines += [
+            f"hand derivation (note eq. 18): C_pdot_i {_vec(h['velocity_camera'], 'm/s')}",
+            f"max |Pinocchio - hand derivation| over R_WC, W_p_C, omega_C, v_C, C_p_i, "
+            f"C_pdot_i: {res['max_abs_difference']:.3e}  (Remark 1 residual "
+            f"{h['remark1_residual']:.1e})",
+        ]
+    else:
+        lines.append(f"hand derivation: does not apply ({h['reason']})")
+    return "\n".join(lines)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .scenario import demo_scenario
+
+    rig = _load_rig(args.urdf)
+    sc = demo_scenario()
+    st = sc.state
+    rpy = np.degrees(st.rpy)
+    print(rig.describe())
+    print()
+    print("scenario (built in): body at " + _vec(st.p_b_w, "m") + ",")
+    print(f"  roll {rpy[0]:+.1f} deg, pitch {rpy[1]:+.1f} deg, yaw {rpy[2]:+.1f} deg; "
+          "v " + _vec(st.v_b_w, "m/s") + "; omega_B " + _vec(st.omega_b_b, "rad/s"))
+    print(f"  gimbal yaw {np.degrees(st.alpha):+.1f} deg at {st.alpha_dot:+.2f} rad/s, "
+          f"pitch {np.degrees(st.beta):+.1f} deg at {st.beta_dot:+.2f} rad/s")
+    print()
+    print(_format_result(_evaluate(rig, sc)))
+    return 0
+
+
+def _cmd_velocity(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+
+    sc = load_scenario(args.state)
+    rig = _load_rig(args.urdf)
+    res = _evaluate(rig, sc)
+    print(json.dumps(res, indent=2) if args.json else _format_result(res))
+    return 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .check import run_check, sample_scenarios
+
+    rig = _load_rig(args.urdf)
+    report = run_check(rig, sample_scenarios(rig, args.samples, args.seed), seed=args.seed)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2))
+    else:
+        print(f"gimbalpin check: {report.samples} random states (seed {report.seed}), routes "
+              f"{', '.join(report.routes)} and finite differences")
+        print(report.format_table())
+        print("all differences within tolerance" if report.passed
+              else "SOME DIFFERENCES EXCEED THEIR TOLERANCE")
+    return 0 if report.passed else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    try:
+        return int(args.func(args))
+    except GimbalpinError as exc:
+        print(f"gimbalpin {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"gimbalpin {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: still one line, unless asked for the traceback
+        if os.environ.get("GIMBALPIN_DEBUG"):
+            traceback.print_exc()
+        print(f"gimbalpin {args.command}: internal error: {type(exc).__name__}: "
+              f"{_one_line(exc)} (please report it; GIMBALPIN_DEBUG=1 shows a traceback)",
+              file=sys.stderr)
+        return 3
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

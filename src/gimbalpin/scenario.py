@@ -1,0 +1,121 @@
+"""A scenario: one state and one world point, as read from a state file (JSON).
+
+The state file (all vectors in the frames of the README, "Frames and conventions")::
+
+    {"body": {"position": [x, y, z],                      # p_b_w [m]
+              "rpy": [roll, pitch, yaw]                   # [rad], R_wb = Rz Ry Rx
+              | "quaternion": [x, y, z, w]                # B to W
+              | "rotation": [[...], [...], [...]],        # R_wb rows
+              "linear_velocity": [vx, vy, vz],            # v_b_w [m/s], in W
+              "angular_velocity": [wx, wy, wz]},          # omega_b_b [rad/s], in B
+     "gimbal": {"yaw": a, "pitch": b,                     # alpha, beta [rad], relative to S
+                "yaw_rate": ad, "pitch_rate": bd},        # [rad/s]
+     "point": {"position": [x, y, z],                     # p_i_w [m]
+               "velocity": [vx, vy, vz]}}                 # v_i_w [m/s], optional, default 0
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputFileError, InvalidInputError
+from .state import State, as_vector
+
+__all__ = ["Scenario", "demo_scenario", "load_scenario"]
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A state, one world point p_i_w (3,) [m] and its velocity v_i_w (3,) [m/s], both in W."""
+
+    state: State
+    p_i_w: np.ndarray
+    v_i_w: np.ndarray
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
+        """Scenario from a parsed state file (module docstring); errors name the field."""
+        if not isinstance(data, Mapping):
+            raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
+        unknown = sorted(set(data) - {"body", "gimbal", "point"})
+        if unknown:
+            raise InvalidInputError(
+                unknown[0], "only the keys 'body', 'gimbal', 'point' (check for a typo)",
+                f"unknown key(s) {unknown}",
+            )
+        state = State.from_dict(data)
+        if "point" not in data:
+            raise InvalidInputError("point", "a 'point' object with a 'position' [m]", "nothing")
+        point = data["point"]
+        if not isinstance(point, Mapping):
+            raise InvalidInputError("point", "a JSON object", type(point).__name__)
+        extra = sorted(set(point) - {"position", "velocity"})
+        if extra:
+            raise InvalidInputError(
+                f"point.{extra[0]}", "only 'position' and 'velocity' (check for a typo)",
+                f"unknown key(s) {extra}",
+            )
+        if "position" not in point:
+            raise InvalidInputError("point.position", "a list of 3 numbers [m]", "nothing")
+        p_i_w = as_vector(point["position"], "point.position")
+        v_i_w = as_vector(point.get("velocity", (0.0, 0.0, 0.0)), "point.velocity")
+        return cls(state, p_i_w, v_i_w)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a state-file dictionary."""
+        d = self.state.to_dict()
+        d["point"] = {"position": self.p_i_w.tolist(), "velocity": self.v_i_w.tolist()}
+        return d
+
+
+def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+    """Read a state file (JSON, module docstring).
+
+    Raises:
+        InputFileError: missing or unreadable file, invalid JSON.
+        InvalidInputError: a missing key or malformed value (the message names the field).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputFileError(str(path), "no such file (give the path of a state JSON file)") from None
+    except IsADirectoryError:
+        raise InputFileError(str(path), "is a folder, not a state JSON file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(str(path), f"cannot be read ({exc})") from None
+    try:
+        data = json.loads(text)  # NaN/Infinity parse here and are refused by field below
+    except json.JSONDecodeError as exc:
+        raise InputFileError(
+            str(path), f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
+        ) from None
+    return Scenario.from_dict(data)
+
+
+def demo_scenario() -> Scenario:
+    """The built-in scenario of ``gimbalpin demo``.
+
+    A quadrotor 30 m up, banked 10 deg right and pitched 5 deg nose-down while turning (yaw
+    40 deg), flying forward at 8 m/s and climbing at 0.5 m/s; the gimbal is yawed 20 deg left of
+    the nose and tilted 35 deg down, panning at 0.3 rad/s; the point is a static ground mark
+    35 m ahead and to the left.
+    """
+    state = State.from_rpy(
+        position=[0.0, 0.0, 30.0],
+        rpy=np.radians([10.0, 5.0, 40.0]),
+        linear_velocity=[6.13, 5.14, 0.5],
+        angular_velocity=[0.05, -0.02, 0.15],
+        gimbal_yaw=np.radians(20.0),
+        gimbal_pitch=np.radians(35.0),
+        gimbal_yaw_rate=0.3,
+        gimbal_pitch_rate=-0.1,
+    )
+    return Scenario(state, np.array([20.0, 28.0, 0.0]), np.zeros(3))
