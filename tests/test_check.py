@@ -1,0 +1,130 @@
+"""The comparison of routes: Pinocchio vs the note's closed form vs finite differences."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import TOL_EXACT, TOL_FD, assert_close
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gimbalpin as gp
+from gimbalpin import check
+from gimbalpin.check import (
+    QUANTITIES,
+    closed_form_route,
+    finite_difference_route,
+    pinocchio_route,
+    run_check,
+)
+
+
+def test_pinocchio_vs_closed_form_vs_finite_differences_on_1000_states(rig, scenarios):
+    """The core claim, written out without the report machinery."""
+    assert len(scenarios) >= 1000
+    for i, sc in enumerate(scenarios):
+        pin_r = pinocchio_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
+        hand = closed_form_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
+        fdr = finite_difference_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
+        for qty, (_, is_rate) in QUANTITIES.items():
+            a, b = getattr(pin_r, qty), getattr(hand, qty)
+            assert_close(a, b, TOL_EXACT, f"sample {i} {qty} pinocchio vs closed form")
+            if is_rate:
+                assert_close(a, getattr(fdr, qty), TOL_FD, f"sample {i} {qty} pinocchio vs FD")
+                assert_close(b, getattr(fdr, qty), TOL_FD, f"sample {i} {qty} hand vs FD")
+        assert hand.remark1_residual < 1e-14
+
+
+def test_report_passes_and_lists_every_comparison(rig, scenarios):
+    report = run_check(rig, scenarios[:200], seed=12345)
+    assert report.routes == ["pinocchio", "closed_form"] and not report.skipped_routes
+    assert report.passed, report.format_table()
+    pairs = {(r.quantity, r.a, r.b) for r in report.rows}
+    for qty, (_, is_rate) in QUANTITIES.items():
+        assert (qty, "pinocchio", "closed_form") in pairs
+        assert ((qty, "pinocchio", "finite_diff") in pairs) == is_rate
+    d = report.to_dict()
+    assert d["passed"] is True and d["samples"] == 200
+    assert d["remark1_residual"]["worst"] < 1e-14
+    assert "pdot_i_c" in report.format_table()
+
+
+def test_report_fails_on_a_wrong_route(rig, scenarios):
+    """A route with the misprinted eq. (13) must make the check fail on v_C and the point."""
+
+    def misprinted_eq13(rig_, state, p_i_w, v_i_w):
+        good = closed_form_route(rig_, state, p_i_w, v_i_w)
+        t_bs = rig_.note_geometry()
+        v_c_w = state.v_b_w + state.R_wb @ np.cross(state.R_wb @ state.omega_b_b, t_bs)
+        p_c = good.p_c_w
+        pdot = gp.derivation.point_velocity_in_camera(good.R_wc, good.omega_c_w, p_c, v_c_w,
+                                                      p_i_w, v_i_w)
+        return check.RouteResult(good.R_wc, p_c, good.omega_s_w, good.omega_c_w, v_c_w,
+                                 good.p_i_c, pdot, good.remark1_residual)
+
+    routes = {"pinocchio": pinocchio_route, "misprinted": misprinted_eq13}
+    report = run_check(rig, scenarios[:50], routes=routes)
+    assert not report.passed
+    failed = {(r.quantity, r.a, r.b) for r in report.rows if not r.passed}
+    assert ("v_c_w", "pinocchio", "misprinted") in failed
+    assert ("v_c_w", "misprinted", "finite_diff") in failed
+    assert ("pdot_i_c", "misprinted", "finite_diff") in failed
+    assert ("v_c_w", "pinocchio", "finite_diff") not in failed
+    assert "FAIL" in report.format_table()
+
+
+def test_closed_form_is_skipped_where_it_does_not_apply(rig):
+    text = gp.default_urdf_path().read_text().replace(
+        '<child link="camera_link"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>',
+        '<child link="camera_link"/>\n    <origin xyz="0.03 0.01 -0.02" rpy="0 0 0"/>')
+    other = gp.Rig.from_urdf_string(text)
+    report = run_check(other, gp.sample_scenarios(other, 30, seed=1))
+    assert report.routes == ["pinocchio"]
+    assert "closed_form" in report.skipped_routes
+    assert report.passed  # Pinocchio still agrees with finite differences
+    assert all(r.b == "finite_diff" for r in report.rows)
+
+
+def test_sampling_is_seeded_and_stays_in_its_documented_box(rig):
+    a = gp.sample_scenarios(rig, 500, seed=3)
+    b = gp.sample_scenarios(rig, 500, seed=3)
+    c = gp.sample_scenarios(rig, 500, seed=4)
+    np.testing.assert_array_equal(a[10].state.R_wb, b[10].state.R_wb)
+    assert not np.array_equal(a[10].state.R_wb, c[10].state.R_wb)
+    pitch = np.array([s.state.rpy[1] for s in a])
+    assert np.max(np.abs(pitch)) <= math.radians(80) + 1e-12
+    yaw_j, pitch_j = rig.joints["gimbal_yaw"], rig.joints["gimbal_pitch"]
+    assert all(yaw_j.lower <= s.state.alpha <= yaw_j.upper for s in a)
+    assert all(pitch_j.lower <= s.state.beta <= pitch_j.upper for s in a)
+    assert all(np.all(s.v_i_w == 0) for s in a[0::2])
+    assert all(np.any(s.v_i_w != 0) for s in a[1::2])
+    with pytest.raises(gp.InvalidInputError, match="samples"):
+        gp.sample_scenarios(rig, 0)
+
+
+finite = dict(allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    pos=st.lists(st.floats(-1e3, 1e3, **finite), min_size=3, max_size=3),
+    roll=st.floats(-math.pi, math.pi, **finite),
+    pitch=st.floats(-1.55, 1.55, **finite),
+    yaw=st.floats(-math.pi, math.pi, **finite),
+    vel=st.lists(st.floats(-30, 30, **finite), min_size=3, max_size=3),
+    omega=st.lists(st.floats(-5, 5, **finite), min_size=3, max_size=3),
+    gimbal=st.lists(st.floats(-3, 3, **finite), min_size=4, max_size=4),
+    point=st.lists(st.floats(-1e3, 1e3, **finite), min_size=3, max_size=3),
+    point_vel=st.lists(st.floats(-20, 20, **finite), min_size=3, max_size=3),
+)
+def test_property_pinocchio_equals_closed_form(rig, pos, roll, pitch, yaw, vel, omega, gimbal,
+                                               point, point_vel):
+    state = gp.State.from_rpy(pos, [roll, pitch, yaw], vel, omega, *gimbal)
+    p, v = np.array(point), np.array(point_vel)
+    a = pinocchio_route(rig, state, p, v)
+    b = closed_form_route(rig, state, p, v)
+    # near |pitch| = 1.55 rad the stabilizer rate is ~ 50x the body rate; the bound is relative
+    for qty in QUANTITIES:
+        assert_close(getattr(a, qty), getattr(b, qty), TOL_EXACT, qty)
