@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from conftest import TOL_EXACT, TOL_FD, assert_close
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,6 +18,8 @@ from gimbalpin.check import (
     pinocchio_route,
     run_check,
 )
+
+from conftest import TOL_EXACT, TOL_FD, assert_close
 
 
 def test_pinocchio_vs_closed_form_vs_finite_differences_on_1000_states(rig, scenarios):

@@ -11,11 +11,12 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_close
 
 import gimbalpin as gp
 from gimbalpin import derivation as d
 from gimbalpin.check import advance
+
+from conftest import assert_close
 
 TOL_FD = 1e-8  # 5-point differences with h = 1e-4 on these smooth functions
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import assert_close
 
 import gimbalpin as gp
 from gimbalpin.conventions import R_CO_OPTICAL
+
+from conftest import assert_close
 
 FRAMES = ("camera", "optical", "stabilizer", "body")
 

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import assert_close
 
 import gimbalpin as gp
 from gimbalpin import derivation
 from gimbalpin.conventions import R_CO_OPTICAL
+
+from conftest import assert_close
 
 
 def test_static_point_and_zero_rates_give_zero_velocity(rig):

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_close
 
 import gimbalpin as gp
 from gimbalpin.stabilizer import STABILIZER_SINGULARITY_TOL
+
+from conftest import assert_close
 
 
 def test_stabilizer_frame_is_level_with_the_body_yaw(rig, scenarios):

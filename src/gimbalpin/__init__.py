@@ -33,7 +33,6 @@ from .stabilizer import STABILIZER_SINGULARITY_TOL
 from .state import State, StateBatch
 
 __all__ = [
-    "STABILIZER_SINGULARITY_TOL",
     "CameraMotion",
     "CheckReport",
     "FrameMotion",
@@ -43,6 +42,7 @@ __all__ = [
     "MissingNameError",
     "Rig",
     "RigError",
+    "STABILIZER_SINGULARITY_TOL",
     "Scenario",
     "SingularityError",
     "State",

@@ -218,7 +218,8 @@ def _format_result(res: dict[str, Any]) -> str:
         "stabilizer: roll joint {:+.5f} rad at {:+.5f} rad/s, pitch joint {:+.5f} rad at "
         "{:+.5f} rad/s".format(res["stabilizer"]["roll"], res["stabilizer"]["roll_rate"],
                                res["stabilizer"]["pitch"], res["stabilizer"]["pitch_rate"]),
-        f"point i at W_p_i {_vec(p['position_world'], 'm')}, moving {_vec(p['velocity_world'], 'm/s')}:",
+        f"point i at W_p_i {_vec(p['position_world'], 'm')}, "
+        f"moving {_vec(p['velocity_world'], 'm/s')}:",
         f"  in C:  C_p_i    {_vec(p['position_camera'], 'm')}",
         f"         C_pdot_i {_vec(p['velocity_camera'], 'm/s')}",
         f"  in O:  O_p_i    {_vec(p['position_optical'], 'm')}",

@@ -119,7 +119,8 @@ def stabilizer_angular_velocity(roll: float, pitch: float, omega_b_b: np.ndarray
     """Eq. (6) and (8): omega_s_w = [0, 0, yaw_dot], yaw_dot = (s_phi w_y + c_phi w_z) / c_theta.
 
     Args:
-        roll, pitch: body roll and pitch [rad].
+        roll: body roll [rad].
+        pitch: body pitch [rad].
         omega_b_b: (3,) body angular velocity in B [rad/s].
 
     Returns:
@@ -140,7 +141,9 @@ def camera_rotation(R_ws: np.ndarray, alpha: float, beta: float) -> np.ndarray:
     return R_ws @ gimbal_rotation(alpha, beta)
 
 
-def gimbal_rotation_rate(alpha: float, beta: float, alpha_dot: float, beta_dot: float) -> np.ndarray:
+def gimbal_rotation_rate(
+    alpha: float, beta: float, alpha_dot: float, beta_dot: float
+) -> np.ndarray:
     """Eq. (12), second term's matrix: d/dt [Rz(alpha) Ry(beta)], entry by entry, shape (3, 3)."""
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
     ad, bd = alpha_dot, beta_dot
@@ -211,7 +214,15 @@ def point_velocity_in_camera(
     moving with world velocity v_i_w (the d/dt p_i_w term of (14) that (15) drops).
 
     Args:
-        p_i_w: (3,) or (N, 3) points in W [m]; v_i_w: matching shape or (3,), or None.
+        R_wc: (3, 3) camera attitude, C to W.
+        omega_c_w: (3,) camera angular velocity in W [rad/s].
+        p_c_w: (3,) camera position in W [m].
+        v_c_w: (3,) velocity of C's origin in W [m/s].
+        p_i_w: (3,) or (N, 3) points in W [m].
+        v_i_w: point velocity in W [m/s], (3,) or matching ``p_i_w``; None for a static point.
+
+    Returns:
+        pdot_i_c [m/s], shape of ``p_i_w``.
     """
     p = np.asarray(p_i_w, dtype=float)
     rel = p_c_w - p  # (3,) or (N, 3)

@@ -263,7 +263,9 @@ class Rig:
             if frame.parentJoint != want or not frame.placement.isIdentity(1e-12):
                 reasons.append(f"frame {frame.name!r} is not the body frame of its joint")
         if reasons:
-            raise RigError("the note's closed form does not apply to this rig: " + "; ".join(reasons))
+            raise RigError(
+                "the note's closed form does not apply to this rig: " + "; ".join(reasons)
+            )
         return model.jointPlacements[self.joints["stabilizer_roll"].joint_id].translation.copy()
 
     def configuration(self, state: State) -> tuple[np.ndarray, np.ndarray]:

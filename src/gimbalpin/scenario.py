@@ -86,7 +86,9 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise InputFileError(str(path), "no such file (give the path of a state JSON file)") from None
+        raise InputFileError(
+            str(path), "no such file (give the path of a state JSON file)"
+        ) from None
     except IsADirectoryError:
         raise InputFileError(str(path), "is a folder, not a state JSON file") from None
     except (OSError, UnicodeDecodeError) as exc:

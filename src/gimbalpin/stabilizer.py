@@ -1,4 +1,4 @@
-"""The perfect stabilizer: joint angles from the body attitude, joint rates from the levelling constraint.
+"""The perfect stabilizer: angles from the body attitude, rates from the levelling constraint.
 
 The stabilizer frame S keeps its z axis vertical and the body's yaw (the note, section 2).
 

@@ -1,4 +1,4 @@
-"""The state of the rig at one instant (:class:`State`) and over many instants (:class:`StateBatch`).
+"""The rig's state at one instant (:class:`State`) and over many instants (:class:`StateBatch`).
 
 A state holds what the note's problem statement gives (section 2): the body pose and velocity,
 and the gimbal angles and rates relative to the stabilizer frame S. It does not hold the
@@ -82,7 +82,7 @@ def rotation_from_quaternion(quaternion_xyzw: Any, field: str = "quaternion") ->
 
 
 def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
-    """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll) of roll-pitch-yaw angles [rad] (note eq. (1))."""
+    """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll) of roll-pitch-yaw angles [rad] (eq. (1))."""
     r, p, y = as_vector(rpy, field, 3)
     return np.array(pin.rpy.rpyToMatrix(r, p, y))
 
@@ -255,7 +255,7 @@ class State:
     # ------------------------------------------------------------------ views
     @property
     def rpy(self) -> np.ndarray:
-        """Body roll, pitch, yaw [rad], shape (3,), pitch in [-pi/2, pi/2] (``pin.rpy.matrixToRpy``)."""
+        """Body roll, pitch, yaw [rad], shape (3,), pitch in [-pi/2, pi/2] (pin.rpy.matrixToRpy)."""
         return np.array(pin.rpy.matrixToRpy(self.R_wb))
 
     @property
@@ -347,7 +347,8 @@ class StateBatch:
         if bad.size:
             i = int(bad[0])
             raise InvalidInputError(
-                f"R_wb[{i}]", "a rotation matrix", f"max|R^T R - I| = {err[i]:.3g}, det {det[i]:.3g}"
+                f"R_wb[{i}]", "a rotation matrix",
+                f"max|R^T R - I| = {err[i]:.3g}, det {det[i]:.3g}",
             )
         object.__setattr__(self, "R_wb", _frozen(R))
 

@@ -1,0 +1,43 @@
+"""The README's promises: its two set-up commands, CI calling the test command, its example."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+
+
+def _blocks(lang: str) -> list[str]:
+    return re.findall(rf"```{lang}\n(.*?)```", README.read_text(), flags=re.S)
+
+
+def test_exactly_two_setup_commands_and_ci_runs_the_test_one():
+    if not README.exists():
+        pytest.skip("not run from a checkout")
+    commands = [b.strip() for b in _blocks("bash")]
+    assert len(commands) == 2, commands
+    demo, tests = commands
+    assert "gimbalpin demo" in demo and "pytest" in tests
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert tests in ci and demo in ci
+
+
+def test_the_library_example_runs(capsys):
+    if not README.exists():
+        pytest.skip("not run from a checkout")
+    (code,) = _blocks("python")
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert out.count("[") >= 3
+
+
+def test_examples_run(capsys):
+    import runpy
+
+    for script in sorted((ROOT / "examples").glob("*.py")):
+        runpy.run_path(str(script), run_name="__main__")
+        assert "max |Pinocchio - hand derivation|" in capsys.readouterr().out, script.name
