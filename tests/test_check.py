@@ -13,6 +13,7 @@ import gimbalpin as gp
 from gimbalpin import check
 from gimbalpin.check import (
     QUANTITIES,
+    adjoint_route,
     closed_form_route,
     finite_difference_route,
     pinocchio_route,
@@ -22,30 +23,39 @@ from gimbalpin.check import (
 from conftest import TOL_EXACT, TOL_FD, assert_close
 
 
-def test_pinocchio_vs_closed_form_vs_finite_differences_on_1000_states(rig, scenarios):
+def test_three_routes_and_finite_differences_agree_on_1000_states(rig, scenarios):
     """The core claim, written out without the report machinery."""
     assert len(scenarios) >= 1000
     for i, sc in enumerate(scenarios):
         pin_r = pinocchio_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
         hand = closed_form_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
+        adj = adjoint_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
         fdr = finite_difference_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
         for qty, (_, is_rate) in QUANTITIES.items():
-            a, b = getattr(pin_r, qty), getattr(hand, qty)
+            a, b, c = getattr(pin_r, qty), getattr(hand, qty), getattr(adj, qty)
             assert_close(a, b, TOL_EXACT, f"sample {i} {qty} pinocchio vs closed form")
+            assert_close(a, c, TOL_EXACT, f"sample {i} {qty} pinocchio vs adjoint")
+            assert_close(b, c, TOL_EXACT, f"sample {i} {qty} closed form vs adjoint")
             if is_rate:
-                assert_close(a, getattr(fdr, qty), TOL_FD, f"sample {i} {qty} pinocchio vs FD")
-                assert_close(b, getattr(fdr, qty), TOL_FD, f"sample {i} {qty} hand vs FD")
+                ref = getattr(fdr, qty)
+                assert_close(a, ref, TOL_FD, f"sample {i} {qty} pinocchio vs FD")
+                assert_close(b, ref, TOL_FD, f"sample {i} {qty} hand vs FD")
+                assert_close(c, ref, TOL_FD, f"sample {i} {qty} adjoint vs FD")
         assert hand.remark1_residual < 1e-14
 
 
 def test_report_passes_and_lists_every_comparison(rig, scenarios):
     report = run_check(rig, scenarios[:200], seed=12345)
-    assert report.routes == ["pinocchio", "closed_form"] and not report.skipped_routes
+    assert report.routes == ["pinocchio", "closed_form", "adjoint"]
+    assert not report.skipped_routes
     assert report.passed, report.format_table()
     pairs = {(r.quantity, r.a, r.b) for r in report.rows}
     for qty, (_, is_rate) in QUANTITIES.items():
-        assert (qty, "pinocchio", "closed_form") in pairs
-        assert ((qty, "pinocchio", "finite_diff") in pairs) == is_rate
+        for a, b in (("pinocchio", "closed_form"), ("pinocchio", "adjoint"),
+                     ("closed_form", "adjoint")):
+            assert (qty, a, b) in pairs
+        for a in report.routes:
+            assert ((qty, a, "finite_diff") in pairs) == is_rate
     d = report.to_dict()
     assert d["passed"] is True and d["samples"] == 200
     assert d["remark1_residual"]["worst"] < 1e-14
@@ -82,10 +92,10 @@ def test_closed_form_is_skipped_where_it_does_not_apply(rig):
         '<child link="camera_link"/>\n    <origin xyz="0.03 0.01 -0.02" rpy="0 0 0"/>')
     other = gp.Rig.from_urdf_string(text)
     report = run_check(other, gp.sample_scenarios(other, 30, seed=1))
-    assert report.routes == ["pinocchio"]
+    assert report.routes == ["pinocchio", "adjoint"]
     assert "closed_form" in report.skipped_routes
-    assert report.passed  # Pinocchio still agrees with finite differences
-    assert all(r.b == "finite_diff" for r in report.rows)
+    assert report.passed  # Pinocchio and the adjoint route still agree with finite differences
+    assert all("closed_form" not in (r.a, r.b) for r in report.rows)
 
 
 def test_sampling_is_seeded_and_stays_in_its_documented_box(rig):

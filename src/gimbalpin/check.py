@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import derivation
+from .composition import composed_motion
 from .errors import InvalidInputError, RigError
 from .kinematics import camera_motion, frame_pose
 from .points import point_position, point_velocity
@@ -47,6 +48,7 @@ __all__ = [
     "CheckReport",
     "ComparisonRow",
     "RouteResult",
+    "adjoint_route",
     "advance",
     "closed_form_route",
     "finite_difference_route",
@@ -117,6 +119,20 @@ def closed_form_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarr
     )
 
 
+def adjoint_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarray) -> RouteResult:
+    """The slides' composition: adjoints of FK placements, joint axis twists, no Jacobian."""
+    m = composed_motion(rig, state)
+    return RouteResult(
+        R_wc=m.camera.R_wf,
+        p_c_w=m.camera.p_f_w,
+        omega_s_w=m.stabilizer.omega_f_w,
+        omega_c_w=m.camera.omega_f_w,
+        v_c_w=m.camera.v_f_w,
+        p_i_c=point_position(m.camera, p_i_w),
+        pdot_i_c=point_velocity(m.camera, p_i_w, v_i_w),
+    )
+
+
 def _note_offset(rig: Rig) -> np.ndarray:
     cached = getattr(rig, "_note_offset", None)
     if cached is None:
@@ -129,6 +145,7 @@ def _note_offset(rig: Rig) -> np.ndarray:
 ROUTES: dict[str, Route] = {
     "pinocchio": pinocchio_route,
     "closed_form": closed_form_route,
+    "adjoint": adjoint_route,
 }
 
 

@@ -50,7 +50,8 @@ def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
 
 
 def _frame(motion: CameraMotion | FrameMotion, frame: str) -> FrameMotion:
-    return motion.frame(frame) if isinstance(motion, CameraMotion) else motion
+    """The FrameMotion itself, or the named frame of anything with a ``frame(name)`` method."""
+    return motion if isinstance(motion, FrameMotion) else motion.frame(frame)
 
 
 def point_position(

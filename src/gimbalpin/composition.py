@@ -1,0 +1,142 @@
+"""The camera twist by composition: the slides' adjoint route, a third computation of the twist.
+
+The slides ("Transforming Velocities", "Summary: moving velocities between different moving
+frames") move a twist between two frames of one rigid body with the 6x6 adjoint, in [v; omega]
+order::
+
+    V_F = Ad(F_M_A) V_A,    Ad(M) = [[R, [t]x R], [0, R]]   (= pin.SE3.action)
+
+and a chain adds each joint's contribution: joint j (revolute, unit axis a_j in its own frame J)
+moves everything after it with the twist [0; a_j] qdot_j in J. So the LOCAL twist of a frame F
+(e.g. the camera C) is::
+
+    V_F = Ad(F_M_B) V_B  +  sum over joints j between B and F of  Ad(F_M_J) [0; a_j] qdot_j
+
+with V_B = [R_wb^T v_b_w; omega_b_b] the body's twist in B. The placements F_M_B and F_M_J come
+from Pinocchio's forward kinematics of the *poses* only; no Pinocchio velocity or Jacobian is
+used. The stabilizer rates are solved from the levelling constraint written in the same terms:
+the world-x and world-y components of R_WS (omega part of V_S) vanish.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import SingularityError
+from .kinematics import FrameMotion
+from .stabilizer import STABILIZER_SINGULARITY_TOL, solve_angles
+
+if TYPE_CHECKING:
+    from .rig import Rig
+    from .state import State
+
+__all__ = ["ComposedMotion", "composed_motion"]
+
+_ROLE_JOINTS = ("stabilizer_roll", "stabilizer_pitch", "gimbal_yaw", "gimbal_pitch")
+
+
+class ComposedMotion:
+    """Frame motions computed by the adjoint composition (same fields as the Pinocchio route).
+
+    Attributes:
+        camera: :class:`~gimbalpin.kinematics.FrameMotion` of C.
+        optical: of the optical frame O.
+        stabilizer: of S.
+        stabilizer_rates: (2,) the stabilizer joint rates [rad/s] solved by this route.
+    """
+
+    def __init__(self, camera: FrameMotion, optical: FrameMotion, stabilizer: FrameMotion,
+                 stabilizer_rates: np.ndarray) -> None:
+        self.camera = camera
+        self.optical = optical
+        self.stabilizer = stabilizer
+        self.stabilizer_rates = stabilizer_rates
+
+    def frame(self, which: str) -> FrameMotion:
+        """The motion of ``"camera"``, ``"optical"`` or ``"stabilizer"``."""
+        return {"camera": self.camera, "optical": self.optical, "stabilizer": self.stabilizer}[
+            which
+        ]
+
+
+def _unit_twists(rig: Rig, oMf: pin.SE3, support: set[int]) -> dict[str, np.ndarray]:
+    """role -> Ad(F_M_J) [0; a_j] (6,) for each role joint that carries frame F."""
+    out = {}
+    fMo = oMf.inverse()
+    for role in _ROLE_JOINTS:
+        slot = rig.joints[role]
+        if slot.joint_id in support:
+            axis_twist = np.concatenate([np.zeros(3), slot.axis])
+            out[role] = (fMo * rig.data.oMi[slot.joint_id]).action @ axis_twist
+    return out
+
+
+def composed_motion(rig: Rig, state: State) -> ComposedMotion:
+    """Twists of S, C and O by the adjoint composition (module docstring).
+
+    Args:
+        rig: the rig (its ``data`` buffer is overwritten).
+        state: the state.
+
+    Returns:
+        A :class:`ComposedMotion`; each FrameMotion's ``twist_world`` is the spatial twist
+        Ad(W_M_F) V_F.
+
+    Raises:
+        SingularityError: the levelling constraint is singular (body pitch at +-90 deg).
+    """
+    model, data = rig.model, rig.data
+    q = solve_angles(rig, state)
+    pin.framesForwardKinematics(model, data, q)
+    oMb = data.oMf[rig.frame_ids["base_link"]]
+    V_b = np.concatenate([state.R_wb.T @ state.v_b_w, state.omega_b_b])  # body twist, in B
+
+    rates = {"gimbal_yaw": state.alpha_dot, "gimbal_pitch": state.beta_dot}
+
+    def parts(role: str) -> tuple[pin.SE3, np.ndarray, dict[str, np.ndarray]]:
+        fid = rig.frame_ids[role]
+        oMf = data.oMf[fid].copy()
+        support = set(model.supports[model.frames[fid].parentJoint])
+        base = (oMf.inverse() * oMb).action @ V_b
+        return oMf, base, _unit_twists(rig, oMf, support)
+
+    roles = ("stabilizer_frame", "camera_frame", "optical_frame")
+    cache = {role: parts(role) for role in roles}
+
+    # Stabilizer rates: world x, y of S's angular velocity vanish.
+    oMs, base_s, units_s = cache["stabilizer_frame"]
+    R_ws = oMs.rotation
+    cols = np.column_stack([R_ws @ units_s[r][3:] for r in ("stabilizer_roll",
+                                                            "stabilizer_pitch")])
+    A = cols[:2]
+    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    if abs(det) < STABILIZER_SINGULARITY_TOL:
+        raise SingularityError(
+            "the stabilizer's levelling constraint (adjoint route)", abs(det),
+            STABILIZER_SINGULARITY_TOL, "pitch at +-90 deg; perturb the attitude",
+        )
+    b = -(R_ws @ base_s[3:])[:2]
+    stab = np.linalg.solve(A, b)
+    rates["stabilizer_roll"], rates["stabilizer_pitch"] = float(stab[0]), float(stab[1])
+
+    def motion(role: str) -> FrameMotion:
+        oMf, base, units = cache[role]
+        local = base + sum((units[r] * rates[r] for r in units), np.zeros(6))
+        R = oMf.rotation
+        lwa = np.concatenate([R @ local[:3], R @ local[3:]])
+        world = oMf.action @ local
+        return FrameMotion(
+            name=model.frames[rig.frame_ids[role]].name, R_wf=R.copy(),
+            p_f_w=oMf.translation.copy(), twist_local=local, twist_local_world_aligned=lwa,
+            twist_world=world,
+        )
+
+    return ComposedMotion(
+        camera=motion("camera_frame"),
+        optical=motion("optical_frame"),
+        stabilizer=motion("stabilizer_frame"),
+        stabilizer_rates=stab,
+    )
