@@ -15,8 +15,9 @@ Example:
 
 __version__ = "0.1.0"
 
-from . import derivation
+from . import derivation, euler
 from .check import CheckReport, run_check, sample_scenarios
+from .composition import ComposedMotion, composed_motion
 from .errors import (
     GimbalpinError,
     InputFileError,
@@ -35,6 +36,7 @@ from .state import State, StateBatch
 __all__ = [
     "CameraMotion",
     "CheckReport",
+    "ComposedMotion",
     "FrameMotion",
     "GimbalpinError",
     "InputFileError",
@@ -49,9 +51,11 @@ __all__ = [
     "StateBatch",
     "__version__",
     "camera_motion",
+    "composed_motion",
     "default_urdf_path",
     "demo_scenario",
     "derivation",
+    "euler",
     "frame_pose",
     "frame_twist",
     "load_scenario",

@@ -63,7 +63,7 @@ class ComposedMotion:
 
 
 def _unit_twists(rig: Rig, oMf: pin.SE3, support: set[int]) -> dict[str, np.ndarray]:
-    """role -> Ad(F_M_J) [0; a_j] (6,) for each role joint that carries frame F."""
+    """Role -> Ad(F_M_J) [0; a_j] (6,) for each role joint that carries frame F."""
     out = {}
     fMo = oMf.inverse()
     for role in _ROLE_JOINTS:

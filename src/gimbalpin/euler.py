@@ -134,8 +134,10 @@ def zxy_rate_matrix(angles: Any) -> np.ndarray:
 
 
 def zxy_rate_matrix_inverse(angles: Any) -> np.ndarray:
-    """T^-1 = (1 / cos phi) [[c ph c th, 0, c ph s th], [s ph s th, c ph, -s ph c th],
-    [-s th, 0, c th]], (3, 3).
+    """The inverse of the slides' T, (3, 3).
+
+    T^-1 = (1 / cos phi) [[c ph c th, 0, c ph s th], [s ph s th, c ph, -s ph c th],
+    [-s th, 0, c th]].
 
     Raises:
         SingularityError: |cos(phi)| < EULER_SINGULARITY_TOL.
