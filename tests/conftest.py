@@ -29,6 +29,12 @@ def rig() -> gp.Rig:
 
 
 @pytest.fixture(scope="session")
+def free_rig() -> gp.Rig:
+    """The default rig with its gimbal limits not enforced (for maths over any angle)."""
+    return gp.Rig.default(enforce_limits=False)
+
+
+@pytest.fixture(scope="session")
 def scenarios(rig) -> list[gp.Scenario]:
     return gp.sample_scenarios(rig, 1000, seed=12345)
 

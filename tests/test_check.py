@@ -67,7 +67,7 @@ def test_report_fails_on_a_wrong_route(rig, scenarios):
 
     def misprinted_eq13(rig_, state, p_i_w, v_i_w):
         good = closed_form_route(rig_, state, p_i_w, v_i_w)
-        t_bs = rig_.note_geometry()
+        t_bs = rig_.note_geometry().t_bs
         v_c_w = state.v_b_w + state.R_wb @ np.cross(state.R_wb @ state.omega_b_b, t_bs)
         p_c = good.p_c_w
         pdot = gp.derivation.point_velocity_in_camera(good.R_wc, good.omega_c_w, p_c, v_c_w,
@@ -130,12 +130,12 @@ finite = dict(allow_nan=False, allow_infinity=False)
     point=st.lists(st.floats(-1e3, 1e3, **finite), min_size=3, max_size=3),
     point_vel=st.lists(st.floats(-20, 20, **finite), min_size=3, max_size=3),
 )
-def test_property_pinocchio_equals_closed_form(rig, pos, roll, pitch, yaw, vel, omega, gimbal,
+def test_property_pinocchio_equals_closed_form(free_rig, pos, roll, pitch, yaw, vel, omega, gimbal,
                                                point, point_vel):
     state = gp.State.from_rpy(pos, [roll, pitch, yaw], vel, omega, *gimbal)
     p, v = np.array(point), np.array(point_vel)
-    a = pinocchio_route(rig, state, p, v)
-    b = closed_form_route(rig, state, p, v)
+    a = pinocchio_route(free_rig, state, p, v)
+    b = closed_form_route(free_rig, state, p, v)
     # near |pitch| = 1.55 rad the stabilizer rate is ~ 50x the body rate; the bound is relative
     for qty in QUANTITIES:
         assert_close(getattr(a, qty), getattr(b, qty), TOL_EXACT, qty)

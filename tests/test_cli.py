@@ -75,7 +75,7 @@ def test_velocity_text_and_quaternion_input(tmp_path, capsys):
 def test_demo_runs_with_no_arguments(capsys):
     code, out, err = run(["demo"], capsys)
     assert code == 0, err
-    for text in ("stabilizer offset B_t_S", "twist in C (LOCAL)", "C_pdot_i",
+    for text in ("stabilizer S at B_t_S", "twist in C (LOCAL)", "C_pdot_i",
                  "max |Pinocchio - hand derivation|"):
         assert text in out
     diff = float(out.split("C_p_i, C_pdot_i: ")[1].split()[0])

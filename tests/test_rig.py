@@ -35,7 +35,7 @@ def test_public_names_and_joint_types(rig):
 
 
 def test_stabilizer_offset_has_three_nonzero_components(rig):
-    t_bs = rig.note_geometry()
+    t_bs = rig.note_geometry().t_bs
     assert np.all(np.abs(t_bs) > 1e-3), t_bs
     np.testing.assert_array_equal(rig.placement_in_body("stabilizer_frame").translation, t_bs)
     # C has no translation from S (the note, section 2): B_t_C = B_t_S

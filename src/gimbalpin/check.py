@@ -36,7 +36,7 @@ from .scenario import Scenario
 from .state import State, StateBatch
 
 if TYPE_CHECKING:
-    from .rig import Rig
+    from .rig import NoteGeometry, Rig
 
 __all__ = [
     "FD_STEP",
@@ -133,11 +133,11 @@ def adjoint_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarray) 
     )
 
 
-def _note_offset(rig: Rig) -> np.ndarray:
-    cached = getattr(rig, "_note_offset", None)
+def _note_offset(rig: Rig) -> NoteGeometry:
+    cached = getattr(rig, "_note_geometry", None)
     if cached is None:
         cached = rig.note_geometry()
-        rig._note_offset = cached  # type: ignore[attr-defined]
+        rig._note_geometry = cached  # type: ignore[attr-defined]
     return cached
 
 
@@ -219,7 +219,8 @@ def sample_scenarios(rig: Rig, n: int, seed: int = 0) -> list[Scenario]:
     * attitude: roll in [-pi, pi], pitch in [-80, 80] deg (10 deg away from the stabilizer's
       singularity), yaw in [-pi, pi];
     * body velocity in W: each component in [-15, 15] m/s; body rates in B: [-3, 3] rad/s;
-    * gimbal yaw and pitch within the rig's URDF limits; their rates in [-2, 2] rad/s;
+    * gimbal yaw and pitch within the rig's URDF limits (1e-3 rad inside them, so that the
+      finite-difference steps stay inside too); their rates in [-2, 2] rad/s;
     * point: body position + d u, u uniform on the unit sphere, d in [1, 100] m;
     * point velocity: zero for even-numbered samples (the note's static point), else each
       component in [-10, 10] m/s.
@@ -230,8 +231,8 @@ def sample_scenarios(rig: Rig, n: int, seed: int = 0) -> list[Scenario]:
     yaw_j, pitch_j = rig.joints["gimbal_yaw"], rig.joints["gimbal_pitch"]
     lo = np.array([yaw_j.lower, pitch_j.lower])
     hi = np.array([yaw_j.upper, pitch_j.upper])
-    lo = np.where(np.isfinite(lo), lo, -math.pi)
-    hi = np.where(np.isfinite(hi), hi, math.pi)
+    lo = np.where(np.isfinite(lo) & (lo > -1e3), lo + 1e-3, -math.pi)
+    hi = np.where(np.isfinite(hi) & (hi < 1e3), hi - 1e-3, math.pi)
     pos = np.column_stack([rng.uniform(-50, 50, (n, 2)), rng.uniform(0, 120, n)])
     rpy = np.column_stack([
         rng.uniform(-math.pi, math.pi, n),

@@ -170,12 +170,12 @@ def _evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
                  "Pinocchio WORLD (linear part: velocity of the point at W's origin)",
     }
     try:
-        t_bs = rig.note_geometry()
+        geometry = rig.note_geometry()
     except RigError as exc:
         out["hand_derivation"] = {"velocity_camera": None, "applies": False, "reason": str(exc)}
         out["max_abs_difference"] = None
         return out
-    h = derivation.derive(st, t_bs, scenario.p_i_w, scenario.v_i_w)
+    h = derivation.derive(st, geometry, scenario.p_i_w, scenario.v_i_w)
     assert h.pdot_i_c is not None and h.p_i_c is not None
     out["hand_derivation"] = {
         "applies": True,

@@ -30,6 +30,7 @@ __all__ = [
     "euler_rates_zyx",
     "gimbal_rotation",
     "gimbal_rotation_rate",
+    "mounted_camera",
     "point_in_camera",
     "point_velocity_in_camera",
     "rot_x",
@@ -192,6 +193,28 @@ def camera_velocity(
     return v_b_w + R_wb @ np.cross(omega_b_b, t_bs)
 
 
+def mounted_camera(
+    R_wg: np.ndarray, p_g_w: np.ndarray, omega_g_w: np.ndarray, v_g_w: np.ndarray,
+    R_gc: np.ndarray, t_gc: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """gimbalpin's extension: a camera C fixed to the gimbal pitch link G with a mount offset.
+
+    The note's camera frame is the gimbal pitch link G itself. A camera mounted on G with a fixed
+    rotation R_GC and offset G_t_C moves rigidly with G, so::
+
+        R_WC = R_WG R_GC,   p_c_w = p_g_w + R_WG G_t_C,
+        omega_c_w = omega_g_w,   v_c_w = v_g_w + omega_g_w x (R_WG G_t_C)
+
+    (the last from d/dt (R_WG G_t_C) = [omega_g_w]x R_WG G_t_C, eq. (2)); eq. (14)-(18) then hold
+    with C's quantities.
+
+    Returns:
+        (R_wc (3, 3), p_c_w (3,) [m], omega_c_w (3,) [rad/s], v_c_w (3,) [m/s]), all in W.
+    """
+    arm = R_wg @ t_gc
+    return R_wg @ R_gc, p_g_w + arm, omega_g_w.copy(), v_g_w + np.cross(omega_g_w, arm)
+
+
 def point_in_camera(R_wc: np.ndarray, p_c_w: np.ndarray, p_i_w: np.ndarray) -> np.ndarray:
     """Eq. (14): p_i_c = R_WC^-1 (p_i_w - p_c_w) [m]; p_i_w (3,) or (N, 3)."""
     return (np.asarray(p_i_w) - p_c_w) @ R_wc  # row-wise R_WC^T (.)
@@ -275,21 +298,28 @@ class HandDerivation:
 
 
 def derive(
-    state: Any, t_bs: np.ndarray, p_i_w: Any = None, v_i_w: Any = None
+    state: Any, geometry: Any, p_i_w: Any = None, v_i_w: Any = None
 ) -> HandDerivation:
     """Run the note's derivation on a state.
 
     Args:
         state: anything with the :class:`gimbalpin.State` attributes (p_b_w, R_wb, v_b_w,
             omega_b_b, alpha, beta, alpha_dot, beta_dot).
-        t_bs: (3,) stabilizer offset B_t_S = B_t_C, expressed in B [m].
+        geometry: the stabilizer offset B_t_S (3,) expressed in B [m], or an object with
+            attributes ``t_bs``, ``R_gc``, ``t_gc`` (:class:`gimbalpin.rig.NoteGeometry`: the
+            offset plus a camera mount on the gimbal pitch link, see :func:`mounted_camera`).
         p_i_w: optional point(s) in W [m], (3,) or (N, 3).
         v_i_w: optional point velocity in W [m/s]; None for the note's static point.
 
     Returns:
-        A :class:`HandDerivation`.
+        A :class:`HandDerivation` (its camera quantities are those of the mounted camera).
     """
-    t_bs = np.asarray(t_bs, dtype=float)
+    if hasattr(geometry, "t_bs"):
+        t_bs = np.asarray(geometry.t_bs, dtype=float)
+        R_gc = np.asarray(geometry.R_gc, dtype=float)
+        t_gc = np.asarray(geometry.t_gc, dtype=float)
+    else:
+        t_bs, R_gc, t_gc = np.asarray(geometry, dtype=float), np.eye(3), np.zeros(3)
     roll, pitch, yaw = rpy_from_rotation(state.R_wb)                      # eq. (1)
     R_ws = stabilizer_rotation(yaw)                                       # eq. (3)-(4)
     omega_s_w = stabilizer_angular_velocity(roll, pitch, state.omega_b_b)  # eq. (6)-(8)
@@ -299,6 +329,8 @@ def derive(
     omega_c_w, bracket, residual = camera_angular_velocity(omega_s_w, R_ws, R_wc, Rdot_sc)
     p_c_w = camera_position(state.p_b_w, state.R_wb, t_bs)                # eq. (13)
     v_c_w = camera_velocity(state.v_b_w, state.R_wb, state.omega_b_b, t_bs)
+    if np.any(t_gc != 0.0) or np.any(R_gc != np.eye(3)):  # gimbalpin's camera mount extension
+        R_wc, p_c_w, omega_c_w, v_c_w = mounted_camera(R_wc, p_c_w, omega_c_w, v_c_w, R_gc, t_gc)
     p_i_c = pdot_i_c = None
     if p_i_w is not None:
         p_i_c = point_in_camera(R_wc, p_c_w, p_i_w)                       # eq. (14)

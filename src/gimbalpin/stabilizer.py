@@ -1,29 +1,40 @@
 """The perfect stabilizer: angles from the body attitude, rates from the levelling constraint.
 
-The stabilizer frame S keeps its z axis vertical and the body's yaw (the note, section 2).
+The stabilizer frame S keeps its z axis vertical ("follow" mode: it keeps the body's yaw, as far
+as its mechanism allows). Everything is solved on the Pinocchio model, for any rig whose two
+stabilizer joints level S, in either order along the chain.
 
-* Angles (note eq. (3)): R_WS = R_WB Rx(-roll) Ry(-pitch) = Rz(yaw), so
-  ``stabilizer_roll = -roll`` and ``stabilizer_pitch = -pitch``, with roll-pitch-yaw read from
-  R_WB by ``pin.rpy.matrixToRpy``.
-* Rates: **not** from the note's Euler-rate formula (7)-(8) (that is the hand derivation's
-  business, and the comparison must be independent). Instead, on the Pinocchio model: the angular
-  velocity of S in world axes is ``J_S(q)[3:6] @ v`` (``computeFrameJacobian`` with
-  ``LOCAL_WORLD_ALIGNED``); levelling means its world-x and world-y components are zero, two
-  linear equations in the two stabilizer rates::
+* **Angles.** Write the chain's rotations as R_WS = R_WB A1 Rot(a1, q1) A2 Rot(a2, q2) A3, with
+  joint 1 the outer one (nearer the body), a1 and a2 the joint axes in their own frames and A1,
+  A2, A3 the fixed rotations between (from the model, extra joints at their held values).
+  Levelling, z_S = z_W, reads Rot(b, q2) u = Rot(a1, -q1) w with b = A2 a2, u = A2 A3 e_z and
+  w = A1^T R_WB^T e_z: a vector c that lies on two cones, one about a1 and one about b (Paden and
+  Kahan's subproblem 2). It has up to two solutions; gimbalpin takes the one whose S x axis is
+  nearest the horizontal projection of the body's forward direction (the "body's yaw"). On the
+  note's rig (roll about x, then pitch about y) this gives exactly eq. (3):
+  ``stabilizer_roll = -roll`` and ``stabilizer_pitch = -pitch``, and S keeps the body's yaw
+  exactly; with pitch outermost, S is level but its yaw differs from the body's by a small
+  amount that the mechanism imposes.
+* **Rates.** **Not** from the note's Euler-rate formula (7)-(8) (that is the hand derivation's
+  business, and the comparison must be independent). The angular velocity of S in world axes is
+  ``J_S(q)[3:6] @ v`` (``computeFrameJacobian`` with ``LOCAL_WORLD_ALIGNED``); levelling means its
+  world-x and world-y components are zero, two linear equations in the two stabilizer rates::
 
       J_S[3:5, stab] @ qdot_stab = -J_S[3:5, others] @ v_others
 
-* Singularity: the 2x2 matrix ``A = J_S[3:5, stab]`` has unit-axis columns, and for the default
+* **Singularity.** The 2x2 matrix ``A = J_S[3:5, stab]`` has unit-axis columns; on the default
   rig ``det A = cos(pitch)`` exactly (the roll axis's horizontal part shrinks to nothing as the
   body's x axis turns vertical, where the body's yaw, hence S's, is undefined). States with
   ``|det A| < STABILIZER_SINGULARITY_TOL = 1e-6`` are refused with a
-  :class:`~gimbalpin.errors.SingularityError`: that is ``|pitch|`` within 5.7e-5 deg of 90 deg.
-  Up to there the rates are finite (they grow like 1/cos(pitch): about 573 x the body rate at
-  89.9 deg).
+  :class:`~gimbalpin.errors.SingularityError`: on the default rig that is ``|pitch|`` within
+  5.7e-5 deg of 90 deg. Up to there the rates are finite (they grow like 1/cos(pitch): about
+  573 x the body rate at 89.9 deg).
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,9 +48,11 @@ if TYPE_CHECKING:
 
 __all__ = [
     "STABILIZER_SINGULARITY_TOL",
+    "StabilizerGeometry",
     "solve_angles",
     "solve_configuration",
     "stabilizer_angles",
+    "stabilizer_geometry",
     "stabilizer_rates",
 ]
 
@@ -47,51 +60,136 @@ __all__ = [
 #: default rig). Documented in the module docstring and the README.
 STABILIZER_SINGULARITY_TOL = 1e-6
 
-_LEVEL_TOL = 1e-9
+#: Smallest |sin| of the angle between the two stabilizer axes, and smallest |det| of their
+#: horizontal parts at rest, for a mechanism that can level S at all.
+_AXES_TOL = 1e-6
 
 
-def _check_geometry(rig: Rig) -> None:
-    """Verify once that this rig's stabilizer is the note's (roll about x, then pitch about y).
+@dataclass(frozen=True)
+class StabilizerGeometry:
+    """The fixed rotations of the stabilizer chain (module docstring), read once from the model.
 
-    The check is numerical: for a few attitudes, the angles of eq. (3) must make S's z axis
-    vertical and S's x axis the horizontal projection of B's x axis.
+    Attributes:
+        outer: role of the joint nearer the body (``"stabilizer_roll"`` or ``"stabilizer_pitch"``).
+        inner: role of the other joint.
+        order: ``"roll-pitch"`` or ``"pitch-roll"`` (outer first), for messages.
+        A1: (3, 3) rotation B -> outer joint frame at rest.
+        a1: (3,) outer axis in its frame.
+        b: (3,) inner axis expressed in the outer joint's frame at rest.
+        u: (3,) S's z axis expressed in the outer joint's frame at rest (inner joint at zero).
+        A2: (3, 3) rotation outer -> inner joint frame at rest.
+        A3: (3, 3) rotation inner joint frame -> S.
+        x_s_b: (3,) S's x axis in B with the stabilizer at zero (the "forward" S should keep).
     """
-    if getattr(rig, "_stabilizer_checked", False):
-        return
-    model, data = rig.model, rig.model.createData()
-    fid_s = rig.frame_ids["stabilizer_frame"]
-    for rpy in ((0.3, -0.4, 1.1), (-1.2, 0.7, -2.5), (2.8, 0.2, 0.4)):
-        R_wb = pin.rpy.rpyToMatrix(*rpy)
-        q = _base_configuration(rig, np.zeros(3), R_wb)
-        q[rig.joints["stabilizer_roll"].idx_q], q[rig.joints["stabilizer_pitch"].idx_q] = (
-            stabilizer_angles(R_wb)
-        )
-        pin.framesForwardKinematics(model, data, q)
-        R_ws = data.oMf[fid_s].rotation
-        x_h = np.array([R_wb[0, 0], R_wb[1, 0], 0.0])
-        x_h /= np.linalg.norm(x_h)
-        if (np.max(np.abs(R_ws[:, 2] - (0.0, 0.0, 1.0))) > _LEVEL_TOL
-                or np.max(np.abs(R_ws[:, 0] - x_h)) > _LEVEL_TOL):
-            raise RigError(
-                f"the stabilizer joints {rig.names['stabilizer_roll']!r} -> "
-                f"{rig.names['stabilizer_pitch']!r} do not level frame "
-                f"{rig.names['stabilizer_frame']!r} with the note's angles (roll about x, then "
-                "pitch about y, no rotation in their placements); this rig is not supported yet"
-            )
-    rig._stabilizer_checked = True  # type: ignore[attr-defined]
+
+    outer: str
+    inner: str
+    order: str
+    A1: np.ndarray
+    a1: np.ndarray
+    b: np.ndarray
+    u: np.ndarray
+    A2: np.ndarray
+    A3: np.ndarray
+    x_s_b: np.ndarray
 
 
-def stabilizer_angles(R_wb: np.ndarray) -> tuple[float, float]:
-    """Stabilizer joint angles that level S (note eq. (3)).
+def stabilizer_geometry(rig: Rig) -> StabilizerGeometry:
+    """Read and validate the stabilizer chain of a rig.
+
+    Raises:
+        RigError: the joints are not in one chain, their axes are parallel, or they cannot level
+            S (their horizontal parts at rest do not span roll and pitch).
+    """
+    model = rig.model
+    roll, pitch = rig.joints["stabilizer_roll"], rig.joints["stabilizer_pitch"]
+    if roll.joint_id in model.supports[pitch.joint_id]:
+        outer, inner = "stabilizer_roll", "stabilizer_pitch"
+    elif pitch.joint_id in model.supports[roll.joint_id]:
+        outer, inner = "stabilizer_pitch", "stabilizer_roll"
+    else:  # pragma: no cover - excluded by Rig's structure check (S is carried by both)
+        raise RigError("the two stabilizer joints are not in one chain")
+    j1, j2 = rig.joints[outer], rig.joints[inner]
+    data = model.createData()
+    q = rig.neutral
+    pin.framesForwardKinematics(model, data, q)
+    oMb = data.oMf[rig.frame_ids["base_link"]]
+    A1 = oMb.actInv(data.oMi[j1.joint_id]).rotation
+    A2 = data.oMi[j1.joint_id].actInv(data.oMi[j2.joint_id]).rotation
+    A3 = data.oMi[j2.joint_id].actInv(data.oMf[rig.frame_ids["stabilizer_frame"]]).rotation
+    a1, a2 = np.array(j1.axis), np.array(j2.axis)
+    b = A2 @ a2
+    names = f"{j1.name!r} and {j2.name!r}"
+    if np.linalg.norm(np.cross(a1, b)) < _AXES_TOL:
+        raise RigError(f"the stabilizer joints {names} have parallel axes: they cannot level "
+                       "the stabilizer frame (one must tilt about roll, the other about pitch)")
+    h1, h2 = (A1 @ a1)[:2], (A1 @ b)[:2]  # horizontal parts in B at rest
+    if abs(h1[0] * h2[1] - h1[1] * h2[0]) < _AXES_TOL:
+        raise RigError(f"the stabilizer joints {names} do not span roll and pitch (their axes "
+                       "at rest are not two independent horizontal directions of the body)")
+    order = "roll-pitch" if outer == "stabilizer_roll" else "pitch-roll"
+    return StabilizerGeometry(
+        outer=outer, inner=inner, order=order, A1=A1.copy(), a1=a1, b=b, u=A2 @ A3 @ [0, 0, 1.0],
+        A2=A2.copy(), A3=A3.copy(), x_s_b=(A1 @ A2 @ A3)[:, 0].copy(),
+    )
+
+
+def _angle_about(k: np.ndarray, x: np.ndarray, y: np.ndarray) -> float:
+    """Angle [rad] of the rotation about unit axis k that takes x's direction to y's (both off k)."""
+    return math.atan2(float(k @ np.cross(x, y)), float(x @ y - (k @ x) * (k @ y)))
+
+
+def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    return np.asarray(pin.exp3(axis * angle))
+
+
+def stabilizer_angles(rig: Rig, R_wb: np.ndarray) -> tuple[float, float]:
+    """Stabilizer joint angles that level S for a body attitude (module docstring).
 
     Args:
+        rig: the rig.
         R_wb: (3, 3) body attitude, B to W.
 
     Returns:
-        (stabilizer_roll, stabilizer_pitch) [rad] = (-roll, -pitch) of R_wb = Rz Ry Rx.
+        (stabilizer_roll, stabilizer_pitch) [rad], in (-pi, pi]; on the note's rig
+        (-roll, -pitch) of R_wb = Rz Ry Rx (eq. (3)).
+
+    Raises:
+        SingularityError: the mechanism cannot level S at this attitude.
     """
-    roll, pitch, _ = pin.rpy.matrixToRpy(R_wb)
-    return -float(roll), -float(pitch)
+    g = rig.stabilizer
+    w = g.A1.T @ (R_wb.T @ np.array([0.0, 0.0, 1.0]))  # world up, in the outer joint frame
+    a, b, u = g.a1, g.b, g.u
+    ab = float(a @ b)
+    den = 1.0 - ab * ab
+    aw, bu = float(a @ w), float(b @ u)
+    alpha = (aw - ab * bu) / den
+    beta = (bu - ab * aw) / den
+    n = np.cross(a, b)
+    c0 = alpha * a + beta * b
+    gamma2 = (1.0 - float(c0 @ c0)) / float(n @ n)
+    if gamma2 < -1e-9:
+        raise SingularityError(
+            "levelling the stabilizer", gamma2, 0.0,
+            "this attitude is beyond what the stabilizer's two joints can level",
+        )
+    gamma = math.sqrt(max(gamma2, 0.0))
+    forward = R_wb @ g.x_s_b
+    forward[2] = 0.0
+    best: tuple[float, float, float] | None = None
+    for sign in (1.0, -1.0):
+        c = c0 + sign * gamma * n
+        q2 = _angle_about(b, u, c)
+        q1 = -_angle_about(a, w, c)
+        R_ws = R_wb @ g.A1 @ _rot(a, q1) @ g.A2 @ _rot(g.A2.T @ b, q2) @ g.A3
+        score = float(R_ws[:, 0] @ forward)
+        if best is None or score > best[0]:
+            best = (score, q1, q2)
+    assert best is not None
+    q_outer, q_inner = best[1], best[2]
+    if g.outer == "stabilizer_roll":
+        return q_outer, q_inner
+    return q_inner, q_outer
 
 
 def _base_configuration(rig: Rig, p_b_w: np.ndarray, R_wb: np.ndarray) -> np.ndarray:
@@ -137,15 +235,19 @@ def stabilizer_rates(rig: Rig, q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def solve_angles(rig: Rig, state: State) -> np.ndarray:
-    """Pinocchio configuration q (nq,) of a state, the stabilizer angles levelled (eq. (3)).
+    """Pinocchio configuration q (nq,) of a state, the stabilizer angles levelled.
 
-    Layout: [p_b_w [m], quaternion x y z w of R_wb, joint angles [rad] by joint index].
+    Layout: [p_b_w [m], quaternion x y z w of R_wb, joint values [rad] by joint index]; joints
+    the rig does not use keep their held values.
+
+    Raises:
+        JointLimitError: a gimbal angle outside its URDF limits (when the rig enforces them).
     """
-    _check_geometry(rig)
+    rig.check_limits(state)
     joints = rig.joints
     q = _base_configuration(rig, state.p_b_w, state.R_wb)
     q[joints["stabilizer_roll"].idx_q], q[joints["stabilizer_pitch"].idx_q] = stabilizer_angles(
-        state.R_wb
+        rig, state.R_wb
     )
     q[joints["gimbal_yaw"].idx_q] = state.alpha
     q[joints["gimbal_pitch"].idx_q] = state.beta
@@ -153,15 +255,16 @@ def solve_angles(rig: Rig, state: State) -> np.ndarray:
 
 
 def solve_configuration(rig: Rig, state: State) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio (q, v) of a state, the stabilizer levelled (angles eq. (3), rates constrained).
+    """Pinocchio (q, v) of a state, the stabilizer levelled (angles solved, rates constrained).
 
     Args:
         rig: the rig.
         state: body pose and velocity, gimbal angles and rates.
 
     Returns:
-        q: (nq,) = [p_b_w, quaternion x y z w of R_wb, joint angles by joint index] [m, -, rad];
-        v: (nv,) = [R_wb^T v_b_w (B axes) [m/s], omega_b_b [rad/s], joint rates [rad/s]].
+        q: (nq,) = [p_b_w, quaternion x y z w of R_wb, joint values by joint index] [m, -, rad];
+        v: (nv,) = [R_wb^T v_b_w (B axes) [m/s], omega_b_b [rad/s], joint rates [rad/s]]
+        (joints the rig does not use have zero rate).
     """
     joints = rig.joints
     q = solve_angles(rig, state)

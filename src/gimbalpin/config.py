@@ -1,0 +1,233 @@
+"""Rig configs: a TOML file that names a URDF and maps gimbalpin's roles onto its names.
+
+Format (every key is checked; an unknown key is an error that names it)::
+
+    [rig]
+    urdf = "uav_gimbal.urdf"           # path relative to this file's folder (or absolute)
+
+    [roles]                            # role = name in the URDF
+    base_link = "base_link"            # B: the root link (a free-flyer is added)
+    stabilizer_roll = "stabilizer_roll"    # revolute joint that cancels the body's roll
+    stabilizer_pitch = "stabilizer_pitch"  # revolute joint that cancels the body's pitch
+    stabilizer_frame = "stabilizer_link"   # optional: S (default: the child link of the
+                                           # stabilizer joint farther from the body)
+    gimbal_yaw = "gimbal_yaw"          # revolute joint, alpha
+    gimbal_pitch = "gimbal_pitch"      # revolute joint, beta
+    camera_frame = "camera_link"       # C: any link or fixed frame carried by the gimbal
+    optical_frame = "camera_optical_frame" # optional: O (default: added, ROS optical rotation)
+
+    [stabilizer]
+    mode = "follow"                    # S level, keeping the body's yaw
+
+    [limits]
+    enforce = true                     # gimbal angles outside the URDF limits are an error
+
+    [joints]                           # optional: joints the rig does not use, held fixed
+    rotor_0_joint = 0.0                # [rad] or [m]; joints not listed are held at neutral
+
+    [camera]                           # optional: pinhole intrinsics (used by optics)
+    fx = 800.0                         # [px]
+    fy = 800.0
+    cx = 640.0
+    cy = 360.0
+    width = 1280                       # [px]
+    height = 720
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from .errors import InputFileError, InvalidInputError
+from .rig import Rig, RigSettings, default_config_path
+
+__all__ = ["RigConfig", "config_template", "dump_config", "load_config"]
+
+_SECTIONS = {"rig", "roles", "stabilizer", "limits", "joints", "camera"}
+_ROLE_KEYS = {"base_link", "stabilizer_roll", "stabilizer_pitch", "stabilizer_frame",
+              "gimbal_yaw", "gimbal_pitch", "camera_frame", "optical_frame"}
+_REQUIRED_ROLES = _ROLE_KEYS - {"stabilizer_frame", "optical_frame"}
+_CAMERA_KEYS = {"fx", "fy", "cx", "cy", "width", "height"}
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """A parsed rig config.
+
+    Attributes:
+        path: the config file (None for one built in memory).
+        urdf: the URDF it names, resolved against the config's folder.
+        settings: roles, held joints, limits, stabilizer mode, camera intrinsics.
+    """
+
+    path: Path | None
+    urdf: Path
+    settings: RigSettings
+
+    def build(self) -> Rig:
+        """Load the URDF and build the rig."""
+        return Rig.from_urdf(self.urdf, settings=self.settings)
+
+    def replace(self, **changes: Any) -> RigConfig:
+        """A copy with some settings changed (e.g. ``enforce_limits=False``)."""
+        return RigConfig(self.path, self.urdf, replace(self.settings, **changes))
+
+
+def _unknown(section: Mapping[str, Any], known: set[str], where: str) -> None:
+    extra = sorted(set(section) - known)
+    if extra:
+        raise InvalidInputError(
+            f"{where}.{extra[0]}" if where else extra[0],
+            f"one of {sorted(known)} (check for a typo)", f"unknown key(s) {extra}",
+        )
+
+
+def _table(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
+    value = data.get(key, {})
+    if not isinstance(value, Mapping):
+        raise InvalidInputError(f"[{key}]", "a table", type(value).__name__)
+    return value
+
+
+def _string(table: Mapping[str, Any], key: str, where: str) -> str:
+    value = table[key]
+    if not isinstance(value, str) or not value:
+        raise InvalidInputError(f"{where}.{key}", "a non-empty string", repr(value))
+    return value
+
+
+def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = None) -> RigConfig:
+    """Validate a parsed config (module docstring) and resolve its URDF against ``base_dir``."""
+    _unknown(data, _SECTIONS, "")
+    rig = _table(data, "rig")
+    _unknown(rig, {"urdf"}, "rig")
+    if "urdf" not in rig:
+        raise InvalidInputError("rig.urdf", "the path of the rig's URDF file", "nothing")
+    urdf = Path(_string(rig, "urdf", "rig"))
+    urdf = urdf if urdf.is_absolute() else base_dir / urdf
+
+    roles = _table(data, "roles")
+    _unknown(roles, _ROLE_KEYS, "roles")
+    missing = sorted(_REQUIRED_ROLES - set(roles))
+    if missing:
+        raise InvalidInputError(f"roles.{missing[0]}", "the URDF name for this role",
+                                f"nothing (missing: {missing})")
+    names: dict[str, str | None] = {k: _string(roles, k, "roles") for k in roles}
+    names.setdefault("stabilizer_frame", None)
+    names.setdefault("optical_frame", None)
+
+    stab = _table(data, "stabilizer")
+    _unknown(stab, {"mode"}, "stabilizer")
+    mode = stab.get("mode", "follow")
+    if mode != "follow":
+        raise InvalidInputError("stabilizer.mode", "'follow'", repr(mode))
+
+    limits = _table(data, "limits")
+    _unknown(limits, {"enforce"}, "limits")
+    enforce = limits.get("enforce", True)
+    if not isinstance(enforce, bool):
+        raise InvalidInputError("limits.enforce", "true or false", repr(enforce))
+
+    held: dict[str, float] = {}
+    for name, value in _table(data, "joints").items():
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
+                value):
+            raise InvalidInputError(f"joints.{name}", "a finite number [rad or m]", repr(value))
+        held[name] = float(value)
+
+    camera: dict[str, Any] | None = None
+    if "camera" in data:
+        cam = _table(data, "camera")
+        _unknown(cam, _CAMERA_KEYS, "camera")
+        miss = sorted(_CAMERA_KEYS - set(cam))
+        if miss:
+            raise InvalidInputError(f"camera.{miss[0]}", "all of fx, fy, cx, cy, width, height",
+                                    f"missing {miss}")
+        for key in ("fx", "fy", "cx", "cy"):
+            v = cam[key]
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise InvalidInputError(f"camera.{key}", "a finite number [px]", repr(v))
+            if key in ("fx", "fy") and v <= 0:
+                raise InvalidInputError(f"camera.{key}", "a positive focal length [px]", repr(v))
+        for key in ("width", "height"):
+            v = cam[key]
+            if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
+                raise InvalidInputError(f"camera.{key}", "a positive whole number of pixels",
+                                        repr(v))
+        camera = dict(cam)
+    settings = RigSettings(names=names, held=held, enforce_limits=enforce,
+                           stabilizer_mode=mode, camera=camera)
+    return RigConfig(path=path, urdf=urdf, settings=settings)
+
+
+def load_config(path: str | os.PathLike[str]) -> RigConfig:
+    """Read a rig config file (TOML, module docstring).
+
+    Raises:
+        InputFileError: missing, unreadable, or not valid TOML.
+        InvalidInputError: an unknown key, a missing role, a value of the wrong kind.
+    """
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise InputFileError(str(path), "no such file (give the path of a rig config, "
+                                        "see 'gimbalpin config --template')") from None
+    except IsADirectoryError:
+        raise InputFileError(str(path), "is a folder, not a rig config file") from None
+    except OSError as exc:
+        raise InputFileError(str(path), f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise InputFileError(str(path), "is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputFileError(str(path), f"invalid TOML: {exc}") from None
+    return parse_config(data, p.absolute().parent, p)
+
+
+def config_template() -> str:
+    """The bundled default rig's config, as a template to copy and edit."""
+    return default_config_path().read_text(encoding="utf-8")
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    s = str(v).replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{s}"'
+
+
+def _toml_key(k: str) -> str:
+    return k if k.replace("_", "").replace("-", "").isalnum() else _toml_value(k)
+
+
+def dump_config(urdf: str, settings: RigSettings, header: str = "") -> str:
+    """A config file's text for ``settings`` naming ``urdf`` (as written, e.g. relative)."""
+    lines = [f"# {line}" for line in header.splitlines()] + [""] if header else []
+    lines += ["[rig]", f"urdf = {_toml_value(urdf)}", "", "[roles]"]
+    for role in ("base_link", "stabilizer_roll", "stabilizer_pitch", "stabilizer_frame",
+                 "gimbal_yaw", "gimbal_pitch", "camera_frame", "optical_frame"):
+        name = settings.names.get(role)
+        if name is not None:
+            lines.append(f"{role} = {_toml_value(name)}")
+    lines += ["", "[stabilizer]", f"mode = {_toml_value(settings.stabilizer_mode)}", "",
+              "[limits]", f"enforce = {_toml_value(settings.enforce_limits)}"]
+    if settings.held:
+        lines += ["", "[joints]"]
+        lines += [f"{_toml_key(k)} = {_toml_value(float(v))}" for k, v in settings.held.items()]
+    if settings.camera:
+        lines += ["", "[camera]"]
+        lines += [f"{k} = {_toml_value(settings.camera[k])}" for k in
+                  ("fx", "fy", "cx", "cy", "width", "height")]
+    return "\n".join(lines) + "\n"

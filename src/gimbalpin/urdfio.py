@@ -1,0 +1,150 @@
+"""Reading URDF files safely: untrusted XML, mesh references, package:// paths.
+
+A URDF is a file from elsewhere. gimbalpin refuses any document type declaration (``<!DOCTYPE``)
+or entity declaration (``<!ENTITY``) before an XML parser sees the text: URDF never needs them, and
+they are how XML external entities read local files and how entity-expansion bombs exhaust
+memory. Mesh files are only needed for drawing; a missing one is a warning, never an error of the
+kinematics.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable
+from pathlib import Path
+
+from .errors import InputFileError, RigError
+
+__all__ = [
+    "MAX_URDF_BYTES",
+    "GimbalpinWarning",
+    "MissingMeshWarning",
+    "check_untrusted_xml",
+    "mesh_references",
+    "read_urdf_text",
+    "resolve_mesh",
+    "warn_missing_meshes",
+]
+
+#: Largest URDF accepted [bytes]; real robot descriptions are far smaller.
+MAX_URDF_BYTES = 50 * 1024 * 1024
+
+_DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+
+
+class GimbalpinWarning(UserWarning):
+    """Base class of gimbalpin's warnings."""
+
+
+class MissingMeshWarning(GimbalpinWarning):
+    """A visual mesh named by the URDF cannot be found (drawing uses a placeholder)."""
+
+
+def check_untrusted_xml(data: str | bytes, source: str) -> None:
+    """Refuse DTDs and entity declarations (XXE, entity-expansion bombs) before parsing.
+
+    Raises:
+        RigError: the text declares a DOCTYPE or an ENTITY.
+    """
+    raw = data.encode("utf-8", "replace") if isinstance(data, str) else data
+    m = _DTD.search(raw)
+    if m:
+        raise RigError(
+            f"{source}: refused: the file declares <!{m.group(1).decode().upper()} ...> (XML "
+            "entities can read local files or expand without bound, and URDF never needs them); "
+            "remove the declaration"
+        )
+
+
+def read_urdf_text(path: str | os.PathLike[str]) -> str:
+    """Read a URDF file as text, with the untrusted-file checks of this module.
+
+    Raises:
+        InputFileError: missing, a folder, unreadable, too large, not UTF-8.
+        RigError: it declares a DTD or an entity.
+    """
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if p.is_dir():
+            raise IsADirectoryError
+        if size > MAX_URDF_BYTES:
+            raise InputFileError(str(path), f"is {size} bytes, more than a URDF needs "
+                                            f"(limit {MAX_URDF_BYTES})")
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise InputFileError(str(path), "no such file (give the path of a URDF file)") from None
+    except IsADirectoryError:
+        raise InputFileError(str(path), "is a folder, not a URDF file") from None
+    except PermissionError:
+        raise InputFileError(str(path), "cannot be read (permission denied)") from None
+    except OSError as exc:
+        raise InputFileError(str(path), f"cannot be read ({exc.strerror or exc})") from None
+    check_untrusted_xml(raw, str(path))
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputFileError(str(path), "is not UTF-8 text") from None
+
+
+def mesh_references(xml: str) -> list[tuple[str, str]]:
+    """(link name, mesh filename) of every visual mesh in a URDF text."""
+    root = ET.fromstring(xml)
+    out = []
+    for link in root.iter("link"):
+        for visual in link.findall("visual"):
+            for mesh in visual.iter("mesh"):
+                filename = mesh.get("filename")
+                if filename:
+                    out.append((link.get("name", "?"), filename))
+    return out
+
+
+def resolve_mesh(
+    filename: str, urdf_dir: str | os.PathLike[str] | None, package_dirs: Iterable[str] = ()
+) -> Path | None:
+    """The file a mesh reference names, or None if it cannot be found.
+
+    ``package://PKG/rest`` is looked up as ``D/PKG/rest`` and ``D/rest`` for D in ``package_dirs``,
+    ``ROS_PACKAGE_PATH``, and the ancestors of ``urdf_dir`` (so that a URDF inside its package
+    finds its meshes); ``file://`` and plain paths are taken relative to ``urdf_dir``.
+    """
+    base = Path(urdf_dir) if urdf_dir is not None else Path.cwd()
+    if filename.startswith("package://"):
+        pkg, _, rest = filename[len("package://"):].partition("/")
+        dirs = [Path(d) for d in package_dirs]
+        dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
+        dirs += [base, *base.resolve().parents]
+        for d in dirs:
+            for candidate in (d / pkg / rest, d / rest) if d.name != pkg else (d / rest,):
+                if candidate.is_file():
+                    return candidate
+        return None
+    path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
+    path = path if path.is_absolute() else base / path
+    return path if path.is_file() else None
+
+
+def warn_missing_meshes(
+    xml: str, urdf_dir: str | os.PathLike[str] | None, source: str,
+    package_dirs: Iterable[str] = (),
+) -> list[tuple[str, str]]:
+    """Warn (MissingMeshWarning) once per URDF for mesh files that cannot be found.
+
+    Returns:
+        The (link, filename) pairs that are missing.
+    """
+    missing = [(link, f) for link, f in mesh_references(xml)
+               if resolve_mesh(f, urdf_dir, package_dirs) is None]
+    if missing:
+        shown = ", ".join(f"{f} (link {link})" for link, f in missing[:3])
+        more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+        warnings.warn(
+            f"{source}: {len(missing)} visual mesh file(s) not found: {shown}{more}; the "
+            "kinematics do not need them, a viewer draws placeholders",
+            MissingMeshWarning, stacklevel=3,
+        )
+    return missing
