@@ -197,7 +197,7 @@ def mounted_camera(
     R_wg: np.ndarray, p_g_w: np.ndarray, omega_g_w: np.ndarray, v_g_w: np.ndarray,
     R_gc: np.ndarray, t_gc: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """gimbalpin's extension: a camera C fixed to the gimbal pitch link G with a mount offset.
+    """Extension of the note: a camera C fixed to the gimbal pitch link G by a mount offset.
 
     The note's camera frame is the gimbal pitch link G itself. A camera mounted on G with a fixed
     rotation R_GC and offset G_t_C moves rigidly with G, so::

@@ -129,13 +129,14 @@ def stabilizer_geometry(rig: Rig) -> StabilizerGeometry:
                        "at rest are not two independent horizontal directions of the body)")
     order = "roll-pitch" if outer == "stabilizer_roll" else "pitch-roll"
     return StabilizerGeometry(
-        outer=outer, inner=inner, order=order, A1=A1.copy(), a1=a1, b=b, u=A2 @ A3 @ [0, 0, 1.0],
+        outer=outer, inner=inner, order=order, A1=A1.copy(), a1=a1, b=b,
+        u=A2 @ A3 @ np.array([0.0, 0.0, 1.0]),
         A2=A2.copy(), A3=A3.copy(), x_s_b=(A1 @ A2 @ A3)[:, 0].copy(),
     )
 
 
 def _angle_about(k: np.ndarray, x: np.ndarray, y: np.ndarray) -> float:
-    """Angle [rad] of the rotation about unit axis k that takes x's direction to y's (both off k)."""
+    """Angle [rad] of the rotation about unit axis k taking x's direction to y's (both off k)."""
     return math.atan2(float(k @ np.cross(x, y)), float(x @ y - (k @ x) * (k @ y)))
 
 
