@@ -36,7 +36,7 @@ def test_composition_is_the_sum_of_the_body_and_joint_parts(rig, generic_state):
 
 def test_composition_raises_at_the_singularity(rig):
     st = gp.State.from_rpy([0, 0, 0], [0.1, math.pi / 2, 0.2])
-    with pytest.raises(gp.SingularityError, match="adjoint route"):
+    with pytest.raises(gp.SingularityError, match="stabilizer"):
         composed_motion(rig, st)
 
 

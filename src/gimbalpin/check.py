@@ -33,6 +33,7 @@ from .errors import InvalidInputError, RigError
 from .kinematics import camera_motion, frame_pose
 from .points import point_position, point_velocity
 from .scenario import Scenario
+from .stabilizer import levelling_margin
 from .state import State, StateBatch
 
 if TYPE_CHECKING:
@@ -167,6 +168,7 @@ def advance(state: State, t: float) -> State:
     )
 
 
+_SAMPLE_MARGIN = 0.17
 _STENCIL = ((-2.0, 1.0 / 12.0), (-1.0, -8.0 / 12.0), (1.0, 8.0 / 12.0), (2.0, -1.0 / 12.0))
 
 
@@ -217,7 +219,10 @@ def sample_scenarios(rig: Rig, n: int, seed: int = 0) -> list[Scenario]:
 
     * body position: x, y in [-50, 50] m, z in [0, 120] m;
     * attitude: roll in [-pi, pi], pitch in [-80, 80] deg (10 deg away from the stabilizer's
-      singularity), yaw in [-pi, pi];
+      singularity), yaw in [-pi, pi]; on rigs whose stabilizer has another singular set (pitch
+      joint outermost: roll at +-90 deg), attitudes with
+      :func:`~gimbalpin.stabilizer.levelling_margin` below 0.17 (= cos 80 deg, the same
+      distance) are drawn again;
     * body velocity in W: each component in [-15, 15] m/s; body rates in B: [-3, 3] rad/s;
     * gimbal yaw and pitch within the rig's URDF limits (1e-3 rad inside them, so that the
       finite-difference steps stay inside too); their rates in [-2, 2] rad/s;
@@ -249,6 +254,16 @@ def sample_scenarios(rig: Rig, n: int, seed: int = 0) -> list[Scenario]:
     v_i = rng.uniform(-10, 10, (n, 3))
     v_i[0::2] = 0.0
     R = np.array([pin.rpy.rpyToMatrix(*a) for a in rpy])
+    for _ in range(100):  # rejection: stay as far from any stabilizer flip as the pitch cap
+        bad = [i for i in range(n) if levelling_margin(rig, R[i]) < _SAMPLE_MARGIN]
+        if not bad:
+            break
+        for i in bad:
+            R[i] = pin.rpy.rpyToMatrix(rng.uniform(-math.pi, math.pi),
+                                       rng.uniform(-math.radians(80), math.radians(80)),
+                                       rng.uniform(-math.pi, math.pi))
+    else:  # pragma: no cover - a rig that is almost never levelled
+        raise RigError("cannot draw attitudes this rig's stabilizer levels with a margin")
     batch = StateBatch(pos, R, vel, omega, gimbal[:, 0], gimbal[:, 1],
                        gimbal_rates[:, 0], gimbal_rates[:, 1])
     p_i = pos + d * u

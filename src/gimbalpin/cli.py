@@ -71,9 +71,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     def add_urdf(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--urdf", metavar="PATH", default=None,
-                       help="rig URDF with the default rig's joint and frame names "
-                            "(default: the bundled urdf/uav_gimbal.urdf)")
+        g = p.add_mutually_exclusive_group()
+        g.add_argument("--config", metavar="RIG.toml", default=None,
+                       help="rig config naming a URDF and its roles (see 'gimbalpin config "
+                            "--template'; default: the bundled rig)")
+        g.add_argument("--urdf", metavar="PATH", default=None,
+                       help="rig URDF with the default rig's joint and frame names")
 
     p = sub.add_parser(
         "demo", help="the main job on the bundled rig and a built-in scenario",
@@ -111,7 +114,99 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     add_urdf(p)
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser(
+        "config", help="print the bundled rig's config as a template",
+        description="Print a rig config (TOML): the bundled default rig's, as a template to "
+        "copy next to your URDF and edit. With --check, load a config and describe the rig.",
+        formatter_class=fmt,
+    )
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--template", action="store_true", help="print the template")
+    g.add_argument("--check", metavar="RIG.toml", help="load a config and describe its rig")
+    p.set_defaults(func=_cmd_config)
+
+    p = sub.add_parser("urdf", help="build a rig URDF, or attach a gimbal to a UAV URDF",
+                       description="Write a rig URDF and its config (needs gimbalpin[urdf]).",
+                       formatter_class=fmt)
+    usub = p.add_subparsers(dest="urdf_command", metavar="ACTION", parser_class=_Parser)
+    usub.required = True
+    b = usub.add_parser("build", help="a whole rig from parameters",
+                        description="Write OUT/NAME.urdf (quadrotor body, stabilizer, gimbal, "
+                        "camera, primitive visuals) and OUT/NAME.toml.", formatter_class=fmt,
+                        epilog=FRAMES_HELP)
+    _add_gimbal_args(b, body=True)
+    b.set_defaults(func=_cmd_urdf_build)
+    a = usub.add_parser("attach", help="add a stabilizer and gimbal to an existing UAV URDF",
+                        description="Read UAV.urdf, add the stabilizer and gimbal at link LINK, "
+                        "keep everything else as it was, and write OUT/NAME.urdf and "
+                        "OUT/NAME.toml.", formatter_class=fmt, epilog=FRAMES_HELP)
+    a.add_argument("uav", metavar="UAV.urdf", help="the UAV's URDF")
+    a.add_argument("--at", metavar="LINK", required=True, help="the link to mount the gimbal on")
+    _add_gimbal_args(a, body=False)
+    a.set_defaults(func=_cmd_urdf_attach)
     return parser
+
+
+def _floats(n: int) -> Any:
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            vals = tuple(float(x) for x in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {n} comma-separated numbers, got "
+                                             f"{text!r}") from None
+        if len(vals) != n or not all(np.isfinite(vals)):
+            raise argparse.ArgumentTypeError(f"expected {n} comma-separated finite numbers, "
+                                             f"got {text!r}")
+        return vals
+    return parse
+
+
+def _add_gimbal_args(p: argparse.ArgumentParser, body: bool) -> None:
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--name", default="rig", help="file names NAME.urdf and NAME.toml (default rig)")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    p.add_argument("--stabilizer-offset", type=_floats(3), metavar="X,Y,Z",
+                   help="S's origin in the mount link [m] (default 0.12,-0.03,-0.09)")
+    p.add_argument("--order", choices=("roll-pitch", "pitch-roll"), default="roll-pitch",
+                   help="stabilizer joint order from the body (default roll-pitch, the note's)")
+    p.add_argument("--camera-offset", type=_floats(3), metavar="X,Y,Z",
+                   help="camera origin on the gimbal pitch link [m] (default 0,0,0)")
+    p.add_argument("--camera-rpy", type=_floats(3), metavar="R,P,Y",
+                   help="camera rotation on the gimbal pitch link [rad] (default 0,0,0)")
+    p.add_argument("--yaw-limits", type=_floats(2), metavar="LO,HI",
+                   help="gimbal yaw limits [rad] (default -2.88,2.88 = +-165 deg)")
+    p.add_argument("--pitch-limits", type=_floats(2), metavar="LO,HI",
+                   help="gimbal pitch limits [rad], positive down (default -0.524,2.094)")
+    p.add_argument("--masses", type=_floats(3), metavar="STAB,YAW,CAM",
+                   help="masses of each stabilizer link, the yaw link, the camera [kg]")
+    p.add_argument("--camera-size", type=_floats(3), metavar="X,Y,Z",
+                   help="camera box [m] (default 0.06,0.07,0.04)")
+    p.add_argument("--prefix", default="", help="prefix of every added joint and link name")
+    if body:
+        p.add_argument("--body-mass", type=float, help="body mass [kg] (default 1.5)")
+        p.add_argument("--body-size", type=_floats(3), metavar="X,Y,Z",
+                       help="hull box [m] (default 0.2,0.12,0.07)")
+        p.add_argument("--arm-span", type=float, help="centre-to-rotor distance [m] (0.23)")
+        p.add_argument("--rotor-radius", type=float, help="rotor radius [m] (0.115)")
+
+
+def _gimbal_params(args: argparse.Namespace) -> Any:
+    from .urdf_tools import GimbalParams
+
+    kw: dict[str, Any] = {"stabilizer_order": args.order, "prefix": args.prefix}
+    for arg, key in (("stabilizer_offset", "stabilizer_offset"),
+                     ("camera_offset", "camera_offset"), ("camera_rpy", "camera_rpy"),
+                     ("yaw_limits", "yaw_limits"), ("pitch_limits", "pitch_limits"),
+                     ("camera_size", "camera_size"), ("body_mass", "body_mass"),
+                     ("body_size", "body_size"), ("arm_span", "arm_span"),
+                     ("rotor_radius", "rotor_radius")):
+        value = getattr(args, arg, None)
+        if value is not None:
+            kw[key] = value
+    if args.masses is not None:
+        kw["stabilizer_mass"], kw["gimbal_mass"], kw["camera_mass"] = args.masses
+    return GimbalParams(**kw)
 
 
 _STATE_FILE_HELP = (
@@ -122,10 +217,14 @@ _STATE_FILE_HELP = (
 
 
 # ---------------------------------------------------------------------- commands
-def _load_rig(path: str | None) -> Any:
+def _load_rig(args: argparse.Namespace) -> Any:
     from .rig import Rig
 
-    return Rig.default() if path is None else Rig.from_urdf(path)
+    if getattr(args, "config", None):
+        return Rig.from_config(args.config)
+    if getattr(args, "urdf", None):
+        return Rig.from_urdf(args.urdf)
+    return Rig.default()
 
 
 def _evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
@@ -241,7 +340,7 @@ def _format_result(res: dict[str, Any]) -> str:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from .scenario import demo_scenario
 
-    rig = _load_rig(args.urdf)
+    rig = _load_rig(args)
     sc = demo_scenario()
     st = sc.state
     rpy = np.degrees(st.rpy)
@@ -261,7 +360,7 @@ def _cmd_velocity(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     sc = load_scenario(args.state)
-    rig = _load_rig(args.urdf)
+    rig = _load_rig(args)
     res = _evaluate(rig, sc)
     print(json.dumps(res, indent=2) if args.json else _format_result(res))
     return 0
@@ -270,7 +369,7 @@ def _cmd_velocity(args: argparse.Namespace) -> int:
 def _cmd_check(args: argparse.Namespace) -> int:
     from .check import run_check, sample_scenarios
 
-    rig = _load_rig(args.urdf)
+    rig = _load_rig(args)
     report = run_check(rig, sample_scenarios(rig, args.samples, args.seed), seed=args.seed)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
@@ -281,6 +380,46 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print("all differences within tolerance" if report.passed
               else "SOME DIFFERENCES EXCEED THEIR TOLERANCE")
     return 0 if report.passed else 1
+
+
+def _cmd_config(args: argparse.Namespace) -> int:
+    if args.template:
+        from .config import config_template
+
+        print(config_template(), end="")
+        return 0
+    from .rig import Rig
+
+    print(Rig.from_config(args.check).describe())
+    return 0
+
+
+def _check_written(urdf_path: Any, cfg_path: Any) -> str:
+    """Load what was written, as a user would, and describe it (a broken build fails here)."""
+    from .rig import Rig
+
+    rig = Rig.from_config(cfg_path)
+    return f"wrote {urdf_path} and {cfg_path}\n{rig.describe()}"
+
+
+def _cmd_urdf_build(args: argparse.Namespace) -> int:
+    from .urdf_tools import build_rig, write_rig
+
+    text, settings = build_rig(_gimbal_params(args), name=args.name)
+    paths = write_rig(text, settings, args.out, args.name, overwrite=args.force,
+                      header="rig config written by 'gimbalpin urdf build'")
+    print(_check_written(*paths))
+    return 0
+
+
+def _cmd_urdf_attach(args: argparse.Namespace) -> int:
+    from .urdf_tools import attach_gimbal, write_rig
+
+    text, settings = attach_gimbal(args.uav, args.at, _gimbal_params(args))
+    paths = write_rig(text, settings, args.out, args.name, overwrite=args.force,
+                      header=f"rig config written by 'gimbalpin urdf attach' from {args.uav}")
+    print(_check_written(*paths))
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

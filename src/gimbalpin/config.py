@@ -4,6 +4,7 @@ Format (every key is checked; an unknown key is an error that names it)::
 
     [rig]
     urdf = "uav_gimbal.urdf"           # path relative to this file's folder (or absolute)
+    package_dirs = ["../share"]        # optional: where package:// meshes are found (drawing)
 
     [roles]                            # role = name in the URDF
     base_link = "base_link"            # B: the root link (a free-flyer is added)
@@ -107,11 +108,15 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
     """Validate a parsed config (module docstring) and resolve its URDF against ``base_dir``."""
     _unknown(data, _SECTIONS, "")
     rig = _table(data, "rig")
-    _unknown(rig, {"urdf"}, "rig")
+    _unknown(rig, {"urdf", "package_dirs"}, "rig")
     if "urdf" not in rig:
         raise InvalidInputError("rig.urdf", "the path of the rig's URDF file", "nothing")
     urdf = Path(_string(rig, "urdf", "rig"))
     urdf = urdf if urdf.is_absolute() else base_dir / urdf
+    dirs = rig.get("package_dirs", [])
+    if not isinstance(dirs, list) or not all(isinstance(d, str) and d for d in dirs):
+        raise InvalidInputError("rig.package_dirs", "a list of folder paths", repr(dirs))
+    package_dirs = tuple(str(d if Path(d).is_absolute() else base_dir / d) for d in dirs)
 
     roles = _table(data, "roles")
     _unknown(roles, _ROLE_KEYS, "roles")
@@ -163,7 +168,7 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
                                         repr(v))
         camera = dict(cam)
     settings = RigSettings(names=names, held=held, enforce_limits=enforce,
-                           stabilizer_mode=mode, camera=camera)
+                           stabilizer_mode=mode, camera=camera, package_dirs=package_dirs)
     return RigConfig(path=path, urdf=urdf, settings=settings)
 
 
@@ -216,7 +221,11 @@ def _toml_key(k: str) -> str:
 def dump_config(urdf: str, settings: RigSettings, header: str = "") -> str:
     """A config file's text for ``settings`` naming ``urdf`` (as written, e.g. relative)."""
     lines = [f"# {line}" for line in header.splitlines()] + [""] if header else []
-    lines += ["[rig]", f"urdf = {_toml_value(urdf)}", "", "[roles]"]
+    lines += ["[rig]", f"urdf = {_toml_value(urdf)}"]
+    if settings.package_dirs:
+        lines.append("package_dirs = [" + ", ".join(_toml_value(d) for d in
+                                                    settings.package_dirs) + "]")
+    lines += ["", "[roles]"]
     for role in ("base_link", "stabilizer_roll", "stabilizer_pitch", "stabilizer_frame",
                  "gimbal_yaw", "gimbal_pitch", "camera_frame", "optical_frame"):
         name = settings.names.get(role)

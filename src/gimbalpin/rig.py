@@ -158,6 +158,7 @@ class RigSettings:
         enforce_limits: refuse gimbal angles outside the URDF limits.
         stabilizer_mode: ``"follow"`` (the note: S keeps the body's yaw).
         camera: camera intrinsics (a later issue's optics), as given, or None.
+        package_dirs: folders where ``package://`` mesh paths are looked up (for drawing).
     """
 
     names: Mapping[str, str | None] = field(default_factory=lambda: dict(DEFAULT_RIG_NAMES))
@@ -165,6 +166,7 @@ class RigSettings:
     enforce_limits: bool = True
     stabilizer_mode: str = "follow"
     camera: Mapping[str, Any] | None = None
+    package_dirs: tuple[str, ...] = ()
 
 
 class Rig:
@@ -363,7 +365,7 @@ class Rig:
                 held=dict(held or {}), enforce_limits=enforce_limits,
             )
         rig = cls.from_urdf_string(text, settings=settings, source=str(path))
-        warn_missing_meshes(text, Path(path).parent, str(path))
+        warn_missing_meshes(text, Path(path).parent, str(path), settings.package_dirs)
         rig.urdf_path = Path(path)
         return rig
 
@@ -487,9 +489,8 @@ class Rig:
         if c_frame.parentJoint != self.joints["gimbal_pitch"].joint_id:
             reasons.append(f"frame {c_frame.name!r} is not fixed to the gimbal pitch joint")
         if reasons:
-            raise RigError(
-                "the note's closed form does not apply to this rig: " + "; ".join(reasons)
-            )
+            more = f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else ""
+            raise RigError(f"the note's closed form does not apply to this rig: {reasons[0]}{more}")
         return NoteGeometry(
             t_bs=model.jointPlacements[self.joints["stabilizer_roll"].joint_id].translation.copy(),
             R_gc=c_frame.placement.rotation.copy(),
@@ -519,7 +520,8 @@ class Rig:
         ]
         for role, slot in self.joints.items():
             lines.append(
-                f"  {role:<17} joint {slot.name!r:<20} axis {list(np.round(slot.axis, 6))} "
+                f"  {role:<17} joint {slot.name!r:<20} axis "
+                f"[{', '.join(f'{a:+.3g}' for a in slot.axis)}] "
                 f"limits [{math.degrees(slot.lower):+.1f}, {math.degrees(slot.upper):+.1f}] deg"
             )
         lines.append(

@@ -49,6 +49,7 @@ if TYPE_CHECKING:
 __all__ = [
     "STABILIZER_SINGULARITY_TOL",
     "StabilizerGeometry",
+    "levelling_margin",
     "solve_angles",
     "solve_configuration",
     "stabilizer_angles",
@@ -144,6 +145,48 @@ def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.asarray(pin.exp3(axis * angle))
 
 
+def levelling_margin(rig: Rig, R_wb: np.ndarray) -> float:
+    """How far an attitude is from the stabilizer's flip, where S's yaw is undefined.
+
+    Half the gap between the two levelled solutions' alignment with the body's heading (module
+    docstring): ``|cos(pitch)|`` on the note's rig (roll joint outermost), ``|cos(roll)|``-like
+    for pitch outermost; 0 where the mechanism cannot choose (or cannot level at all).
+    """
+    return _solve(rig, R_wb)[2]
+
+
+def _solve(rig: Rig, R_wb: np.ndarray) -> tuple[float, float, float]:
+    g = rig.stabilizer
+    w = g.A1.T @ (R_wb.T @ np.array([0.0, 0.0, 1.0]))  # world up, in the outer joint frame
+    a, b, u = g.a1, g.b, g.u
+    ab = float(a @ b)
+    den = 1.0 - ab * ab
+    aw, bu = float(a @ w), float(b @ u)
+    alpha = (aw - ab * bu) / den
+    beta = (bu - ab * aw) / den
+    n = np.cross(a, b)
+    c0 = alpha * a + beta * b
+    gamma2 = (1.0 - float(c0 @ c0)) / float(n @ n)
+    if gamma2 < -1e-9:  # no real solution: beyond the mechanism's reach
+        return math.nan, math.nan, 0.0
+    gamma = math.sqrt(max(gamma2, 0.0))
+    forward = R_wb @ g.x_s_b
+    forward[2] = 0.0
+    branches = []
+    for sign in (1.0, -1.0):
+        c = c0 + sign * gamma * n
+        q2 = _angle_about(b, u, c)
+        q1 = -_angle_about(a, w, c)
+        R_ws = R_wb @ g.A1 @ _rot(a, q1) @ g.A2 @ _rot(g.A2.T @ b, q2) @ g.A3
+        branches.append((float(R_ws[:, 0] @ forward), q1, q2))
+    branches.sort(reverse=True)
+    (best, q_outer, q_inner), (other, _, _) = branches
+    margin = 0.5 * (best - other)
+    if g.outer == "stabilizer_roll":
+        return q_outer, q_inner, margin
+    return q_inner, q_outer, margin
+
+
 def stabilizer_angles(rig: Rig, R_wb: np.ndarray) -> tuple[float, float]:
     """Stabilizer joint angles that level S for a body attitude (module docstring).
 
@@ -156,41 +199,19 @@ def stabilizer_angles(rig: Rig, R_wb: np.ndarray) -> tuple[float, float]:
         (-roll, -pitch) of R_wb = Rz Ry Rx (eq. (3)).
 
     Raises:
-        SingularityError: the mechanism cannot level S at this attitude.
+        SingularityError: the attitude is at the stabilizer's flip (:func:`levelling_margin`
+            below :data:`STABILIZER_SINGULARITY_TOL`), where S's yaw is undefined, or beyond
+            what the two joints can level.
     """
-    g = rig.stabilizer
-    w = g.A1.T @ (R_wb.T @ np.array([0.0, 0.0, 1.0]))  # world up, in the outer joint frame
-    a, b, u = g.a1, g.b, g.u
-    ab = float(a @ b)
-    den = 1.0 - ab * ab
-    aw, bu = float(a @ w), float(b @ u)
-    alpha = (aw - ab * bu) / den
-    beta = (bu - ab * aw) / den
-    n = np.cross(a, b)
-    c0 = alpha * a + beta * b
-    gamma2 = (1.0 - float(c0 @ c0)) / float(n @ n)
-    if gamma2 < -1e-9:
+    q_roll, q_pitch, margin = _solve(rig, R_wb)
+    if margin < STABILIZER_SINGULARITY_TOL:
         raise SingularityError(
-            "levelling the stabilizer", gamma2, 0.0,
-            "this attitude is beyond what the stabilizer's two joints can level",
+            "the stabilizer's levelling", margin, STABILIZER_SINGULARITY_TOL,
+            f"S's yaw is undefined at this attitude ({rig.stabilizer.order} stabilizer: the "
+            "body's x axis is vertical, or the mechanism is at its flip; pitch at +-90 deg for "
+            "the note's roll-pitch order); perturb the attitude",
         )
-    gamma = math.sqrt(max(gamma2, 0.0))
-    forward = R_wb @ g.x_s_b
-    forward[2] = 0.0
-    best: tuple[float, float, float] | None = None
-    for sign in (1.0, -1.0):
-        c = c0 + sign * gamma * n
-        q2 = _angle_about(b, u, c)
-        q1 = -_angle_about(a, w, c)
-        R_ws = R_wb @ g.A1 @ _rot(a, q1) @ g.A2 @ _rot(g.A2.T @ b, q2) @ g.A3
-        score = float(R_ws[:, 0] @ forward)
-        if best is None or score > best[0]:
-            best = (score, q1, q2)
-    assert best is not None
-    q_outer, q_inner = best[1], best[2]
-    if g.outer == "stabilizer_roll":
-        return q_outer, q_inner
-    return q_inner, q_outer
+    return q_roll, q_pitch
 
 
 def _base_configuration(rig: Rig, p_b_w: np.ndarray, R_wb: np.ndarray) -> np.ndarray:

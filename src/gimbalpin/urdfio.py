@@ -9,6 +9,7 @@ kinematics.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import warnings
@@ -20,6 +21,7 @@ from .errors import InputFileError, RigError
 
 __all__ = [
     "MAX_URDF_BYTES",
+    "atomic_write",
     "GimbalpinWarning",
     "MissingMeshWarning",
     "check_untrusted_xml",
@@ -41,6 +43,26 @@ class GimbalpinWarning(UserWarning):
 
 class MissingMeshWarning(GimbalpinWarning):
     """A visual mesh named by the URDF cannot be found (drawing uses a placeholder)."""
+
+
+def atomic_write(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename: never a half file.
+
+    Raises:
+        InputFileError: the folder cannot be written.
+    """
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, p)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise InputFileError(str(p), f"cannot be written ({exc.strerror or exc})") from None
 
 
 def check_untrusted_xml(data: str | bytes, source: str) -> None:
