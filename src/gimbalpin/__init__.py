@@ -18,6 +18,7 @@ __version__ = "0.1.0"
 from . import derivation, euler
 from .check import CheckReport, run_check, sample_scenarios
 from .composition import ComposedMotion, composed_motion
+from .config import RigConfig, load_config
 from .errors import (
     GimbalpinError,
     InputFileError,
@@ -28,10 +29,18 @@ from .errors import (
 )
 from .kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose, frame_twist
 from .points import point_position, point_velocity
-from .rig import Rig, default_urdf_path
+from .rig import (
+    JointLimitError,
+    NoteGeometry,
+    Rig,
+    RigSettings,
+    default_config_path,
+    default_urdf_path,
+)
 from .scenario import Scenario, demo_scenario, load_scenario
 from .stabilizer import STABILIZER_SINGULARITY_TOL
 from .state import State, StateBatch
+from .urdfio import GimbalpinWarning, MissingMeshWarning
 
 __all__ = [
     "CameraMotion",
@@ -39,11 +48,17 @@ __all__ = [
     "ComposedMotion",
     "FrameMotion",
     "GimbalpinError",
+    "GimbalpinWarning",
     "InputFileError",
     "InvalidInputError",
+    "JointLimitError",
+    "MissingMeshWarning",
     "MissingNameError",
+    "NoteGeometry",
     "Rig",
+    "RigConfig",
     "RigError",
+    "RigSettings",
     "STABILIZER_SINGULARITY_TOL",
     "Scenario",
     "SingularityError",
@@ -52,12 +67,14 @@ __all__ = [
     "__version__",
     "camera_motion",
     "composed_motion",
+    "default_config_path",
     "default_urdf_path",
     "demo_scenario",
     "derivation",
     "euler",
     "frame_pose",
     "frame_twist",
+    "load_config",
     "load_scenario",
     "point_position",
     "point_velocity",

@@ -175,7 +175,8 @@ def _add_gimbal_args(p: argparse.ArgumentParser, body: bool) -> None:
     p.add_argument("--camera-rpy", type=_floats(3), metavar="R,P,Y",
                    help="camera rotation on the gimbal pitch link [rad] (default 0,0,0)")
     p.add_argument("--yaw-limits", type=_floats(2), metavar="LO,HI",
-                   help="gimbal yaw limits [rad] (default -2.88,2.88 = +-165 deg)")
+                   help="gimbal yaw limits [rad] (default -2.88,2.88 = +-165 deg); write "
+                        "--yaw-limits=-2,2 when the first is negative")
     p.add_argument("--pitch-limits", type=_floats(2), metavar="LO,HI",
                    help="gimbal pitch limits [rad], positive down (default -0.524,2.094)")
     p.add_argument("--masses", type=_floats(3), metavar="STAB,YAW,CAM",

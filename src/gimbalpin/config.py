@@ -39,12 +39,11 @@ from __future__ import annotations
 
 import math
 import os
+import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from .errors import InputFileError, InvalidInputError
 from .rig import Rig, RigSettings, default_config_path

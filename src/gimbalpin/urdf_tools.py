@@ -138,9 +138,9 @@ def _origin(xyz: Sequence[float] = (0, 0, 0), rpy: Sequence[float] = (0, 0, 0)) 
 
 def _box_inertia(y: Any, mass: float, size: Sequence[float], xyz: Sequence[float] = (0, 0, 0)):
     x, yy, z = size
-    I = np.diag([mass / 12 * (yy**2 + z**2), mass / 12 * (x**2 + z**2),
-                 mass / 12 * (x**2 + yy**2)])
-    return y.Inertial(origin=_origin(xyz), mass=mass, inertia=I)
+    inertia = np.diag([mass / 12 * (yy**2 + z**2), mass / 12 * (x**2 + z**2),
+                       mass / 12 * (x**2 + yy**2)])
+    return y.Inertial(origin=_origin(xyz), mass=mass, inertia=inertia)
 
 
 def _material(y: Any, name: str, rgba: Sequence[float]) -> Any:
@@ -343,7 +343,8 @@ def write_rig(
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputFileError(str(out), f"cannot create the folder ({exc.strerror or exc})") from None
+        raise InputFileError(str(out),
+                             f"cannot create the folder ({exc.strerror or exc})") from None
     cfg_text = dump_config(urdf_path.name, settings, header=header)
     atomic_write(urdf_path, urdf_text)
     atomic_write(cfg_path, cfg_text)
