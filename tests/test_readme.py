@@ -35,9 +35,18 @@ def test_the_library_example_runs(capsys):
     assert out.count("[") >= 3
 
 
-def test_examples_run(capsys):
+EXAMPLES = {
+    "point_velocity.py": "max |Pinocchio - hand derivation|",
+    "custom_rig.py": "check on 200 random states: passed",
+}
+
+
+def test_examples_run(capsys, monkeypatch, tmp_path):
     import runpy
 
-    for script in sorted((ROOT / "examples").glob("*.py")):
-        runpy.run_path(str(script), run_name="__main__")
-        assert "max |Pinocchio - hand derivation|" in capsys.readouterr().out, script.name
+    scripts = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
+    assert scripts == sorted(EXAMPLES), "every example has an expected output here"
+    for name in scripts:
+        monkeypatch.setattr("sys.argv", [name, str(tmp_path / name)])
+        runpy.run_path(str(ROOT / "examples" / name), run_name="__main__")
+        assert EXAMPLES[name] in capsys.readouterr().out, name
