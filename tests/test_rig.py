@@ -146,3 +146,22 @@ def test_closed_form_geometry_is_detected():
     rig = gp.Rig.from_urdf_string(text)
     with pytest.raises(gp.RigError, match="offset origin"):
         rig.note_geometry()
+
+
+def test_role_joint_with_a_zero_axis_or_continuous_type():
+    text = _default_text()
+    zero = text.replace(
+        '<child link="gimbal_yaw_link"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+        '    <axis xyz="0 0 1"/>',
+        '<child link="gimbal_yaw_link"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+        '    <axis xyz="0 0 0"/>')
+    assert zero != text
+    with pytest.raises(gp.RigError, match="zero rotation axis"):
+        gp.Rig.from_urdf_string(zero)
+    cont = text.replace('name="gimbal_yaw" type="revolute"', 'name="gimbal_yaw" type="continuous"')
+    with pytest.raises(gp.RigError, match="continuous"):
+        gp.Rig.from_urdf_string(cont)
+    prismatic = text.replace('name="gimbal_yaw" type="revolute"',
+                             'name="gimbal_yaw" type="prismatic"')
+    with pytest.raises(gp.RigError, match="it is prismatic"):
+        gp.Rig.from_urdf_string(prismatic)
