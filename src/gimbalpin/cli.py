@@ -116,6 +116,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser(
+        "view", help="see the rig, camera, point and velocities in a browser (meshcat)",
+        description="Draw the rig, the frames W, B, S, C, the point, the camera frustum and "
+        "arrows for the camera's velocity and angular velocity and the point's velocity "
+        "relative to the camera (colours: README, 'Viewer'). Without STATE.json: a built-in "
+        "manoeuvre, animated. Without --html: starts a meshcat server on 127.0.0.1, prints "
+        "its URL and serves until Ctrl-C. With --html: writes one self-contained HTML file "
+        "that opens offline. Needs gimbalpin[viz].",
+        epilog=FRAMES_HELP, formatter_class=fmt,
+    )
+    p.add_argument("state", metavar="STATE.json", nargs="?", help="a state file (optional)")
+    add_urdf(p)
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address the server listens on (default 127.0.0.1, loopback only)")
+    p.add_argument("--port", type=_positive_int, default=None,
+                   help="web port (default: the first free one from 7000)")
+    p.add_argument("--static", action="store_true", help="no animation, even without a state")
+    p.add_argument("--eye", type=_floats(3), metavar="X,Y,Z",
+                   help="viewer camera position in W [m] (default: behind the body)")
+    p.add_argument("--target", type=_floats(3), metavar="X,Y,Z",
+                   help="point the viewer camera looks at, in W [m]")
+    p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser(
         "config", help="print the bundled rig's config as a template",
         description="Print a rig config (TOML): the bundled default rig's, as a template to "
         "copy next to your URDF and edit. With --check, load a config and describe the rig.",
@@ -381,6 +405,67 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print("all differences within tolerance" if report.passed
               else "SOME DIFFERENCES EXCEED THEIR TOLERANCE")
     return 0 if report.passed else 1
+
+
+def _build_view(rig: Any, args: argparse.Namespace, zmq_url: str | None) -> Any:
+    """Draw the scene of ``view`` into a visualizer (recording, or on a server)."""
+    import contextlib
+    import io
+
+    from .viz.meshcat_layer import RigView, new_visualizer
+    from .viz.scene import builtin_manoeuvre, default_view, scene_frame, view_scenario
+
+    if args.state:
+        from .scenario import load_scenario
+
+        sc, animate = load_scenario(args.state), False
+    else:
+        sc, animate = view_scenario(), not args.static
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we print ours
+        vis = new_visualizer(zmq_url)
+    first = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
+    depth = first.point_depth if np.isfinite(first.point_depth) else 1.5
+    view = RigView(vis, rig, frustum_depth=float(np.clip(depth, 0.5, 5.0)))
+    if animate:
+        fps = 25.0
+        frames = [(t, scene_frame(rig, s, sc.p_i_w, sc.v_i_w))
+                  for t, s in builtin_manoeuvre(6.0, fps)]
+        view.animate(frames, fps)
+    else:
+        view.show(first)
+    target, eye = default_view(sc.state, sc.p_i_w)
+    view.set_view(args.target if args.target is not None else target,
+                  args.eye if args.eye is not None else eye)
+    return view
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    import time
+
+    rig = _load_rig(args)
+    if args.state:  # validate before anything starts
+        from .scenario import load_scenario
+
+        load_scenario(args.state)
+    if args.html:
+        view = _build_view(rig, args, None)
+        path = view.write_html(args.html)
+        print(f"wrote {path} (self-contained; open it in a browser, no network needed)")
+        return 0
+    from .viz.server import ViewerServer
+
+    with ViewerServer(host=args.host, port=args.port) as server:
+        _build_view(rig, args, server.zmq_url)
+        print(f"meshcat viewer at {server.web_url} (listening on {args.host} only); "
+              "Ctrl-C to stop", flush=True)
+        try:
+            while server.process is not None and server.process.poll() is None:
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            print("stopped", flush=True)
+            return 0
+    print("gimbalpin view: the viewer server ended", file=sys.stderr)
+    return 3
 
 
 def _cmd_config(args: argparse.Namespace) -> int:

@@ -194,6 +194,7 @@ class Rig:
         self.model = model
         self.source = source
         self.urdf_path: Path | None = None
+        self.urdf_text: str | None = None
         names = dict(settings.names)
         optional = ("optical_frame", "stabilizer_frame")
         missing_roles = [r for r in (*JOINT_ROLES, *FRAME_ROLES)
@@ -398,7 +399,9 @@ class Rig:
             raise RigError(f"{source}: Pinocchio could not build a model ({detail})")
         if settings is None:
             settings = RigSettings(names=dict(DEFAULT_RIG_NAMES if names is None else names))
-        return cls(model, settings=settings, source=source)
+        rig = cls(model, settings=settings, source=source)
+        rig.urdf_text = xml
+        return rig
 
     @classmethod
     def from_config(cls, path: str | os.PathLike[str]) -> Rig:

@@ -27,6 +27,7 @@ __all__ = [
     "check_untrusted_xml",
     "mesh_references",
     "read_urdf_text",
+    "resolve_meshes_for_drawing",
     "resolve_mesh",
     "warn_missing_meshes",
 ]
@@ -148,6 +149,41 @@ def resolve_mesh(
     path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
     path = path if path.is_absolute() else base / path
     return path if path.is_file() else None
+
+
+def resolve_meshes_for_drawing(
+    xml: str, urdf_dir: str | os.PathLike[str] | None, source: str,
+    package_dirs: Iterable[str] = (), placeholder: float = 0.05,
+) -> tuple[str, list[tuple[str, str]]]:
+    """The URDF text with every visual mesh path made absolute, or replaced by a placeholder box.
+
+    A viewer (Pinocchio's geometry loader) then needs no package paths, and a missing mesh
+    becomes a ``placeholder``-sized box with a :class:`MissingMeshWarning`, never an error.
+
+    Returns:
+        (new URDF text, the (link, filename) pairs that were missing).
+    """
+    root = ET.fromstring(xml)
+    missing = []
+    for link in root.iter("link"):
+        for visual in link.findall("visual"):
+            geometry = visual.find("geometry")
+            mesh = geometry.find("mesh") if geometry is not None else None
+            if geometry is None or mesh is None or not mesh.get("filename"):
+                continue
+            path = resolve_mesh(mesh.get("filename", ""), urdf_dir, package_dirs)
+            if path is None:
+                missing.append((link.get("name", "?"), mesh.get("filename", "")))
+                geometry.remove(mesh)
+                ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
+            else:
+                mesh.set("filename", str(path.resolve()))
+    if missing:
+        shown = ", ".join(f for _, f in missing[:3])
+        warnings.warn(f"{source}: {len(missing)} visual mesh file(s) not found ({shown}"
+                      f"{', ...' if len(missing) > 3 else ''}); drawn as placeholder boxes",
+                      MissingMeshWarning, stacklevel=3)
+    return ET.tostring(root, encoding="unicode"), missing
 
 
 def warn_missing_meshes(
