@@ -38,6 +38,7 @@ def test_the_library_example_runs(capsys):
 EXAMPLES = {
     "point_velocity.py": "max |Pinocchio - hand derivation|",
     "custom_rig.py": "check on 200 random states: passed",
+    "view_rig.py": "legend: point #ff00ff",
 }
 
 
@@ -47,6 +48,6 @@ def test_examples_run(capsys, monkeypatch, tmp_path):
     scripts = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
     assert scripts == sorted(EXAMPLES), "every example has an expected output here"
     for name in scripts:
-        monkeypatch.setattr("sys.argv", [name, str(tmp_path / name)])
+        monkeypatch.setattr("sys.argv", [name, str(tmp_path / f"{name}.out")])
         runpy.run_path(str(ROOT / "examples" / name), run_name="__main__")
         assert EXAMPLES[name] in capsys.readouterr().out, name

@@ -87,6 +87,7 @@ class RecordingWindow:
         return self._bridge.zmq_socket.reply.decode("utf-8")
 
     def get_image(self) -> Any:  # pragma: no cover - needs a browser
+        """A recorded scene has no browser: use a live server for images."""
         raise RigError("a recorded scene has no browser to capture; use a live server")
 
 

@@ -2,20 +2,14 @@
 
 Colours and scales (the legend; also in the README):
 
-========================  =========  ===============================================================
-item                      colour     meaning
-========================  =========  ===============================================================
-triads W, B, S, C         x red,     the frames' axes; lengths 1.0 (W), 0.35 (B), 0.25 (S), 0.2 (C) m
-                          y green,
-                          z blue
-point                     magenta    the world point p_i_w (sphere, radius 0.06 m)
-camera velocity           orange     v_C, velocity of C's origin in W, drawn at C, 0.25 m per m/s
-camera angular velocity   purple     omega_C in W axes, drawn at C, 0.5 m per rad/s
-point velocity            cyan       the point's velocity relative to the camera, R_WC C_pdot_i (in W
-                                     axes), drawn at the point, 0.25 m per m/s
-frustum                   yellow     the camera's field of view (config intrinsics, else
-                                     :data:`~gimbalpin.viz.geometry.DEFAULT_INTRINSICS`)
-========================  =========  ===============================================================
+* triads W, B, S, C: x red, y green, z blue; lengths 1.0 (W), 0.35 (B), 0.25 (S), 0.2 (C) m;
+* point (magenta): the world point p_i_w, a sphere of radius 0.06 m;
+* camera velocity (orange): v_C, velocity of C's origin in W axes, at C, 0.25 m per m/s;
+* camera angular velocity (purple): omega_C in W axes, at C, 0.5 m per rad/s;
+* point velocity (cyan): the point's velocity relative to the camera, R_WC C_pdot_i (W axes),
+  at the point, 0.25 m per m/s;
+* frustum (yellow): the camera's field of view (config intrinsics, else
+  :data:`~gimbalpin.viz.geometry.DEFAULT_INTRINSICS`).
 """
 
 from __future__ import annotations
@@ -165,8 +159,10 @@ def default_view(state: State, p_i_w: Any = None) -> tuple[np.ndarray, np.ndarra
 
 
 def view_scenario() -> Scenario:
-    """A scenario framed for viewing: a quadrotor hovering 2.5 m up, banked and turning,
-    its camera tilted 35 deg down at a ground mark about 3.5 m ahead on the left."""
+    """A scenario framed for viewing: a quadrotor 2.5 m up, banked and turning.
+
+    Its camera is tilted 35 deg down at a ground mark about 3.5 m ahead on the left.
+    """
     state = State.from_rpy(
         position=[0.0, 0.0, 2.5],
         rpy=np.radians([8.0, -4.0, 40.0]),

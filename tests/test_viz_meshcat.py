@@ -1,0 +1,174 @@
+"""The meshcat layer and the loopback server (no browser needed here)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+import warnings
+from pathlib import Path
+
+import pytest
+
+import gimbalpin as gp
+from rigs import iris_urdf
+
+meshcat = pytest.importorskip("meshcat")
+
+from gimbalpin.cli import main  # noqa: E402
+from gimbalpin.viz.meshcat_layer import RigView, new_visualizer  # noqa: E402
+from gimbalpin.viz.scene import scene_frame, view_scenario  # noqa: E402
+from gimbalpin.viz.server import ServerError, ViewerServer  # noqa: E402
+
+
+def _listening_addresses(pid: int) -> list[tuple[str, int]]:
+    """(address, port) of every listening TCP socket of a process, from /proc."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    out = []
+    for table, v6 in (("/proc/net/tcp", False), ("/proc/net/tcp6", True)):
+        if not os.path.exists(table):
+            continue
+        for line in Path(table).read_text().splitlines()[1:]:
+            parts = line.split()
+            local, state, inode = parts[1], parts[3], parts[9]
+            if state != "0A" or inode not in inodes:  # 0A = LISTEN
+                continue
+            hex_addr, hex_port = local.split(":")
+            raw = bytes.fromhex(hex_addr)
+            if v6:
+                words = [raw[i:i + 4][::-1] for i in range(0, 16, 4)]
+                addr = socket.inet_ntop(socket.AF_INET6, b"".join(words))
+            else:
+                addr = socket.inet_ntoa(raw[::-1])
+            out.append((addr, int(hex_port, 16)))
+    return out
+
+
+def test_static_html_is_self_contained(rig):
+    sc = view_scenario()
+    vis = new_visualizer()
+    view = RigView(vis, rig)
+    view.show(scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w))
+    html = view.static_html()
+    assert 500_000 < len(html) < 5_000_000
+    assert "MeshCat.Viewer" in html and "handle_command_bytearray" in html
+    assert "<script src" not in html and "http://" not in html.split("<script>")[0]
+
+
+def test_html_export_through_the_cli(tmp_path, capsys):
+    out = tmp_path / "view.html"
+    assert main(["view", "--html", str(out)]) == 0
+    assert out.is_file() and out.stat().st_size > 500_000
+    assert "self-contained" in capsys.readouterr().out
+    state = tmp_path / "s.json"
+    state.write_text('{"body": {"position": [0, 0, 3], "rpy": [0.1, 0, 0.5]}, '
+                     '"gimbal": {"pitch": 0.6}, "point": {"position": [2, 2, 0]}}')
+    assert main(["view", str(state), "--html", str(tmp_path / "s.html")]) == 0
+
+
+def test_missing_mesh_draws_a_placeholder_and_warns(tmp_path, rig):
+    text = gp.default_urdf_path().read_text().replace(
+        '<geometry><box size="0.20 0.12 0.07"/></geometry>',
+        '<geometry><mesh filename="meshes/hull.stl"/></geometry>')
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(text)
+    with pytest.warns(gp.MissingMeshWarning):
+        other = gp.Rig.from_urdf(urdf)
+    with pytest.warns(gp.MissingMeshWarning, match="placeholder"):
+        view = RigView(new_visualizer(), other)
+    names = [g.name for g in view.visual_model.geometryObjects]
+    assert len(names) == len([g for g in RigView(new_visualizer(), rig).visual_model
+                              .geometryObjects])
+
+
+def test_iris_meshes_are_drawn_when_found(tmp_path):
+    iris = iris_urdf()
+    if iris is None:
+        pytest.skip("example-robot-data is not installed")
+    from gimbalpin.rig import RigSettings
+    from gimbalpin.urdf_tools import attach_gimbal
+
+    text, settings = attach_gimbal(iris, "iris__base_link")
+    path = tmp_path / "iris.urdf"
+    path.write_text(text)
+    share = str(iris.parents[4])
+    rig = gp.Rig.from_urdf(path, settings=RigSettings(names=settings.names,
+                                                      package_dirs=(share,)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", gp.MissingMeshWarning)
+        view = RigView(new_visualizer(), rig)
+    meshes = [g for g in view.visual_model.geometryObjects if g.meshPath]
+    assert len(meshes) >= 5
+
+
+def test_server_listens_on_loopback_only_and_stops_cleanly():
+    with ViewerServer() as server:
+        pid = server.process.pid
+        addrs = _listening_addresses(pid)
+        assert addrs, "the server listens somewhere"
+        assert all(a == "127.0.0.1" for a, _ in addrs), addrs
+        port = int(server.web_url.split(":")[2].split("/")[0])
+        with urllib.request.urlopen(server.web_url, timeout=10) as resp:
+            assert resp.status == 200 and b"meshcat" in resp.read().lower()
+        with ViewerServer() as second:  # port taken: the next free one
+            assert second.web_url != server.web_url
+        with pytest.raises(ServerError, match="cannot listen"):
+            ViewerServer(port=port).start()
+    assert server.process.poll() is not None
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", port), timeout=2).close()
+
+
+def test_cli_view_serves_until_ctrl_c_and_leaves_nothing_behind(tmp_path):
+    env = dict(os.environ)
+    proc = subprocess.Popen([sys.executable, "-m", "gimbalpin", "view", "--static"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        line = proc.stdout.readline()
+        assert "meshcat viewer at http://127.0.0.1:" in line, (line, proc.stderr.read())
+        url = line.split(" at ")[1].split()[0]
+        with urllib.request.urlopen(url, timeout=10) as resp:
+            assert resp.status == 200
+        children = subprocess.run(["pgrep", "-f", "gimbalpin.viz.server"], capture_output=True,
+                                  text=True).stdout.split()
+        assert children
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+        out, err = proc.communicate()
+        assert "stopped" in out and "Traceback" not in err
+        port = int(url.split(":")[2].split("/")[0])
+        with pytest.raises(OSError):
+            socket.create_connection(("127.0.0.1", port), timeout=2).close()
+        time.sleep(0.2)
+        for pid in children:
+            assert not Path(f"/proc/{pid}").exists() or \
+                "zombie" in Path(f"/proc/{pid}/status").read_text().lower()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_bad_input_is_reported_before_any_server_starts(tmp_path, capsys, monkeypatch):
+    from gimbalpin.viz import server as server_mod
+
+    def no_server(self):
+        raise AssertionError("a server was started for bad input")
+
+    monkeypatch.setattr(server_mod.ViewerServer, "start", no_server)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"body": {"position": [0, 0], "rpy": [0, 0, 0]}}')
+    assert main(["view", str(bad)]) == 2
+    assert "body.position" in capsys.readouterr().err
+    assert main(["view", "--config", str(tmp_path / "none.toml")]) == 2
+    assert "no such file" in capsys.readouterr().err
