@@ -172,3 +172,25 @@ def test_bad_input_is_reported_before_any_server_starts(tmp_path, capsys, monkey
     assert "body.position" in capsys.readouterr().err
     assert main(["view", "--config", str(tmp_path / "none.toml")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_server_exits_when_its_parent_is_killed_outright():
+    code = ("import sys, time; from gimbalpin.viz.server import ViewerServer; "
+            "s = ViewerServer().start(); print(s.process.pid, flush=True); time.sleep(60)")
+    parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        child = int(parent.stdout.readline())
+        parent.kill()  # SIGKILL: no atexit, no cleanup
+        parent.wait()
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            status = Path(f"/proc/{child}/status")
+            if not status.exists() or "zombie" in status.read_text().lower():
+                break
+            time.sleep(0.2)
+        else:
+            os.kill(child, signal.SIGKILL)
+            pytest.fail("the server outlived its killed parent")
+    finally:
+        if parent.poll() is None:
+            parent.kill()

@@ -5,7 +5,8 @@ meshcat-python's own server binds its web server to every interface (tornado's
 ``ZMQWebSocketBridge`` in a child process whose web application listens on ``host`` only
 (127.0.0.1 unless the user asks for another address), with its ZMQ socket on the same host.
 The child is ended with the program: on :meth:`ViewerServer.stop`, at interpreter exit, and on
-Ctrl-C; its ports are closed with it.
+Ctrl-C; if the program is killed outright, the child notices within a second that its parent is
+gone and exits. Its ports close with it.
 
 Run as ``python -m gimbalpin.viz.server [--host H] [--port P]``: it prints ``zmq_url=...`` and
 ``web_url=...`` and serves until it is ended.
@@ -134,6 +135,15 @@ def _serve(host: str, port: int | None) -> int:  # pragma: no cover - runs in th
     print(f"web_url={bridge.web_url}", flush=True)
     signal.signal(signal.SIGTERM, lambda *a: bridge.ioloop.add_callback_from_signal(
         bridge.ioloop.stop))
+    parent = os.getppid()
+
+    def watch_parent() -> None:  # a parent killed hard (SIGKILL) must not leave us behind
+        if os.getppid() != parent:
+            bridge.ioloop.stop()
+        else:
+            bridge.ioloop.call_later(1.0, watch_parent)
+
+    bridge.ioloop.call_later(1.0, watch_parent)
     bridge.ioloop.start()
     return 0
 
