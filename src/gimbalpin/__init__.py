@@ -16,6 +16,7 @@ Example:
 __version__ = "0.1.0"
 
 from . import derivation, euler
+from .batch import BatchKinematics, BatchResult, batch_motion
 from .check import CheckReport, run_check, sample_scenarios
 from .composition import ComposedMotion, composed_motion
 from .config import RigConfig, load_config
@@ -43,6 +44,8 @@ from .state import State, StateBatch
 from .urdfio import GimbalpinWarning, MissingMeshWarning
 
 __all__ = [
+    "BatchKinematics",
+    "BatchResult",
     "CameraMotion",
     "CheckReport",
     "ComposedMotion",
@@ -65,6 +68,7 @@ __all__ = [
     "State",
     "StateBatch",
     "__version__",
+    "batch_motion",
     "camera_motion",
     "composed_motion",
     "default_config_path",
