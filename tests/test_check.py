@@ -138,4 +138,14 @@ def test_property_pinocchio_equals_closed_form(free_rig, pos, roll, pitch, yaw, 
     b = closed_form_route(free_rig, state, p, v)
     # near |pitch| = 1.55 rad the stabilizer rate is ~ 50x the body rate; the bound is relative
     for qty in QUANTITIES:
+        if qty == "pdot_i_c":
+            continue
         assert_close(getattr(a, qty), getattr(b, qty), TOL_EXACT, qty)
+    # eq. (18) sums terms that can cancel (a point 400 m up, seen from a yawing camera, moves
+    # at ~1 m/s in C while omega x p_i_c is ~400 m/s): round-off is relative to the terms
+    # summed, so the scale is the largest of them (hypothesis found such a state).
+    terms = max(1.0, float(np.max(np.abs(b.pdot_i_c))),
+                float(np.linalg.norm(b.omega_c_w) * np.linalg.norm(b.p_i_c)),
+                float(np.linalg.norm(b.v_c_w)), float(np.linalg.norm(v)))
+    diff = float(np.max(np.abs(a.pdot_i_c - b.pdot_i_c)))
+    assert diff <= TOL_EXACT * terms, f"pdot_i_c: {diff:.3e} > {TOL_EXACT:g} * {terms:.3g}"

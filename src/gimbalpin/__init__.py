@@ -29,6 +29,7 @@ from .errors import (
     SingularityError,
 )
 from .kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose, frame_twist
+from .pipeline import Pipeline
 from .points import point_position, point_velocity
 from .rig import (
     JointLimitError,
@@ -58,6 +59,7 @@ __all__ = [
     "MissingMeshWarning",
     "MissingNameError",
     "NoteGeometry",
+    "Pipeline",
     "Rig",
     "RigConfig",
     "RigError",
