@@ -140,6 +140,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser(
+        "bench", help="the benchmark suite (ratios against baselines measured in the same run)",
+        description="Time the single-state pipeline, many points per state and the batch path "
+        "over states, each against a baseline measured in the same run (raw Pinocchio calls, "
+        "a memory copy, a Python loop), with medians over repeats; print a table, and write "
+        "JSON and a log-log plot if asked. Fails only if a path disagrees with its reference.",
+        formatter_class=fmt,
+    )
+    p.add_argument("--quick", action="store_true", help="a few seconds (smaller N), for CI")
+    p.add_argument("--json", metavar="OUT.json", help="write the report as JSON")
+    p.add_argument("--plot", metavar="OUT.png", help="write a log-log plot (needs matplotlib)")
+    p.add_argument("--compare", metavar="RECORDED.json",
+                   help="print each ratio beside the one recorded in this earlier report")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser(
         "config", help="print the bundled rig's config as a template",
         description="Print a rig config (TOML): the bundled default rig's, as a template to "
         "copy next to your URDF and edit. With --check, load a config and describe the rig.",
@@ -466,6 +481,17 @@ def _cmd_view(args: argparse.Namespace) -> int:
             return 0
     print("gimbalpin view: the viewer server ended", file=sys.stderr)
     return 3
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import main as bench_main
+
+    argv = ["--quick"] if args.quick else []
+    for flag in ("json", "plot", "compare"):
+        value = getattr(args, flag)
+        if value:
+            argv += [f"--{flag}", value]
+    return bench_main(argv)
 
 
 def _cmd_config(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from .errors import InvalidInputError
 from .kinematics import CameraMotion, FrameMotion
@@ -44,7 +45,10 @@ def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
         raise InvalidInputError(
             field, "a point [x, y, z] or an (N, 3) array of points", f"shape {np.shape(value)}"
         )
-    if not np.all(np.isfinite(arr)):
+    # One BLAS pass and no temporary: a NaN or infinity anywhere makes the sum of squares
+    # non-finite; only then (or on overflow, |x| > 1e154) is each element looked at.
+    flat = arr.reshape(-1) if arr.flags.c_contiguous else None
+    if (flat is None or not np.isfinite(flat @ flat)) and not np.all(np.isfinite(arr)):
         raise InvalidInputError(field, "finite numbers (no NaN or infinity)")
     return arr, single
 
@@ -98,9 +102,16 @@ def point_velocity(
     """
     f = _frame(motion, frame)
     pts, single = as_points(p_i_w, "point.position")
-    p_i_f = (pts - f.p_f_w) @ f.R_wf
-    pdot = -np.cross(f.twist_local[3:], p_i_f)
-    pdot -= f.twist_local[:3]
+    # pdot = -v - omega x (R^T d), d = p - p_f: with S = [omega]x, omega x x = S x, so
+    # pdot^T = -(S R^T) d^T - v. The origin is subtracted first (accurate far from W's origin:
+    # one temporary), then one BLAS product into the (3, N) result and an in-place subtraction
+    # along its contiguous rows; the result is returned as its (N, 3) transpose (a view).
+    M = -(pin.skew(f.twist_local[3:]) @ f.R_wf.T)
+    d = pts - f.p_f_w
+    out = M @ d.T
+    del d
+    out -= f.twist_local[:3, None]
+    pdot = out.T
     if v_i_w is not None:
         vel, _ = as_points(v_i_w, "point.velocity")
         if vel.shape[0] not in (1, pts.shape[0]):
@@ -109,4 +120,5 @@ def point_velocity(
                 f"{vel.shape[0]} velocities",
             )
         pdot += vel @ f.R_wf
-    return pdot[0] if single else pdot
+    return pdot[0].copy() if single else pdot
+
