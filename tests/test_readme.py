@@ -39,6 +39,7 @@ EXAMPLES = {
     "point_velocity.py": "max |Pinocchio - hand derivation|",
     "custom_rig.py": "check on 200 random states: passed",
     "view_rig.py": "legend: point #ff00ff",
+    "dask_batch.py": "equal to the in-memory batch path: True",
 }
 
 

@@ -1,0 +1,44 @@
+"""The batch path on a local Dask cluster: camera twists and point velocities for many states.
+
+A fleet's logs or a Monte-Carlo study can hold more states than one machine: the batch path is
+a pure function of arrays, so gimbalpin maps it over Dask array blocks (needs
+`pip install "gimbalpin[dask]"`). Here: 50,000 random states (or N) on two local worker processes,
+checked against the in-memory batch path.
+
+Run:  python examples/dask_batch.py [N]
+"""
+
+import sys
+
+import dask.array as da
+import numpy as np
+from distributed import Client, LocalCluster
+
+import gimbalpin as gp
+from gimbalpin.distributed import dask_camera_motion
+from gimbalpin.state import StateBatch
+
+FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")
+
+
+def main(n: int) -> None:
+    rig = gp.Rig.default()
+    scenarios = gp.sample_scenarios(rig, n, seed=0)        # in real use: arrays from logs
+    batch = StateBatch.from_states([s.state for s in scenarios])
+    points = np.array([s.p_i_w for s in scenarios])
+    chunk = max(1, n // 8)
+    arrays = [da.from_array(getattr(batch, f), chunks=(chunk,) + getattr(batch, f).shape[1:])
+              for f in FIELDS]
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
+                      host="127.0.0.1") as cluster, Client(cluster) as client:
+        twist, pdot = dask_camera_motion(rig, *arrays, da.from_array(points, chunks=(chunk, 3)))
+        twist, pdot = client.compute([twist, pdot], sync=True)
+    ref = gp.batch_motion(rig, batch, points)
+    same = np.array_equal(pdot, ref.pdot_i_c) and np.array_equal(twist, ref.camera.twist_local)
+    print(f"{n} states in {len(arrays[0].chunks[0])} blocks on 2 workers: "
+          f"equal to the in-memory batch path: {same}")
+    print("first point velocity in C [m/s]:", np.round(pdot[0], 4))
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 and sys.argv[1].isdigit() else 50_000)

@@ -1,0 +1,51 @@
+"""The batch path under Dask equals the in-memory one, number for number."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gimbalpin as gp
+from gimbalpin.state import StateBatch
+
+da = pytest.importorskip("dask.array")
+from gimbalpin.distributed import dask_camera_motion  # noqa: E402
+
+FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")
+
+
+def _inputs(rig, n, chunk):
+    sc = gp.sample_scenarios(rig, n, seed=6)
+    batch = StateBatch.from_states([s.state for s in sc])
+    P = np.array([s.p_i_w for s in sc])
+    arrays = [da.from_array(getattr(batch, f), chunks=(chunk,) + getattr(batch, f).shape[1:])
+              for f in FIELDS]
+    return batch, P, arrays, da.from_array(P, chunks=(chunk, 3))
+
+
+def test_dask_equals_in_memory_threaded(rig):
+    batch, P, arrays, dP = _inputs(rig, 3000, 700)
+    twist, pdot = dask_camera_motion(rig, *arrays, dP)
+    assert twist.shape == (3000, 6) and pdot.shape == (3000, 3)
+    twist, pdot = da.compute(twist, pdot, scheduler="threads")
+    ref = gp.batch_motion(rig, batch, P)
+    np.testing.assert_array_equal(twist, ref.camera.twist_local)
+    np.testing.assert_array_equal(pdot, ref.pdot_i_c)
+
+
+def test_dask_on_a_local_cluster_of_processes(rig):
+    distributed = pytest.importorskip("distributed")
+    batch, P, arrays, dP = _inputs(rig, 2000, 500)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host="127.0.0.1") as cluster, \
+            distributed.Client(cluster) as client:
+        twist, pdot = client.compute(list(dask_camera_motion(rig, *arrays, dP)), sync=True)
+    ref = gp.batch_motion(rig, batch, P)
+    np.testing.assert_array_equal(twist, ref.camera.twist_local)
+    np.testing.assert_array_equal(pdot, ref.pdot_i_c)
+
+
+def test_mismatched_lengths_are_refused(rig):
+    _, _, arrays, dP = _inputs(rig, 100, 50)
+    with pytest.raises(gp.InvalidInputError, match="p_i_w"):
+        dask_camera_motion(rig, *arrays, dP[:90])
