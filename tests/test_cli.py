@@ -47,6 +47,7 @@ def test_velocity_json_has_the_documented_keys_and_numbers(tmp_path, capsys, rig
                                  "velocity_optical"}
     assert "velocity_camera" in res["hand_derivation"]
     assert isinstance(res["max_abs_difference"], float)
+    assert set(res["image"]) >= {"pixel", "pixel_velocity", "depth", "interaction_matrix"}
     assert res["max_abs_difference"] < 1e-12
     # the numbers are the library's
     sc = gp.Scenario.from_dict(STATE)
@@ -244,3 +245,12 @@ def test_package_exports_are_sorted_and_exist():
     for name in gp.__all__:
         assert hasattr(gp, name), name
     assert np.isfinite(gp.STABILIZER_SINGULARITY_TOL)
+
+
+def test_velocity_json_is_valid_for_a_point_behind_the_camera(tmp_path, capsys):
+    state = json.loads(json.dumps(STATE))
+    state["point"]["position"] = [-30.0, -10.0, 60.0]  # behind and above
+    code, out, err = run(["velocity", write(tmp_path, state), "--json"], capsys)
+    assert code == 0, err
+    res = json.loads(out)  # strict JSON: no NaN
+    assert res["image"]["behind_camera"] is True and res["image"]["pixel"] is None

@@ -308,6 +308,26 @@ def _evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
                  "angular velocity in W axes (Pinocchio LOCAL_WORLD_ALIGNED); twist_spatial = "
                  "Pinocchio WORLD (linear part: velocity of the point at W's origin)",
     }
+    from .optics import Intrinsics, image_motion
+
+    intr = Intrinsics.from_mapping(rig.settings.camera)
+    im = image_motion(m, scenario.p_i_w, scenario.v_i_w, intr)
+    behind = bool(im.behind[0])
+
+    def seen(a: np.ndarray) -> Any:  # JSON has no NaN: null where the point is behind
+        return None if behind else a.tolist()
+
+    out["image"] = {
+        "intrinsics": intr.as_dict(),
+        "intrinsics_source": "config" if rig.settings.camera else "default (84 deg, 1920x1080)",
+        "pixel": seen(im.uv[0]), "pixel_velocity": seen(im.uv_dot[0]),
+        "normalized": seen(im.xy[0]), "normalized_velocity": seen(im.xy_dot[0]),
+        "depth": float(im.depth[0]), "depth_rate": float(im.depth_rate[0]),
+        "behind_camera": behind, "outside_image": bool(im.outside[0]),
+        "interaction_matrix": seen(im.interaction[0]),
+        "units": "px, px/s; normalized = (X/Z, Y/Z) in O; interaction matrix for [v; omega] "
+                 "of O in O",
+    }
     try:
         geometry = rig.note_geometry()
     except RigError as exc:

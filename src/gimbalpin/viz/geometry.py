@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..optics import DEFAULT_INTRINSICS as _DEFAULT
 
 __all__ = [
     "DEFAULT_INTRINSICS",
@@ -32,16 +33,9 @@ __all__ = [
     "viewer_camera_position",
 ]
 
-#: Intrinsics used for the frustum when a rig config gives none: a 1920x1080 image with an 84 deg
-#: horizontal field of view (a typical gimbal camera's wide lens), principal point at the centre.
-DEFAULT_INTRINSICS = {
-    "fx": 960.0 / math.tan(math.radians(42.0)),
-    "fy": 960.0 / math.tan(math.radians(42.0)),
-    "cx": 960.0,
-    "cy": 540.0,
-    "width": 1920,
-    "height": 1080,
-}
+#: Intrinsics used for the frustum when a rig config gives none (those of
+#: :data:`gimbalpin.optics.DEFAULT_INTRINSICS`, as a mapping).
+DEFAULT_INTRINSICS = _DEFAULT.as_dict()
 
 #: Vertical field of view of meshcat's default viewer camera [deg].
 VIEWER_FOV_DEG = 75.0
