@@ -124,7 +124,7 @@ def test_missing_or_malformed_entries(rig_dir, old, new, needle):
 @pytest.mark.parametrize(
     "section, needle",
     [
-        ('[stabilizer]\nmode = "lock"', "stabilizer.mode"),
+        ('[stabilizer]\nmode = "orbit"', "stabilizer.mode"),
         ("[limits]\nenforce = 1", "limits.enforce"),
         ("[joints]\nrotor = 'fast'", "joints.rotor"),
         ("[camera]\nfx = 1.0", "camera"),

@@ -19,7 +19,7 @@ from . import derivation, euler
 from .batch import BatchKinematics, BatchResult, batch_motion
 from .check import CheckReport, run_check, sample_scenarios
 from .composition import ComposedMotion, composed_motion
-from .config import RigConfig, load_config
+from .config import RigConfig, config_template, load_config
 from .errors import (
     GimbalpinError,
     InputFileError,
@@ -73,6 +73,7 @@ __all__ = [
     "batch_motion",
     "camera_motion",
     "composed_motion",
+    "config_template",
     "default_config_path",
     "default_urdf_path",
     "demo_scenario",

@@ -359,7 +359,12 @@ class BatchKinematics:
         Rc: Cols = (Rt[0], Rt[1], Rt[2])
         row2 = np.stack([Rt[0][2], Rt[1][2], Rt[2][2]])  # R_wb^T e_z, (3, N)
         trig: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        if self._note_order:
+        mode = self.rig.settings.stabilizer_mode
+        m = len(batch)
+        if mode == "none":
+            q_roll, q_pitch, margin = np.zeros(m), np.zeros(m), np.ones(m)
+            trig = {r: (np.ones(m), np.zeros(m)) for r in ("stabilizer_roll", "stabilizer_pitch")}
+        elif self._note_order:
             q_roll, q_pitch, margin, trig = self._note_order_angles(Rc)
         else:
             q_roll, q_pitch, margin = self._stabilizer_angles(Rc, row2)
@@ -378,6 +383,7 @@ class BatchKinematics:
         state: dict[int, tuple[Cols, np.ndarray]] = {1: (Rc, p_b)}
         axis_w: dict[int, np.ndarray] = {}
         origin: dict[int, np.ndarray] = {}
+        yaw_sign = 1.0
         for j, parent, Rm, tm, role, axis in self._steps:
             cols, p = state[parent]
             if np.any(tm):
@@ -386,6 +392,12 @@ class BatchKinematics:
             if role is not None:
                 axis_w[j] = _vec_const(cols, axis)
                 origin[j] = p
+                if role == "gimbal_yaw" and mode == "lock":  # head at lock_yaw + alpha
+                    yaw_sign = np.where(axis_w[j][2] > 0, 1.0, -1.0)
+                    heading = np.arctan2(cols[0][1], cols[0][0])
+                    target = self.rig.settings.lock_yaw + batch.alpha - heading
+                    angle[role] = np.remainder(yaw_sign * target + np.pi, 2 * np.pi) - np.pi
+                    self._check_yaw_limits(angle[role], offset)
                 if role in trig:
                     c, s_ = trig[role]
                 else:
@@ -396,6 +408,8 @@ class BatchKinematics:
         # stabilizer rates from the levelling constraint
         a1, a2 = axis_w[self._stab_ids[0]], axis_w[self._stab_ids[1]]
         det = a1[0] * a2[1] - a1[1] * a2[0]
+        if mode == "none":
+            det = np.ones(m)
         bad = np.flatnonzero(np.abs(det) < STABILIZER_SINGULARITY_TOL)
         if bad.size:
             raise SingularityError(
@@ -403,11 +417,18 @@ class BatchKinematics:
                 float(abs(det[bad[0]])), STABILIZER_SINGULARITY_TOL,
                 "pitch at +-90 deg; perturb the attitude",
             )
-        bx, by = -omega_b[0], -omega_b[1]
-        rate_roll = (a2[1] * bx - a2[0] * by) / det
-        rate_pitch = (a1[0] * by - a1[1] * bx) / det
+        if mode == "none":
+            rate_roll, rate_pitch = np.zeros(m), np.zeros(m)
+        else:
+            bx, by = -omega_b[0], -omega_b[1]
+            rate_roll = (a2[1] * bx - a2[0] * by) / det
+            rate_pitch = (a1[0] * by - a1[1] * bx) / det
+        yaw_rate = batch.alpha_dot
+        if mode == "lock":  # the yaw joint makes up S's own yaw rate
+            omega_s_z = omega_b[2] + a1[2] * rate_roll + a2[2] * rate_pitch
+            yaw_rate = yaw_sign * (batch.alpha_dot - omega_s_z)
         rate = {self._stab_ids[0]: rate_roll, self._stab_ids[1]: rate_pitch,
-                self.rig.joints["gimbal_yaw"].joint_id: batch.alpha_dot,
+                self.rig.joints["gimbal_yaw"].joint_id: yaw_rate,
                 self.rig.joints["gimbal_pitch"].joint_id: batch.beta_dot}
         v_b = batch.v_b_w.T
 
@@ -454,14 +475,29 @@ class BatchKinematics:
             raise InvalidInputError(field, "finite numbers (no NaN or infinity)")
         return arr
 
+    def _check_yaw_limits(self, yaw: np.ndarray, offset: int) -> None:
+        rig = self.rig
+        if not rig.settings.enforce_limits:
+            return
+        from .rig import JointLimitError
+
+        s = rig.joints["gimbal_yaw"]
+        out = np.flatnonzero((yaw < s.lower - _LIMIT_TOL) | (yaw > s.upper + _LIMIT_TOL))
+        if out.size:
+            i = int(out[0])
+            raise JointLimitError(f"gimbal.yaw[{offset + i}] (locked)", s.name, float(yaw[i]),
+                                  s.lower, s.upper)
+
     def _check_limits(self, batch: StateBatch) -> None:
         rig = self.rig
         if not rig.settings.enforce_limits:
             return
         from .rig import JointLimitError
 
-        for role, values, fld in (("gimbal_yaw", batch.alpha, "gimbal.yaw"),
-                                  ("gimbal_pitch", batch.beta, "gimbal.pitch")):
+        checks = [("gimbal_pitch", batch.beta, "gimbal.pitch")]
+        if rig.settings.stabilizer_mode != "lock":  # lock: the joint's own angle, checked later
+            checks.insert(0, ("gimbal_yaw", batch.alpha, "gimbal.yaw"))
+        for role, values, fld in checks:
             s = rig.joints[role]
             out = np.flatnonzero((values < s.lower - _LIMIT_TOL) | (values > s.upper + _LIMIT_TOL))
             if out.size:

@@ -106,21 +106,32 @@ def composed_motion(rig: Rig, state: State) -> ComposedMotion:
     roles = ("stabilizer_frame", "camera_frame", "optical_frame")
     cache = {role: parts(role) for role in roles}
 
-    # Stabilizer rates: world x, y of S's angular velocity vanish.
+    # Stabilizer rates: world x, y of S's angular velocity vanish (follow and lock modes).
     oMs, base_s, units_s = cache["stabilizer_frame"]
     R_ws = oMs.rotation
-    cols = np.column_stack([R_ws @ units_s[r][3:] for r in ("stabilizer_roll",
-                                                            "stabilizer_pitch")])
-    A = cols[:2]
-    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-    if abs(det) < STABILIZER_SINGULARITY_TOL:
-        raise SingularityError(
-            "the stabilizer's levelling constraint (adjoint route)", abs(det),
-            STABILIZER_SINGULARITY_TOL, "pitch at +-90 deg; perturb the attitude",
-        )
-    b = -(R_ws @ base_s[3:])[:2]
-    stab = np.linalg.solve(A, b)
+    mode = rig.settings.stabilizer_mode
+    if mode == "none":
+        stab = np.zeros(2)
+    else:
+        cols = np.column_stack([R_ws @ units_s[r][3:] for r in ("stabilizer_roll",
+                                                                "stabilizer_pitch")])
+        A = cols[:2]
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        if abs(det) < STABILIZER_SINGULARITY_TOL:
+            raise SingularityError(
+                "the stabilizer's levelling constraint (adjoint route)", abs(det),
+                STABILIZER_SINGULARITY_TOL, "pitch at +-90 deg; perturb the attitude",
+            )
+        b = -(R_ws @ base_s[3:])[:2]
+        stab = np.linalg.solve(A, b)
     rates["stabilizer_roll"], rates["stabilizer_pitch"] = float(stab[0]), float(stab[1])
+    if mode == "lock":  # the yaw link turns at alpha_dot in the world
+        omega_s = R_ws @ (base_s[3:] + units_s["stabilizer_roll"][3:] * stab[0]
+                          + units_s["stabilizer_pitch"][3:] * stab[1])
+        yaw = rig.joints["gimbal_yaw"]
+        axis_w = data.oMi[yaw.joint_id].rotation @ np.array(yaw.axis)
+        sign = 1.0 if axis_w[2] > 0 else -1.0
+        rates["gimbal_yaw"] = sign * (state.alpha_dot - float(omega_s[2]))
 
     def motion(role: str) -> FrameMotion:
         oMf, base, units = cache[role]

@@ -18,7 +18,10 @@ Format (every key is checked; an unknown key is an error that names it)::
     optical_frame = "camera_optical_frame" # optional: O (default: added, ROS optical rotation)
 
     [stabilizer]
-    mode = "follow"                    # S level, keeping the body's yaw
+    mode = "follow"                    # follow: S level with the body's yaw (the note);
+                                       # lock: the camera's heading held in the world;
+                                       # none: no stabilizer, S rigid on the body (FPV)
+    lock_yaw = 0.0                     # lock: the world heading held at gimbal yaw 0 [rad]
 
     [limits]
     enforce = true                     # gimbal angles outside the URDF limits are an error
@@ -46,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputFileError, InvalidInputError
-from .rig import Rig, RigSettings, default_config_path
+from .rig import STABILIZER_MODES, Rig, RigSettings, default_config_path
 
 __all__ = ["RigConfig", "config_template", "dump_config", "load_config"]
 
@@ -128,10 +131,14 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
     names.setdefault("optical_frame", None)
 
     stab = _table(data, "stabilizer")
-    _unknown(stab, {"mode"}, "stabilizer")
+    _unknown(stab, {"mode", "lock_yaw"}, "stabilizer")
     mode = stab.get("mode", "follow")
-    if mode != "follow":
-        raise InvalidInputError("stabilizer.mode", "'follow'", repr(mode))
+    if mode not in STABILIZER_MODES:
+        raise InvalidInputError("stabilizer.mode", f"one of {list(STABILIZER_MODES)}", repr(mode))
+    lock_yaw = stab.get("lock_yaw", 0.0)
+    if isinstance(lock_yaw, bool) or not isinstance(lock_yaw, int | float) or not math.isfinite(
+            lock_yaw):
+        raise InvalidInputError("stabilizer.lock_yaw", "a finite angle [rad]", repr(lock_yaw))
 
     limits = _table(data, "limits")
     _unknown(limits, {"enforce"}, "limits")
@@ -167,7 +174,8 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
                                         repr(v))
         camera = dict(cam)
     settings = RigSettings(names=names, held=held, enforce_limits=enforce,
-                           stabilizer_mode=mode, camera=camera, package_dirs=package_dirs)
+                           stabilizer_mode=mode, lock_yaw=float(lock_yaw), camera=camera,
+                           package_dirs=package_dirs)
     return RigConfig(path=path, urdf=urdf, settings=settings)
 
 
@@ -230,7 +238,8 @@ def dump_config(urdf: str, settings: RigSettings, header: str = "") -> str:
         name = settings.names.get(role)
         if name is not None:
             lines.append(f"{role} = {_toml_value(name)}")
-    lines += ["", "[stabilizer]", f"mode = {_toml_value(settings.stabilizer_mode)}", "",
+    lines += ["", "[stabilizer]", f"mode = {_toml_value(settings.stabilizer_mode)}",
+              f"lock_yaw = {_toml_value(float(settings.lock_yaw))}", "",
               "[limits]", f"enforce = {_toml_value(settings.enforce_limits)}"]
     if settings.held:
         lines += ["", "[joints]"]

@@ -50,7 +50,8 @@ class Pipeline:
         self._iv = (j["stabilizer_roll"].idx_v, j["stabilizer_pitch"].idx_v,
                     j["gimbal_yaw"].idx_v, j["gimbal_pitch"].idx_v)
         self._fid = rig.frame_ids["camera_frame"]
-        self._fast = BatchKinematics(rig)._note_order
+        self._fast = (BatchKinematics(rig)._note_order
+                      and rig.settings.stabilizer_mode == "follow")
         lim = (j["gimbal_yaw"].lower, j["gimbal_yaw"].upper, j["gimbal_pitch"].lower,
                j["gimbal_pitch"].upper)
         self._limits = lim if rig.settings.enforce_limits else None
@@ -81,7 +82,7 @@ class Pipeline:
             SingularityError: the stabilizer's singularity (body pitch at +-90 deg).
             JointLimitError: a gimbal angle outside the URDF limits (when enforced).
         """
-        if self._limits is not None:
+        if self._limits is not None and self._fast:
             lo_a, hi_a, lo_b, hi_b = self._limits
             if not (lo_a - 1e-12 <= alpha <= hi_a + 1e-12 and lo_b - 1e-12 <= beta <= hi_b + 1e-12):
                 self.rig.check_limits(State(p_b_w, R_wb, v_b_w, omega_b_b, alpha, beta))

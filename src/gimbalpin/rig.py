@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from .state import State
 
 __all__ = [
+    "STABILIZER_MODES",
     "JointLimitError",
     "JointSlot",
     "NoteGeometry",
@@ -46,6 +47,8 @@ __all__ = [
     "default_urdf_path",
 ]
 
+#: Stabilizer modes (see RigSettings.stabilizer_mode).
+STABILIZER_MODES = ("follow", "lock", "none")
 JOINT_ROLES = ("stabilizer_roll", "stabilizer_pitch", "gimbal_yaw", "gimbal_pitch")
 FRAME_ROLES = ("base_link", "stabilizer_frame", "camera_frame", "optical_frame")
 _AXIS_OF = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
@@ -156,7 +159,11 @@ class RigSettings:
         names: role -> URDF name; ``optical_frame`` may be None (one is then added).
         held: joint name -> value [rad or m] for joints the rig does not use (default neutral).
         enforce_limits: refuse gimbal angles outside the URDF limits.
-        stabilizer_mode: ``"follow"`` (the note: S keeps the body's yaw).
+        stabilizer_mode: ``"follow"`` (the note: S level, keeping the body's yaw), ``"lock"``
+            (S level, the camera's heading held in the world: at gimbal yaw alpha the gimbal
+            yaw link heads ``lock_yaw + alpha``) or ``"none"`` (no stabilizer: its joints at
+            zero, S rigid on the body, as on an FPV drone).
+        lock_yaw: the world heading held in lock mode [rad].
         camera: camera intrinsics (a later issue's optics), as given, or None.
         package_dirs: folders where ``package://`` mesh paths are looked up (for drawing).
     """
@@ -165,6 +172,7 @@ class RigSettings:
     held: Mapping[str, float] = field(default_factory=dict)
     enforce_limits: bool = True
     stabilizer_mode: str = "follow"
+    lock_yaw: float = 0.0
     camera: Mapping[str, Any] | None = None
     package_dirs: tuple[str, ...] = ()
 
@@ -201,8 +209,9 @@ class Rig:
                          if names.get(r) is None and r not in optional]
         if missing_roles:
             raise RigError(f"the rig's names lack the role(s) {missing_roles}")
-        if settings.stabilizer_mode != "follow":
-            raise InvalidInputError("stabilizer.mode", "'follow'", repr(settings.stabilizer_mode))
+        if settings.stabilizer_mode not in STABILIZER_MODES:
+            raise InvalidInputError("stabilizer.mode", f"one of {list(STABILIZER_MODES)}",
+                                    repr(settings.stabilizer_mode))
         self.joints = {role: self._joint_slot(role, str(names[role])) for role in JOINT_ROLES}
         if len({s.joint_id for s in self.joints.values()}) != len(JOINT_ROLES):
             raise RigError("the four joint roles must name four different joints")
@@ -445,11 +454,17 @@ class Rig:
         oMb = data.oMf[self.frame_ids["base_link"]]
         return oMb.actInv(data.oMf[self.frame_ids[role]])
 
-    def check_limits(self, state: State) -> None:
-        """Raise JointLimitError if a gimbal angle is outside its URDF limits (when enforced)."""
+    def check_limits(self, state: State, yaw_joint: float | None = None) -> None:
+        """Raise JointLimitError if a gimbal angle is outside its URDF limits (when enforced).
+
+        ``yaw_joint``: the yaw joint's angle when it differs from the state's alpha (lock mode).
+        """
         if not self.settings.enforce_limits:
             return
-        for role, value, fld in (("gimbal_yaw", state.alpha, "gimbal.yaw"),
+        yaw = state.alpha if yaw_joint is None else yaw_joint
+        yaw_field = ("gimbal.yaw" if yaw_joint is None
+                     else "gimbal.yaw (joint angle to hold the lock)")
+        for role, value, fld in (("gimbal_yaw", yaw, yaw_field),
                                  ("gimbal_pitch", state.beta, "gimbal.pitch")):
             s = self.joints[role]
             if not (s.lower - _LIMIT_TOL <= value <= s.upper + _LIMIT_TOL):
@@ -470,6 +485,9 @@ class Rig:
         axes = {"stabilizer_roll": (1.0, 0.0, 0.0), "stabilizer_pitch": (0.0, 1.0, 0.0),
                 "gimbal_yaw": (0.0, 0.0, 1.0), "gimbal_pitch": (0.0, 1.0, 0.0)}
         reasons = []
+        if self.settings.stabilizer_mode != "follow":
+            reasons.append(f"the stabilizer is in {self.settings.stabilizer_mode!r} mode (the "
+                           "note's is 'follow')")
         parent = 1
         for i, role in enumerate(chain):
             slot = self.joints[role]

@@ -50,6 +50,7 @@ __all__ = [
     "STABILIZER_SINGULARITY_TOL",
     "StabilizerGeometry",
     "levelling_margin",
+    "lock_yaw_angle",
     "solve_angles",
     "solve_configuration",
     "stabilizer_angles",
@@ -256,23 +257,64 @@ def stabilizer_rates(rig: Rig, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v
 
 
+def _check_lock(rig: Rig) -> None:
+    """Lock mode needs the gimbal yaw joint on S with a vertical axis (checked once)."""
+    if getattr(rig, "_lock_checked", False):
+        return
+    model = rig.model
+    yaw = rig.joints["gimbal_yaw"]
+    inner = rig.joints[rig.stabilizer.inner]
+    axis_s = (rig.stabilizer.A3.T @ model.jointPlacements[yaw.joint_id].rotation
+              @ np.array(yaw.axis)) if model.parents[yaw.joint_id] == inner.joint_id else None
+    if axis_s is None or abs(abs(axis_s[2]) - 1.0) > 1e-9:
+        raise RigError(
+            f"lock mode needs the gimbal yaw joint {yaw.name!r} directly on the stabilizer, "
+            "turning about S's z axis; this rig's is not"
+        )
+    rig._lock_checked = True  # type: ignore[attr-defined]
+
+
+def lock_yaw_angle(rig: Rig, q: np.ndarray, alpha: float) -> float:
+    """The gimbal yaw joint angle [rad] that heads its link at ``lock_yaw + alpha`` (lock mode).
+
+    ``q`` has the stabilizer levelled; the angle is wrapped to (-pi, pi].
+    """
+    _check_lock(rig)
+    yaw = rig.joints["gimbal_yaw"]
+    data = rig.model.createData()
+    q0 = q.copy()
+    q0[yaw.idx_q] = 0.0
+    pin.forwardKinematics(rig.model, data, q0)
+    R = data.oMi[yaw.joint_id].rotation
+    sign = 1.0 if (R @ np.array(yaw.axis))[2] > 0 else -1.0
+    heading = math.atan2(R[1, 0], R[0, 0])
+    target = rig.settings.lock_yaw + alpha - heading
+    return math.remainder(sign * target, 2 * math.pi)
+
+
 def solve_angles(rig: Rig, state: State) -> np.ndarray:
-    """Pinocchio configuration q (nq,) of a state, the stabilizer angles levelled.
+    """Pinocchio configuration q (nq,) of a state, the stabilizer solved for the rig's mode.
 
     Layout: [p_b_w [m], quaternion x y z w of R_wb, joint values [rad] by joint index]; joints
-    the rig does not use keep their held values.
+    the rig does not use keep their held values. Modes: ``follow`` (levelled, module docstring),
+    ``lock`` (levelled, and the gimbal yaw joint turned so that its link heads
+    ``lock_yaw + alpha`` in the world), ``none`` (stabilizer joints at zero).
 
     Raises:
         JointLimitError: a gimbal angle outside its URDF limits (when the rig enforces them).
     """
-    rig.check_limits(state)
     joints = rig.joints
+    mode = rig.settings.stabilizer_mode
     q = _base_configuration(rig, state.p_b_w, state.R_wb)
-    q[joints["stabilizer_roll"].idx_q], q[joints["stabilizer_pitch"].idx_q] = stabilizer_angles(
-        rig, state.R_wb
-    )
-    q[joints["gimbal_yaw"].idx_q] = state.alpha
+    if mode != "none":
+        q[joints["stabilizer_roll"].idx_q], q[joints["stabilizer_pitch"].idx_q] = (
+            stabilizer_angles(rig, state.R_wb))
+    else:
+        q[joints["stabilizer_roll"].idx_q] = q[joints["stabilizer_pitch"].idx_q] = 0.0
     q[joints["gimbal_pitch"].idx_q] = state.beta
+    yaw = lock_yaw_angle(rig, q, state.alpha) if mode == "lock" else state.alpha
+    rig.check_limits(state, yaw)
+    q[joints["gimbal_yaw"].idx_q] = yaw
     return q
 
 
@@ -295,5 +337,24 @@ def solve_configuration(rig: Rig, state: State) -> tuple[np.ndarray, np.ndarray]
     v[3:6] = state.omega_b_b
     v[joints["gimbal_yaw"].idx_v] = state.alpha_dot
     v[joints["gimbal_pitch"].idx_v] = state.beta_dot
+    mode = rig.settings.stabilizer_mode
+    if mode == "none":
+        v[rig.stabilizer_v] = 0.0
+        return q, v
     stabilizer_rates(rig, q, v)
+    if mode == "lock":  # the yaw link turns at alpha_dot in the world: the joint makes up S's
+        v[joints["gimbal_yaw"].idx_v] = 0.0
+        J = pin.computeFrameJacobian(rig.model, rig.data, q, rig.frame_ids["stabilizer_frame"],
+                                     pin.LOCAL_WORLD_ALIGNED)
+        omega_s_z = float(J[5] @ v)
+        sign = 1.0 if lock_axis_up(rig, q) else -1.0
+        v[joints["gimbal_yaw"].idx_v] = sign * (state.alpha_dot - omega_s_z)
     return q, v
+
+
+def lock_axis_up(rig: Rig, q: np.ndarray) -> bool:
+    """True when the gimbal yaw axis points up in the world at ``q`` (S level)."""
+    yaw = rig.joints["gimbal_yaw"]
+    data = rig.model.createData()
+    pin.forwardKinematics(rig.model, data, q)
+    return bool((data.oMi[yaw.joint_id].rotation @ np.array(yaw.axis))[2] > 0)
