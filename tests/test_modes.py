@@ -93,12 +93,14 @@ def test_modes_in_configs(tmp_path):
     shutil.copy(gp.default_urdf_path(), tmp_path / "r.urdf")
     base = gp.config_template().replace('urdf = "uav_gimbal.urdf"', 'urdf = "r.urdf"')
     cfg = tmp_path / "lock.toml"
-    cfg.write_text(base.replace('mode = "follow"', 'mode = "lock"\nlock_yaw = 1.2'))
+    cfg.write_text(base.replace('mode = "follow"', 'mode = "lock"').replace(
+        "lock_yaw = 0.0", "lock_yaw = 1.2"))
     rig = gp.Rig.from_config(cfg)
     assert rig.settings.stabilizer_mode == "lock" and rig.settings.lock_yaw == 1.2
     cfg.write_text(base.replace('mode = "follow"', 'mode = "orbit"'))
     with pytest.raises(gp.InvalidInputError, match="stabilizer.mode"):
         gp.Rig.from_config(cfg)
-    cfg.write_text(base.replace('mode = "follow"', 'mode = "lock"\nlock_yaw = "north"'))
+    cfg.write_text(base.replace('mode = "follow"', 'mode = "lock"').replace(
+        "lock_yaw = 0.0", 'lock_yaw = "north"'))
     with pytest.raises(gp.InvalidInputError, match="stabilizer.lock_yaw"):
         gp.Rig.from_config(cfg)

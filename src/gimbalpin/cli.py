@@ -140,6 +140,44 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser(
+        "replay", help="replay a PX4 flight log: the point's camera-frame velocity and pixel track",
+        description="Read a PX4 ULog (vehicle_attitude, vehicle_angular_velocity, "
+        "vehicle_local_position; needs pyulog), resample it onto one time base (linear "
+        "interpolation of positions, velocities and rates, slerp of attitudes), convert NED/FRD "
+        "to gimbalpin's z-up frames, and write per sample the camera twist, the point's "
+        "position and velocity in C and its pixel track (CSV; columns: gimbalpin.replay).",
+        epilog=FRAMES_HELP, formatter_class=fmt,
+    )
+    p.add_argument("log", metavar="LOG.ulg", help="a PX4 ULog file")
+    p.add_argument("--point", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+                   help="the world point W_p_i [m] (z up, x east, y north of the log's origin)")
+    add_urdf(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--gimbal", type=_floats(2), metavar="YAW,PITCH", default=(0.0, 0.6),
+                   help="fixed gimbal yaw, pitch [rad] relative to S (default 0,0.6)")
+    g.add_argument("--gimbal-from-log", action="store_true",
+                   help="take the gimbal from the log's gimbal_device_attitude_status")
+    p.add_argument("--rate", type=float, default=50.0, help="resampling rate [Hz] (default 50)")
+    p.add_argument("--out", metavar="OUT.csv", required=True, help="the results CSV")
+    p.add_argument("--plot", metavar="OUT.png", help="also draw the results (needs matplotlib)")
+    p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser(
+        "series", help="a time series of states (CSV) in, camera twist and pixel track out",
+        description="Read states over time from a CSV (columns: t, x, y, z, qx, qy, qz, qw, vx, "
+        "vy, vz, wx, wy, wz, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate; "
+        "W z-up, B_omega_B in the body) and write the replay columns per sample.",
+        epilog=FRAMES_HELP, formatter_class=fmt,
+    )
+    p.add_argument("states", metavar="STATES.csv")
+    p.add_argument("--point", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+                   help="the world point W_p_i [m]")
+    add_urdf(p)
+    p.add_argument("--out", metavar="OUT.csv", required=True)
+    p.add_argument("--plot", metavar="OUT.png", help="also draw the results (needs matplotlib)")
+    p.set_defaults(func=_cmd_series)
+
+    p = sub.add_parser(
         "bench", help="the benchmark suite (ratios against baselines measured in the same run)",
         description="Time the single-state pipeline, many points per state and the batch path "
         "over states, each against a baseline measured in the same run (raw Pinocchio calls, "
@@ -501,6 +539,43 @@ def _cmd_view(args: argparse.Namespace) -> int:
             return 0
     print("gimbalpin view: the viewer server ended", file=sys.stderr)
     return 3
+
+
+def _finish_track(rig: Any, series: Any, args: argparse.Namespace) -> int:
+    from .optics import Intrinsics
+    from .replay import track, write_results_csv
+
+    intr = Intrinsics.from_mapping(rig.settings.camera)
+    results = track(rig, series, args.point, intr, progress=sys.stderr.isatty())
+    path = write_results_csv(args.out, series, results)
+    shown = int(np.sum(~results["outside"].astype(bool)))
+    print(f"wrote {path}: {len(series.t)} samples over {series.t[-1]:.1f} s; the point is in "
+          f"the image in {shown} of them")
+    if args.plot:
+        from .plots import plot_track
+
+        print(f"wrote {plot_track(series, results, intr, args.plot)}")
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from .replay import read_px4_log
+
+    rig = _load_rig(args)
+    if args.gimbal_from_log:
+        from .replay import gimbal_from_log
+
+        series = gimbal_from_log(args.log, read_px4_log(args.log, rate=args.rate))
+    else:
+        series = read_px4_log(args.log, rate=args.rate, gimbal=args.gimbal)
+    return _finish_track(rig, series, args)
+
+
+def _cmd_series(args: argparse.Namespace) -> int:
+    from .replay import read_states_csv
+
+    rig = _load_rig(args)
+    return _finish_track(rig, read_states_csv(args.states), args)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

@@ -15,6 +15,8 @@ __all__ = [
     "QUATERNION_NORM_TOLERANCE",
     "ROTATION_TOLERANCE",
     "R_CO_OPTICAL",
+    "R_ENU_NED",
+    "R_FLU_FRD",
 ]
 
 #: Rotation from the ROS optical frame O (z forward, x right, y down) to the camera frame C
@@ -28,6 +30,14 @@ R_CO_OPTICAL = np.array(
     ]
 )
 R_CO_OPTICAL.setflags(write=False)
+
+#: PX4's frames to gimbalpin's: world NED (x north, y east, z down) to W (x east, y north, z
+#: up): ``p_w = R_ENU_NED @ p_ned``; body FRD (x forward, y right, z down) to B (x forward,
+#: y left, z up): ``v_b = R_FLU_FRD @ v_frd``. Both are their own inverses.
+R_ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+R_ENU_NED.setflags(write=False)
+R_FLU_FRD = np.diag([1.0, -1.0, -1.0])
+R_FLU_FRD.setflags(write=False)
 
 #: A quaternion whose norm differs from 1 by at most this is normalised; beyond it, refused.
 QUATERNION_NORM_TOLERANCE = 1e-6

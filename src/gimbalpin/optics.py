@@ -37,6 +37,7 @@ __all__ = [
     "DEFAULT_INTRINSICS",
     "ImageMotion",
     "Intrinsics",
+    "image_from_optical",
     "image_motion",
     "interaction_matrix",
     "project",
@@ -181,9 +182,19 @@ def image_motion(motion: Any, p_i_w: Any, v_i_w: Any = None,
     """
     from .points import point_position, point_velocity
 
-    k = DEFAULT_INTRINSICS if intrinsics is None else intrinsics
     P = np.atleast_2d(point_position(motion, p_i_w, "optical"))
     Pd = np.atleast_2d(point_velocity(motion, p_i_w, v_i_w, "optical"))
+    return image_from_optical(P, Pd, intrinsics)
+
+
+def image_from_optical(P: np.ndarray, Pd: np.ndarray,
+                       intrinsics: Intrinsics | None = None) -> ImageMotion:
+    """Image motion of points given in O: positions P (N, 3) [m] and velocities Pd (N, 3) [m/s].
+
+    The velocities are relative to the camera, expressed in O (module docstring).
+    """
+    k = DEFAULT_INTRINSICS if intrinsics is None else intrinsics
+    P, Pd = np.atleast_2d(P), np.atleast_2d(Pd)
     Z, Zd = P[:, 2], Pd[:, 2]
     behind = Z <= 0
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -1,0 +1,199 @@
+"""Replay: PX4 frames, resampling, real logs from shared/data/px4, logs written with known
+motion, the states CSV, and the replay CLI."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gimbalpin as gp
+from gimbalpin.cli import main
+from gimbalpin.replay import (
+    RESULT_COLUMNS,
+    STATE_COLUMNS,
+    FlightSeries,
+    frd_ned_to_zup,
+    read_px4_log,
+    read_states_csv,
+    track,
+    write_results_csv,
+    zup_to_frd_ned,
+)
+
+from conftest import assert_close
+
+pyulog = pytest.importorskip("pyulog")
+# ../shared/data/px4 beside the checkout (CI lays a copy of shared/ beside its clone)
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "px4"
+LOGS = sorted(DATA.glob("*.ulg")) if DATA.is_dir() else []
+needs_logs = pytest.mark.skipif(not LOGS, reason="shared/data/px4 is not on this machine")
+
+
+def test_ned_frd_to_zup_exactly_and_back():
+    psi = math.radians(30.0)  # heading 30 deg east of north, NED yaw
+    q = np.array([[math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)]])
+    R, p, v, w = frd_ned_to_zup(q, [[10.0, 2.0, -5.0]], [[1.0, 0.0, 0.5]], [[0.1, 0.2, 0.3]])
+    assert_close(p[0], [2.0, 10.0, 5.0], 0, "north -> +y, east -> +x, down -> -z")
+    assert_close(v[0], [0.0, 1.0, -0.5], 0, "velocity")
+    assert_close(w[0], [0.1, -0.2, -0.3], 0, "FRD -> FLU rates")
+    assert_close(R[0] @ [1, 0, 0], [math.sin(psi), math.cos(psi), 0], 1e-15, "nose")
+    assert_close(R[0] @ [0, 1, 0], [-math.cos(psi), math.sin(psi), 0], 1e-15, "left wing")
+    rng = np.random.default_rng(0)
+    qq = rng.normal(size=(20, 4))
+    qq /= np.linalg.norm(qq, axis=1, keepdims=True)
+    args = (qq, rng.normal(size=(20, 3)), rng.normal(size=(20, 3)), rng.normal(size=(20, 3)))
+    back = zup_to_frd_ned(*frd_ned_to_zup(*args))
+    sign = np.sign(np.sum(back[0] * qq, axis=1, keepdims=True))
+    assert_close(back[0] * sign, qq, 1e-14, "quaternion round trip (up to sign)")
+    for a, b in zip(back[1:], args[1:], strict=True):
+        assert_close(a, b, 1e-15, "vector round trip")
+
+
+def _write_log(path, motion, topics=("vehicle_attitude", "vehicle_angular_velocity",
+                                     "vehicle_local_position"), rate_hz=100, seconds=4.0):
+    """A ULog with known motion, written with pyulog from a real log's topic formats."""
+    template = LOGS[-1] if LOGS else None
+    if template is None:
+        pytest.skip("needs a PX4 log as a format template")
+    u = pyulog.ULog(str(template), list(topics))
+    n = int(rate_hz * seconds)
+    t_us = (2_000_000 + np.arange(n) * (1_000_000 // rate_hz)).astype(np.uint64)
+    t = (t_us - t_us[0]) * 1e-6
+    values = motion(t)
+    for d in u.data_list:
+        for k in list(d.data):
+            d.data[k] = np.zeros(n, dtype=d.data[k].dtype)
+        d.data["timestamp"] = t_us.copy()
+        for k, v in values.get(d.name, {}).items():
+            d.data[k] = np.asarray(v, dtype=d.data[k].dtype)
+    u.write_ulog(str(path))
+    return t, values
+
+
+def _turn(t):
+    r, speed = 0.4, 3.0  # yaw rate [rad/s] about NED down, north speed [m/s]
+    psi = 0.3 + r * t
+    return {
+        "vehicle_attitude": {"q[0]": np.cos(psi / 2), "q[3]": np.sin(psi / 2)},
+        "vehicle_angular_velocity": {"xyz[2]": np.full_like(t, r)},
+        "vehicle_local_position": {"x": speed * t, "y": 0.5 * t, "z": -10.0 - 0.2 * t,
+                                   "vx": np.full_like(t, speed), "vy": np.full_like(t, 0.5),
+                                   "vz": np.full_like(t, -0.2)},
+    }
+
+
+@needs_logs
+def test_a_log_with_known_motion_is_read_exactly(tmp_path):
+    path = tmp_path / "turn.ulg"
+    t, v = _write_log(path, _turn)
+    series = read_px4_log(path, rate=100)
+    n = len(series.t)
+    assert n >= len(t) - 2
+    s = series.states
+    f32 = np.float32
+    x = np.asarray(v["vehicle_local_position"]["x"], dtype=f32).astype(float)[:n]
+    assert_close(s.p_b_w[:, 1], x, 1e-6, "north -> y")
+    assert_close(s.p_b_w[:, 2], 10.0 + 0.2 * series.t, 1e-5, "down -> up")
+    assert_close(s.v_b_w[0], [0.5, 3.0, 0.2], 1e-6, "velocity in W")
+    assert_close(s.omega_b_b[:, 2], np.full(n, -0.4), 1e-6, "FRD yaw rate -> FLU")
+    psi = 0.3 + 0.4 * series.t
+    nose = s.R_wb[:, :, 0]
+    assert_close(nose[:, 0], np.sin(psi), 1e-6, "nose east component")
+    assert_close(nose[:, 1], np.cos(psi), 1e-6, "nose north component")
+
+
+@needs_logs
+def test_resampling_slerps_between_samples(tmp_path):
+    path = tmp_path / "turn.ulg"
+    _write_log(path, _turn, rate_hz=20)
+    series = read_px4_log(path, rate=130)  # not a multiple: every sample interpolated
+    psi = 0.3 + 0.4 * series.t  # a rotation about a fixed axis: slerp is exact
+    assert_close(series.states.R_wb[:, 1, 0], np.cos(psi), 1e-6, "slerped heading")
+    assert_close(series.states.p_b_w[:, 1], 3.0 * series.t, 1e-5, "interpolated position")
+
+
+@needs_logs
+def test_without_angular_velocity_the_attitude_rates_are_used(tmp_path):
+    path = tmp_path / "noratelog.ulg"
+    _write_log(path, _turn, topics=("vehicle_attitude", "vehicle_local_position"))
+    series = read_px4_log(path, rate=100)
+    assert_close(series.states.omega_b_b[5:-5, 2], np.full(len(series.t) - 10, -0.4), 1e-4,
+                 "rates from the attitude")
+
+
+@needs_logs
+def test_a_missing_topic_is_named_with_what_the_log_has(tmp_path):
+    path = tmp_path / "nopos.ulg"
+    _write_log(path, _turn, topics=("vehicle_attitude", "vehicle_angular_velocity"))
+    with pytest.raises(gp.InputFileError, match="no topic 'vehicle_local_position'.*"
+                                                "vehicle_attitude"):
+        read_px4_log(path)
+
+
+@needs_logs
+@pytest.mark.parametrize("log", LOGS, ids=[p.name for p in LOGS])
+def test_real_logs_replay(log, rig, tmp_path):
+    series = read_px4_log(log, rate=50, gimbal=(0.0, 0.6))
+    assert len(series.t) > 100
+    res = track(rig, series, [2.0, 2.0, 0.0])
+    assert set(res) == set(RESULT_COLUMNS)
+    # spot-check against the single-state path, which knows nothing of the batch path
+    for i in range(0, len(series.t), max(1, len(series.t) // 20)):
+        m = gp.camera_motion(rig, series.states[i])
+        assert_close(res["point_vx_c"][i], gp.point_velocity(m, [2.0, 2.0, 0.0])[0], 1e-12,
+                     "point velocity")
+    out = write_results_csv(tmp_path / "r.csv", series, res)
+    header = out.read_text().splitlines()[0].split(",")
+    assert header == list(STATE_COLUMNS) + list(RESULT_COLUMNS)
+
+
+def test_states_csv_round_trip_and_errors(tmp_path, rig):
+    sc = gp.sample_scenarios(rig, 50, seed=2)
+    series = FlightSeries(np.arange(50) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
+    res = track(rig, series, [1.0, 2.0, 0.0])
+    path = write_results_csv(tmp_path / "s.csv", series, res)
+    again = read_states_csv(path)
+    assert_close(again.states.R_wb, series.states.R_wb, 1e-14, "attitudes (via quaternions)")
+    assert_close(again.states.v_b_w, series.states.v_b_w, 0, "velocities")
+    assert_close(again.t, series.t, 0, "times")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x,y\n0,1,2\n")
+    with pytest.raises(gp.InputFileError, match="missing column"):
+        read_states_csv(bad)
+    text = path.read_text().splitlines()
+    text[3] = text[3].replace(text[3].split(",")[5], "abc", 1)
+    bad.write_text("\n".join(text))
+    with pytest.raises(gp.InputFileError, match="line 4, column 'qy'"):
+        read_states_csv(bad)
+
+
+@needs_logs
+def test_replay_cli(tmp_path, capsys):
+    out, png = tmp_path / "r.csv", tmp_path / "r.png"
+    assert main(["replay", str(LOGS[0]), "--point", "5", "5", "0", "--out", str(out),
+                 "--plot", str(png)]) == 0
+    assert out.is_file() and png.stat().st_size > 10_000
+    assert "samples" in capsys.readouterr().out
+    assert main(["replay", str(LOGS[0]), "--point", "5", "5", "0", "--out", str(out),
+                 "--gimbal-from-log"]) == 2
+    err = capsys.readouterr().err
+    assert "gimbal_device_attitude_status" in err and len(err.strip().splitlines()) == 1
+    assert main(["replay", str(tmp_path / "none.ulg"), "--point", "0", "0", "0",
+                 "--out", str(out)]) == 2
+    assert "no such file" in capsys.readouterr().err
+    notlog = tmp_path / "x.ulg"
+    notlog.write_text("hello")
+    assert main(["replay", str(notlog), "--point", "0", "0", "0", "--out", str(out)]) == 2
+    assert "not a readable ULog" in capsys.readouterr().err
+
+
+def test_series_cli(tmp_path, capsys, rig):
+    sc = gp.sample_scenarios(rig, 30, seed=5)
+    series = FlightSeries(np.arange(30) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
+    states = write_results_csv(tmp_path / "in.csv", series, track(rig, series, [0, 0, 0]))
+    assert main(["series", str(states), "--point", "1", "1", "0", "--out",
+                 str(tmp_path / "o.csv")]) == 0
+    assert "30 samples" in capsys.readouterr().out
