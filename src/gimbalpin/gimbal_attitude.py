@@ -1,0 +1,114 @@
+"""The gimbal's angles as gimbals report them: MAVLink ``GIMBAL_DEVICE_ATTITUDE_STATUS``.
+
+MAVLink reports the camera's attitude as a quaternion [w, x, y, z] of the camera's FRD frame
+(x forward along the optical axis, y right, z down) in a north-east-down frame: roll and pitch
+are always relative to the horizon (earth frame); the yaw is relative to the vehicle's heading
+when the flag ``GIMBAL_DEVICE_FLAGS_YAW_IN_VEHICLE_FRAME`` (32) is set (also the default when
+neither yaw flag is), or relative to north with ``GIMBAL_DEVICE_FLAGS_YAW_IN_EARTH_FRAME`` (64).
+As ZYX Euler angles: q = Rz(yaw) Ry(pitch) Rx(roll), pitch positive nose-up, yaw positive
+clockwise seen from above.
+
+gimbalpin's gimbal angles are relative to S (level, with the body's heading; README "Frames and
+conventions"): alpha about z up (positive counter-clockwise, to the left) and beta about y left
+(positive tilts the optical axis down). So, with a 2-axis gimbal (the camera never rolls):
+
+    yaw_reported = -alpha (+ the vehicle's heading, for the earth frame),  pitch = -beta, roll = 0
+
+The inverse reads yaw and pitch back from a quaternion. It is singular where the camera looks
+straight down or up (pitch = +-90 deg): yaw and roll are then one rotation, and
+:func:`gimbal_from_reported` raises :class:`~gimbalpin.errors.SingularityError` when
+|cos(pitch)| < :data:`REPORT_SINGULARITY_TOL` = 1e-6. A reported roll beyond
+:data:`ROLL_TOL` (1e-6 rad) cannot be a 2-axis gimbal's and is refused as well.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InvalidInputError, SingularityError
+from .state import as_vector
+
+__all__ = [
+    "FLAG_YAW_IN_EARTH_FRAME",
+    "FLAG_YAW_IN_VEHICLE_FRAME",
+    "REPORT_SINGULARITY_TOL",
+    "ROLL_TOL",
+    "gimbal_from_reported",
+    "heading_ned_of",
+    "reported_from_gimbal",
+]
+
+FLAG_YAW_IN_VEHICLE_FRAME = 32
+FLAG_YAW_IN_EARTH_FRAME = 64
+REPORT_SINGULARITY_TOL = 1e-6
+ROLL_TOL = 1e-6
+
+
+def heading_ned_of(R_wb: Any) -> float:
+    """The body's NED heading [rad] (clockwise from north) of a z-up attitude R_wb (B to W)."""
+    R = np.asarray(R_wb, dtype=float)
+    return math.atan2(R[0, 0], R[1, 0])  # nose (east, north) -> angle from north to east
+
+
+def _earth(flags: int) -> bool:
+    if flags & FLAG_YAW_IN_EARTH_FRAME and flags & FLAG_YAW_IN_VEHICLE_FRAME:
+        raise InvalidInputError("flags", "at most one of YAW_IN_VEHICLE_FRAME (32) and "
+                                "YAW_IN_EARTH_FRAME (64)", str(flags))
+    return bool(flags & FLAG_YAW_IN_EARTH_FRAME)
+
+
+def reported_from_gimbal(alpha: float, beta: float, flags: int = FLAG_YAW_IN_VEHICLE_FRAME,
+                         vehicle_heading_ned: float | None = None) -> np.ndarray:
+    """The quaternion [w, x, y, z] a gimbal at (alpha, beta) reports (module docstring).
+
+    Args:
+        alpha: gimbal yaw relative to S [rad] (counter-clockwise, z up).
+        beta: gimbal pitch [rad] (positive down).
+        flags: MAVLink gimbal device flags (only the two yaw-frame flags matter).
+        vehicle_heading_ned: the vehicle's heading [rad, clockwise from north]; needed for
+            the earth frame (:func:`heading_ned_of` gives it from R_wb).
+    """
+    yaw = -float(alpha)
+    if _earth(flags):
+        if vehicle_heading_ned is None:
+            raise InvalidInputError("vehicle_heading_ned", "the vehicle's heading [rad] for "
+                                    "yaw in the earth frame")
+        yaw += float(vehicle_heading_ned)
+    R = pin.rpy.rpyToMatrix(0.0, -float(beta), yaw)
+    q = pin.Quaternion(R)
+    return np.array([q.w, q.x, q.y, q.z])
+
+
+def gimbal_from_reported(q_wxyz: Any, flags: int = FLAG_YAW_IN_VEHICLE_FRAME,
+                         vehicle_heading_ned: float | None = None) -> tuple[float, float]:
+    """Gimbal (alpha, beta) [rad] relative to S from a reported quaternion [w, x, y, z].
+
+    Raises:
+        SingularityError: the camera looks straight down or up (yaw undefined).
+        InvalidInputError: not a unit quaternion, a roll a 2-axis gimbal cannot have, or the
+            earth frame without the vehicle's heading.
+    """
+    w, x, y, z = as_vector(q_wxyz, "q", 4)
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    if not abs(norm - 1.0) <= 1e-6:
+        raise InvalidInputError("q", "a unit quaternion [w, x, y, z]", f"norm {norm:.6g}")
+    R = pin.Quaternion(w / norm, x / norm, y / norm, z / norm).toRotationMatrix()
+    cp = math.hypot(R[0, 0], R[1, 0])
+    if cp < REPORT_SINGULARITY_TOL:
+        raise SingularityError("the gimbal's reported yaw", cp, REPORT_SINGULARITY_TOL,
+                               "the camera looks straight down or up, where yaw and roll are "
+                               "one rotation")
+    roll, pitch, yaw = pin.rpy.matrixToRpy(R)
+    if abs(roll) > ROLL_TOL:
+        raise InvalidInputError("q", f"a camera without roll (a 2-axis gimbal; |roll| <= "
+                                f"{ROLL_TOL:g} rad)", f"roll {roll:.6g} rad")
+    if _earth(flags):
+        if vehicle_heading_ned is None:
+            raise InvalidInputError("vehicle_heading_ned", "the vehicle's heading [rad] for "
+                                    "yaw in the earth frame")
+        yaw -= float(vehicle_heading_ned)
+    return -math.remainder(yaw, 2 * math.pi), -float(pitch)
