@@ -4,6 +4,7 @@ motion, the states CSV, and the replay CLI."""
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,8 @@ pyulog = pytest.importorskip("pyulog")
 # ../shared/data/px4 beside the checkout (CI lays a copy of shared/ beside its clone)
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "px4"
 LOGS = sorted(DATA.glob("*.ulg")) if DATA.is_dir() else []
+if os.environ.get("GIMBALPIN_REQUIRE_PX4_DATA") and not LOGS:  # .ci/run sets it: run, not skip
+    raise RuntimeError(f"GIMBALPIN_REQUIRE_PX4_DATA is set but {DATA} has no .ulg logs")
 needs_logs = pytest.mark.skipif(not LOGS, reason="shared/data/px4 is not on this machine")
 
 
