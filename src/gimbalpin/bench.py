@@ -114,7 +114,7 @@ def _case_single(rig: Rig, scen: list[Any], repeats: int, inner: int) -> dict[st
         pin.getFrameVelocity(model, data, fid, pin.LOCAL)
 
     c, b = _pair(candidate, raw, inner, repeats)
-    return {"case": "a", "what": "one state, full pipeline vs raw Pinocchio twist call",
+    return {"case": "a", "key": "a", "what": "one state, full pipeline vs raw Pinocchio twist call",
             "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b}
 
 
@@ -134,7 +134,8 @@ def _case_points(rig: Rig, scen: list[Any], sizes: list[int], repeats: int) -> l
         point_velocity(m, pts)
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
-        out.append({"case": "b", "what": f"one state, {n} points vs copying them", "n": n,
+        out.append({"case": "b", "key": f"b-{n}", "what": f"one state, {n} points vs copying them",
+                    "n": n,
                     "candidate_ns_per_point": c / n * 1e9, "baseline_ns_per_point": b / n * 1e9,
                     "ratio": c / b, "throughput_vs_copy": b / c,
                     "peak_bytes": peak, "peak_over_input": peak / pts.nbytes})
@@ -177,10 +178,12 @@ def _case_batch(rig: Rig, n: int, repeats: int) -> list[dict]:
     inputs = sum(getattr(batch, k).nbytes for k in ("p_b_w", "R_wb", "v_b_w", "omega_b_b",
                                                      "alpha", "beta", "alpha_dot", "beta_dot"))
     return [
-        {"case": "c", "what": f"{n} states, batch vs a loop of the single-state pipeline",
+        {"case": "c", "key": "c-loop",
+         "what": f"{n} states, batch vs a loop of the single-state pipeline",
          "n": n, "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_loop * 1e6,
          "ratio": per_c / per_loop},
-        {"case": "c", "what": f"{n} states, batch vs raw Pinocchio per state", "n": n,
+        {"case": "c", "key": "c-raw", "what": f"{n} states, batch vs raw Pinocchio per state",
+         "n": n,
          "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_raw * 1e6,
          "ratio": per_c / per_raw},
         {"case": "e", "what": f"peak memory of the batch path, {n} states", "n": n,
@@ -226,7 +229,7 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
     """A table; with ``recorded`` (an earlier report), each ratio beside its recorded value."""
     old = {}
     if recorded:
-        old = {r["what"]: r.get("ratio") for r in recorded.get("results", [])}
+        old = {r.get("key", r["what"]): r.get("ratio") for r in recorded.get("results", [])}
     lines = [f"machine: {report['machine'].get('cpu', report['machine']['processor'])}, "
              f"{report['machine']['cpus']} cpus, Python {report['machine']['python']}, numpy "
              f"{report['machine']['numpy']}, pinocchio {report['machine']['pinocchio']}; "
@@ -255,7 +258,7 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
             base = f"{r['baseline_us_per_state']:.3f} us/st"
         line = f"{r['case']:<4} {r['what']:<62} {cand:>12} {base:>12} {r['ratio']:>7.2f}"
         if recorded:
-            prev = old.get(r["what"])
+            prev = old.get(r.get("key", r["what"]))
             line += f" {prev:>9.2f}" if prev is not None else f" {'-':>9}"
         lines.append(line)
     return "\n".join(lines)
