@@ -40,6 +40,7 @@ EXAMPLES = {
     "custom_rig.py": "check on 200 random states: passed",
     "view_rig.py": "legend: point #ff00ff",
     "dask_batch.py": "equal to the in-memory batch path: True",
+    "replay_log.py": "samples over",
 }
 
 
@@ -48,7 +49,10 @@ def test_examples_run(capsys, monkeypatch, tmp_path):
 
     scripts = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
     assert scripts == sorted(EXAMPLES), "every example has an expected output here"
+    logs = ROOT.parent / "shared" / "data" / "px4"
     for name in scripts:
+        if name == "replay_log.py" and not logs.is_dir():
+            continue  # needs ../shared/data/px4 (tests/test_replay.py requires it in CI)
         monkeypatch.setattr("sys.argv", [name, str(tmp_path / f"{name}.out")])
         runpy.run_path(str(ROOT / "examples" / name), run_name="__main__")
         assert EXAMPLES[name] in capsys.readouterr().out, name

@@ -200,3 +200,34 @@ def test_series_cli(tmp_path, capsys, rig):
     assert main(["series", str(states), "--point", "1", "1", "0", "--out",
                  str(tmp_path / "o.csv")]) == 0
     assert "30 samples" in capsys.readouterr().out
+
+
+def test_gimbal_from_log_reads_the_reported_attitude(monkeypatch, tmp_path, rig):
+    """The reports of a gimbal panning and tilting, as pyulog would hand them over."""
+    from gimbalpin import replay
+    from gimbalpin.gimbal_attitude import (
+        FLAG_YAW_IN_VEHICLE_FRAME,
+        reported_from_gimbal,
+    )
+
+    sc = gp.sample_scenarios(rig, 200, seed=1)
+    t = np.arange(200) * 0.02
+    series = FlightSeries(t, gp.StateBatch.from_states([s.state for s in sc]), t0=100.0)
+    t_log = 100.0 + np.arange(0, 4.2, 0.01)
+    a_true, b_true = 0.5 * np.sin(t_log - 100.0), 0.6 + 0.2 * np.cos(t_log - 100.0)
+    q = np.array([reported_from_gimbal(a, b) for a, b in zip(a_true, b_true, strict=True)])
+
+    class Data:
+        name, multi_id = "gimbal_device_attitude_status", 0
+        data = {"timestamp": t_log * 1e6, **{f"q[{i}]": q[:, i] for i in range(4)},
+                "device_flags": np.full(len(t_log), FLAG_YAW_IN_VEHICLE_FRAME)}
+
+    class FakeULog:
+        def __init__(self, path, topics=None):
+            self.data_list = [Data()]
+
+    monkeypatch.setattr(pyulog, "ULog", FakeULog)
+    out = replay.gimbal_from_log(tmp_path / "x.ulg", series)
+    assert_close(out.states.alpha, 0.5 * np.sin(t), 1e-6, "alpha from the reports")
+    assert_close(out.states.beta, 0.6 + 0.2 * np.cos(t), 1e-6, "beta from the reports")
+    assert_close(out.states.alpha_dot[2:-2], 0.5 * np.cos(t[2:-2]), 1e-3, "alpha rate")

@@ -46,6 +46,7 @@ __all__ = [
     "STATE_COLUMNS",
     "FlightSeries",
     "frd_ned_to_zup",
+    "gimbal_from_log",
     "read_px4_log",
     "read_states_csv",
     "track",
@@ -64,10 +65,17 @@ _TOPICS = ("vehicle_attitude", "vehicle_local_position")
 
 @dataclass(frozen=True, eq=False)
 class FlightSeries:
-    """States over time: ``t`` (N,) [s] and the :class:`~gimbalpin.state.StateBatch`."""
+    """States over time.
+
+    Attributes:
+        t: (N,) time from the start [s].
+        states: the :class:`~gimbalpin.state.StateBatch`.
+        t0: the start on the source's clock [s] (a log's timestamps).
+    """
 
     t: np.ndarray
     states: StateBatch
+    t0: float = 0.0
 
 
 def frd_ned_to_zup(q_wxyz_ned_frd: np.ndarray, p_ned: np.ndarray, v_ned: np.ndarray,
@@ -182,7 +190,7 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
     n = len(t)
     states = StateBatch(p, R_wb, v, w, np.full(n, float(gimbal[0])), np.full(n, float(gimbal[1])),
                         np.zeros(n), np.zeros(n))
-    return FlightSeries(t - t[0], states)
+    return FlightSeries(t - t[0], states, float(t[0]))
 
 
 def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
@@ -298,19 +306,43 @@ def write_results_csv(path: str | os.PathLike[str], series: FlightSeries,
 
 
 def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> FlightSeries:
-    """Gimbal angles from the log's ``gimbal_device_attitude_status``.
+    """The series with its gimbal angles and rates from the log's gimbal attitude reports.
+
+    Reads ``gimbal_device_attitude_status`` (``q[0..3]``, w first, and ``device_flags``; the
+    MAVLink message of the same name, see :mod:`gimbalpin.gimbal_attitude`), slerps the reported
+    quaternions onto the series' times, converts each to (alpha, beta) with the vehicle's
+    heading from the series, and differentiates them (central differences) for the rates.
 
     Raises:
-        InputFileError: the log has no such topic (the message lists those it has), or has one
-            (its conversion from the reported camera attitude is not implemented yet).
+        InputFileError: the log has no such topic (the message lists those it has).
+        SingularityError: a report with the camera straight down or up.
     """
     from pyulog import ULog
 
-    ulog = ULog(str(path))
-    names = sorted({d.name for d in ulog.data_list})
-    if "gimbal_device_attitude_status" not in names:
+    from .gimbal_attitude import gimbal_from_reported, heading_ned_of
+
+    ulog = ULog(str(path), ["gimbal_device_attitude_status"])
+    if not ulog.data_list:
+        names = sorted({d.name for d in ULog(str(path)).data_list})
         raise InputFileError(str(path), "--gimbal-from-log: the log has no topic "
                                         f"'gimbal_device_attitude_status'; it has: "
                                         f"{', '.join(names)}; give --gimbal YAW,PITCH")
-    raise InputFileError(str(path), "--gimbal-from-log: reading the gimbal's reported attitude "
-                                    "is not supported yet; give --gimbal YAW,PITCH")
+    g = _topic(ulog, "gimbal_device_attitude_status", str(path))
+    t_log = g["timestamp"] * 1e-6
+    t_abs = series.t + getattr(series, "t0", 0.0)
+    q = _slerp(t_log, np.column_stack([g[f"q[{i}]"] for i in range(4)]), t_abs)
+    flags = g.get("device_flags", np.zeros_like(t_log))
+    idx = np.clip(np.searchsorted(t_log, t_abs), 0, len(t_log) - 1)
+    s = series.states
+    alpha = np.empty(len(t_abs))
+    beta = np.empty(len(t_abs))
+    for k in range(len(t_abs)):
+        alpha[k], beta[k] = gimbal_from_reported(q[k], int(flags[idx[k]]),
+                                                 heading_ned_of(s.R_wb[k]))
+    alpha = np.unwrap(alpha)
+    dt = np.gradient(series.t) if len(series.t) > 1 else np.ones(1)
+    alpha_dot = np.gradient(alpha) / dt if len(series.t) > 1 else np.zeros(1)
+    beta_dot = np.gradient(beta) / dt if len(series.t) > 1 else np.zeros(1)
+    alpha = np.remainder(alpha + np.pi, 2 * np.pi) - np.pi
+    states = StateBatch(s.p_b_w, s.R_wb, s.v_b_w, s.omega_b_b, alpha, beta, alpha_dot, beta_dot)
+    return FlightSeries(series.t, states, getattr(series, "t0", 0.0))
