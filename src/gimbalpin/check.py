@@ -96,18 +96,22 @@ class RouteResult:
 Route = Callable[["Rig", State, np.ndarray, np.ndarray], RouteResult]
 
 
-def pinocchio_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarray) -> RouteResult:
-    """Pinocchio: stabilizer from the levelling constraint, getFrameVelocity, eq. (18) in C."""
-    m = camera_motion(rig, state)
+def _from_motion(m: Any, p_i_w: np.ndarray, v_i_w: np.ndarray) -> RouteResult:
+    """A RouteResult from anything with ``camera`` and ``stabilizer`` FrameMotions."""
     return RouteResult(
         R_wc=m.camera.R_wf,
         p_c_w=m.camera.p_f_w,
         omega_s_w=m.stabilizer.omega_f_w,
         omega_c_w=m.camera.omega_f_w,
         v_c_w=m.camera.v_f_w,
-        p_i_c=point_position(m, p_i_w),
-        pdot_i_c=point_velocity(m, p_i_w, v_i_w),
+        p_i_c=point_position(m.camera, p_i_w),
+        pdot_i_c=point_velocity(m.camera, p_i_w, v_i_w),
     )
+
+
+def pinocchio_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarray) -> RouteResult:
+    """Pinocchio: stabilizer from the levelling constraint, getFrameVelocity, eq. (18) in C."""
+    return _from_motion(camera_motion(rig, state), p_i_w, v_i_w)
 
 
 def closed_form_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarray) -> RouteResult:
@@ -122,16 +126,7 @@ def closed_form_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarr
 
 def adjoint_route(rig: Rig, state: State, p_i_w: np.ndarray, v_i_w: np.ndarray) -> RouteResult:
     """The slides' composition: adjoints of FK placements, joint axis twists, no Jacobian."""
-    m = composed_motion(rig, state)
-    return RouteResult(
-        R_wc=m.camera.R_wf,
-        p_c_w=m.camera.p_f_w,
-        omega_s_w=m.stabilizer.omega_f_w,
-        omega_c_w=m.camera.omega_f_w,
-        v_c_w=m.camera.v_f_w,
-        p_i_c=point_position(m.camera, p_i_w),
-        pdot_i_c=point_velocity(m.camera, p_i_w, v_i_w),
-    )
+    return _from_motion(composed_motion(rig, state), p_i_w, v_i_w)
 
 
 def _note_offset(rig: Rig) -> NoteGeometry:
