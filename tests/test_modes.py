@@ -104,3 +104,19 @@ def test_modes_in_configs(tmp_path):
         "lock_yaw = 0.0", 'lock_yaw = "north"'))
     with pytest.raises(gp.InvalidInputError, match="stabilizer.lock_yaw"):
         gp.Rig.from_config(cfg)
+
+
+def test_lock_yaw_given_by_the_state_overrides_the_config(tmp_path):
+    rig = mode_rig("lock", lock_yaw=0.7)
+    st = gp.State.from_dict({"body": {"position": [0, 0, 5], "rpy": [0.1, 0.0, 0.5]},
+                             "gimbal": {"yaw": 0.2, "pitch": 0.3, "lock_yaw": -0.4}})
+    assert st.lock_yaw == -0.4 and st.to_dict()["gimbal"]["lock_yaw"] == -0.4
+    m = gp.camera_motion(rig, st)
+    assert math.atan2(m.camera.R_wf[1, 0], m.camera.R_wf[0, 0]) == pytest.approx(-0.2, abs=1e-12)
+    report = gp.run_check(rig, [gp.Scenario(st, np.array([5.0, 1.0, 0.0]), np.zeros(3))])
+    assert report.passed, report.format_table()
+    twist, _ = gp.Pipeline(rig).state(st, [5.0, 1.0, 0.0])
+    assert_close(twist, m.camera.twist_local, 1e-12, "pipeline honours it")
+    with pytest.raises(gp.InvalidInputError, match="gimbal.lock_yaw"):
+        gp.State.from_rpy([0, 0, 0], [0, 0, 0]).__class__(
+            np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), lock_yaw=float("nan"))

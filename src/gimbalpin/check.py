@@ -160,6 +160,7 @@ def advance(state: State, t: float) -> State:
         beta=state.beta + t * state.beta_dot,
         alpha_dot=state.alpha_dot,
         beta_dot=state.beta_dot,
+        lock_yaw=state.lock_yaw,
     )
 
 

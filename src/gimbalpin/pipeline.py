@@ -58,8 +58,8 @@ class Pipeline:
 
     def __call__(self, p_b_w: np.ndarray, R_wb: np.ndarray, v_b_w: np.ndarray,
                  omega_b_b: np.ndarray, alpha: float, beta: float, alpha_dot: float,
-                 beta_dot: float, p_i_w: np.ndarray, v_i_w: np.ndarray | None = None
-                 ) -> tuple[np.ndarray, np.ndarray]:
+                 beta_dot: float, p_i_w: np.ndarray, v_i_w: np.ndarray | None = None,
+                 lock_yaw: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One state through the pipeline.
 
         Args:
@@ -73,6 +73,7 @@ class Pipeline:
             beta_dot: gimbal pitch rate [rad/s].
             p_i_w: (3,) the world point [m].
             v_i_w: (3,) its velocity in W [m/s], or None for a static point.
+            lock_yaw: lock mode's held heading [rad], None for the config's.
 
         Returns:
             (twist of C in C, [v; omega] (6,) [m/s; rad/s] (``pin.LOCAL``),
@@ -117,7 +118,7 @@ class Pipeline:
             v[self._iv[3]] = beta_dot
         else:
             qq, vv = solve_configuration(self.rig, State(p_b_w, R_wb, v_b_w, omega_b_b, alpha,
-                                                          beta, alpha_dot, beta_dot))
+                                                          beta, alpha_dot, beta_dot, lock_yaw))
             q[:], v[:] = qq, vv
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, q, v)
@@ -145,4 +146,4 @@ class Pipeline:
         """The same, for a :class:`~gimbalpin.state.State`."""
         return self(state.p_b_w, state.R_wb, state.v_b_w, state.omega_b_b, state.alpha,
                     state.beta, state.alpha_dot, state.beta_dot, np.asarray(p_i_w, dtype=float),
-                    None if v_i_w is None else np.asarray(v_i_w, dtype=float))
+                    None if v_i_w is None else np.asarray(v_i_w, dtype=float), state.lock_yaw)

@@ -274,7 +274,8 @@ def _check_lock(rig: Rig) -> None:
     rig._lock_checked = True  # type: ignore[attr-defined]
 
 
-def lock_yaw_angle(rig: Rig, q: np.ndarray, alpha: float) -> float:
+def lock_yaw_angle(rig: Rig, q: np.ndarray, alpha: float,
+                   lock_yaw: float | None = None) -> float:
     """The gimbal yaw joint angle [rad] that heads its link at ``lock_yaw + alpha`` (lock mode).
 
     ``q`` has the stabilizer levelled; the angle is wrapped to (-pi, pi].
@@ -288,7 +289,8 @@ def lock_yaw_angle(rig: Rig, q: np.ndarray, alpha: float) -> float:
     R = data.oMi[yaw.joint_id].rotation
     sign = 1.0 if (R @ np.array(yaw.axis))[2] > 0 else -1.0
     heading = math.atan2(R[1, 0], R[0, 0])
-    target = rig.settings.lock_yaw + alpha - heading
+    held = rig.settings.lock_yaw if lock_yaw is None else lock_yaw
+    target = held + alpha - heading
     return math.remainder(sign * target, 2 * math.pi)
 
 
@@ -312,7 +314,8 @@ def solve_angles(rig: Rig, state: State) -> np.ndarray:
     else:
         q[joints["stabilizer_roll"].idx_q] = q[joints["stabilizer_pitch"].idx_q] = 0.0
     q[joints["gimbal_pitch"].idx_q] = state.beta
-    yaw = lock_yaw_angle(rig, q, state.alpha) if mode == "lock" else state.alpha
+    yaw = (lock_yaw_angle(rig, q, state.alpha, getattr(state, "lock_yaw", None))
+           if mode == "lock" else state.alpha)
     rig.check_limits(state, yaw)
     q[joints["gimbal_yaw"].idx_q] = yaw
     return q

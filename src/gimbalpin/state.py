@@ -132,6 +132,8 @@ class State:
             tilts the optical axis down.
         alpha_dot: gimbal yaw rate [rad/s].
         beta_dot: gimbal pitch rate [rad/s].
+        lock_yaw: the world heading a ``lock``-mode stabilizer holds [rad], or None for the
+            rig config's ``[stabilizer] lock_yaw`` (ignored in other modes).
 
     Build one with :meth:`from_rpy`, :meth:`from_quaternion`, :meth:`from_matrix` or
     :meth:`from_dict`; every constructor validates its input and raises
@@ -146,9 +148,12 @@ class State:
     beta: float = 0.0
     alpha_dot: float = 0.0
     beta_dot: float = 0.0
+    lock_yaw: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.lock_yaw is not None:
+            set_(self, "lock_yaw", as_scalar(self.lock_yaw, "gimbal.lock_yaw"))
         set_(self, "p_b_w", _frozen(as_vector(self.p_b_w, "body.position")))
         set_(self, "R_wb", _frozen(_as_rotation(self.R_wb, "body.rotation")))
         set_(self, "v_b_w", _frozen(as_vector(self.v_b_w, "body.linear_velocity")))
@@ -226,7 +231,7 @@ class State:
         gimbal = _section(data, "gimbal", required=False)
         _no_unknown(body, "body", {"position", "rpy", "quaternion", "rotation",
                                    "linear_velocity", "angular_velocity"})
-        _no_unknown(gimbal, "gimbal", {"yaw", "pitch", "yaw_rate", "pitch_rate"})
+        _no_unknown(gimbal, "gimbal", {"yaw", "pitch", "yaw_rate", "pitch_rate", "lock_yaw"})
         if "position" not in body:
             raise InvalidInputError("body.position", "a list of 3 numbers [m]", "nothing")
         given = [k for k in ("rpy", "quaternion", "rotation") if k in body]
@@ -250,6 +255,7 @@ class State:
             beta=gimbal.get("pitch", 0.0),
             alpha_dot=gimbal.get("yaw_rate", 0.0),
             beta_dot=gimbal.get("pitch_rate", 0.0),
+            lock_yaw=gimbal.get("lock_yaw"),
         )
 
     # ------------------------------------------------------------------ views
@@ -275,6 +281,7 @@ class State:
             "gimbal": {
                 "yaw": self.alpha, "pitch": self.beta,
                 "yaw_rate": self.alpha_dot, "pitch_rate": self.beta_dot,
+                **({} if self.lock_yaw is None else {"lock_yaw": self.lock_yaw}),
             },
         }
 
@@ -304,6 +311,8 @@ def _no_unknown(section: Mapping[str, Any], name: str, known: set[str]) -> None:
 @dataclass(frozen=True, eq=False)
 class StateBatch:
     """N states as arrays: the batch counterpart of :class:`State` (same fields, leading axis N).
+
+    Lock mode's held heading comes from the rig config for a whole batch.
 
     Attributes:
         p_b_w: (N, 3) body positions in W [m].
