@@ -118,5 +118,4 @@ def test_lock_yaw_given_by_the_state_overrides_the_config(tmp_path):
     twist, _ = gp.Pipeline(rig).state(st, [5.0, 1.0, 0.0])
     assert_close(twist, m.camera.twist_local, 1e-12, "pipeline honours it")
     with pytest.raises(gp.InvalidInputError, match="gimbal.lock_yaw"):
-        gp.State.from_rpy([0, 0, 0], [0, 0, 0]).__class__(
-            np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), lock_yaw=float("nan"))
+        gp.State(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), lock_yaw=float("nan"))
