@@ -191,16 +191,72 @@ def _case_batch(rig: Rig, n: int, repeats: int) -> list[dict]:
     ]
 
 
-def _case_peers() -> list[dict]:
-    out = []
-    for name in ("pydrake", "mujoco"):
-        try:
-            __import__(name)
-        except ImportError:
-            out.append({"case": "d", "what": f"{name}: not installed, skipped", "skipped": True})
-        else:  # pragma: no cover - not installed in CI
-            out.append({"case": "d", "what": f"{name} is installed; its rig model is not "
-                        "built by this suite yet", "skipped": True})
+def _mujoco_case(rig: Rig, repeats: int, batch_us: float) -> list[dict]:
+    """MuJoCo's twist of the same chain: the URDF compiled by MuJoCo, a free joint added."""
+    import mujoco
+
+    text = rig.urdf_text or ""
+    text = text.replace(f'<robot name="{rig.model.name}">',
+                        f'<robot name="{rig.model.name}"><mujoco><compiler discardvisual="true" '
+                        'fusestatic="false"/></mujoco>', 1)
+    import tempfile
+
+    m0 = mujoco.MjModel.from_xml_string(text)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "rig.xml")
+        mujoco.mj_saveLastXML(path, m0)
+        with open(path) as fh:
+            xml = fh.read()
+    base = rig.names["base_link"]
+    xml = xml.replace(f'<body name="{base}">', f'<body name="{base}"><freejoint/>', 1)
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, rig.names["camera_frame"])
+    scen = sample_scenarios(rig, 300, seed=3)
+    vel = np.zeros(6)
+    states = []
+    for s in scen:  # MuJoCo's free joint: quaternion w first, linear velocity in the world
+        mo = camera_motion(rig, s.state)
+        quat = pin.Quaternion(s.state.R_wb)
+        qpos = np.r_[s.state.p_b_w, quat.w, quat.x, quat.y, quat.z, mo.q[7:]]
+        qvel = np.r_[s.state.v_b_w, s.state.omega_b_b, mo.v[6:]]
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, bid, vel, 1)
+        _check("(d) MuJoCo twist", np.r_[vel[3:], vel[:3]], mo.camera.twist_local)
+        states.append((qpos, qvel))
+
+    def peer() -> None:
+        for qpos, qvel in states:
+            d.qpos[:], d.qvel[:] = qpos, qvel
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_comVel(m, d)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, bid, vel, 1)
+
+    per = statistics.median(_time(peer, 1) for _ in range(repeats)) / len(states)
+    return [{"case": "d", "key": "d-mujoco", "what": "MuJoCo's camera twist per state (agrees "
+             "to 1e-12) vs the batch path", "candidate_us_per_state": batch_us,
+             "baseline_us_per_state": per * 1e6, "ratio": batch_us / (per * 1e6)}]
+
+
+def _case_peers(rig: Rig, repeats: int, batch_us: float) -> list[dict]:
+    out: list[dict] = []
+    try:
+        __import__("pydrake")
+    except ImportError:
+        out.append({"case": "d", "what": "pydrake: not installed, skipped", "skipped": True})
+    else:  # pragma: no cover - not installed here
+        out.append({"case": "d", "what": "pydrake is installed; its rig model is not built by "
+                    "this suite yet", "skipped": True})
+    try:
+        __import__("mujoco")
+    except ImportError:
+        out.append({"case": "d", "what": "mujoco: not installed, skipped", "skipped": True})
+    else:
+        out += _mujoco_case(rig, repeats, batch_us)
     return out
 
 
@@ -221,7 +277,8 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     sizes = [1_000, 100_000] if quick else [1_000, 10_000, 100_000, 1_000_000, 10_000_000]
     results += _case_points(rig, scen, sizes, repeats)
     results += _case_batch(rig, 20_000 if quick else 100_000, repeats)
-    results += _case_peers()
+    batch_us = next(r["candidate_us_per_state"] for r in results if r.get("key") == "c-raw")
+    results += _case_peers(rig, repeats, batch_us)
     return {"machine": machine(), "quick": quick, "repeats": repeats, "results": results}
 
 
