@@ -101,9 +101,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_velocity)
 
     p = sub.add_parser(
-        "check", help="compare Pinocchio, the hand derivation and finite differences",
+        "check", help="compare Pinocchio, the hand derivation, the adjoint route and finite "
+                      "differences",
         description="Draw random states (distribution: gimbalpin.check.sample_scenarios) and "
-        "report, per quantity, the worst difference between routes and against 5-point "
+        "report, per quantity, the worst difference between the routes (pinocchio, the note's "
+        "closed form where it applies, the slides' adjoint composition) and against 5-point "
         "central finite differences along the exact motion. Exit code 1 if any difference "
         "exceeds its tolerance (routes 1e-12, finite differences 1e-7, scaled by max(1, |x|)).",
         epilog=FRAMES_HELP, formatter_class=fmt,
