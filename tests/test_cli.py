@@ -254,3 +254,20 @@ def test_velocity_json_is_valid_for_a_point_behind_the_camera(tmp_path, capsys):
     assert code == 0, err
     res = json.loads(out)  # strict JSON: no NaN
     assert res["image"]["behind_camera"] is True and res["image"]["pixel"] is None
+
+
+def test_velocity_on_a_rig_without_the_notes_geometry(tmp_path, capsys):
+    from gimbalpin.urdf_tools import GimbalParams, build_rig, write_rig
+
+    text, settings = build_rig(GimbalParams(stabilizer_order="pitch-roll"))
+    _, cfg = write_rig(text, settings, tmp_path, "pr")
+    code, out, err = run(["velocity", write(tmp_path, STATE), "--config", str(cfg), "--json"],
+                         capsys)
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["hand_derivation"]["applies"] is False
+    assert res["hand_derivation"]["velocity_camera"] is None
+    assert res["max_abs_difference"] is None
+    assert "not the child of the previous joint" in res["hand_derivation"]["reason"]
+    code, out, _ = run(["velocity", write(tmp_path, STATE), "--config", str(cfg)], capsys)
+    assert code == 0 and "hand derivation: does not apply" in out
