@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputFileError, InvalidInputError
+from .optics import Intrinsics
 from .rig import STABILIZER_MODES, Rig, RigSettings, default_config_path
 
 __all__ = ["RigConfig", "config_template", "dump_config", "load_config"]
@@ -99,6 +100,13 @@ def _table(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
     return value
 
 
+def _number(value: Any, field: str, expected: str) -> float:
+    """A TOML number (not a boolean), finite, as a float."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise InvalidInputError(field, expected, repr(value))
+    return float(value)
+
+
 def _string(table: Mapping[str, Any], key: str, where: str) -> str:
     value = table[key]
     if not isinstance(value, str) or not value:
@@ -135,10 +143,7 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
     mode = stab.get("mode", "follow")
     if mode not in STABILIZER_MODES:
         raise InvalidInputError("stabilizer.mode", f"one of {list(STABILIZER_MODES)}", repr(mode))
-    lock_yaw = stab.get("lock_yaw", 0.0)
-    if isinstance(lock_yaw, bool) or not isinstance(lock_yaw, int | float) or not math.isfinite(
-            lock_yaw):
-        raise InvalidInputError("stabilizer.lock_yaw", "a finite angle [rad]", repr(lock_yaw))
+    lock_yaw = _number(stab.get("lock_yaw", 0.0), "stabilizer.lock_yaw", "a finite angle [rad]")
 
     limits = _table(data, "limits")
     _unknown(limits, {"enforce"}, "limits")
@@ -148,10 +153,7 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
 
     held: dict[str, float] = {}
     for name, value in _table(data, "joints").items():
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
-                value):
-            raise InvalidInputError(f"joints.{name}", "a finite number [rad or m]", repr(value))
-        held[name] = float(value)
+        held[name] = _number(value, f"joints.{name}", "a finite number [rad or m]")
 
     camera: dict[str, Any] | None = None
     if "camera" in data:
@@ -161,17 +163,7 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
         if miss:
             raise InvalidInputError(f"camera.{miss[0]}", "all of fx, fy, cx, cy, width, height",
                                     f"missing {miss}")
-        for key in ("fx", "fy", "cx", "cy"):
-            v = cam[key]
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise InvalidInputError(f"camera.{key}", "a finite number [px]", repr(v))
-            if key in ("fx", "fy") and v <= 0:
-                raise InvalidInputError(f"camera.{key}", "a positive focal length [px]", repr(v))
-        for key in ("width", "height"):
-            v = cam[key]
-            if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-                raise InvalidInputError(f"camera.{key}", "a positive whole number of pixels",
-                                        repr(v))
+        Intrinsics.from_mapping(cam)  # the one validation of intrinsics (optics.py)
         camera = dict(cam)
     settings = RigSettings(names=names, held=held, enforce_limits=enforce,
                            stabilizer_mode=mode, lock_yaw=float(lock_yaw), camera=camera,
