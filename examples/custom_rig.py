@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import gimbalpin as gp
-from gimbalpin.urdf_tools import GimbalParams, build_rig, write_rig
+from gimbalpin.model.build import GimbalParams, build_rig, write_rig
 
 
 def main(out_dir: str) -> None:

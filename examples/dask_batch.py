@@ -15,7 +15,7 @@ import numpy as np
 from distributed import Client, LocalCluster
 
 import gimbalpin as gp
-from gimbalpin.distributed import dask_camera_motion
+from gimbalpin.motion.distributed import dask_camera_motion
 from gimbalpin.state import StateBatch
 
 FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")

@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 
 import gimbalpin as gp
-from gimbalpin.plots import plot_track
-from gimbalpin.replay import read_px4_log, track, write_results_csv
+from gimbalpin.flight.plots import plot_track
+from gimbalpin.flight.replay import read_px4_log, track, write_results_csv
+from gimbalpin.motion.optics import DEFAULT_INTRINSICS
 
 LOG = Path(__file__).resolve().parents[2] / "shared" / "data" / "px4" / "sample_log_small.ulg"
 
@@ -27,7 +28,7 @@ def main(log: Path, out_dir: Path) -> None:
     results = track(rig, series, mark)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv = write_results_csv(out_dir / "replay.csv", series, results)
-    png = plot_track(series, results, gp.optics.DEFAULT_INTRINSICS, out_dir / "replay.png")
+    png = plot_track(series, results, DEFAULT_INTRINSICS, out_dir / "replay.png")
     seen = ~results["outside"].astype(bool)
     print(f"{log.name}: {len(series.t)} samples over {series.t[-1]:.1f} s, the mark in view in "
           f"{int(seen.sum())}; wrote {csv} and {png}")

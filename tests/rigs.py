@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 import gimbalpin as gp
-from gimbalpin.rig import RigSettings
+from gimbalpin.model.rig import RigSettings
 
 IRIS_REL = Path("cmeel.prefix/share/example-robot-data/robots/iris_description/robots/iris.urdf")
 

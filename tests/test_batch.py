@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.batch import BatchKinematics, batch_motion
-from gimbalpin.rig import RigSettings
+from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig
+from gimbalpin.model.rig import RigSettings
+from gimbalpin.motion.batch import BatchKinematics, batch_motion
 from gimbalpin.state import StateBatch
-from gimbalpin.urdf_tools import GimbalParams, attach_gimbal, build_rig
 from rigs import iris_urdf, rotated_stabilizer_rig
 
 from conftest import assert_close

@@ -27,7 +27,7 @@ def test_quick_suite_reports_every_case(tmp_path, capsys):
 
 
 def test_a_disagreeing_path_fails_the_suite(monkeypatch):
-    from gimbalpin import pipeline
+    from gimbalpin.motion import pipeline
 
     real = pipeline.Pipeline.__call__
 

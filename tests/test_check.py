@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gimbalpin as gp
-from gimbalpin import check
-from gimbalpin.check import (
+from gimbalpin.routes import check
+from gimbalpin.routes.check import (
     QUANTITIES,
     adjoint_route,
     closed_form_route,

@@ -96,7 +96,7 @@ def test_check_passes_and_reports_json(capsys):
 
 
 def test_check_exit_code_is_one_when_a_difference_exceeds_tolerance(capsys, monkeypatch):
-    from gimbalpin import check
+    from gimbalpin.routes import check
 
     monkeypatch.setattr(check, "TOL_FD", 1e-16)  # impossible: FD cannot be that exact
     code, out, _ = run(["check", "--samples", "5"], capsys)
@@ -257,7 +257,7 @@ def test_velocity_json_is_valid_for_a_point_behind_the_camera(tmp_path, capsys):
 
 
 def test_velocity_on_a_rig_without_the_notes_geometry(tmp_path, capsys):
-    from gimbalpin.urdf_tools import GimbalParams, build_rig, write_rig
+    from gimbalpin.model.build import GimbalParams, build_rig, write_rig
 
     text, settings = build_rig(GimbalParams(stabilizer_order="pitch-roll"))
     _, cfg = write_rig(text, settings, tmp_path, "pr")

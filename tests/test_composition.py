@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.composition import composed_motion
+from gimbalpin.routes.composition import composed_motion
 
 from conftest import TOL_EXACT, assert_close
 

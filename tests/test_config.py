@@ -10,9 +10,9 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.cli import main
-from gimbalpin.config import config_template, dump_config, load_config
 from gimbalpin.conventions import R_CO_OPTICAL
-from gimbalpin.rig import default_config_path
+from gimbalpin.model.config import config_template, dump_config, load_config
+from gimbalpin.model.rig import default_config_path
 
 from conftest import assert_close
 

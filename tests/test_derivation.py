@@ -13,8 +13,8 @@ import pinocchio as pin
 import pytest
 
 import gimbalpin as gp
-from gimbalpin import derivation as d
-from gimbalpin.check import advance
+from gimbalpin.routes import derivation as d
+from gimbalpin.routes.check import advance
 
 from conftest import assert_close
 

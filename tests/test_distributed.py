@@ -9,7 +9,7 @@ import gimbalpin as gp
 from gimbalpin.state import StateBatch
 
 da = pytest.importorskip("dask.array")
-from gimbalpin.distributed import dask_camera_motion  # noqa: E402
+from gimbalpin.motion.distributed import dask_camera_motion  # noqa: E402
 
 FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")
 

@@ -11,9 +11,16 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.check import QUANTITIES, finite_difference_route, pinocchio_route, run_check
-from gimbalpin.rig import RigSettings
-from gimbalpin.urdf_tools import GimbalParams, attach_gimbal, build_rig
+from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig
+from gimbalpin.model.rig import RigSettings
+from gimbalpin.model.urdf_io import warn_missing_meshes
+from gimbalpin.routes.check import (
+    QUANTITIES,
+    closed_form_route,
+    finite_difference_route,
+    pinocchio_route,
+    run_check,
+)
 from rigs import edited_default, iris_urdf, rotated_stabilizer_rig
 
 from conftest import TOL_EXACT, TOL_FD, assert_close
@@ -70,7 +77,7 @@ def test_camera_mount_offset_and_rotation_uses_the_extended_closed_form():
     # and closed form vs Pinocchio within 1e-12 (the report's route rows say so; spelled out)
     for sc in gp.sample_scenarios(rig, 200, seed=9):
         a = pinocchio_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
-        b = gp.check.closed_form_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
+        b = closed_form_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
         for qty in QUANTITIES:
             assert_close(getattr(a, qty), getattr(b, qty), TOL_EXACT, qty)
 
@@ -93,7 +100,7 @@ def test_without_the_mount_term_the_closed_form_is_wrong():
 
 
 def test_general_angles_reduce_to_eq3_on_the_default_rig(rig, scenarios):
-    from gimbalpin.stabilizer import stabilizer_angles
+    from gimbalpin.configuration.stabilizer import stabilizer_angles
 
     for sc in scenarios[:300]:
         roll, pitch, _ = sc.state.rpy
@@ -170,7 +177,7 @@ def iris_rig(tmp_path_factory):
 def test_iris_loads_with_its_meshes_found_in_place():
     with warnings.catch_warnings():
         warnings.simplefilter("error", gp.MissingMeshWarning)
-        gp.urdfio.warn_missing_meshes(IRIS.read_text(), IRIS.parent, str(IRIS))
+        warn_missing_meshes(IRIS.read_text(), IRIS.parent, str(IRIS))
 
 
 @needs_iris

@@ -10,7 +10,7 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.conventions import R_ENU_NED
-from gimbalpin.gimbal_attitude import (
+from gimbalpin.flight.mavlink import (
     FLAG_YAW_IN_EARTH_FRAME,
     FLAG_YAW_IN_VEHICLE_FRAME,
     gimbal_from_reported,

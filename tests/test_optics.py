@@ -8,14 +8,14 @@ import pinocchio as pin
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.check import advance
-from gimbalpin.optics import (
+from gimbalpin.motion.optics import (
     DEFAULT_INTRINSICS,
     Intrinsics,
     image_motion,
     interaction_matrix,
     project,
 )
+from gimbalpin.routes.check import advance
 
 from conftest import assert_close
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.pipeline import Pipeline
-from gimbalpin.urdf_tools import GimbalParams, build_rig
+from gimbalpin.model.build import GimbalParams, build_rig
+from gimbalpin.motion.pipeline import Pipeline
 
 from conftest import assert_close
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin import derivation
 from gimbalpin.conventions import R_CO_OPTICAL
+from gimbalpin.routes import derivation
 
 from conftest import assert_close
 

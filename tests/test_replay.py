@@ -12,7 +12,7 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.cli import main
-from gimbalpin.replay import (
+from gimbalpin.flight.replay import (
     RESULT_COLUMNS,
     STATE_COLUMNS,
     FlightSeries,
@@ -204,8 +204,8 @@ def test_series_cli(tmp_path, capsys, rig):
 
 def test_gimbal_from_log_reads_the_reported_attitude(monkeypatch, tmp_path, rig):
     """The reports of a gimbal panning and tilting, as pyulog would hand them over."""
-    from gimbalpin import replay
-    from gimbalpin.gimbal_attitude import (
+    from gimbalpin.flight import replay
+    from gimbalpin.flight.mavlink import (
         FLAG_YAW_IN_VEHICLE_FRAME,
         reported_from_gimbal,
     )

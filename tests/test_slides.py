@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 import gimbalpin as gp
 from gimbalpin import euler
-from gimbalpin.check import advance
+from gimbalpin.routes.check import advance
 
 from conftest import assert_close
 

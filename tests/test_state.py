@@ -22,7 +22,7 @@ def test_rpy_quaternion_matrix_constructors_agree(r, p, y):
     a = gp.State.from_rpy([1, 2, 3], [r, p, y])
     R = pin.rpy.rpyToMatrix(r, p, y)
     # independent Rz Ry Rx product (note eq. (1))
-    from gimbalpin.derivation import rot_x, rot_y, rot_z
+    from gimbalpin.routes.derivation import rot_x, rot_y, rot_z
     np.testing.assert_allclose(a.R_wb, rot_z(y) @ rot_y(p) @ rot_x(r), atol=1e-15)
     b = gp.State.from_quaternion([1, 2, 3], a.quaternion)
     c = gp.State.from_matrix([1, 2, 3], R)

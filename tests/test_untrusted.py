@@ -56,7 +56,7 @@ def test_entity_bomb_is_refused_before_parsing_and_small(tmp_path, monkeypatch):
 
 
 def test_untrusted_files_through_attach_and_the_cli(tmp_path, capsys):
-    from gimbalpin.urdf_tools import attach_gimbal
+    from gimbalpin.model.build import attach_gimbal
 
     secret = tmp_path / "secret.txt"
     secret.write_text("TOP-SECRET")
@@ -95,7 +95,7 @@ def test_missing_mesh_is_a_warning_and_the_kinematics_work(tmp_path, generic_sta
 
 
 def test_oversized_and_binary_files(tmp_path, monkeypatch):
-    from gimbalpin import urdfio
+    from gimbalpin.model import urdf_io as urdfio
 
     big = tmp_path / "big.urdf"
     big.write_text("<robot name='x'>" + " " * 2000 + "</robot>")

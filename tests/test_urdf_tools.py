@@ -11,7 +11,7 @@ import yourdfpy
 
 import gimbalpin as gp
 from gimbalpin.cli import main
-from gimbalpin.urdf_tools import GimbalParams, attach_gimbal, build_rig, write_rig
+from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig, write_rig
 from rigs import iris_urdf
 
 from conftest import assert_close

@@ -96,8 +96,8 @@ def test_iris_meshes_are_drawn_when_found(tmp_path):
     iris = iris_urdf()
     if iris is None:
         pytest.skip("example-robot-data is not installed")
-    from gimbalpin.rig import RigSettings
-    from gimbalpin.urdf_tools import attach_gimbal
+    from gimbalpin.model.build import attach_gimbal
+    from gimbalpin.model.rig import RigSettings
 
     text, settings = attach_gimbal(iris, "iris__base_link")
     path = tmp_path / "iris.urdf"

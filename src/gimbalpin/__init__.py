@@ -15,11 +15,8 @@ Example:
 
 __version__ = "0.1.0"
 
-from . import derivation, euler
-from .batch import BatchKinematics, BatchResult, batch_motion
-from .check import CheckReport, run_check, sample_scenarios
-from .composition import ComposedMotion, composed_motion
-from .config import RigConfig, config_template, load_config
+from . import _legacy, euler
+from .configuration.stabilizer import STABILIZER_SINGULARITY_TOL
 from .errors import (
     GimbalpinError,
     InputFileError,
@@ -28,10 +25,8 @@ from .errors import (
     RigError,
     SingularityError,
 )
-from .kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose, frame_twist
-from .pipeline import Pipeline
-from .points import point_position, point_velocity
-from .rig import (
+from .model.config import RigConfig, config_template, load_config
+from .model.rig import (
     JointLimitError,
     NoteGeometry,
     Rig,
@@ -39,10 +34,26 @@ from .rig import (
     default_config_path,
     default_urdf_path,
 )
+from .model.urdf_io import GimbalpinWarning, MissingMeshWarning
+from .motion.batch import BatchKinematics, BatchResult, batch_motion
+from .motion.kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose, frame_twist
+from .motion.pipeline import Pipeline
+from .motion.points import point_position, point_velocity
+from .routes import derivation
+from .routes.check import CheckReport, run_check, sample_scenarios
+from .routes.composition import ComposedMotion, composed_motion
 from .scenario import Scenario, demo_scenario, load_scenario
-from .stabilizer import STABILIZER_SINGULARITY_TOL
 from .state import State, StateBatch
-from .urdfio import GimbalpinWarning, MissingMeshWarning
+
+_legacy.install()  # gimbalpin 0.1's module paths (gimbalpin.optics, ...) keep working, warned
+
+
+def __getattr__(name: str) -> object:
+    """``gimbalpin.<old module>`` of version 0.1: the new module, with a DeprecationWarning."""
+    if name in _legacy.MOVED_MODULES:
+        return _legacy.moved_module(name)
+    raise AttributeError(f"module 'gimbalpin' has no attribute {name!r}")
+
 
 __all__ = [
     "BatchKinematics",

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..optics import DEFAULT_INTRINSICS as _DEFAULT
+from ..motion.optics import DEFAULT_INTRINSICS as _DEFAULT
 
 __all__ = [
     "DEFAULT_INTRINSICS",

@@ -18,12 +18,12 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import RigError
-from ..urdfio import resolve_meshes_for_drawing
+from ..model.urdf_io import resolve_meshes_for_drawing
 from .geometry import ArrowShape, frustum_segments, viewer_camera_position
 from .scene import LEGEND, TRIAD_LENGTHS, SceneFrame, ViewOptions
 
 if TYPE_CHECKING:
-    from ..rig import Rig
+    from ..model.rig import Rig
 
 __all__ = ["RecordingWindow", "RigView", "new_visualizer"]
 
@@ -262,7 +262,7 @@ class RigView:
 
     def write_html(self, path: str | Path) -> Path:
         """Write :meth:`static_html` to ``path`` atomically."""
-        from ..urdfio import atomic_write
+        from ..model.urdf_io import atomic_write
 
         atomic_write(path, self.static_html())
         return Path(path)

@@ -22,14 +22,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..euler import body_rates_from_rpy_rates
-from ..kinematics import camera_motion
-from ..points import point_velocity
+from ..motion.kinematics import camera_motion
+from ..motion.points import point_velocity
 from ..scenario import Scenario
 from ..state import State
 from .geometry import ArrowShape, arrow_shape
 
 if TYPE_CHECKING:
-    from ..rig import Rig
+    from ..model.rig import Rig
 
 __all__ = [
     "LEGEND",

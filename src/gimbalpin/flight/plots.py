@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .optics import Intrinsics
+    from ..motion.optics import Intrinsics
     from .replay import FlightSeries
 
 __all__ = ["plot_track"]

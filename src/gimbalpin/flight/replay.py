@@ -33,13 +33,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .conventions import R_ENU_NED, R_FLU_FRD
-from .errors import InputFileError, InvalidInputError
-from .state import StateBatch, rotation_from_quaternion
+from ..conventions import R_ENU_NED, R_FLU_FRD
+from ..errors import InputFileError, InvalidInputError
+from ..state import StateBatch, rotation_from_quaternion
 
 if TYPE_CHECKING:
-    from .optics import Intrinsics
-    from .rig import Rig
+    from ..model.rig import Rig
+    from ..motion.optics import Intrinsics
 
 __all__ = [
     "RESULT_COLUMNS",
@@ -249,8 +249,8 @@ def track(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
     Returns:
         column name -> (N,) array, for :data:`RESULT_COLUMNS`.
     """
-    from .batch import BatchKinematics
-    from .optics import image_from_optical
+    from ..motion.batch import BatchKinematics
+    from ..motion.optics import image_from_optical
 
     point = np.asarray(p_i_w, dtype=float)
     if point.shape != (3,) or not np.all(np.isfinite(point)):
@@ -284,7 +284,7 @@ def track(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
 def write_results_csv(path: str | os.PathLike[str], series: FlightSeries,
                       results: dict[str, np.ndarray]) -> Path:
     """Write the states and results, one row per sample, atomically (no half file)."""
-    from .urdfio import atomic_write
+    from ..model.urdf_io import atomic_write
 
     s = series.states
     q = np.array([pin.Quaternion(R).coeffs() for R in s.R_wb])
@@ -319,7 +319,7 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
     """
     from pyulog import ULog
 
-    from .gimbal_attitude import gimbal_from_reported, heading_ned_of
+    from .mavlink import gimbal_from_reported, heading_ned_of
 
     ulog = ULog(str(path), ["gimbal_device_attitude_status"])
     if not ulog.data_list:

@@ -17,10 +17,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import InvalidInputError, RigError
+from ..errors import InvalidInputError, RigError
 
 if TYPE_CHECKING:
-    from .rig import Rig
+    from ..model.rig import Rig
 
 __all__ = ["dask_camera_motion"]
 
@@ -30,8 +30,8 @@ _FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", 
 @functools.lru_cache(maxsize=8)
 def _kinematics(key: str, blob: bytes) -> Any:
     """The worker's BatchKinematics for a rig (rebuilt from its URDF text and settings)."""
+    from ..model.rig import Rig
     from .batch import BatchKinematics
-    from .rig import Rig
 
     text, settings, source = pickle.loads(blob)
     return BatchKinematics(Rig.from_urdf_string(text, settings=settings, source=source))
@@ -41,7 +41,7 @@ def _block(key: str, blob: bytes, p_b_w: np.ndarray, R_wb: np.ndarray, v_b_w: np
            omega_b_b: np.ndarray, alpha: np.ndarray, beta: np.ndarray, alpha_dot: np.ndarray,
            beta_dot: np.ndarray, p_i_w: np.ndarray) -> np.ndarray:
     """One block: (n, 9) = [camera twist in C (6) | point velocity in C (3)]."""
-    from .state import StateBatch
+    from ..state import StateBatch
 
     batch = StateBatch(p_b_w, R_wb, v_b_w, omega_b_b, alpha, beta, alpha_dot, beta_dot)
     res = _kinematics(key, blob).run(batch, p_i_w, frames=("camera",))

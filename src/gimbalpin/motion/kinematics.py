@@ -24,11 +24,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 
 if TYPE_CHECKING:
-    from .rig import Rig
-    from .state import State
+    from ..model.rig import Rig
+    from ..state import State
 
 __all__ = [
     "REFERENCE_FRAMES",
@@ -199,7 +199,7 @@ def frame_pose(rig: Rig, state: State, frame: str = "camera") -> pin.SE3:
     """
     if frame not in _FRAME_ROLE:
         raise InvalidInputError("frame", f"one of {sorted(_FRAME_ROLE)}", repr(frame))
-    from .stabilizer import solve_angles
+    from ..configuration.stabilizer import solve_angles
 
     q = solve_angles(rig, state)
     fid = rig.frame_ids[_FRAME_ROLE[frame]]

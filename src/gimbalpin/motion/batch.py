@@ -28,12 +28,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError, SingularityError
-from .stabilizer import STABILIZER_SINGULARITY_TOL
-from .state import StateBatch
+from ..configuration.stabilizer import STABILIZER_SINGULARITY_TOL
+from ..errors import InvalidInputError, SingularityError
+from ..state import StateBatch
 
 if TYPE_CHECKING:
-    from .rig import Rig
+    from ..model.rig import Rig
 
 __all__ = ["BatchFrame", "BatchKinematics", "BatchResult", "batch_motion"]
 
@@ -479,7 +479,7 @@ class BatchKinematics:
         rig = self.rig
         if not rig.settings.enforce_limits:
             return
-        from .rig import JointLimitError
+        from ..model.rig import JointLimitError
 
         s = rig.joints["gimbal_yaw"]
         out = np.flatnonzero((yaw < s.lower - _LIMIT_TOL) | (yaw > s.upper + _LIMIT_TOL))
@@ -492,7 +492,7 @@ class BatchKinematics:
         rig = self.rig
         if not rig.settings.enforce_limits:
             return
-        from .rig import JointLimitError
+        from ..model.rig import JointLimitError
 
         checks = [("gimbal_pitch", batch.beta, "gimbal.pitch")]
         if rig.settings.stabilizer_mode != "lock":  # lock: the joint's own angle, checked later

@@ -27,17 +27,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ..configuration.stabilizer import levelling_margin
+from ..errors import InvalidInputError, RigError
+from ..motion.kinematics import camera_motion, frame_pose
+from ..motion.points import point_position, point_velocity
+from ..scenario import Scenario
+from ..state import State, StateBatch
 from . import derivation
 from .composition import composed_motion
-from .errors import InvalidInputError, RigError
-from .kinematics import camera_motion, frame_pose
-from .points import point_position, point_velocity
-from .scenario import Scenario
-from .stabilizer import levelling_margin
-from .state import State, StateBatch
 
 if TYPE_CHECKING:
-    from .rig import NoteGeometry, Rig
+    from ..model.rig import NoteGeometry, Rig
 
 __all__ = [
     "FD_STEP",

@@ -17,7 +17,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from pathlib import Path
 
-from .errors import InputFileError, RigError
+from ..errors import InputFileError, RigError
 
 __all__ = [
     "MAX_URDF_BYTES",

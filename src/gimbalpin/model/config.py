@@ -48,8 +48,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from .errors import InputFileError, InvalidInputError
-from .optics import Intrinsics
+from ..errors import InputFileError, InvalidInputError
+from ..motion.optics import Intrinsics
 from .rig import STABILIZER_MODES, Rig, RigSettings, default_config_path
 
 __all__ = ["RigConfig", "config_template", "dump_config", "load_config"]

@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError, SingularityError
-from .state import as_vector
+from ..errors import InvalidInputError, SingularityError
+from ..state import as_vector
 
 __all__ = [
     "FLAG_YAW_IN_EARTH_FRAME",

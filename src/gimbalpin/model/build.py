@@ -29,10 +29,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InputFileError, InvalidInputError, MissingNameError, RigError
 from .config import dump_config
-from .errors import InputFileError, InvalidInputError, MissingNameError, RigError
 from .rig import RigSettings
-from .urdfio import atomic_write, read_urdf_text
+from .urdf_io import atomic_write, read_urdf_text
 
 __all__ = ["GimbalParams", "attach_gimbal", "build_rig", "write_rig"]
 

@@ -19,12 +19,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import SingularityError
-from .stabilizer import STABILIZER_SINGULARITY_TOL, solve_configuration
-from .state import State
+from ..configuration.stabilizer import STABILIZER_SINGULARITY_TOL, solve_configuration
+from ..errors import SingularityError
+from ..state import State
 
 if TYPE_CHECKING:
-    from .rig import Rig
+    from ..model.rig import Rig
 
 __all__ = ["Pipeline"]
 

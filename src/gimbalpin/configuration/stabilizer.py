@@ -40,11 +40,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from .errors import RigError, SingularityError
+from ..errors import RigError, SingularityError
 
 if TYPE_CHECKING:
-    from .rig import Rig
-    from .state import State
+    from ..model.rig import Rig
+    from ..state import State
 
 __all__ = [
     "STABILIZER_SINGULARITY_TOL",

@@ -29,12 +29,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .conventions import DEFAULT_RIG_NAMES, R_CO_OPTICAL
-from .errors import InputFileError, InvalidInputError, MissingNameError, RigError
-from .urdfio import check_untrusted_xml, read_urdf_text, warn_missing_meshes
+from ..conventions import DEFAULT_RIG_NAMES, R_CO_OPTICAL
+from ..errors import InputFileError, InvalidInputError, MissingNameError, RigError
+from .urdf_io import check_untrusted_xml, read_urdf_text, warn_missing_meshes
 
 if TYPE_CHECKING:
-    from .state import State
+    from ..state import State
 
 __all__ = [
     "STABILIZER_MODES",
@@ -241,7 +241,7 @@ class Rig:
         self.stabilizer_v = np.array(
             [self.joints["stabilizer_roll"].idx_v, self.joints["stabilizer_pitch"].idx_v]
         )
-        from .stabilizer import stabilizer_geometry  # needs the slots above
+        from ..configuration.stabilizer import stabilizer_geometry  # needs the slots above
 
         self.stabilizer = stabilizer_geometry(self)
 
@@ -524,7 +524,9 @@ class Rig:
         Returns:
             q: (nq,) configuration; v: (nv,) velocity, layout as in the class docstring.
         """
-        from .stabilizer import solve_configuration  # local: stabilizer needs a built Rig
+        from ..configuration.stabilizer import (
+            solve_configuration,  # local: stabilizer needs a built Rig
+        )
 
         return solve_configuration(self, state)
 

@@ -25,13 +25,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from .errors import SingularityError
-from .kinematics import FrameMotion
-from .stabilizer import STABILIZER_SINGULARITY_TOL, solve_angles
+from ..configuration.stabilizer import STABILIZER_SINGULARITY_TOL, solve_angles
+from ..errors import SingularityError
+from ..motion.kinematics import FrameMotion
 
 if TYPE_CHECKING:
-    from .rig import Rig
-    from .state import State
+    from ..model.rig import Rig
+    from ..state import State
 
 __all__ = ["ComposedMotion", "composed_motion"]
 

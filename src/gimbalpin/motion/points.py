@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 from .kinematics import CameraMotion, FrameMotion
 
 __all__ = ["as_points", "point_position", "point_velocity"]

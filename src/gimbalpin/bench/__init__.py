@@ -1,0 +1,10 @@
+"""The benchmark suite (``gimbalpin bench``): every figure a ratio against a same-run baseline.
+
+:mod:`.runner` runs the suite and reports; :mod:`.cases` and :mod:`.peers` hold the cases;
+:mod:`.timing` the timing and agreement helpers.
+"""
+
+from .runner import main, run_suite
+from .timing import BenchError
+
+__all__ = ["BenchError", "main", "run_suite"]

@@ -1,0 +1,7 @@
+"""``python -m gimbalpin.bench``: the benchmark suite."""
+
+import sys
+
+from .runner import main
+
+sys.exit(main())

@@ -1,0 +1,153 @@
+"""The benchmark suite: every figure a ratio against a baseline measured in the same run.
+
+Run ``gimbalpin bench [--quick] [--json OUT.json] [--plot OUT.png]`` (or
+``python benchmarks/run.py``). The cases are in :mod:`.cases` and :mod:`.peers`; this module
+runs them and reports. Each case times the candidate and its baseline alternately,
+``repeats`` times, and reports medians; the machine is described in the output. Cases:
+
+(a) one state, full pipeline (state in, stabilizer solved, camera twist, one point's velocity
+    out: :class:`gimbalpin.pipeline.Pipeline`) vs the raw Pinocchio calls it needs
+    (``forwardKinematics(q, v)`` + ``getFrameVelocity``, q and v given);
+(b) one state, N points (:func:`gimbalpin.point_velocity`) vs copying the same bytes;
+(c) N states (a trajectory): the batch path vs a Python loop of the single-state pipeline and
+    vs raw Pinocchio per state;
+(d) peers, where installed (Drake, MuJoCo): their twist of the same chain; skipped otherwise;
+(e) peak memory (tracemalloc) of (b) and (c), against the size of their inputs.
+
+Every case also checks that the candidate agrees with the reference path; a disagreement or an
+exception is an error (non-zero exit), timing never is.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any
+
+from ..model.rig import Rig
+from ..routes.check import sample_scenarios
+from .cases import case_batch, case_points, case_single
+from .peers import case_peers
+from .timing import machine
+
+__all__ = ["format_report", "main", "plot", "run_suite"]
+
+
+def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
+    """Run the suite; returns the report (see the module docstring).
+
+    Args:
+        quick: a few seconds in all (smaller N, fewer repeats), for CI.
+        rig: the rig (default: the bundled one).
+
+    Raises:
+        BenchError: a benchmarked path disagreed with its reference.
+    """
+    rig = Rig.default() if rig is None else rig
+    repeats = 3 if quick else 7
+    scen = sample_scenarios(rig, 500, seed=0)
+    results = [case_single(rig, scen, repeats, 500 if quick else 4000)]
+    sizes = [1_000, 100_000] if quick else [1_000, 10_000, 100_000, 1_000_000, 10_000_000]
+    results += case_points(rig, scen, sizes, repeats)
+    results += case_batch(rig, 20_000 if quick else 100_000, repeats)
+    batch_us = next(r["candidate_us_per_state"] for r in results if r.get("key") == "c-raw")
+    results += case_peers(rig, repeats, batch_us)
+    return {"machine": machine(), "quick": quick, "repeats": repeats, "results": results}
+
+
+def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None) -> str:
+    """A table; with ``recorded`` (an earlier report), each ratio beside its recorded value."""
+    old = {}
+    if recorded:
+        old = {r.get("key", r["what"]): r.get("ratio") for r in recorded.get("results", [])}
+    lines = [f"machine: {report['machine'].get('cpu', report['machine']['processor'])}, "
+             f"{report['machine']['cpus']} cpus, Python {report['machine']['python']}, numpy "
+             f"{report['machine']['numpy']}, pinocchio {report['machine']['pinocchio']}; "
+             f"medians of {report['repeats']} repeats",
+             f"{'case':<4} {'what':<62} {'candidate':>12} {'baseline':>12} {'ratio':>7}"
+             + (f" {'recorded':>9}" if recorded else "")]
+    for r in report["results"]:
+        if r["case"] == "b" and "peak_bytes" in r:
+            lines.append(f"{'e':<4} {'peak memory of ' + r['what'].split(' vs')[0][11:]:<62} "
+                         f"{r['peak_bytes'] / 1e6:>9.1f} MB {'':>12} "
+                         f"{r['peak_over_input']:>6.2f}x input")
+        if r.get("skipped"):
+            lines.append(f"{r['case']:<4} {r['what']}")
+            continue
+        if "peak_bytes" in r and "ratio" not in r:
+            lines.append(f"{r['case']:<4} {r['what']:<62} {r['peak_bytes'] / 1e6:>9.1f} MB "
+                         f"{'':>12} {r['peak_over_input']:>6.2f}x input")
+            continue
+        if "candidate_us" in r:
+            cand, base = f"{r['candidate_us']:.2f} us", f"{r['baseline_us']:.2f} us"
+        elif "candidate_ns_per_point" in r:
+            cand = f"{r['candidate_ns_per_point']:.2f} ns/pt"
+            base = f"{r['baseline_ns_per_point']:.2f} ns/pt"
+        else:
+            cand = f"{r['candidate_us_per_state']:.3f} us/st"
+            base = f"{r['baseline_us_per_state']:.3f} us/st"
+        line = f"{r['case']:<4} {r['what']:<62} {cand:>12} {base:>12} {r['ratio']:>7.2f}"
+        if recorded:
+            prev = old.get(r.get("key", r["what"]))
+            line += f" {prev:>9.2f}" if prev is not None else f" {'-':>9}"
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def plot(report: dict[str, Any], path: str) -> str:
+    """A log-log plot of time per call against N for (b) and (c) (needs matplotlib)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = [r for r in report["results"] if r["case"] == "b"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    n = [r["n"] for r in pts]
+    ax.loglog(n, [r["candidate_ns_per_point"] * r["n"] * 1e-3 for r in pts], "o-",
+              label="point_velocity, N points [us per call]")
+    ax.loglog(n, [r["baseline_ns_per_point"] * r["n"] * 1e-3 for r in pts], "s--",
+              label="copying the same bytes [us]")
+    for r in report["results"]:
+        if r["case"] == "c" and "loop" in r["what"]:
+            ax.loglog([r["n"]], [r["candidate_us_per_state"] * r["n"]], "^",
+                      label=f"batch path, {r['n']} states [us]")
+            ax.loglog([r["n"]], [r["baseline_us_per_state"] * r["n"]], "v",
+                      label="loop of the single-state pipeline [us]")
+    ax.set_xlabel("N (points or states)")
+    ax.set_ylabel("time per call [us]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m gimbalpin.bench.runner`` (the CLI's ``gimbalpin bench`` calls the same)."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="gimbalpin bench")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", metavar="OUT.json")
+    p.add_argument("--plot", metavar="OUT.png")
+    p.add_argument("--compare", metavar="RECORDED.json")
+    a = p.parse_args(argv)
+    report = run_suite(quick=a.quick)
+    recorded = None
+    if a.compare and os.path.exists(a.compare):
+        with open(a.compare) as fh:
+            recorded = json.load(fh)
+    print(format_report(report, recorded))
+    if a.json:
+        from ..model.urdf_io import atomic_write
+
+        atomic_write(a.json, json.dumps(report, indent=2))
+    if a.plot:
+        plot(report, a.plot)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

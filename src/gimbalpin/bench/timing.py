@@ -1,0 +1,68 @@
+"""Timing and agreement helpers of the benchmark suite (no case lives here)."""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import GimbalpinError
+
+__all__ = ["BenchError", "check_equal", "machine", "pair", "time_per_call"]
+
+
+class BenchError(GimbalpinError):
+    """A benchmark path disagreed with its reference (a bug, not a slow machine)."""
+
+
+def machine() -> dict[str, Any]:
+    """What this machine is (for the report)."""
+    info: dict[str, Any] = {
+        "python": platform.python_version(), "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
+        "numpy": np.__version__, "pinocchio": pin.__version__,
+    }
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    info["cpu"] = line.split(":", 1)[1].strip()
+                    break
+    except OSError:  # pragma: no cover - not Linux
+        pass
+    return info
+
+
+def time_per_call(fn: Callable[[], Any], inner: int) -> float:
+    """Mean seconds per call of ``fn`` over ``inner`` calls."""
+    t0 = time.perf_counter()
+    for _ in range(inner):
+        fn()
+    return (time.perf_counter() - t0) / inner
+
+
+def pair(candidate: Callable[[], Any], baseline: Callable[[], Any], inner: int,
+          repeats: int) -> tuple[float, float]:
+    """Median seconds per call of candidate and baseline, timed alternately."""
+    candidate()
+    baseline()
+    c, b = [], []
+    for _ in range(repeats):
+        c.append(time_per_call(candidate, inner))
+        b.append(time_per_call(baseline, inner))
+    return statistics.median(c), statistics.median(b)
+
+
+def check_equal(name: str, a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> None:
+    """Raise BenchError unless |a - b|_inf <= tol * max(1, |b|_inf)."""
+    scale = max(1.0, float(np.max(np.abs(b))))
+    diff = float(np.max(np.abs(np.asarray(a) - np.asarray(b))))
+    if not diff <= tol * scale:
+        raise BenchError(f"{name}: the benchmarked path disagrees with the reference by {diff:.3g}")
+

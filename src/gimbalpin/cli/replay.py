@@ -1,0 +1,49 @@
+"""``gimbalpin replay LOG.ulg``: a PX4 flight log through the rig, point by point."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig
+from .flight import finish_series
+
+__all__ = ["register", "run"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``replay`` command."""
+    p = sub.add_parser(
+        "replay", help="replay a PX4 flight log: the point's camera-frame velocity and pixel track",
+        description="Read a PX4 ULog (vehicle_attitude, vehicle_angular_velocity, "
+        "vehicle_local_position; needs pyulog), resample it onto one time base (linear "
+        "interpolation of positions, velocities and rates, slerp of attitudes), convert NED/FRD "
+        "to gimbalpin's z-up frames, and write per sample the camera twist, the point's "
+        "position and velocity in C and its pixel track (CSV; columns: gimbalpin.flight).",
+        epilog=FRAMES_HELP, formatter_class=FMT,
+    )
+    p.add_argument("log", metavar="LOG.ulg", help="a PX4 ULog file")
+    p.add_argument("--point", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+                   help="the world point W_p_i [m] (z up, x east, y north of the log's origin)")
+    add_rig_options(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--gimbal", type=floats(2), metavar="YAW,PITCH", default=(0.0, 0.6),
+                   help="fixed gimbal yaw, pitch [rad] relative to S (default 0,0.6)")
+    g.add_argument("--gimbal-from-log", action="store_true",
+                   help="take the gimbal from the log's gimbal_device_attitude_status")
+    p.add_argument("--rate", type=float, default=50.0, help="resampling rate [Hz] (default 50)")
+    p.add_argument("--out", metavar="OUT.csv", required=True, help="the results CSV")
+    p.add_argument("--plot", metavar="OUT.png", help="also draw the results (needs matplotlib)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``replay``."""
+    from ..flight.replay import gimbal_from_log, read_px4_log
+
+    rig = load_rig(args)
+    if args.gimbal_from_log:
+        series = gimbal_from_log(args.log, read_px4_log(args.log, rate=args.rate))
+    else:
+        series = read_px4_log(args.log, rate=args.rate, gimbal=args.gimbal)
+    return finish_series(rig, series, args)

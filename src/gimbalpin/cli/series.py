@@ -1,0 +1,37 @@
+"""``gimbalpin series STATES.csv``: a time series of states through the rig, point by point."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig
+from .flight import finish_series
+
+__all__ = ["register", "run"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``series`` command."""
+    p = sub.add_parser(
+        "series", help="a time series of states (CSV) in, camera twist and pixel track out",
+        description="Read states over time from a CSV (columns: t, x, y, z, qx, qy, qz, qw, vx, "
+        "vy, vz, wx, wy, wz, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate; "
+        "W z-up, B_omega_B in the body) and write the replay columns per sample.",
+        epilog=FRAMES_HELP, formatter_class=FMT,
+    )
+    p.add_argument("states", metavar="STATES.csv")
+    p.add_argument("--point", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+                   help="the world point W_p_i [m]")
+    add_rig_options(p)
+    p.add_argument("--out", metavar="OUT.csv", required=True)
+    p.add_argument("--plot", metavar="OUT.png", help="also draw the results (needs matplotlib)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``series``."""
+    from ..flight.replay import read_states_csv
+
+    rig = load_rig(args)
+    return finish_series(rig, read_states_csv(args.states), args)

@@ -1,0 +1,111 @@
+"""``gimbalpin urdf build|attach``: write a rig URDF and its config (needs the yourdfpy builder)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .common import FMT, FRAMES_HELP, Parser, floats
+
+__all__ = ["register"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``urdf`` command and its actions ``build`` and ``attach``."""
+    p = sub.add_parser("urdf", help="build a rig URDF, or attach a gimbal to a UAV URDF",
+                       description="Write a rig URDF and its config (needs gimbalpin[urdf]).",
+                       formatter_class=FMT)
+    usub = p.add_subparsers(dest="urdf_command", metavar="ACTION", parser_class=Parser)
+    usub.required = True
+    b = usub.add_parser("build", help="a whole rig from parameters",
+                        description="Write OUT/NAME.urdf (quadrotor body, stabilizer, gimbal, "
+                        "camera, primitive visuals) and OUT/NAME.toml.", formatter_class=FMT,
+                        epilog=FRAMES_HELP)
+    _add_gimbal_args(b, body=True)
+    b.set_defaults(func=run_build)
+    a = usub.add_parser("attach", help="add a stabilizer and gimbal to an existing UAV URDF",
+                        description="Read UAV.urdf, add the stabilizer and gimbal at link LINK, "
+                        "keep everything else as it was, and write OUT/NAME.urdf and "
+                        "OUT/NAME.toml.", formatter_class=FMT, epilog=FRAMES_HELP)
+    a.add_argument("uav", metavar="UAV.urdf", help="the UAV's URDF")
+    a.add_argument("--at", metavar="LINK", required=True, help="the link to mount the gimbal on")
+    _add_gimbal_args(a, body=False)
+    a.set_defaults(func=run_attach)
+
+
+def _add_gimbal_args(p: argparse.ArgumentParser, body: bool) -> None:
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--name", default="rig", help="file names NAME.urdf and NAME.toml (default rig)")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    p.add_argument("--stabilizer-offset", type=floats(3), metavar="X,Y,Z",
+                   help="S's origin in the mount link [m] (default 0.12,-0.03,-0.09)")
+    p.add_argument("--order", choices=("roll-pitch", "pitch-roll"), default="roll-pitch",
+                   help="stabilizer joint order from the body (default roll-pitch, the note's)")
+    p.add_argument("--camera-offset", type=floats(3), metavar="X,Y,Z",
+                   help="camera origin on the gimbal pitch link [m] (default 0,0,0)")
+    p.add_argument("--camera-rpy", type=floats(3), metavar="R,P,Y",
+                   help="camera rotation on the gimbal pitch link [rad] (default 0,0,0)")
+    p.add_argument("--yaw-limits", type=floats(2), metavar="LO,HI",
+                   help="gimbal yaw limits [rad] (default -2.88,2.88 = +-165 deg); write "
+                        "--yaw-limits=-2,2 when the first is negative")
+    p.add_argument("--pitch-limits", type=floats(2), metavar="LO,HI",
+                   help="gimbal pitch limits [rad], positive down (default -0.524,2.094)")
+    p.add_argument("--masses", type=floats(3), metavar="STAB,YAW,CAM",
+                   help="masses of each stabilizer link, the yaw link, the camera [kg]")
+    p.add_argument("--camera-size", type=floats(3), metavar="X,Y,Z",
+                   help="camera box [m] (default 0.06,0.07,0.04)")
+    p.add_argument("--prefix", default="", help="prefix of every added joint and link name")
+    if body:
+        p.add_argument("--body-mass", type=float, help="body mass [kg] (default 1.5)")
+        p.add_argument("--body-size", type=floats(3), metavar="X,Y,Z",
+                       help="hull box [m] (default 0.2,0.12,0.07)")
+        p.add_argument("--arm-span", type=float, help="centre-to-rotor distance [m] (0.23)")
+        p.add_argument("--rotor-radius", type=float, help="rotor radius [m] (0.115)")
+
+
+def _gimbal_params(args: argparse.Namespace) -> Any:
+    from ..model.build import GimbalParams
+
+    kw: dict[str, Any] = {"stabilizer_order": args.order, "prefix": args.prefix}
+    for arg, key in (("stabilizer_offset", "stabilizer_offset"),
+                     ("camera_offset", "camera_offset"), ("camera_rpy", "camera_rpy"),
+                     ("yaw_limits", "yaw_limits"), ("pitch_limits", "pitch_limits"),
+                     ("camera_size", "camera_size"), ("body_mass", "body_mass"),
+                     ("body_size", "body_size"), ("arm_span", "arm_span"),
+                     ("rotor_radius", "rotor_radius")):
+        value = getattr(args, arg, None)
+        if value is not None:
+            kw[key] = value
+    if args.masses is not None:
+        kw["stabilizer_mass"], kw["gimbal_mass"], kw["camera_mass"] = args.masses
+    return GimbalParams(**kw)
+
+
+def _check_written(urdf_path: Any, cfg_path: Any) -> str:
+    """Load what was written, as a user would, and describe it (a broken build fails here)."""
+    from ..model.rig import Rig
+
+    rig = Rig.from_config(cfg_path)
+    return f"wrote {urdf_path} and {cfg_path}\n{rig.describe()}"
+
+
+def run_build(args: argparse.Namespace) -> int:
+    """Run ``urdf build``."""
+    from ..model.build import build_rig, write_rig
+
+    text, settings = build_rig(_gimbal_params(args), name=args.name)
+    paths = write_rig(text, settings, args.out, args.name, overwrite=args.force,
+                      header="rig config written by 'gimbalpin urdf build'")
+    print(_check_written(*paths))
+    return 0
+
+
+def run_attach(args: argparse.Namespace) -> int:
+    """Run ``urdf attach``."""
+    from ..model.build import attach_gimbal, write_rig
+
+    text, settings = attach_gimbal(args.uav, args.at, _gimbal_params(args))
+    paths = write_rig(text, settings, args.out, args.name, overwrite=args.force,
+                      header=f"rig config written by 'gimbalpin urdf attach' from {args.uav}")
+    print(_check_written(*paths))
+    return 0

@@ -1,0 +1,177 @@
+"""``gimbalpin velocity STATE.json``: the camera's twist and a point's velocity for a state file.
+
+Also home of :func:`evaluate` and :func:`format_result`, which ``demo`` shares.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+import numpy as np
+
+from ..errors import RigError
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, vec
+
+__all__ = ["evaluate", "format_result", "register", "run"]
+
+STATE_FILE_HELP = (
+    '{"body": {"position": [..], "rpy": [r, p, y] | "quaternion": [x, y, z, w], '
+    '"linear_velocity": [..], "angular_velocity": [..]},\n   "gimbal": {"yaw": a, "pitch": b, '
+    '"yaw_rate": ad, "pitch_rate": bd},\n   "point": {"position": [..], "velocity": [..]}}'
+)
+
+
+def register(sub: Any) -> None:
+    """Add the ``velocity`` command."""
+    p = sub.add_parser(
+        "velocity", help="camera twist and a point's camera-frame velocity for a state file",
+        description="Read a state file (JSON: body pose and velocity, gimbal angles and rates, "
+        "a world point) and print the camera pose, its twist, and the point's position and "
+        "velocity in the camera and optical frames, with the hand derivation beside Pinocchio.",
+        epilog=FRAMES_HELP + "\n\nstate file:\n  " + STATE_FILE_HELP, formatter_class=FMT,
+    )
+    p.add_argument("state", metavar="STATE.json", help="the state file")
+    add_rig_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``velocity``."""
+    from ..scenario import load_scenario
+
+    sc = load_scenario(args.state)
+    rig = load_rig(args)
+    res = evaluate(rig, sc)
+    print(json.dumps(res, indent=2) if args.json else format_result(res))
+    return 0
+
+
+def evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
+    """Everything ``velocity`` and ``demo`` report, as the documented JSON object."""
+    from ..motion.kinematics import camera_motion
+    from ..motion.points import point_position, point_velocity
+    from ..routes import derivation
+
+    st = scenario.state
+    m = camera_motion(rig, st)
+    cam = m.camera
+    out: dict[str, Any] = {
+        "camera": {
+            "frame": cam.name,
+            "position": cam.p_f_w.tolist(),
+            "rotation": cam.R_wf.tolist(),
+            "twist_local": {"linear": cam.twist_local[:3].tolist(),
+                            "angular": cam.twist_local[3:].tolist()},
+            "twist_world": {"linear": cam.twist_local_world_aligned[:3].tolist(),
+                            "angular": cam.twist_local_world_aligned[3:].tolist()},
+            "twist_spatial": {"linear": cam.twist_world[:3].tolist(),
+                              "angular": cam.twist_world[3:].tolist()},
+        },
+        "point": {
+            "position_world": scenario.p_i_w.tolist(),
+            "velocity_world": scenario.v_i_w.tolist(),
+            "position_camera": point_position(m, scenario.p_i_w).tolist(),
+            "velocity_camera": point_velocity(m, scenario.p_i_w, scenario.v_i_w).tolist(),
+            "position_optical": point_position(m, scenario.p_i_w, "optical").tolist(),
+            "velocity_optical": point_velocity(
+                m, scenario.p_i_w, scenario.v_i_w, "optical").tolist(),
+        },
+        "stabilizer": {
+            "roll": float(m.q[rig.joints["stabilizer_roll"].idx_q]),
+            "pitch": float(m.q[rig.joints["stabilizer_pitch"].idx_q]),
+            "roll_rate": float(m.v[rig.joints["stabilizer_roll"].idx_v]),
+            "pitch_rate": float(m.v[rig.joints["stabilizer_pitch"].idx_v]),
+            "angular_velocity_world": m.stabilizer.omega_f_w.tolist(),
+        },
+        "units": "m, m/s, rad/s; twist_local in C; twist_world = velocity of C's origin and "
+                 "angular velocity in W axes (Pinocchio LOCAL_WORLD_ALIGNED); twist_spatial = "
+                 "Pinocchio WORLD (linear part: velocity of the point at W's origin)",
+    }
+    from ..motion.optics import Intrinsics, image_motion
+
+    intr = Intrinsics.from_mapping(rig.settings.camera)
+    im = image_motion(m, scenario.p_i_w, scenario.v_i_w, intr)
+    behind = bool(im.behind[0])
+
+    def seen(a: np.ndarray) -> Any:  # JSON has no NaN: null where the point is behind
+        return None if behind else a.tolist()
+
+    out["image"] = {
+        "intrinsics": intr.as_dict(),
+        "intrinsics_source": "config" if rig.settings.camera else "default (84 deg, 1920x1080)",
+        "pixel": seen(im.uv[0]), "pixel_velocity": seen(im.uv_dot[0]),
+        "normalized": seen(im.xy[0]), "normalized_velocity": seen(im.xy_dot[0]),
+        "depth": float(im.depth[0]), "depth_rate": float(im.depth_rate[0]),
+        "behind_camera": behind, "outside_image": bool(im.outside[0]),
+        "interaction_matrix": seen(im.interaction[0]),
+        "units": "px, px/s; normalized = (X/Z, Y/Z) in O; interaction matrix for [v; omega] "
+                 "of O in O",
+    }
+    try:
+        geometry = rig.note_geometry()
+    except RigError as exc:
+        out["hand_derivation"] = {"velocity_camera": None, "applies": False, "reason": str(exc)}
+        out["max_abs_difference"] = None
+        return out
+    h = derivation.derive(st, geometry, scenario.p_i_w, scenario.v_i_w)
+    assert h.pdot_i_c is not None and h.p_i_c is not None
+    out["hand_derivation"] = {
+        "applies": True,
+        "velocity_camera": h.pdot_i_c.tolist(),
+        "position_camera": h.p_i_c.tolist(),
+        "camera_rotation": h.R_wc.tolist(),
+        "camera_position": h.p_c_w.tolist(),
+        "camera_angular_velocity_world": h.omega_c_w.tolist(),
+        "camera_velocity_world": h.v_c_w.tolist(),
+        "stabilizer_angular_velocity_world": h.omega_s_w.tolist(),
+        "remark1_residual": h.remark1_residual,
+    }
+    pairs = [
+        (h.R_wc, cam.R_wf), (h.p_c_w, cam.p_f_w), (h.omega_c_w, cam.omega_f_w),
+        (h.v_c_w, cam.v_f_w), (h.p_i_c, out["point"]["position_camera"]),
+        (h.pdot_i_c, out["point"]["velocity_camera"]),
+    ]
+    out["max_abs_difference"] = max(
+        float(np.max(np.abs(np.asarray(a) - np.asarray(b)))) for a, b in pairs
+    )
+    return out
+
+
+def format_result(res: dict[str, Any]) -> str:
+    """The result of :func:`evaluate` as lines for a terminal."""
+    c, p = res["camera"], res["point"]
+    lines = [
+        f"camera frame C ({c['frame']}):",
+        f"  position in W, W_p_C        {vec(c['position'], 'm')}",
+        "  rotation R_WC (C to W)      " + vec(c["rotation"][0], ""),
+        "                              " + vec(c["rotation"][1], ""),
+        "                              " + vec(c["rotation"][2], ""),
+        f"  twist in C (LOCAL)      v   {vec(c['twist_local']['linear'], 'm/s')}",
+        f"                          w   {vec(c['twist_local']['angular'], 'rad/s')}",
+        f"  twist in W axes (LWA)   v   {vec(c['twist_world']['linear'], 'm/s')}",
+        f"                          w   {vec(c['twist_world']['angular'], 'rad/s')}",
+        "stabilizer: roll joint {:+.5f} rad at {:+.5f} rad/s, pitch joint {:+.5f} rad at "
+        "{:+.5f} rad/s".format(res["stabilizer"]["roll"], res["stabilizer"]["roll_rate"],
+                               res["stabilizer"]["pitch"], res["stabilizer"]["pitch_rate"]),
+        f"point i at W_p_i {vec(p['position_world'], 'm')}, "
+        f"moving {vec(p['velocity_world'], 'm/s')}:",
+        f"  in C:  C_p_i    {vec(p['position_camera'], 'm')}",
+        f"         C_pdot_i {vec(p['velocity_camera'], 'm/s')}",
+        f"  in O:  O_p_i    {vec(p['position_optical'], 'm')}",
+        f"         O_pdot_i {vec(p['velocity_optical'], 'm/s')}",
+    ]
+    h = res["hand_derivation"]
+    if h.get("applies"):
+        lines += [
+            f"hand derivation (note eq. 18): C_pdot_i {vec(h['velocity_camera'], 'm/s')}",
+            f"max |Pinocchio - hand derivation| over R_WC, W_p_C, omega_C, v_C, C_p_i, "
+            f"C_pdot_i: {res['max_abs_difference']:.3e}  (Remark 1 residual "
+            f"{h['remark1_residual']:.1e})",
+        ]
+    else:
+        lines.append(f"hand derivation: does not apply ({h['reason']})")
+    return "\n".join(lines)
+

@@ -1,0 +1,103 @@
+"""``gimbalpin view``: the rig, camera, point and velocities in a browser (meshcat)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+import numpy as np
+
+from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, positive_int
+
+__all__ = ["register", "run"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``view`` command."""
+    p = sub.add_parser(
+        "view", help="see the rig, camera, point and velocities in a browser (meshcat)",
+        description="Draw the rig, the frames W, B, S, C, the point, the camera frustum and "
+        "arrows for the camera's velocity and angular velocity and the point's velocity "
+        "relative to the camera (colours: README, 'Viewer'). Without STATE.json: a built-in "
+        "manoeuvre, animated. Without --html: starts a meshcat server on 127.0.0.1, prints "
+        "its URL and serves until Ctrl-C. With --html: writes one self-contained HTML file "
+        "that opens offline. Needs gimbalpin[viz].",
+        epilog=FRAMES_HELP, formatter_class=FMT,
+    )
+    p.add_argument("state", metavar="STATE.json", nargs="?", help="a state file (optional)")
+    add_rig_options(p)
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address the server listens on (default 127.0.0.1, loopback only)")
+    p.add_argument("--port", type=positive_int, default=None,
+                   help="web port (default: the first free one from 7000)")
+    p.add_argument("--static", action="store_true", help="no animation, even without a state")
+    p.add_argument("--eye", type=floats(3), metavar="X,Y,Z",
+                   help="viewer camera position in W [m] (default: behind the body)")
+    p.add_argument("--target", type=floats(3), metavar="X,Y,Z",
+                   help="point the viewer camera looks at, in W [m]")
+    p.set_defaults(func=run)
+
+
+def _build_view(rig: Any, args: argparse.Namespace, zmq_url: str | None) -> Any:
+    """Draw the scene of ``view`` into a visualizer (recording, or on a server)."""
+    import contextlib
+    import io
+
+    from ..viz.meshcat_layer import RigView, new_visualizer
+    from ..viz.scene import builtin_manoeuvre, default_view, scene_frame, view_scenario
+
+    if args.state:
+        from ..scenario import load_scenario
+
+        sc, animate = load_scenario(args.state), False
+    else:
+        sc, animate = view_scenario(), not args.static
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we print ours
+        vis = new_visualizer(zmq_url)
+    first = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
+    depth = first.point_depth if np.isfinite(first.point_depth) else 1.5
+    view = RigView(vis, rig, frustum_depth=float(np.clip(depth, 0.5, 5.0)))
+    if animate:
+        fps = 25.0
+        frames = [(t, scene_frame(rig, s, sc.p_i_w, sc.v_i_w))
+                  for t, s in builtin_manoeuvre(6.0, fps)]
+        view.animate(frames, fps)
+    else:
+        view.show(first)
+    target, eye = default_view(sc.state, sc.p_i_w)
+    view.set_view(args.target if args.target is not None else target,
+                  args.eye if args.eye is not None else eye)
+    return view
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``view``."""
+    import time
+
+    rig = load_rig(args)
+    if args.state:  # validate before anything starts
+        from ..scenario import load_scenario
+
+        load_scenario(args.state)
+    if args.html:
+        view = _build_view(rig, args, None)
+        path = view.write_html(args.html)
+        print(f"wrote {path} (self-contained; open it in a browser, no network needed)")
+        return 0
+    from ..viz.server import ViewerServer
+
+    with ViewerServer(host=args.host, port=args.port) as server:
+        _build_view(rig, args, server.zmq_url)
+        print(f"meshcat viewer at {server.web_url} (listening on {args.host} only); "
+              "Ctrl-C to stop", flush=True)
+        try:
+            while server.process is not None and server.process.poll() is None:
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            print("stopped", flush=True)
+            return 0
+    print("gimbalpin view: the viewer server ended", file=sys.stderr)
+    return 3
+

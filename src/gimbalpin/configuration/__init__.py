@@ -1,0 +1,1 @@
+"""The configuration core: states in, the rig's joint values and rates (Pinocchio q, v) out."""

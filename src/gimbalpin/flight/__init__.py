@@ -1,0 +1,1 @@
+"""Flight data in and out: PX4 logs, time series CSV, MAVLink gimbal messages, plots."""

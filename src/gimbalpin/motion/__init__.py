@@ -1,0 +1,1 @@
+"""How the rig moves: the Pinocchio reference path, the batch path, the hot path, points, optics."""
