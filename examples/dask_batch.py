@@ -18,7 +18,8 @@ import gimbalpin as gp
 from gimbalpin.motion.distributed import dask_camera_motion
 from gimbalpin.state import StateBatch
 
-FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")
+FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate",
+          "gimbal_pitch_rate")
 
 
 def main(n: int) -> None:

@@ -15,7 +15,7 @@ import numpy as np
 
 import gimbalpin as gp
 from gimbalpin.flight.plots import plot_track
-from gimbalpin.flight.replay import read_px4_log, track, write_results_csv
+from gimbalpin.flight.replay import evaluate_series, read_px4_log, write_results_csv
 from gimbalpin.motion.optics import DEFAULT_INTRINSICS
 
 LOG = Path(__file__).resolve().parents[2] / "shared" / "data" / "px4" / "sample_log_small.ulg"
@@ -25,15 +25,16 @@ def main(log: Path, out_dir: Path) -> None:
     rig = gp.Rig.default()
     series = read_px4_log(log, rate=50.0, gimbal=(0.0, 0.6))   # gimbal 34 deg down, ahead
     mark = series.states.p_b_w[0] + [5.0, 5.0, -series.states.p_b_w[0][2]]  # on the ground
-    results = track(rig, series, mark)
+    results = evaluate_series(rig, series, mark)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv = write_results_csv(out_dir / "replay.csv", series, results)
     png = plot_track(series, results, DEFAULT_INTRINSICS, out_dir / "replay.png")
-    seen = ~results["outside"].astype(bool)
+    seen = ~results["image_outside_image"].astype(bool)
     print(f"{log.name}: {len(series.t)} samples over {series.t[-1]:.1f} s, the mark in view in "
           f"{int(seen.sum())}; wrote {csv} and {png}")
     if seen.any():
-        speed = np.hypot(results["u_dot"][seen], results["v_dot"][seen])
+        speed = np.hypot(results["image_pixel_velocity_u"][seen],
+                         results["image_pixel_velocity_v"][seen])
         print(f"pixel speed while in view: median {np.median(speed):.1f} px/s, "
               f"max {speed.max():.1f} px/s")
 

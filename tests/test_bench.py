@@ -1,4 +1,4 @@
-"""The benchmark suite runs, reports ratios, and fails only when a path disagrees."""
+"""The benchmark suite: every case reported, its ratios consistent, and a wrong path fails it."""
 
 from __future__ import annotations
 
@@ -7,34 +7,58 @@ import json
 import pytest
 
 from gimbalpin import bench
+from gimbalpin.bench.cases import BATCH_MODES, HOT_CASES
 from gimbalpin.cli import main
 
 
-def test_quick_suite_reports_every_case(tmp_path, capsys):
+def test_quick_suite_reports_every_case_consistently(tmp_path, capsys):
     out = tmp_path / "b.json"
     assert main(["bench", "--quick", "--json", str(out)]) == 0
     report = json.loads(out.read_text())
-    cases = {r["case"] for r in report["results"]}
-    assert cases == {"a", "b", "c", "d", "e"}
-    assert report["machine"]["cpus"] >= 1
+    keys = {r.get("key") for r in report["results"]}
+    want = ({f"a-{n}-{m}" for n, m, _ in HOT_CASES}
+            | {f"c-{k}-{m}" for k in ("raw", "loop") for m in BATCH_MODES}
+            | {f"c-{m}-vs-follow" for m in BATCH_MODES[1:]} | {"b-1000", "b-100000"})
+    assert want <= keys, want - keys
     for r in report["results"]:
-        if "ratio" in r:
-            assert r["ratio"] > 0
+        if "candidate_us" in r:  # the ratio is the two times measured, not a number made up
+            assert r["ratio"] == pytest.approx(r["candidate_us"] / r["baseline_us"], rel=1e-12)
+        if "candidate_us_per_state" in r:
+            assert r["ratio"] == pytest.approx(
+                r["candidate_us_per_state"] / r["baseline_us_per_state"], rel=1e-12)
+        if r.get("key", "").startswith("a-"):
+            assert r["target"] in (10.0, 30.0)
     text = capsys.readouterr().out
-    assert "full pipeline" in text and "skipped" in text
+    for n, m, _ in HOT_CASES:
+        assert f"{n}, {m}" in text
+    assert "skipped" in text or "MuJoCo" in text
     assert main(["bench", "--quick", "--compare", str(out)]) == 0
-    assert "recorded" in capsys.readouterr().out
+    compared = capsys.readouterr().out
+    first = next(r for r in report["results"] if r.get("key") == "a-default-follow")
+    row = next(line for line in compared.splitlines() if "default, follow" in line)
+    assert row.rstrip().endswith(f"{first['ratio']:.2f}")  # the recorded ratio, beside the new
 
 
-def test_a_disagreeing_path_fails_the_suite(monkeypatch):
-    from gimbalpin.motion import pipeline
+@pytest.mark.parametrize("target", ["pipeline", "batch"])
+def test_a_disagreeing_path_fails_the_suite(monkeypatch, target):
+    from gimbalpin.motion import batch, pipeline
 
-    real = pipeline.Pipeline.__call__
+    if target == "pipeline":
+        real = pipeline.Pipeline.__call__
 
-    def wrong(self, *args, **kwargs):
-        twist, pdot = real(self, *args, **kwargs)
-        return twist, pdot + 1e-6
+        def wrong(self, *args, **kwargs):
+            twist, pdot = real(self, *args, **kwargs)
+            return twist, pdot + 1e-6
 
-    monkeypatch.setattr(pipeline.Pipeline, "__call__", wrong)
+        monkeypatch.setattr(pipeline.Pipeline, "__call__", wrong)
+    else:
+        real_run = batch.BatchKinematics.run
+
+        def wrong_run(self, *args, **kwargs):
+            res = real_run(self, *args, **kwargs)
+            res.pdot_i_c[::7] += 1e-6  # a few states wrong
+            return res
+
+        monkeypatch.setattr(batch.BatchKinematics, "run", wrong_run)
     with pytest.raises(bench.BenchError, match="disagrees"):
         bench.run_suite(quick=True)

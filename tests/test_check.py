@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -46,16 +47,18 @@ def test_three_routes_and_finite_differences_agree_on_1000_states(rig, scenarios
 
 def test_report_passes_and_lists_every_comparison(rig, scenarios):
     report = run_check(rig, scenarios[:200], seed=12345)
-    assert report.routes == ["pinocchio", "closed_form", "adjoint"]
+    assert report.routes == ["pinocchio", "closed_form", "adjoint", "batch", "hotpath"]
     assert not report.skipped_routes
     assert report.passed, report.format_table()
     pairs = {(r.quantity, r.a, r.b) for r in report.rows}
     for qty, (_, is_rate) in QUANTITIES.items():
-        for a, b in (("pinocchio", "closed_form"), ("pinocchio", "adjoint"),
-                     ("closed_form", "adjoint")):
-            assert (qty, a, b) in pairs
+        for a, b in itertools.combinations(report.routes, 2):
+            # the hot path gives the camera and the point, not the stabilizer's own motion
+            expected = not (qty == "omega_s_w" and "hotpath" in (a, b))
+            assert ((qty, a, b) in pairs) == expected, (qty, a, b)
         for a in report.routes:
-            assert ((qty, a, "finite_diff") in pairs) == is_rate
+            expected = is_rate and not (qty == "omega_s_w" and a == "hotpath")
+            assert ((qty, a, "finite_diff") in pairs) == expected, (qty, a)
     d = report.to_dict()
     assert d["passed"] is True and d["samples"] == 200
     assert d["remark1_residual"]["worst"] < 1e-14
@@ -92,7 +95,7 @@ def test_closed_form_is_skipped_where_it_does_not_apply(rig):
         '<child link="camera_link"/>\n    <origin xyz="0.03 0.01 -0.02" rpy="0 0 0"/>')
     other = gp.Rig.from_urdf_string(text)
     report = run_check(other, gp.sample_scenarios(other, 30, seed=1))
-    assert report.routes == ["pinocchio", "adjoint"]
+    assert report.routes == ["pinocchio", "adjoint", "batch", "hotpath"]
     assert "closed_form" in report.skipped_routes
     assert report.passed  # Pinocchio and the adjoint route still agree with finite differences
     assert all("closed_form" not in (r.a, r.b) for r in report.rows)
@@ -107,8 +110,8 @@ def test_sampling_is_seeded_and_stays_in_its_documented_box(rig):
     pitch = np.array([s.state.rpy[1] for s in a])
     assert np.max(np.abs(pitch)) <= math.radians(80) + 1e-12
     yaw_j, pitch_j = rig.joints["gimbal_yaw"], rig.joints["gimbal_pitch"]
-    assert all(yaw_j.lower <= s.state.alpha <= yaw_j.upper for s in a)
-    assert all(pitch_j.lower <= s.state.beta <= pitch_j.upper for s in a)
+    assert all(yaw_j.lower <= s.state.gimbal_yaw <= yaw_j.upper for s in a)
+    assert all(pitch_j.lower <= s.state.gimbal_pitch <= pitch_j.upper for s in a)
     assert all(np.all(s.v_i_w == 0) for s in a[0::2])
     assert all(np.any(s.v_i_w != 0) for s in a[1::2])
     with pytest.raises(gp.InvalidInputError, match="samples"):
@@ -136,15 +139,24 @@ def test_property_pinocchio_equals_closed_form(free_rig, pos, roll, pitch, yaw, 
     p, v = np.array(point), np.array(point_vel)
     a = pinocchio_route(free_rig, state, p, v)
     b = closed_form_route(free_rig, state, p, v)
-    # near |pitch| = 1.55 rad the stabilizer rate is ~ 50x the body rate; the bound is relative
-    for qty in QUANTITIES:
+    # near |pitch| = 1.55 rad the stabilizer rates are ~ 50x the body rate and the angular
+    # velocities sum terms of that size that can cancel (omega_S = omega_B + a1 qd1 + a2 qd2 is
+    # vertical, ~0, for a pure body pitch rate): round-off is relative to the rates summed
+    # (hypothesis found 1.1e-12 at 192 rad/s, 5.8e-15 relative).
+    conf = gp.configure(free_rig, state)
+    rates = max(1.0, *(abs(float(r[0])) for r in conf.rates.values()))
+    for qty, (_, is_rate) in QUANTITIES.items():
         if qty == "pdot_i_c":
             continue
-        assert_close(getattr(a, qty), getattr(b, qty), TOL_EXACT, qty)
+        ref = np.asarray(getattr(b, qty))
+        scale = max(1.0, float(np.max(np.abs(ref))), rates if is_rate else 1.0)
+        diff = float(np.max(np.abs(np.asarray(getattr(a, qty)) - ref)))
+        assert diff <= TOL_EXACT * scale, f"{qty}: {diff:.3e} > {TOL_EXACT:g} * {scale:.3g}"
     # eq. (18) sums terms that can cancel (a point 400 m up, seen from a yawing camera, moves
     # at ~1 m/s in C while omega x p_i_c is ~400 m/s): round-off is relative to the terms
     # summed, so the scale is the largest of them (hypothesis found such a state).
     terms = max(1.0, float(np.max(np.abs(b.pdot_i_c))),
+                rates * float(np.linalg.norm(b.p_i_c)),
                 float(np.linalg.norm(b.omega_c_w) * np.linalg.norm(b.p_i_c)),
                 float(np.linalg.norm(b.v_c_w)), float(np.linalg.norm(v)))
     diff = float(np.max(np.abs(a.pdot_i_c - b.pdot_i_c)))

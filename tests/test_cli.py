@@ -88,7 +88,7 @@ def test_check_passes_and_reports_json(capsys):
     assert code == 0, err
     rep = json.loads(out)
     assert rep["passed"] and rep["samples"] == 50 and rep["seed"] == 7
-    assert rep["routes"] == ["pinocchio", "closed_form", "adjoint"]
+    assert rep["routes"] == ["pinocchio", "closed_form", "adjoint", "batch", "hotpath"]
     assert {c["quantity"] for c in rep["comparisons"]} >= {"R_wc", "omega_c_w", "v_c_w",
                                                            "p_i_c", "pdot_i_c"}
     code, out, err = run(["check", "--samples", "20"], capsys)

@@ -18,7 +18,7 @@ def test_composed_twists_equal_pinocchio_in_every_reference(rig, scenarios):
         a = gp.camera_motion(rig, sc.state)
         b = composed_motion(rig, sc.state)
         for name in ("camera", "optical", "stabilizer"):
-            for ref in ("local", "local_world_aligned", "world"):
+            for ref in ("local", "world_aligned", "spatial"):
                 assert_close(b.frame(name).twist(ref), a.frame(name).twist(ref), TOL_EXACT,
                              f"{name} {ref}")
         assert_close(b.stabilizer_rates, a.v[rig.stabilizer_v], TOL_EXACT, "stabilizer rates")
@@ -29,7 +29,7 @@ def test_composition_is_the_sum_of_the_body_and_joint_parts(rig, generic_state):
     st = gp.State.from_rpy(generic_state.p_b_w, generic_state.rpy, gimbal_yaw=0.4,
                            gimbal_pitch=0.2, gimbal_yaw_rate=1.0)
     m = composed_motion(rig, st)
-    # yaw joint about S's z: omega_C in W is [0, 0, alpha_dot] (S is level)
+    # yaw joint about S's z: omega_C in W is [0, 0, gimbal_yaw_rate] (S is level)
     assert_close(m.camera.omega_f_w, [0, 0, 1.0], TOL_EXACT, "pure gimbal yaw")
     assert_close(m.camera.v_f_w, np.zeros(3), TOL_EXACT, "C sits on the yaw axis")
 

@@ -118,15 +118,16 @@ def test_eq8_stabilizer_angular_velocity_against_finite_differences():
 
 def test_eq9_eq10_gimbal_rotation_written_out():
     for st in STATES:
-        assert_close(d.gimbal_rotation(st.alpha, st.beta),
-                     d.rot_z(st.alpha) @ d.rot_y(st.beta), 1e-15, "eq. (10)")
+        assert_close(d.gimbal_rotation(st.gimbal_yaw, st.gimbal_pitch),
+                     d.rot_z(st.gimbal_yaw) @ d.rot_y(st.gimbal_pitch), 1e-15, "eq. (10)")
 
 
 def test_eq12_gimbal_rotation_rate_against_finite_differences():
     for st in STATES:
-        D = d.gimbal_rotation_rate(st.alpha, st.beta, st.alpha_dot, st.beta_dot)
-        D_fd = fd(lambda t, st=st: d.gimbal_rotation(st.alpha + st.alpha_dot * t,
-                                                     st.beta + st.beta_dot * t))
+        D = d.gimbal_rotation_rate(st.gimbal_yaw, st.gimbal_pitch, st.gimbal_yaw_rate,
+                                   st.gimbal_pitch_rate)
+        D_fd = fd(lambda t, st=st: d.gimbal_rotation(st.gimbal_yaw + st.gimbal_yaw_rate * t,
+                                                     st.gimbal_pitch + st.gimbal_pitch_rate * t))
         assert_close(D, D_fd, TOL_FD, "eq. (12) matrix")
 
 
@@ -138,7 +139,7 @@ def test_eq12_camera_angular_velocity_and_remark1():
         def R_wc(t, st=st):
             s = advance(st, t)
             yaw = d.rpy_from_rotation(s.R_wb)[2]
-            return d.camera_rotation(d.stabilizer_rotation(yaw), s.alpha, s.beta)
+            return d.camera_rotation(d.stabilizer_rotation(yaw), s.gimbal_yaw, s.gimbal_pitch)
 
         assert_close(h.omega_c_w, d.vee(fd(R_wc) @ R_wc(0.0).T), TOL_FD, "omega_C")
 
@@ -146,7 +147,8 @@ def test_eq12_camera_angular_velocity_and_remark1():
 def test_remark1_detects_a_wrong_derivative():
     st = STATES[0]
     h = d.derive(st, [0.1, -0.2, 0.3])
-    wrong = d.gimbal_rotation_rate(st.alpha, st.beta, st.alpha_dot, st.beta_dot).copy()
+    wrong = d.gimbal_rotation_rate(st.gimbal_yaw, st.gimbal_pitch, st.gimbal_yaw_rate,
+                                   st.gimbal_pitch_rate).copy()
     wrong[2, 0] = -wrong[2, 0]  # one sign slip in the hand derivative
     _, _, residual = d.camera_angular_velocity(h.omega_s_w, h.R_ws, h.R_wc, wrong)
     assert residual > 1e-2
@@ -173,7 +175,7 @@ def test_eq17_derivative_of_the_inverse_rotation():
     def R_cw(t):
         s = advance(st, t)
         yaw = d.rpy_from_rotation(s.R_wb)[2]
-        return d.camera_rotation(d.stabilizer_rotation(yaw), s.alpha, s.beta).T
+        return d.camera_rotation(d.stabilizer_rotation(yaw), s.gimbal_yaw, s.gimbal_pitch).T
 
     assert_close(fd(R_cw), -h.R_wc.T @ d.skew(h.omega_c_w), TOL_FD, "eq. (17)")
 

@@ -11,7 +11,8 @@ from gimbalpin.state import StateBatch
 da = pytest.importorskip("dask.array")
 from gimbalpin.motion.distributed import dask_camera_motion  # noqa: E402
 
-FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")
+FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate",
+          "gimbal_pitch_rate")
 
 
 def _inputs(rig, n, chunk):

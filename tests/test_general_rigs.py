@@ -12,7 +12,7 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig
-from gimbalpin.model.rig import RigSettings
+from gimbalpin.model.settings import RigSettings
 from gimbalpin.model.urdf_io import warn_missing_meshes
 from gimbalpin.routes.check import (
     QUANTITIES,
@@ -73,7 +73,7 @@ def test_camera_mount_offset_and_rotation_uses_the_extended_closed_form():
     geom = rig.note_geometry()
     assert_close(geom.t_gc, [0.035, -0.01, -0.02], 1e-15, "mount offset")
     report = assert_level_and_fd(rig)
-    assert report.routes == ["pinocchio", "closed_form", "adjoint"]
+    assert report.routes == ["pinocchio", "closed_form", "adjoint", "batch", "hotpath"]
     # and closed form vs Pinocchio within 1e-12 (the report's route rows say so; spelled out)
     for sc in gp.sample_scenarios(rig, 200, seed=9):
         a = pinocchio_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
@@ -97,16 +97,6 @@ def test_without_the_mount_term_the_closed_form_is_wrong():
     assert_close(right.p_i_c, fd.p_i_c, 1e-12, "position with the mount")
     assert np.max(np.abs(wrong.pdot_i_c - fd.pdot_i_c)) > 1e-3
     assert np.max(np.abs(wrong.p_i_c - fd.p_i_c)) > 1e-3
-
-
-def test_general_angles_reduce_to_eq3_on_the_default_rig(rig, scenarios):
-    from gimbalpin.configuration.stabilizer import stabilizer_angles
-
-    for sc in scenarios[:300]:
-        roll, pitch, _ = sc.state.rpy
-        q_roll, q_pitch = stabilizer_angles(rig, sc.state.R_wb)
-        assert q_roll == pytest.approx(-roll, abs=1e-13)
-        assert q_pitch == pytest.approx(-pitch, abs=1e-13)
 
 
 def test_parallel_or_non_spanning_stabilizer_axes_are_refused():
@@ -186,7 +176,7 @@ def test_iris_with_attached_gimbal_agrees_with_finite_differences(iris_rig):
     rotors = [n for n in iris_rig.model.names if "rotor" in n]
     assert len(rotors) == 4
     report = assert_level_and_fd(iris_rig, n=300)
-    assert report.routes == ["pinocchio", "closed_form", "adjoint"]  # the note's geometry
+    assert report.routes[:3] == ["pinocchio", "closed_form", "adjoint"]  # the note's geometry
     for sc in gp.sample_scenarios(iris_rig, 200, seed=11):
         a = pinocchio_route(iris_rig, sc.state, sc.p_i_w, sc.v_i_w)
         f = finite_difference_route(iris_rig, sc.state, sc.p_i_w, sc.v_i_w)

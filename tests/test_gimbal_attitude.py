@@ -43,11 +43,11 @@ def test_the_report_points_where_the_camera_looks(rig):
                                gimbal_pitch=rng.uniform(-0.4, 1.5))
         m = gp.camera_motion(rig, st)
         axis_ned = R_ENU_NED @ m.camera.R_wf[:, 0]
-        q = reported_from_gimbal(st.alpha, st.beta, FLAG_YAW_IN_EARTH_FRAME,
+        q = reported_from_gimbal(st.gimbal_yaw, st.gimbal_pitch, FLAG_YAW_IN_EARTH_FRAME,
                                  heading_ned_of(st.R_wb))
         R = pin.Quaternion(*q).toRotationMatrix()  # w, x, y, z
         assert_close(R[:, 0], axis_ned, 1e-12, "optical axis in NED")
-        assert R[2, 0] > 0 if st.beta > 0 else R[2, 0] <= 1e-12  # looking down: +z (down)
+        assert R[2, 0] > 0 if st.gimbal_pitch > 0 else R[2, 0] <= 1e-12  # looking down: +z (down)
 
 
 def test_signs_are_the_mavlink_ones():

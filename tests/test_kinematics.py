@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import gimbalpin as gp
 from gimbalpin.conventions import R_CO_OPTICAL
+from gimbalpin.errors import GimbalpinDeprecationWarning
+from gimbalpin.motion.kinematics import FRAME_ROLES_OF
 
 from conftest import assert_close
 
@@ -18,30 +21,56 @@ def test_local_and_local_world_aligned_are_related_by_R_wf(rig, scenarios):
         m = gp.camera_motion(rig, sc.state)
         for name in FRAMES:
             f = m.frame(name)
-            assert_close(f.twist_local_world_aligned[:3], f.R_wf @ f.twist_local[:3], 1e-13,
+            assert_close(f.twist_world_aligned[:3], f.R_wf @ f.twist_local[:3], 1e-13,
                          f"{name} linear")
-            assert_close(f.twist_local_world_aligned[3:], f.R_wf @ f.twist_local[3:], 1e-13,
+            assert_close(f.twist_world_aligned[3:], f.R_wf @ f.twist_local[3:], 1e-13,
                          f"{name} angular")
 
 
 def test_world_linear_part_is_not_the_origin_velocity(rig, generic_state):
     m = gp.camera_motion(rig, generic_state)
     c = m.camera
-    assert_close(c.twist_world[3:], c.twist_local_world_aligned[3:], 1e-15, "angular")
-    expected = c.twist_local_world_aligned[:3] + np.cross(c.p_f_w, c.twist_world[3:])
-    assert_close(c.twist_world[:3], expected, 1e-13, "WORLD linear = v + p x omega")
-    assert np.max(np.abs(c.twist_world[:3] - c.v_f_w)) > 1.0  # really different here
-    assert c.twist("world") is c.twist_world
+    assert_close(c.twist_spatial[3:], c.twist_world_aligned[3:], 1e-15, "angular")
+    expected = c.twist_world_aligned[:3] + np.cross(c.p_f_w, c.twist_spatial[3:])
+    assert_close(c.twist_spatial[:3], expected, 1e-13, "WORLD linear = v + p x omega")
+    assert np.max(np.abs(c.twist_spatial[:3] - c.v_f_w)) > 1.0  # really different here
+    assert c.twist("spatial") is c.twist_spatial
+    assert c.twist(pin.WORLD) is c.twist_spatial
     assert c.twist("local") is c.twist_local
+    assert c.twist(pin.LOCAL_WORLD_ALIGNED) is c.twist_world_aligned
+
+
+def test_the_bare_word_world_is_refused_naming_both_meanings(rig, generic_state):
+    c = gp.camera_motion(rig, generic_state).camera
+    with pytest.raises(gp.InvalidInputError, match="world_aligned.*spatial"):
+        c.twist("world")
+    with pytest.warns(GimbalpinDeprecationWarning, match="world_aligned"):
+        assert c.twist("local_world_aligned") is c.twist_world_aligned
+    with pytest.warns(GimbalpinDeprecationWarning, match="twist_spatial"):
+        assert c.twist_world is c.twist_spatial
+    with pytest.warns(GimbalpinDeprecationWarning, match="twist_world_aligned"):
+        assert c.twist_local_world_aligned is c.twist_world_aligned
+
+
+REFS = {"local": pin.LOCAL, "world_aligned": pin.LOCAL_WORLD_ALIGNED, "spatial": pin.WORLD}
 
 
 def test_jacobian_route_equals_frame_velocity(rig, scenarios):
+    """Independent Pinocchio route: computeFrameJacobian(q, frame, ref) @ v."""
     for sc in scenarios[:100]:
         m = gp.camera_motion(rig, sc.state)
         for name in FRAMES:
-            for ref in ("local", "local_world_aligned", "world"):
-                assert_close(gp.frame_twist(rig, sc.state, name, ref), m.frame(name).twist(ref),
-                             1e-12, f"{name} {ref}")
+            fid = rig.frame_ids[FRAME_ROLES_OF[name]]
+            for ref, enum in REFS.items():
+                J = pin.computeFrameJacobian(rig.model, rig.model.createData(), m.q, fid, enum)
+                assert_close(J @ m.v, m.frame(name).twist(ref), 1e-12, f"{name} {ref}")
+
+
+def test_frame_twist_of_version_0_1_warns_and_agrees(rig, generic_state):
+    m = gp.camera_motion(rig, generic_state)
+    with pytest.warns(GimbalpinDeprecationWarning, match="camera_motion"):
+        t = gp.frame_twist(rig, generic_state, "optical", "spatial")
+    assert_close(t, m.optical.twist_spatial, 1e-12, "frame_twist")
 
 
 def test_pose_only_route_equals_motion_pose(rig, scenarios):
@@ -57,7 +86,7 @@ def test_zero_rates_give_zero_twists(rig):
     st = gp.State.from_rpy([4, -3, 20], [0.3, -0.5, 2.0], gimbal_yaw=0.7, gimbal_pitch=0.9)
     m = gp.camera_motion(rig, st)
     for name in FRAMES:
-        for ref in ("local", "local_world_aligned", "world"):
+        for ref in ("local", "world_aligned", "spatial"):
             np.testing.assert_array_equal(m.frame(name).twist(ref), np.zeros(6))
 
 
@@ -88,8 +117,8 @@ def test_camera_origin_velocity_is_the_body_point_velocity(rig, generic_state):
 
 def test_bad_reference_and_frame_names(rig, generic_state):
     with pytest.raises(gp.InvalidInputError, match="reference"):
-        gp.frame_twist(rig, generic_state, "camera", "global")
+        gp.camera_motion(rig, generic_state).camera.twist("global")
     with pytest.raises(gp.InvalidInputError, match="frame"):
-        gp.frame_twist(rig, generic_state, "lens")
+        gp.frame_pose(rig, generic_state, "lens")
     with pytest.raises(gp.InvalidInputError, match="frame"):
         gp.camera_motion(rig, generic_state).frame("lens")

@@ -21,7 +21,7 @@ def test_old_module_path_warns_and_is_the_new_module(old):
         f"new = importlib.import_module({MOVED_MODULES[old]!r})\n"
         "assert mod is new, (mod, new)\n"
         "assert new.__spec__.name == new.__name__, new.__spec__\n"
-        "msgs = [str(w.message) for w in caught if w.category is DeprecationWarning]\n"
+        "msgs = [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)]\n"
         f"assert any({MOVED_MODULES[old]!r} in m for m in msgs), msgs\n"
     )
     # a fresh interpreter: the first import of the old path is the one that must warn

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.model.rig import RigSettings
+from gimbalpin.model.settings import RigSettings
 from gimbalpin.state import StateBatch
 from rigs import edited_default
 

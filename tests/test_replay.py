@@ -16,10 +16,10 @@ from gimbalpin.flight.replay import (
     RESULT_COLUMNS,
     STATE_COLUMNS,
     FlightSeries,
+    evaluate_series,
     frd_ned_to_zup,
     read_px4_log,
     read_states_csv,
-    track,
     write_results_csv,
     zup_to_frd_ned,
 )
@@ -141,12 +141,13 @@ def test_a_missing_topic_is_named_with_what_the_log_has(tmp_path):
 def test_real_logs_replay(log, rig, tmp_path):
     series = read_px4_log(log, rate=50, gimbal=(0.0, 0.6))
     assert len(series.t) > 100
-    res = track(rig, series, [2.0, 2.0, 0.0])
+    res = evaluate_series(rig, series, [2.0, 2.0, 0.0])
     assert set(res) == set(RESULT_COLUMNS)
     # spot-check against the single-state path, which knows nothing of the batch path
     for i in range(0, len(series.t), max(1, len(series.t) // 20)):
         m = gp.camera_motion(rig, series.states[i])
-        assert_close(res["point_vx_c"][i], gp.point_velocity(m, [2.0, 2.0, 0.0])[0], 1e-12,
+        assert_close(res["point_velocity_camera_x"][i],
+                     gp.point_velocity(m, [2.0, 2.0, 0.0])[0], 1e-12,
                      "point velocity")
     out = write_results_csv(tmp_path / "r.csv", series, res)
     header = out.read_text().splitlines()[0].split(",")
@@ -156,7 +157,7 @@ def test_real_logs_replay(log, rig, tmp_path):
 def test_states_csv_round_trip_and_errors(tmp_path, rig):
     sc = gp.sample_scenarios(rig, 50, seed=2)
     series = FlightSeries(np.arange(50) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
-    res = track(rig, series, [1.0, 2.0, 0.0])
+    res = evaluate_series(rig, series, [1.0, 2.0, 0.0])
     path = write_results_csv(tmp_path / "s.csv", series, res)
     again = read_states_csv(path)
     assert_close(again.states.R_wb, series.states.R_wb, 1e-14, "attitudes (via quaternions)")
@@ -196,7 +197,7 @@ def test_replay_cli(tmp_path, capsys):
 def test_series_cli(tmp_path, capsys, rig):
     sc = gp.sample_scenarios(rig, 30, seed=5)
     series = FlightSeries(np.arange(30) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
-    states = write_results_csv(tmp_path / "in.csv", series, track(rig, series, [0, 0, 0]))
+    states = write_results_csv(tmp_path / "in.csv", series, evaluate_series(rig, series, [0, 0, 0]))
     assert main(["series", str(states), "--point", "1", "1", "0", "--out",
                  str(tmp_path / "o.csv")]) == 0
     assert "30 samples" in capsys.readouterr().out
@@ -228,6 +229,6 @@ def test_gimbal_from_log_reads_the_reported_attitude(monkeypatch, tmp_path, rig)
 
     monkeypatch.setattr(pyulog, "ULog", FakeULog)
     out = replay.gimbal_from_log(tmp_path / "x.ulg", series)
-    assert_close(out.states.alpha, 0.5 * np.sin(t), 1e-6, "alpha from the reports")
-    assert_close(out.states.beta, 0.6 + 0.2 * np.cos(t), 1e-6, "beta from the reports")
-    assert_close(out.states.alpha_dot[2:-2], 0.5 * np.cos(t[2:-2]), 1e-3, "alpha rate")
+    assert_close(out.states.gimbal_yaw, 0.5 * np.sin(t), 1e-6, "alpha from the reports")
+    assert_close(out.states.gimbal_pitch, 0.6 + 0.2 * np.cos(t), 1e-6, "beta from the reports")
+    assert_close(out.states.gimbal_yaw_rate[2:-2], 0.5 * np.cos(t[2:-2]), 1e-3, "alpha rate")

@@ -272,9 +272,9 @@ def test_body_and_spatial_angular_velocity_are_pinocchio_local_and_world(rig, sc
         R, Rdot = R_wc(0.0), fd(R_wc)
         assert_close(gp.derivation.vee(R.T @ Rdot), m.camera.twist_local[3:], TOL_FD,
                      "omega^b = (R^T Rdot)^vee = LOCAL")
-        assert_close(gp.derivation.vee(Rdot @ R.T), m.camera.twist_world[3:], TOL_FD,
+        assert_close(gp.derivation.vee(Rdot @ R.T), m.camera.twist_spatial[3:], TOL_FD,
                      "omega^s = (Rdot R^T)^vee = WORLD")
-        assert_close(m.camera.twist_world[3:], R @ m.camera.twist_local[3:], 1e-13,
+        assert_close(m.camera.twist_spatial[3:], R @ m.camera.twist_local[3:], 1e-13,
                      "omega^s = R omega^b")
 
 
@@ -405,7 +405,7 @@ def test_derivative_of_a_homogeneous_transformation_is_the_twist(rig, scenarios)
         assert_close(Sh[:3, 3], Tdot - Rdot @ R.T @ T, TOL_FD, "upper-right block")
         assert_close(Sh[3], np.zeros(4), TOL_FD, "last row")
         xi_s = np.r_[Sh[:3, 3], gp.derivation.vee(Sh[:3, :3])]
-        assert_close(xi_s, m.camera.twist_world, TOL_FD, "Hdot H^-1 = WORLD twist [v; w]")
+        assert_close(xi_s, m.camera.twist_spatial, TOL_FD, "Hdot H^-1 = WORLD twist [v; w]")
         Sb = np.linalg.inv(H0) @ Hdot
         assert_close(np.r_[Sb[:3, 3], gp.derivation.vee(Sb[:3, :3])], m.camera.twist_local,
                      TOL_FD, "H^-1 Hdot = LOCAL twist")

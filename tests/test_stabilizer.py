@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.configuration.stabilizer import STABILIZER_SINGULARITY_TOL
+from gimbalpin.configuration import STABILIZER_SINGULARITY_TOL
 
 from conftest import assert_close
 

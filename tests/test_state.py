@@ -11,6 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gimbalpin as gp
+from gimbalpin.state import State
+
+from conftest import assert_close
 
 angles = st.floats(-math.pi, math.pi, allow_nan=False)
 pitches = st.floats(-1.5, 1.5, allow_nan=False)
@@ -42,7 +45,7 @@ def test_fields_and_defaults():
     s = gp.State.from_rpy([1, 2, 3], [0, 0, 0])
     np.testing.assert_array_equal(s.v_b_w, 0)
     np.testing.assert_array_equal(s.omega_b_b, 0)
-    assert (s.alpha, s.beta, s.alpha_dot, s.beta_dot) == (0, 0, 0, 0)
+    assert (s.gimbal_yaw, s.gimbal_pitch, s.gimbal_yaw_rate, s.gimbal_pitch_rate) == (0, 0, 0, 0)
     with pytest.raises(ValueError):
         s.p_b_w[0] = 5.0  # arrays are read-only: a State is a value
 
@@ -116,26 +119,105 @@ def test_to_dict_round_trip(generic_state):
     for name in ("p_b_w", "R_wb", "v_b_w", "omega_b_b"):
         np.testing.assert_allclose(getattr(again, name), getattr(generic_state, name),
                                    atol=1e-15)
-    assert again.beta_dot == generic_state.beta_dot
+    assert again.gimbal_pitch_rate == generic_state.gimbal_pitch_rate
 
 
 def test_state_batch_round_trip_and_validation(generic_state):
     other = gp.State.from_rpy([0, 0, 1], [0.1, 0.2, 0.3], gimbal_pitch=0.5)
     batch = gp.StateBatch.from_states([generic_state, other])
     assert len(batch) == 2
-    assert batch.R_wb.shape == (2, 3, 3) and batch.alpha.shape == (2,)
+    assert batch.R_wb.shape == (2, 3, 3) and batch.gimbal_yaw.shape == (2,)
     np.testing.assert_array_equal(batch[0].R_wb, generic_state.R_wb)
-    assert [s.beta for s in batch] == [generic_state.beta, 0.5]
+    assert [s.gimbal_pitch for s in batch] == [generic_state.gimbal_pitch, 0.5]
     R = batch.R_wb.copy()
     R[1] *= 1.1
-    with pytest.raises(gp.InvalidInputError, match=r"R_wb\[1\]"):
-        gp.StateBatch(batch.p_b_w, R, batch.v_b_w, batch.omega_b_b, batch.alpha, batch.beta,
-                      batch.alpha_dot, batch.beta_dot)
+    with pytest.raises(gp.InvalidInputError, match=r"^body.rotation\[1\]"):
+        gp.StateBatch(batch.p_b_w, R, batch.v_b_w, batch.omega_b_b)
     p = batch.p_b_w.copy()
     p[1, 2] = np.nan
-    with pytest.raises(gp.InvalidInputError, match=r"p_b_w\[1\]"):
-        gp.StateBatch(p, batch.R_wb, batch.v_b_w, batch.omega_b_b, batch.alpha, batch.beta,
-                      batch.alpha_dot, batch.beta_dot)
-    with pytest.raises(gp.InvalidInputError, match="alpha"):
-        gp.StateBatch(batch.p_b_w, batch.R_wb, batch.v_b_w, batch.omega_b_b, batch.alpha[:1],
-                      batch.beta, batch.alpha_dot, batch.beta_dot)
+    with pytest.raises(gp.InvalidInputError, match=r"^body.position\[1\]"):
+        gp.StateBatch(p, batch.R_wb)
+    with pytest.raises(gp.InvalidInputError, match="gimbal.yaw"):
+        gp.StateBatch(batch.p_b_w, batch.R_wb, gimbal_yaw=batch.gimbal_yaw[:1].repeat(3))
+
+
+FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch",
+          "gimbal_yaw_rate", "gimbal_pitch_rate", "lock_yaw")
+
+
+def test_state_batch_is_state_s_exact_counterpart():
+    assert State.__slots__ == gp.StateBatch.__slots__ == FIELDS
+    rng = np.random.default_rng(0)
+    n = 7
+    rpy = rng.uniform(-1, 1, (n, 3))
+    kw = dict(linear_velocity=rng.normal(size=(n, 3)), angular_velocity=rng.normal(size=(n, 3)),
+              gimbal_yaw=rng.normal(size=n), gimbal_pitch=0.3, gimbal_yaw_rate=rng.normal(size=n),
+              gimbal_pitch_rate=-0.2, lock_yaw=rng.normal(size=n))
+    pos = rng.normal(size=(n, 3))
+    b = gp.StateBatch.from_rpy(pos, rpy, **kw)
+    for i in range(n):
+        one = State.from_rpy(pos[i], rpy[i], kw["linear_velocity"][i], kw["angular_velocity"][i],
+                             kw["gimbal_yaw"][i], 0.3, kw["gimbal_yaw_rate"][i], -0.2,
+                             kw["lock_yaw"][i])
+        for f in FIELDS:  # indexing gives a State with every field
+            assert_close(getattr(b[i], f), getattr(one, f), 1e-15, f"{f}[{i}]")
+    q = np.array([s.quaternion for s in b])
+    bq = gp.StateBatch.from_quaternion(pos, q, **kw)
+    bm = gp.StateBatch.from_matrix(pos, b.R_wb, **kw)
+    for other in (bq, bm, gp.StateBatch.from_states(list(b))):
+        for f in FIELDS:
+            assert_close(getattr(other, f), getattr(b, f), 1e-15, f)
+    # one attitude and scalars broadcast to every state
+    flat = gp.StateBatch.from_rpy(pos, [0.1, 0.2, 0.3], gimbal_yaw=0.4)
+    assert flat.R_wb.shape == (n, 3, 3) and flat.gimbal_yaw.shape == (n,)
+    assert flat.lock_yaw is None and flat[3].lock_yaw is None
+    sub = b[2:5]
+    assert isinstance(sub, gp.StateBatch) and len(sub) == 3
+    assert_close(sub.lock_yaw, b.lock_yaw[2:5], 0, "slices keep the lock heading")
+
+
+@pytest.mark.parametrize("field, bad, name", [
+    ("position", [1, 2], "body.position"),
+    ("linear_velocity", [np.nan, 0, 0], "body.linear_velocity"),
+    ("angular_velocity", [0, np.inf, 0], "body.angular_velocity"),
+    ("gimbal_yaw", np.nan, "gimbal.yaw"),
+    ("gimbal_pitch_rate", np.inf, "gimbal.pitch_rate"),
+    ("lock_yaw", np.nan, "gimbal.lock_yaw"),
+    ("gimbal_yaw", True, "gimbal.yaw"),
+    ("gimbal_pitch", "0.5", "gimbal.pitch"),
+    ("linear_velocity", [1, True, 0], "body.linear_velocity"),
+    ("angular_velocity", [1j, 0, 0], "body.angular_velocity"),
+])
+def test_state_and_batch_name_the_same_field(field, bad, name):
+    base = dict(position=[0.0, 0.0, 1.0], rpy=[0.1, 0.2, 0.3])
+    kw = {**base, field: bad}
+    with pytest.raises(gp.InvalidInputError, match=rf"^{name}: "):
+        State.from_rpy(**kw)
+    n = 4
+    kw = dict(position=np.zeros((n, 3)), rpy=np.zeros((n, 3)))
+    kw[field] = [bad] * n  # a list of per-state values, as a state file or CSV gives them
+    with pytest.raises(gp.InvalidInputError, match=rf"^{name}"):
+        gp.StateBatch.from_rpy(**kw)
+
+
+def test_nearly_orthonormal_attitudes_are_projected_alike():
+    R = pin.rpy.rpyToMatrix(0.3, -0.2, 1.0) + 3e-7 * np.eye(3)
+    one = State(np.zeros(3), R)
+    many = gp.StateBatch(np.zeros((2, 3)), np.stack([R, R]))
+    for M in (one.R_wb, many.R_wb[0], many.R_wb[1]):
+        assert np.max(np.abs(M.T @ M - np.eye(3))) < 1e-15
+    assert_close(many.R_wb[0], one.R_wb, 1e-15, "same projection")
+
+
+def test_version_0_1_gimbal_names_still_work_with_a_warning():
+    from gimbalpin.errors import GimbalpinDeprecationWarning
+
+    with pytest.warns(GimbalpinDeprecationWarning, match="gimbal_yaw"):
+        s = State(np.zeros(3), np.eye(3), alpha=0.3)
+    with pytest.warns(GimbalpinDeprecationWarning, match="gimbal_pitch_rate"):
+        b = gp.StateBatch(np.zeros((2, 3)), np.eye(3), beta_dot=0.2)
+    assert s.gimbal_yaw == 0.3 and b.gimbal_pitch_rate.tolist() == [0.2, 0.2]
+    with pytest.warns(GimbalpinDeprecationWarning, match="gimbal_pitch"):
+        assert s.beta == 0.0
+    with pytest.raises(TypeError, match="gamma"):
+        State(np.zeros(3), np.eye(3), gamma=1.0)

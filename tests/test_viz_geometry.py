@@ -114,8 +114,10 @@ def test_builtin_manoeuvre_rates_are_the_motions_derivatives(rig):
         assert_close((nxt.p_b_w - prev.p_b_w) / (2 * h), cur.v_b_w, 1e-4, "position rate")
         Rdot = (nxt.R_wb - prev.R_wb) / (2 * h)
         assert_close(gp.derivation.vee(cur.R_wb.T @ Rdot), cur.omega_b_b, 1e-3, "body rate")
-        assert (nxt.alpha - prev.alpha) / (2 * h) == pytest.approx(cur.alpha_dot, abs=1e-3)
-        assert (nxt.beta - prev.beta) / (2 * h) == pytest.approx(cur.beta_dot, abs=1e-3)
+        yaw_rate = (nxt.gimbal_yaw - prev.gimbal_yaw) / (2 * h)
+        assert yaw_rate == pytest.approx(cur.gimbal_yaw_rate, abs=1e-3)
+        pitch_rate = (nxt.gimbal_pitch - prev.gimbal_pitch) / (2 * h)
+        assert pitch_rate == pytest.approx(cur.gimbal_pitch_rate, abs=1e-3)
         gp.camera_motion(rig, cur)  # within the default rig's gimbal limits
 
 

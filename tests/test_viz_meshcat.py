@@ -97,7 +97,7 @@ def test_iris_meshes_are_drawn_when_found(tmp_path):
     if iris is None:
         pytest.skip("example-robot-data is not installed")
     from gimbalpin.model.build import attach_gimbal
-    from gimbalpin.model.rig import RigSettings
+    from gimbalpin.model.settings import RigSettings
 
     text, settings = attach_gimbal(iris, "iris__base_link")
     path = tmp_path / "iris.urdf"

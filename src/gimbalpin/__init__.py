@@ -13,63 +13,78 @@ Example:
     (3,)
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+
+import importlib as _importlib
+import warnings as _warnings
 
 from . import _legacy, euler
-from .configuration.stabilizer import STABILIZER_SINGULARITY_TOL
+from .configuration import STABILIZER_SINGULARITY_TOL, Configuration, configure
 from .errors import (
+    GimbalpinDeprecationWarning,
     GimbalpinError,
     InputFileError,
     InvalidInputError,
+    JointLimitError,
+    MissingDependencyError,
     MissingNameError,
     RigError,
     SingularityError,
 )
+from .model.camera import Intrinsics
 from .model.config import RigConfig, config_template, load_config
-from .model.rig import (
-    JointLimitError,
-    NoteGeometry,
-    Rig,
-    RigSettings,
-    default_config_path,
-    default_urdf_path,
-)
+from .model.rig import Rig
+from .model.settings import RigSettings, default_config_path, default_urdf_path
 from .model.urdf_io import GimbalpinWarning, MissingMeshWarning
-from .motion.batch import BatchKinematics, BatchResult, batch_motion
+from .motion.batch import BatchFrame, BatchKinematics, BatchMotion, batch_motion
 from .motion.kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose, frame_twist
 from .motion.pipeline import Pipeline
 from .motion.points import point_position, point_velocity
 from .routes import derivation
 from .routes.check import CheckReport, run_check, sample_scenarios
-from .routes.composition import ComposedMotion, composed_motion
 from .scenario import Scenario, demo_scenario, load_scenario
 from .state import State, StateBatch
 
 _legacy.install()  # gimbalpin 0.1's module paths (gimbalpin.optics, ...) keep working, warned
 
+#: gimbalpin 0.1's top-level names that moved: name -> (module, name there).
+_MOVED_NAMES = {
+    "BatchResult": ("gimbalpin.motion.batch", "BatchMotion"),
+    "ComposedMotion": ("gimbalpin.routes.composition", "ComposedMotion"),
+    "NoteGeometry": ("gimbalpin.model.note", "NoteGeometry"),
+    "composed_motion": ("gimbalpin.routes.composition", "composed_motion"),
+}
+
 
 def __getattr__(name: str) -> object:
-    """``gimbalpin.<old module>`` of version 0.1: the new module, with a DeprecationWarning."""
+    """Gimbalpin 0.1's names: old modules and moved names, with a deprecation warning."""
     if name in _legacy.MOVED_MODULES:
         return _legacy.moved_module(name)
+    if name in _MOVED_NAMES:
+        module, new = _MOVED_NAMES[name]
+        _warnings.warn(f"gimbalpin.{name} is deprecated; use {module}.{new}",
+                       GimbalpinDeprecationWarning, stacklevel=2)
+        return getattr(_importlib.import_module(module), new)
     raise AttributeError(f"module 'gimbalpin' has no attribute {name!r}")
 
 
 __all__ = [
+    "BatchFrame",
     "BatchKinematics",
-    "BatchResult",
+    "BatchMotion",
     "CameraMotion",
     "CheckReport",
-    "ComposedMotion",
+    "Configuration",
     "FrameMotion",
     "GimbalpinError",
     "GimbalpinWarning",
     "InputFileError",
+    "Intrinsics",
     "InvalidInputError",
     "JointLimitError",
+    "MissingDependencyError",
     "MissingMeshWarning",
     "MissingNameError",
-    "NoteGeometry",
     "Pipeline",
     "Rig",
     "RigConfig",
@@ -83,8 +98,8 @@ __all__ = [
     "__version__",
     "batch_motion",
     "camera_motion",
-    "composed_motion",
     "config_template",
+    "configure",
     "default_config_path",
     "default_urdf_path",
     "demo_scenario",

@@ -1,4 +1,4 @@
-"""Old module paths of gimbalpin 0.1, kept working for this version with a DeprecationWarning.
+"""Old module paths of gimbalpin 0.1, kept working for this version with a warning.
 
 Version 0.2 groups the modules by concept (README, "Development"). ``import gimbalpin.optics``
 and ``gimbalpin.optics`` (attribute access) still work: they warn, naming the new module, and
@@ -15,6 +15,8 @@ import sys
 import warnings
 from types import ModuleType
 from typing import Any
+
+from .errors import GimbalpinDeprecationWarning
 
 __all__ = ["MOVED_MODULES", "install", "moved_module"]
 
@@ -33,8 +35,8 @@ MOVED_MODULES: dict[str, str] = {
     "plots": "gimbalpin.flight.plots",
     "points": "gimbalpin.motion.points",
     "replay": "gimbalpin.flight.replay",
-    "rig": "gimbalpin.model.rig",
-    "stabilizer": "gimbalpin.configuration.stabilizer",
+    "rig": "gimbalpin.model",
+    "stabilizer": "gimbalpin.configuration",
     "urdf_tools": "gimbalpin.model.build",
     "urdfio": "gimbalpin.model.urdf_io",
 }
@@ -47,7 +49,7 @@ def moved_module(old: str, stacklevel: int = 3) -> ModuleType:
     """Import the new home of ``gimbalpin.<old>``, warning that the old path is deprecated."""
     new = MOVED_MODULES[old]
     warnings.warn(f"gimbalpin.{old} is deprecated and will be removed; use {new}",
-                  DeprecationWarning, stacklevel=stacklevel)
+                  GimbalpinDeprecationWarning, stacklevel=stacklevel)
     return importlib.import_module(new)
 
 

@@ -2,8 +2,10 @@
 
 The prose of the conventions (frames W, B, S, C, O; the naming rule ``<quantity>_<of>_<in>``;
 quaternion orders; twist order [v; omega]; units) is written once, in the README section
-"Frames and conventions". This module holds the few numbers that follow from it, so that no other
-file writes them again.
+"Frames and conventions". This module holds the numbers and names that follow from it, so that
+no other file writes them again: the frames' constant matrices, tolerances, the rig's roles and
+the vocabulary (one name per quantity across Python attributes, state files, JSON output, CSV
+columns and the command line).
 """
 
 from __future__ import annotations
@@ -12,6 +14,13 @@ import numpy as np
 
 __all__ = [
     "DEFAULT_RIG_NAMES",
+    "FRAME_ROLES",
+    "GIMBAL_ALIASES",
+    "JOINT_ROLES",
+    "RESULT_FIELDS",
+    "STABILIZER_MODES",
+    "STATE_FIELDS",
+    "TWIST_REFERENCES",
     "QUATERNION_NORM_TOLERANCE",
     "ROTATION_TOLERANCE",
     "R_CO_OPTICAL",
@@ -56,4 +65,67 @@ DEFAULT_RIG_NAMES = {
     "gimbal_pitch": "gimbal_pitch",
     "camera_frame": "camera_link",
     "optical_frame": "camera_optical_frame",
+}
+
+#: The rig's roles (README, "Rig configs"): the four revolute joints and the four frames.
+JOINT_ROLES = ("stabilizer_roll", "stabilizer_pitch", "gimbal_yaw", "gimbal_pitch")
+FRAME_ROLES = ("base_link", "stabilizer_frame", "camera_frame", "optical_frame")
+
+#: Stabilizer modes: follow (the note: S level, keeping the body's yaw), lock (S level, the
+#: camera's heading held in the world), none (no stabilizer: S rigid on the body, FPV).
+STABILIZER_MODES = ("follow", "lock", "none")
+
+# ---------------------------------------------------------------------------- vocabulary
+#: A state's fields: Python attribute (also the keyword of ``State`` / ``StateBatch`` and the
+#: flat name) -> its name in a state file (JSON, ``section.key``), used in error messages too.
+#: The states CSV's columns are the attribute names of the gimbal fields and lock_yaw, and the
+#: components ``x, y, z`` (p_b_w), ``qx, qy, qz, qw`` (R_wb), ``vx, vy, vz`` (v_b_w),
+#: ``wx, wy, wz`` (omega_b_b).
+STATE_FIELDS = {
+    "p_b_w": "body.position",             # W_p_B [m]
+    "R_wb": "body.rotation",              # B to W (also body.rpy / body.quaternion)
+    "v_b_w": "body.linear_velocity",      # W_v_B [m/s], in W
+    "omega_b_b": "body.angular_velocity", # B_omega_B [rad/s], in B
+    "gimbal_yaw": "gimbal.yaw",           # the note's alpha [rad], about S's z
+    "gimbal_pitch": "gimbal.pitch",       # the note's beta [rad], positive down
+    "gimbal_yaw_rate": "gimbal.yaw_rate",     # [rad/s]
+    "gimbal_pitch_rate": "gimbal.pitch_rate", # [rad/s]
+    "lock_yaw": "gimbal.lock_yaw",        # lock mode's held world heading [rad]
+}
+
+#: gimbalpin 0.1's names of the gimbal fields (the note's symbols), accepted with a warning.
+GIMBAL_ALIASES = {"alpha": "gimbal_yaw", "beta": "gimbal_pitch",
+                  "alpha_dot": "gimbal_yaw_rate", "beta_dot": "gimbal_pitch_rate"}
+
+#: The three reference frames of a twist: name -> (Pinocchio's enum name, meaning). The bare
+#: word "world" is refused: Pinocchio's WORLD is ``spatial`` here, not the frame origin's
+#: velocity in world axes (``world_aligned``).
+TWIST_REFERENCES = {
+    "local": ("LOCAL", "velocity of the frame's origin and angular velocity, in the frame's axes"),
+    "world_aligned": ("LOCAL_WORLD_ALIGNED", "velocity of the frame's origin and angular "
+                      "velocity, in world axes"),
+    "spatial": ("WORLD", "the spatial twist in world axes: its linear part is the velocity of "
+                "the body point passing through W's origin, v + p x omega"),
+}
+
+#: What ``velocity --json`` and the results CSV report per state: JSON path -> CSV columns
+#: (the path's parts joined by ``_``, a component suffix per element).
+RESULT_FIELDS = {
+    "camera.twist_local.linear": ("camera_twist_local_linear_x", "camera_twist_local_linear_y",
+                                  "camera_twist_local_linear_z"),
+    "camera.twist_local.angular": ("camera_twist_local_angular_x",
+                                   "camera_twist_local_angular_y",
+                                   "camera_twist_local_angular_z"),
+    "point.position_camera": ("point_position_camera_x", "point_position_camera_y",
+                              "point_position_camera_z"),
+    "point.velocity_camera": ("point_velocity_camera_x", "point_velocity_camera_y",
+                              "point_velocity_camera_z"),
+    "image.pixel": ("image_pixel_u", "image_pixel_v"),
+    "image.pixel_velocity": ("image_pixel_velocity_u", "image_pixel_velocity_v"),
+    "image.depth": ("image_depth",),
+    "image.depth_rate": ("image_depth_rate",),
+    "image.behind_camera": ("image_behind_camera",),
+    "image.outside_image": ("image_outside_image",),
+    "stabilizer.roll": ("stabilizer_roll",),
+    "stabilizer.pitch": ("stabilizer_pitch",),
 }

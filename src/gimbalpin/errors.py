@@ -7,12 +7,16 @@ message that says what was expected and how to fix it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 __all__ = [
+    "GimbalpinDeprecationWarning",
     "GimbalpinError",
     "InputFileError",
     "InvalidInputError",
+    "JointLimitError",
+    "MissingDependencyError",
     "MissingNameError",
     "RigError",
     "SingularityError",
@@ -21,6 +25,13 @@ __all__ = [
 
 class GimbalpinError(Exception):
     """Root of all errors raised on purpose by gimbalpin."""
+
+
+class GimbalpinDeprecationWarning(DeprecationWarning):
+    """A name of gimbalpin 0.1 that still works in this version.
+
+    The message names its replacement.
+    """
 
 
 class InvalidInputError(GimbalpinError, ValueError):
@@ -40,6 +51,43 @@ class InvalidInputError(GimbalpinError, ValueError):
         if got is not None:
             message += f", got {got}"
         super().__init__(message)
+
+
+class JointLimitError(InvalidInputError):
+    """A gimbal joint angle lies outside its joint's URDF limits.
+
+    Attributes:
+        joint: the joint's URDF name.
+        value: the angle [rad]; lower, upper: the limits [rad].
+    """
+
+    def __init__(self, field: str, joint: str, value: float, lower: float, upper: float,
+                 note: str = "") -> None:
+        self.joint = joint
+        self.value = value
+        self.lower = lower
+        self.upper = upper
+        super().__init__(
+            field,
+            f"an angle within the limits of joint {joint!r}, [{lower:.6g}, {upper:.6g}] rad "
+            f"([{math.degrees(lower):.1f}, {math.degrees(upper):.1f}] deg); to allow it, load the "
+            "rig with enforce_limits=False ([limits] enforce = false in the config)",
+            f"{value:.6g} rad ({math.degrees(value):.1f} deg){note}",
+        )
+
+
+class MissingDependencyError(GimbalpinError, ImportError):
+    """An optional part of gimbalpin needs a package that is not installed.
+
+    Attributes:
+        package: the missing package; extra: the gimbalpin extra that brings it.
+    """
+
+    def __init__(self, what: str, package: str, extra: str) -> None:
+        self.package = package
+        self.extra = extra
+        super().__init__(f"{what} needs the package {package!r}, which is not installed: "
+                         f"pip install \"gimbalpin[{extra}]\"")
 
 
 class InputFileError(GimbalpinError, OSError):

@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import SingularityError
-from .state import as_vector
+from .inputs import as_vector
 
 __all__ = [
     "EULER_SINGULARITY_TOL",

@@ -26,7 +26,8 @@ from typing import Any
 import numpy as np
 
 from .errors import InputFileError, InvalidInputError
-from .state import State, as_vector
+from .inputs import as_mapping, as_vector, no_unknown_keys
+from .state import State
 
 __all__ = ["Scenario", "demo_scenario", "load_scenario"]
 
@@ -44,24 +45,10 @@ class Scenario:
         """Scenario from a parsed state file (module docstring); errors name the field."""
         if not isinstance(data, Mapping):
             raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
-        unknown = sorted(set(data) - {"body", "gimbal", "point"})
-        if unknown:
-            raise InvalidInputError(
-                unknown[0], "only the keys 'body', 'gimbal', 'point' (check for a typo)",
-                f"unknown key(s) {unknown}",
-            )
+        no_unknown_keys(data, "", {"body", "gimbal", "point"})
         state = State.from_dict(data)
-        if "point" not in data:
-            raise InvalidInputError("point", "a 'point' object with a 'position' [m]", "nothing")
-        point = data["point"]
-        if not isinstance(point, Mapping):
-            raise InvalidInputError("point", "a JSON object", type(point).__name__)
-        extra = sorted(set(point) - {"position", "velocity"})
-        if extra:
-            raise InvalidInputError(
-                f"point.{extra[0]}", "only 'position' and 'velocity' (check for a typo)",
-                f"unknown key(s) {extra}",
-            )
+        point = as_mapping(data, "point", what="a JSON object with a 'position' [m]")
+        no_unknown_keys(point, "point", {"position", "velocity"})
         if "position" not in point:
             raise InvalidInputError("point.position", "a list of 3 numbers [m]", "nothing")
         p_i_w = as_vector(point["position"], "point.position")

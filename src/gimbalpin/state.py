@@ -1,114 +1,42 @@
-"""The rig's state at one instant (:class:`State`) and over many instants (:class:`StateBatch`).
+"""The rig's state at one instant (:class:`State`) and over N instants (:class:`StateBatch`).
 
 A state holds what the note's problem statement gives (section 2): the body pose and velocity,
-and the gimbal angles and rates relative to the stabilizer frame S. It does not hold the
-stabilizer angles: those follow from the body attitude and the stabilizer mode (see
-:mod:`gimbalpin.stabilizer`). Frames and names follow the README, "Frames and conventions".
+and the gimbal angles and rates relative to the stabilizer frame S (plus, for a ``lock``-mode
+stabilizer, the world heading it holds, when the state gives one). It does not hold the
+stabilizer angles: those follow from the body attitude and the stabilizer mode
+(:mod:`gimbalpin.configuration`). The two classes have the same fields, validation, attitude
+projection and error field names (``StateBatch`` errors add the state's index:
+``body.position[7]``). Frames, names and units: README, "Frames and conventions"; the field
+names are :data:`gimbalpin.conventions.STATE_FIELDS`.
 """
 
 from __future__ import annotations
 
-import math
+import warnings
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from .conventions import QUATERNION_NORM_TOLERANCE, ROTATION_TOLERANCE
-from .errors import InvalidInputError
+from .conventions import GIMBAL_ALIASES, STATE_FIELDS
+from .errors import GimbalpinDeprecationWarning, InvalidInputError
+from .inputs import (
+    as_array,
+    as_mapping,
+    as_rotation,
+    as_scalar,
+    as_vector,
+    no_unknown_keys,
+    rotation_from_quaternion,
+    rotation_from_rpy,
+)
 
-__all__ = ["State", "StateBatch", "as_vector", "rotation_from_quaternion", "rotation_from_rpy"]
+__all__ = ["State", "StateBatch"]
 
-
-def _describe(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def as_vector(value: Any, field: str, n: int = 3) -> np.ndarray:
-    """Convert ``value`` to a finite float vector of shape (n,), or raise InvalidInputError."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(field, f"a list of {n} numbers", _describe(value)) from None
-    if arr.shape != (n,):
-        raise InvalidInputError(field, f"a list of {n} numbers", f"shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(field, "finite numbers (no NaN or infinity)", _describe(value))
-    return arr
-
-
-def as_scalar(value: Any, field: str) -> float:
-    """Convert ``value`` to a finite float, or raise InvalidInputError."""
-    if isinstance(value, bool):
-        raise InvalidInputError(field, "a number", _describe(value))
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(field, "a number", _describe(value)) from None
-    if not math.isfinite(x):
-        raise InvalidInputError(field, "a finite number (no NaN or infinity)", _describe(value))
-    return x
-
-
-def rotation_from_quaternion(quaternion_xyzw: Any, field: str = "quaternion") -> np.ndarray:
-    """Rotation matrix of a unit quaternion given in [x, y, z, w] order.
-
-    Args:
-        quaternion_xyzw: (4,) quaternion [x, y, z, w]; a norm within 1e-6 of 1 is normalised.
-        field: name of the field, for error messages.
-
-    Returns:
-        (3, 3) rotation matrix (for a body attitude: R_wb, taking B coordinates to W).
-
-    Raises:
-        InvalidInputError: wrong length, non-finite, zero, or norm far from 1.
-    """
-    qv = as_vector(quaternion_xyzw, field, 4)
-    norm = float(np.linalg.norm(qv))
-    if norm == 0.0:
-        raise InvalidInputError(field, "a unit quaternion [x, y, z, w]", "the zero quaternion")
-    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
-        raise InvalidInputError(
-            field,
-            f"a unit quaternion [x, y, z, w] (norm within {QUATERNION_NORM_TOLERANCE:g} of 1; "
-            "normalise it first)",
-            f"norm {norm:.9g}",
-        )
-    x, y, z, w = qv / norm
-    return np.array(pin.Quaternion(w, x, y, z).toRotationMatrix())  # pin.Quaternion is w-first
-
-
-def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
-    """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll) of roll-pitch-yaw angles [rad] (eq. (1))."""
-    r, p, y = as_vector(rpy, field, 3)
-    return np.array(pin.rpy.rpyToMatrix(r, p, y))
-
-
-def _as_rotation(value: Any, field: str) -> np.ndarray:
-    try:
-        R = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(field, "a 3x3 rotation matrix", _describe(value)) from None
-    if R.shape != (3, 3):
-        raise InvalidInputError(field, "a 3x3 rotation matrix", f"shape {R.shape}")
-    if not np.all(np.isfinite(R)):
-        raise InvalidInputError(field, "a 3x3 rotation matrix of finite numbers", "NaN or infinity")
-    err = float(np.max(np.abs(R.T @ R - np.eye(3))))
-    det = float(np.linalg.det(R))
-    if err > ROTATION_TOLERANCE or det <= 0.0:
-        raise InvalidInputError(
-            field,
-            f"a rotation matrix (orthonormal within {ROTATION_TOLERANCE:g}, determinant +1)",
-            f"max|R^T R - I| = {err:.3g}, det = {det:.6g}",
-        )
-    if err <= 1e-13:
-        return R
-    # Project onto SO(3) (polar decomposition) so that downstream identities hold to round-off.
-    U, _, Vt = np.linalg.svd(R)
-    return U @ Vt
+_ZERO3 = (0.0, 0.0, 0.0)
+_GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
+_VECTORS = ("p_b_w", "v_b_w", "omega_b_b")
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
@@ -117,8 +45,71 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-@dataclass(frozen=True, eq=False)
-class State:
+def _renamed(where: str, old: dict[str, Any], *given: Any) -> tuple[Any, ...]:
+    """The four gimbal fields, taking gimbalpin 0.1's keywords (alpha, beta, ...) with a warning."""
+    unknown = sorted(set(old) - set(GIMBAL_ALIASES))
+    if unknown:
+        raise TypeError(f"{where}() got an unexpected keyword argument {unknown[0]!r}")
+    fields = dict(zip(_GIMBAL, given, strict=True))
+    for name, value in old.items():
+        new = GIMBAL_ALIASES[name]
+        warnings.warn(f"{where}({name}=...) is deprecated; use {new}=...",
+                      GimbalpinDeprecationWarning, stacklevel=3)
+        fields[new] = value
+    return tuple(fields[k] for k in _GIMBAL)
+
+
+class _Common:
+    """What State and StateBatch share: the 0.1 gimbal names, the attitude constructors."""
+
+    def __getattr__(self, name: str) -> Any:
+        if name in GIMBAL_ALIASES:
+            warnings.warn(f"{type(self).__name__}.{name} is deprecated; use "
+                          f".{GIMBAL_ALIASES[name]}", GimbalpinDeprecationWarning, stacklevel=2)
+            return getattr(self, GIMBAL_ALIASES[name])
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @classmethod
+    def from_matrix(cls, position: Any, rotation: Any, linear_velocity: Any = _ZERO3,
+                    angular_velocity: Any = _ZERO3, gimbal_yaw: Any = 0.0,
+                    gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
+                    gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None) -> Any:
+        """From body rotation matrices R_wb (B to W).
+
+        (3, 3) for a State; (N, 3, 3), or one (3, 3) for every state, for a StateBatch.
+        """
+        return cls(position, rotation, linear_velocity,  # type: ignore[call-arg]
+                   angular_velocity, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
+                   gimbal_pitch_rate, lock_yaw)
+
+    @classmethod
+    def from_rpy(cls, position: Any, rpy: Any, linear_velocity: Any = _ZERO3,
+                 angular_velocity: Any = _ZERO3, gimbal_yaw: Any = 0.0, gimbal_pitch: Any = 0.0,
+                 gimbal_yaw_rate: Any = 0.0, gimbal_pitch_rate: Any = 0.0,
+                 lock_yaw: Any = None) -> Any:
+        """From body roll, pitch, yaw [rad], R_wb = Rz(yaw) Ry(pitch) Rx(roll) (eq. (1)).
+
+        (3,) for a State; (N, 3), or one (3,) for every state, for a StateBatch.
+        """
+        return cls.from_matrix(position, rotation_from_rpy(rpy, "body.rpy"), linear_velocity,
+                               angular_velocity, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
+                               gimbal_pitch_rate, lock_yaw)
+
+    @classmethod
+    def from_quaternion(cls, position: Any, quaternion: Any, linear_velocity: Any = _ZERO3,
+                        angular_velocity: Any = _ZERO3, gimbal_yaw: Any = 0.0,
+                        gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
+                        gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None) -> Any:
+        """From body attitude quaternions [x, y, z, w] (B to W, Pinocchio/ROS order).
+
+        (4,) for a State; (N, 4), or one (4,) for every state, for a StateBatch.
+        """
+        return cls.from_matrix(position, rotation_from_quaternion(quaternion, "body.quaternion"),
+                               linear_velocity, angular_velocity, gimbal_yaw, gimbal_pitch,
+                               gimbal_yaw_rate, gimbal_pitch_rate, lock_yaw)
+
+
+class State(_Common):
     """The rig's state at one instant (the note's problem statement).
 
     Attributes:
@@ -127,111 +118,74 @@ class State:
         v_b_w: velocity of B's origin relative to W, expressed in W [m/s], shape (3,).
         omega_b_b: angular velocity of B relative to W, expressed in B [rad/s], shape (3,)
             (what an IMU gyro gives).
-        alpha: gimbal yaw angle relative to S, about S's z axis [rad].
-        beta: gimbal pitch angle relative to the yawed frame, about its y axis [rad]; positive
-            tilts the optical axis down.
-        alpha_dot: gimbal yaw rate [rad/s].
-        beta_dot: gimbal pitch rate [rad/s].
+        gimbal_yaw: gimbal yaw angle relative to S, about S's z axis [rad] (the note's alpha;
+            in lock mode measured from the held heading).
+        gimbal_pitch: gimbal pitch angle [rad] (the note's beta); positive tilts the optical
+            axis down.
+        gimbal_yaw_rate, gimbal_pitch_rate: their rates [rad/s].
         lock_yaw: the world heading a ``lock``-mode stabilizer holds [rad], or None for the
             rig config's ``[stabilizer] lock_yaw`` (ignored in other modes).
 
     Build one with :meth:`from_rpy`, :meth:`from_quaternion`, :meth:`from_matrix` or
-    :meth:`from_dict`; every constructor validates its input and raises
-    :class:`~gimbalpin.errors.InvalidInputError` naming the field.
+    :meth:`from_dict`; every constructor validates its input (:mod:`gimbalpin.inputs`) and
+    raises :class:`~gimbalpin.errors.InvalidInputError` naming the field. The state is
+    immutable (its arrays are read-only).
     """
 
-    p_b_w: np.ndarray
-    R_wb: np.ndarray
-    v_b_w: np.ndarray
-    omega_b_b: np.ndarray
-    alpha: float = 0.0
-    beta: float = 0.0
-    alpha_dot: float = 0.0
-    beta_dot: float = 0.0
-    lock_yaw: float | None = None
+    __slots__ = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", *_GIMBAL, "lock_yaw")
 
-    def __post_init__(self) -> None:
+    def __init__(self, p_b_w: Any, R_wb: Any, v_b_w: Any = _ZERO3, omega_b_b: Any = _ZERO3,
+                 gimbal_yaw: Any = 0.0, gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
+                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None, **old: Any) -> None:
+        if old:
+            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate = _renamed(
+                type(self).__name__, old, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
+                gimbal_pitch_rate)
         set_ = object.__setattr__
-        if self.lock_yaw is not None:
-            set_(self, "lock_yaw", as_scalar(self.lock_yaw, "gimbal.lock_yaw"))
-        set_(self, "p_b_w", _frozen(as_vector(self.p_b_w, "body.position")))
-        set_(self, "R_wb", _frozen(_as_rotation(self.R_wb, "body.rotation")))
-        set_(self, "v_b_w", _frozen(as_vector(self.v_b_w, "body.linear_velocity")))
-        set_(self, "omega_b_b", _frozen(as_vector(self.omega_b_b, "body.angular_velocity")))
-        set_(self, "alpha", as_scalar(self.alpha, "gimbal.yaw"))
-        set_(self, "beta", as_scalar(self.beta, "gimbal.pitch"))
-        set_(self, "alpha_dot", as_scalar(self.alpha_dot, "gimbal.yaw_rate"))
-        set_(self, "beta_dot", as_scalar(self.beta_dot, "gimbal.pitch_rate"))
+        set_(self, "p_b_w", _frozen(as_vector(p_b_w, STATE_FIELDS["p_b_w"])))
+        set_(self, "R_wb", _frozen(as_rotation(R_wb, STATE_FIELDS["R_wb"])))
+        if self.R_wb.shape != (3, 3):
+            raise InvalidInputError(STATE_FIELDS["R_wb"], "one attitude (a batch of states is "
+                                    "a StateBatch)", f"shape {self.R_wb.shape}")
+        set_(self, "v_b_w", _frozen(as_vector(v_b_w, STATE_FIELDS["v_b_w"])))
+        set_(self, "omega_b_b", _frozen(as_vector(omega_b_b, STATE_FIELDS["omega_b_b"])))
+        for name, value in zip(_GIMBAL, (gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
+                                         gimbal_pitch_rate), strict=True):
+            set_(self, name, as_scalar(value, STATE_FIELDS[name]))
+        set_(self, "lock_yaw", None if lock_yaw is None
+             else as_scalar(lock_yaw, STATE_FIELDS["lock_yaw"]))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"State is immutable; build a new one (cannot set {name!r})")
+
+    def __repr__(self) -> str:
+        fields = {k: getattr(self, k) for k in self.__slots__ if k != "R_wb"}
+        shown = ", ".join(f"{k}={v.tolist() if isinstance(v, np.ndarray) else v}"
+                          for k, v in fields.items())
+        return f"State({shown}, rpy={np.round(self.rpy, 4).tolist()})"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (State, (self.p_b_w, self.R_wb, self.v_b_w, self.omega_b_b, self.gimbal_yaw,
+                        self.gimbal_pitch, self.gimbal_yaw_rate, self.gimbal_pitch_rate,
+                        self.lock_yaw))
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_matrix(
-        cls,
-        position: Any,
-        rotation: Any,
-        linear_velocity: Any = (0.0, 0.0, 0.0),
-        angular_velocity: Any = (0.0, 0.0, 0.0),
-        gimbal_yaw: float = 0.0,
-        gimbal_pitch: float = 0.0,
-        gimbal_yaw_rate: float = 0.0,
-        gimbal_pitch_rate: float = 0.0,
-    ) -> State:
-        """State from a body rotation matrix R_wb (3, 3); other arguments as in :class:`State`."""
-        return cls(
-            position, rotation, linear_velocity, angular_velocity,
-            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate,
-        )
-
-    @classmethod
-    def from_rpy(
-        cls,
-        position: Any,
-        rpy: Any,
-        linear_velocity: Any = (0.0, 0.0, 0.0),
-        angular_velocity: Any = (0.0, 0.0, 0.0),
-        gimbal_yaw: float = 0.0,
-        gimbal_pitch: float = 0.0,
-        gimbal_yaw_rate: float = 0.0,
-        gimbal_pitch_rate: float = 0.0,
-    ) -> State:
-        """State from body roll, pitch, yaw [rad], R_wb = Rz(yaw) Ry(pitch) Rx(roll) (eq. (1))."""
-        return cls(
-            position, rotation_from_rpy(rpy, "body.rpy"), linear_velocity, angular_velocity,
-            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate,
-        )
-
-    @classmethod
-    def from_quaternion(
-        cls,
-        position: Any,
-        quaternion: Any,
-        linear_velocity: Any = (0.0, 0.0, 0.0),
-        angular_velocity: Any = (0.0, 0.0, 0.0),
-        gimbal_yaw: float = 0.0,
-        gimbal_pitch: float = 0.0,
-        gimbal_yaw_rate: float = 0.0,
-        gimbal_pitch_rate: float = 0.0,
-    ) -> State:
-        """State from a body attitude quaternion [x, y, z, w] (B to W, Pinocchio/ROS order)."""
-        return cls(
-            position, rotation_from_quaternion(quaternion, "body.quaternion"),
-            linear_velocity, angular_velocity,
-            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate,
-        )
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> State:
-        """State from the ``body`` and ``gimbal`` sections of a state file (see the README).
+    def from_dict(cls, data: Mapping[str, Any], *, require_gimbal: bool = False) -> State:
+        """State from the ``body`` and ``gimbal`` sections of a state file (README).
 
         ``{"body": {"position", "rpy" | "quaternion" | "rotation", "linear_velocity",
-        "angular_velocity"}, "gimbal": {"yaw", "pitch", "yaw_rate", "pitch_rate"}}``; body
-        velocities and gimbal entries default to zero, position and one attitude are required.
+        "angular_velocity"}, "gimbal": {"yaw", "pitch", "yaw_rate", "pitch_rate",
+        "lock_yaw"}}``; body velocities and gimbal rates default to zero, position and one
+        attitude are required. ``require_gimbal``: the gimbal's yaw and pitch must be given
+        (a file that gives the gimbal's actual state); otherwise they default to zero.
         """
-        body = _section(data, "body")
-        gimbal = _section(data, "gimbal", required=False)
-        _no_unknown(body, "body", {"position", "rpy", "quaternion", "rotation",
-                                   "linear_velocity", "angular_velocity"})
-        _no_unknown(gimbal, "gimbal", {"yaw", "pitch", "yaw_rate", "pitch_rate", "lock_yaw"})
+        body = as_mapping(data, "body")
+        gimbal = as_mapping(data, "gimbal", required=False)
+        no_unknown_keys(body, "body", {"position", "rpy", "quaternion", "rotation",
+                                       "linear_velocity", "angular_velocity"})
+        no_unknown_keys(gimbal, "gimbal", {"yaw", "pitch", "yaw_rate", "pitch_rate",
+                                           "lock_yaw"})
         if "position" not in body:
             raise InvalidInputError("body.position", "a list of 3 numbers [m]", "nothing")
         given = [k for k in ("rpy", "quaternion", "rotation") if k in body]
@@ -240,23 +194,22 @@ class State:
                 "body", "exactly one attitude: 'rpy' [r, p, y], 'quaternion' [x, y, z, w] "
                 "or 'rotation' (3x3 rows)", f"{given or 'none'}",
             )
-        if given[0] == "rpy":
-            R_wb = rotation_from_rpy(body["rpy"], "body.rpy")
-        elif given[0] == "quaternion":
-            R_wb = rotation_from_quaternion(body["quaternion"], "body.quaternion")
-        else:
-            R_wb = _as_rotation(body["rotation"], "body.rotation")
-        return cls(
-            p_b_w=body["position"],
-            R_wb=R_wb,
-            v_b_w=body.get("linear_velocity", (0.0, 0.0, 0.0)),
-            omega_b_b=body.get("angular_velocity", (0.0, 0.0, 0.0)),
-            alpha=gimbal.get("yaw", 0.0),
-            beta=gimbal.get("pitch", 0.0),
-            alpha_dot=gimbal.get("yaw_rate", 0.0),
-            beta_dot=gimbal.get("pitch_rate", 0.0),
-            lock_yaw=gimbal.get("lock_yaw"),
-        )
+        if require_gimbal:
+            for key in ("yaw", "pitch"):
+                if key not in gimbal:
+                    raise InvalidInputError(f"gimbal.{key}", "the gimbal's actual angle [rad] "
+                                            "(this command needs the gimbal's state)", "nothing")
+        kind = given[0]
+        R_wb = (rotation_from_rpy(body[kind], "body.rpy") if kind == "rpy" else
+                rotation_from_quaternion(body[kind], "body.quaternion") if kind == "quaternion"
+                else as_rotation(body[kind], "body.rotation"))
+        if R_wb.shape != (3, 3):
+            raise InvalidInputError(f"body.{kind}", "one attitude", f"shape {R_wb.shape}")
+        return cls(body["position"], R_wb,
+                   body.get("linear_velocity", _ZERO3), body.get("angular_velocity", _ZERO3),
+                   gimbal.get("yaw", 0.0), gimbal.get("pitch", 0.0),
+                   gimbal.get("yaw_rate", 0.0), gimbal.get("pitch_rate", 0.0),
+                   gimbal.get("lock_yaw"))
 
     # ------------------------------------------------------------------ views
     @property
@@ -269,6 +222,15 @@ class State:
         """Body attitude quaternion [x, y, z, w] (B to W), shape (4,)."""
         return np.array(pin.Quaternion(self.R_wb).coeffs())
 
+    def replace(self, **changes: Any) -> State:
+        """A copy with some fields changed (field names as the attributes)."""
+        fields = {k: getattr(self, k) for k in self.__slots__}
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise TypeError(f"State has no field {unknown[0]!r}")
+        fields.update(changes)
+        return State(**fields)
+
     def to_dict(self) -> dict[str, Any]:
         """The state as a state-file dictionary (attitude as a quaternion [x, y, z, w])."""
         return {
@@ -279,112 +241,143 @@ class State:
                 "angular_velocity": self.omega_b_b.tolist(),
             },
             "gimbal": {
-                "yaw": self.alpha, "pitch": self.beta,
-                "yaw_rate": self.alpha_dot, "pitch_rate": self.beta_dot,
+                "yaw": self.gimbal_yaw, "pitch": self.gimbal_pitch,
+                "yaw_rate": self.gimbal_yaw_rate, "pitch_rate": self.gimbal_pitch_rate,
                 **({} if self.lock_yaw is None else {"lock_yaw": self.lock_yaw}),
             },
         }
 
 
-def _section(data: Any, key: str, required: bool = True) -> Mapping[str, Any]:
-    if not isinstance(data, Mapping):
-        raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
-    if key not in data:
-        if required:
-            raise InvalidInputError(key, f"a '{key}' object", "nothing")
-        return {}
-    section = data[key]
-    if not isinstance(section, Mapping):
-        raise InvalidInputError(key, "a JSON object", type(section).__name__)
-    return section
-
-
-def _no_unknown(section: Mapping[str, Any], name: str, known: set[str]) -> None:
-    unknown = sorted(set(section) - known)
-    if unknown:
-        raise InvalidInputError(
-            f"{name}.{unknown[0]}", f"one of the keys {sorted(known)} (check for a typo)",
-            f"unknown key(s) {unknown}",
-        )
-
-
-@dataclass(frozen=True, eq=False)
-class StateBatch:
-    """N states as arrays: the batch counterpart of :class:`State` (same fields, leading axis N).
-
-    Lock mode's held heading comes from the rig config for a whole batch.
+class StateBatch(_Common):
+    """N states as arrays: :class:`State`'s exact counterpart (same fields, leading axis N).
 
     Attributes:
         p_b_w: (N, 3) body positions in W [m].
         R_wb: (N, 3, 3) body attitudes (B to W).
         v_b_w: (N, 3) body velocities in W [m/s].
         omega_b_b: (N, 3) body angular velocities in B [rad/s].
-        alpha, beta, alpha_dot, beta_dot: (N,) gimbal angles [rad] and rates [rad/s].
+        gimbal_yaw, gimbal_pitch: (N,) gimbal angles [rad]; gimbal_yaw_rate,
+            gimbal_pitch_rate: (N,) their rates [rad/s].
+        lock_yaw: (N,) lock-mode headings [rad], or None for the rig config's (all states).
+
+    The constructor and :meth:`from_rpy`, :meth:`from_quaternion`, :meth:`from_matrix` take
+    arrays with a leading axis N, or a per-state value (a vector, a matrix, a number) that is
+    broadcast to every state. ``batch[i]`` is the i-th :class:`State` (every field),
+    ``batch[a:b]`` a StateBatch, ``len(batch)`` N.
     """
 
-    p_b_w: np.ndarray
-    R_wb: np.ndarray
-    v_b_w: np.ndarray
-    omega_b_b: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    alpha_dot: np.ndarray
-    beta_dot: np.ndarray
+    __slots__ = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", *_GIMBAL, "lock_yaw")
 
-    def __post_init__(self) -> None:
-        R = np.asarray(self.R_wb, dtype=float)
-        if R.ndim != 3 or R.shape[1:] != (3, 3):
-            raise InvalidInputError("R_wb", "an array of shape (N, 3, 3)", f"shape {R.shape}")
-        n = R.shape[0]
-        shapes = {
-            "p_b_w": (n, 3), "v_b_w": (n, 3), "omega_b_b": (n, 3),
-            "alpha": (n,), "beta": (n,), "alpha_dot": (n,), "beta_dot": (n,),
-        }
-        for name, shape in shapes.items():
-            arr = np.asarray(getattr(self, name), dtype=float)
-            if arr.shape != shape:
-                raise InvalidInputError(name, f"an array of shape {shape}", f"shape {arr.shape}")
-            if not np.all(np.isfinite(arr)):
-                bad = int(np.argwhere(~np.isfinite(arr))[0][0])
-                raise InvalidInputError(f"{name}[{bad}]", "finite numbers", "NaN or infinity")
-            object.__setattr__(self, name, _frozen(arr))
-        if not np.all(np.isfinite(R)):
-            raise InvalidInputError("R_wb", "finite numbers", "NaN or infinity")
-        err = np.max(np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)), axis=(1, 2))
-        det = np.linalg.det(R) if n else np.zeros(0)
-        bad = np.flatnonzero((err > ROTATION_TOLERANCE) | (det <= 0.0))
-        if bad.size:
-            i = int(bad[0])
-            raise InvalidInputError(
-                f"R_wb[{i}]", "a rotation matrix",
-                f"max|R^T R - I| = {err[i]:.3g}, det {det[i]:.3g}",
-            )
-        object.__setattr__(self, "R_wb", _frozen(R))
+    def __init__(self, p_b_w: Any, R_wb: Any, v_b_w: Any = _ZERO3, omega_b_b: Any = _ZERO3,
+                 gimbal_yaw: Any = 0.0, gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
+                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None, **old: Any) -> None:
+        if old:
+            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate = _renamed(
+                type(self).__name__, old, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
+                gimbal_pitch_rate)
+        set_ = object.__setattr__
+        R = as_rotation(R_wb, STATE_FIELDS["R_wb"]) if np.ndim(R_wb) == 3 else None
+        n = _batch_size(p_b_w, R, v_b_w, omega_b_b, gimbal_yaw, gimbal_pitch,
+                        gimbal_yaw_rate, gimbal_pitch_rate, lock_yaw)
+        if R is None:  # one attitude for every state
+            R = np.broadcast_to(as_rotation(R_wb, STATE_FIELDS["R_wb"]), (n, 3, 3))
+        if len(R) != n:
+            raise InvalidInputError(STATE_FIELDS["R_wb"], f"an array of shape ({n}, 3, 3)",
+                                    f"shape {R.shape}")
+        set_(self, "R_wb", _frozen(R))
+        for name, value in zip(_VECTORS, (p_b_w, v_b_w, omega_b_b), strict=True):
+            set_(self, name, _frozen(as_array(value, STATE_FIELDS[name], (3,), n)))
+        for name, value in zip(_GIMBAL, (gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
+                                         gimbal_pitch_rate), strict=True):
+            set_(self, name, _frozen(as_array(value, STATE_FIELDS[name], (), n)))
+        set_(self, "lock_yaw", None if lock_yaw is None else
+             _frozen(as_array(lock_yaw, STATE_FIELDS["lock_yaw"], (), n)))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"StateBatch is immutable; build a new one (cannot set {name!r})")
+
+    def __repr__(self) -> str:
+        lock = "per state" if self.lock_yaw is not None else None
+        return f"StateBatch(N={len(self)}, lock_yaw={lock})"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (StateBatch, tuple(getattr(self, k) for k in self.__slots__))
+
+    @classmethod
+    def _trusted(cls, **fields: np.ndarray | None) -> StateBatch:
+        """A batch of already validated arrays (slices of another batch): no checks."""
+        new = object.__new__(cls)
+        for k in cls.__slots__:
+            object.__setattr__(new, k, fields[k])
+        return new
 
     def __len__(self) -> int:
         return int(self.R_wb.shape[0])
 
-    def __getitem__(self, i: int) -> State:
-        return State(
-            self.p_b_w[i], self.R_wb[i], self.v_b_w[i], self.omega_b_b[i],
-            float(self.alpha[i]), float(self.beta[i]),
-            float(self.alpha_dot[i]), float(self.beta_dot[i]),
-        )
+    def __getitem__(self, i: int | slice) -> Any:
+        if isinstance(i, slice):
+            return StateBatch._trusted(**{k: None if getattr(self, k) is None
+                                          else getattr(self, k)[i] for k in self.__slots__})
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"state {i} of a batch of {len(self)}")
+        return State(self.p_b_w[i], self.R_wb[i], self.v_b_w[i], self.omega_b_b[i],
+                     float(self.gimbal_yaw[i]), float(self.gimbal_pitch[i]),
+                     float(self.gimbal_yaw_rate[i]), float(self.gimbal_pitch_rate[i]),
+                     None if self.lock_yaw is None else float(self.lock_yaw[i]))
 
     def __iter__(self) -> Iterator[State]:
         for i in range(len(self)):
             yield self[i]
 
+    # ------------------------------------------------------------------ constructors
     @classmethod
     def from_states(cls, states: Sequence[State]) -> StateBatch:
-        """Stack single states into a batch."""
+        """Stack single states into a batch (every field, the lock heading included).
+
+        Raises:
+            InvalidInputError: some states give a lock heading and others do not.
+        """
+        locks = [s.lock_yaw for s in states]
+        given = [x is not None for x in locks]
+        if any(given) and not all(given):
+            i = given.index(False) if given[0] else given.index(True)
+            raise InvalidInputError(f"{STATE_FIELDS['lock_yaw']}[{i}]", "a lock heading for "
+                                    "every state or for none (then the rig config's)",
+                                    "some states give one and others do not")
         return cls(
             p_b_w=np.array([s.p_b_w for s in states]).reshape(-1, 3),
             R_wb=np.array([s.R_wb for s in states]).reshape(-1, 3, 3),
             v_b_w=np.array([s.v_b_w for s in states]).reshape(-1, 3),
             omega_b_b=np.array([s.omega_b_b for s in states]).reshape(-1, 3),
-            alpha=np.array([s.alpha for s in states], dtype=float),
-            beta=np.array([s.beta for s in states], dtype=float),
-            alpha_dot=np.array([s.alpha_dot for s in states], dtype=float),
-            beta_dot=np.array([s.beta_dot for s in states], dtype=float),
+            **{k: np.array([getattr(s, k) for s in states], dtype=float) for k in _GIMBAL},
+            lock_yaw=np.array(locks, dtype=float) if any(given) else None,
         )
+
+
+def _batch_size(p: Any, R: np.ndarray | None, *rest: Any) -> int:
+    """N: the leading size of the per-state arrays (R already validated, or None).
+
+    Raises:
+        InvalidInputError: naming the first field whose number of states differs.
+    """
+    names = ["p_b_w", "R_wb", "v_b_w", "omega_b_b", *_GIMBAL, "lock_yaw"]
+    values = [p, R, *rest]
+    per_state_ndim = {"p_b_w": 1, "v_b_w": 1, "omega_b_b": 1}
+    n: int | None = None
+    first = ""
+    for name, value in zip(names, values, strict=True):
+        if value is None:
+            continue
+        shape = np.shape(value)
+        batched = (len(shape) == 3) if name == "R_wb" else len(shape) > per_state_ndim.get(name, 0)
+        if not batched:
+            continue
+        if n is None:
+            n, first = shape[0], name
+        elif shape[0] != n:
+            raise InvalidInputError(STATE_FIELDS[name], f"{n} states (as {STATE_FIELDS[first]} "
+                                    "has) or one value for every state", f"shape {shape}")
+    if n is None:
+        raise InvalidInputError("(batch)", "at least one array with a leading axis N "
+                                "(a single state is a State)", "only per-state values")
+    return n

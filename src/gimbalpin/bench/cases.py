@@ -1,54 +1,88 @@
 """The benchmark cases (a)-(c) and (e): each candidate beside its same-run baseline.
 
-Frames and meaning of each case: :mod:`gimbalpin.bench.runner`.
+What each case means: :mod:`gimbalpin.bench.runner`. The baseline of (a) and (c) is the raw
+Pinocchio call a path cannot avoid: ``forwardKinematics(q, v)`` + ``updateFramePlacement`` +
+``getFrameVelocity`` of the camera, with q and v given. Every case first checks that its
+candidate agrees with the reference path (1e-12); a disagreement is a :class:`BenchError`.
 """
 
 from __future__ import annotations
 
 import tracemalloc
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from ..configuration import configuration_qv
 from ..model.rig import Rig
-from ..motion.batch import BatchKinematics
+from ..motion.batch import batch_motion
 from ..motion.kinematics import camera_motion
 from ..motion.pipeline import Pipeline
 from ..motion.points import point_velocity
-from ..routes.check import sample_scenarios
+from ..routes.sampling import sample_scenarios
 from ..state import StateBatch
+from .rigs import variant_rig
 from .timing import check_equal, pair
 
-__all__ = ["case_batch", "case_points", "case_single"]
+__all__ = ["BATCH_MODES", "HOT_CASES", "case_batch", "case_points", "case_single"]
+
+#: (rig variant, mode, target ratio to raw Pinocchio) of the hot path (issue 10's targets).
+HOT_CASES = (("default", "follow", 10.0), ("default", "lock", 30.0), ("default", "none", 30.0),
+             ("pitch-roll", "follow", 30.0), ("rotated-stabilizer", "follow", 30.0),
+             ("mounted", "follow", 30.0), ("held-joint", "follow", 30.0))
+#: The modes of the batch case on the bundled rig.
+BATCH_MODES = ("follow", "lock", "none")
 
 
-def case_single(rig: Rig, scen: list[Any], repeats: int, inner: int) -> dict[str, Any]:
-    """(a) one state through the hot path vs the raw Pinocchio twist call."""
-    pipe = Pipeline(rig)
-    args = [(s.state.p_b_w, s.state.R_wb, s.state.v_b_w, s.state.omega_b_b, s.state.alpha,
-             s.state.beta, s.state.alpha_dot, s.state.beta_dot, s.p_i_w) for s in scen]
-    qv = [(m.q, m.v) for m in (camera_motion(rig, s.state) for s in scen)]
-    for a, s in zip(args[:50], scen[:50], strict=True):
-        m = camera_motion(rig, s.state)
-        check_equal("(a) pipeline", pipe(*a)[1], point_velocity(m, s.p_i_w))
+def _args(scen: list[Any]) -> list[tuple[Any, ...]]:
+    return [(s.state.p_b_w, s.state.R_wb, s.state.v_b_w, s.state.omega_b_b, s.state.gimbal_yaw,
+             s.state.gimbal_pitch, s.state.gimbal_yaw_rate, s.state.gimbal_pitch_rate, s.p_i_w,
+             None, s.state.lock_yaw) for s in scen]
+
+
+def _raw(rig: Rig, scen: list[Any]) -> Callable[[], None]:
+    """One raw Pinocchio twist call per call, cycling through the scenarios' (q, v)."""
+    qv = [configuration_qv(rig, s.state) for s in scen]
     model, data, fid = rig.model, rig.model.createData(), rig.frame_ids["camera_frame"]
     it = {"k": 0}
-    n = len(args)
-
-    def candidate() -> None:
-        k = it["k"] = (it["k"] + 1) % n
-        pipe(*args[k])
 
     def raw() -> None:
-        k = it["k"] = (it["k"] + 1) % n
+        k = it["k"] = (it["k"] + 1) % len(qv)
         q, v = qv[k]
         pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacement(model, data, fid)
         pin.getFrameVelocity(model, data, fid, pin.LOCAL)
 
-    c, b = pair(candidate, raw, inner, repeats)
-    return {"case": "a", "key": "a", "what": "one state, full pipeline vs raw Pinocchio twist call",
-            "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b}
+    return raw
+
+
+def case_single(repeats: int, inner: int) -> list[dict[str, Any]]:
+    """(a) one state through the hot path vs the raw Pinocchio twist call, per rig and mode."""
+    out = []
+    for name, mode, target in HOT_CASES:
+        rig = variant_rig(name, mode)
+        scen = sample_scenarios(rig, 500, seed=0)
+        pipe = Pipeline(rig)
+        args = _args(scen)
+        for a, s in zip(args[:50], scen[:50], strict=True):
+            m = camera_motion(rig, s.state)
+            twist, pdot = pipe(*a)
+            check_equal(f"(a) hot path twist, {name} {mode}", twist, m.camera.twist_local)
+            check_equal(f"(a) hot path point, {name} {mode}", pdot, point_velocity(m, s.p_i_w))
+        it = {"k": 0}
+
+        def candidate(pipe: Pipeline = pipe, args: list = args, it: dict = it) -> None:
+            k = it["k"] = (it["k"] + 1) % len(args)
+            pipe(*args[k])
+
+        c, b = pair(candidate, _raw(rig, scen), inner, repeats)
+        out.append({"case": "a", "key": f"a-{name}-{mode}",
+                    "what": f"one state, hot path vs raw Pinocchio twist call: {name}, {mode}",
+                    "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b,
+                    "target": target})
+    return out
 
 
 def case_points(rig: Rig, scen: list[Any], sizes: list[int], repeats: int) -> list[dict]:
@@ -63,7 +97,7 @@ def case_points(rig: Rig, scen: list[Any], sizes: list[int], repeats: int) -> li
         check_equal(f"(b) {n} points", point_velocity(m, pts), ref)
         inner = max(1, 200_000 // n)
         c, b = pair(lambda pts=pts: point_velocity(m, pts), lambda pts=pts: pts.copy(),
-                     inner, repeats)
+                    inner, repeats)
         tracemalloc.start()
         point_velocity(m, pts)
         _, peak = tracemalloc.get_traced_memory()
@@ -76,52 +110,73 @@ def case_points(rig: Rig, scen: list[Any], sizes: list[int], repeats: int) -> li
     return out
 
 
-def case_batch(rig: Rig, n: int, repeats: int) -> list[dict]:
-    """(c) N states: batch vs a loop of the hot path and vs raw Pinocchio; (e) its memory."""
-    scen = sample_scenarios(rig, n, seed=1)
-    batch = StateBatch.from_states([s.state for s in scen])
-    P = np.array([s.p_i_w for s in scen])
-    bk = BatchKinematics(rig)
-    res = bk.run(batch, P, frames=("camera",))
-    for i in range(0, n, max(1, n // 200)):
-        m = camera_motion(rig, scen[i].state)
-        check_equal("(c) batch twist", res.camera.twist_local[i], m.camera.twist_local)
-        check_equal("(c) batch point", res.pdot_i_c[i], point_velocity(m, scen[i].p_i_w))
-    pipe = Pipeline(rig)
-    sub = scen[: min(n, 5000)]
-    args = [(s.state.p_b_w, s.state.R_wb, s.state.v_b_w, s.state.omega_b_b, s.state.alpha,
-             s.state.beta, s.state.alpha_dot, s.state.beta_dot, s.p_i_w) for s in sub]
-    qv = [(m.q, m.v) for m in (camera_motion(rig, s.state) for s in sub)]
-    model, data, fid = rig.model, rig.model.createData(), rig.frame_ids["camera_frame"]
+def _batch_of(scen: list[Any], n: int) -> tuple[StateBatch, np.ndarray]:
+    """N states cycling through the scenarios (as one batch), and their points."""
+    base = StateBatch.from_states([s.state for s in scen])
+    idx = np.arange(n) % len(scen)
+    lock = None if base.lock_yaw is None else base.lock_yaw[idx]
+    batch = StateBatch(base.p_b_w[idx], base.R_wb[idx], base.v_b_w[idx], base.omega_b_b[idx],
+                       base.gimbal_yaw[idx], base.gimbal_pitch[idx], base.gimbal_yaw_rate[idx],
+                       base.gimbal_pitch_rate[idx], lock)
+    return batch, np.array([s.p_i_w for s in scen])[idx]
 
-    def loop() -> None:
-        for a in args:
-            pipe(*a)
 
-    def raw() -> None:
-        for q, v in qv:
-            pin.forwardKinematics(model, data, q, v)
-            pin.getFrameVelocity(model, data, fid, pin.LOCAL)
+def case_batch(n: int, repeats: int) -> list[dict]:
+    """(c) N states: batch vs raw Pinocchio and vs a loop of the hot path, per mode; (e) memory."""
+    out: list[dict] = []
+    for mode in BATCH_MODES:
+        rig = variant_rig("default", mode)
+        scen = sample_scenarios(rig, 2000, seed=1)
+        batch, P = _batch_of(scen, n)
+        res = batch_motion(rig, batch, P, frames=("camera",))
+        for i in range(0, len(scen), 10):
+            m = camera_motion(rig, scen[i].state)
+            check_equal(f"(c) batch twist, {mode}", res.camera.twist_local[i],
+                        m.camera.twist_local)
+            check_equal(f"(c) batch point, {mode}", res.pdot_i_c[i],
+                        point_velocity(m, scen[i].p_i_w))
+        pipe = Pipeline(rig)
+        args = _args(scen)
+        raw_one = _raw(rig, scen)
 
-    c, b_loop = pair(lambda: bk.run(batch, P, frames=("camera",)), loop, 1, repeats)
-    _, b_raw = pair(lambda: None, raw, 1, repeats)
-    per_c, per_loop, per_raw = c / n, b_loop / len(sub), b_raw / len(sub)
-    tracemalloc.start()
-    bk.run(batch, P, frames=("camera",))
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    inputs = sum(getattr(batch, k).nbytes for k in ("p_b_w", "R_wb", "v_b_w", "omega_b_b",
-                                                     "alpha", "beta", "alpha_dot", "beta_dot"))
-    return [
-        {"case": "c", "key": "c-loop",
-         "what": f"{n} states, batch vs a loop of the single-state pipeline",
-         "n": n, "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_loop * 1e6,
-         "ratio": per_c / per_loop},
-        {"case": "c", "key": "c-raw", "what": f"{n} states, batch vs raw Pinocchio per state",
-         "n": n,
-         "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_raw * 1e6,
-         "ratio": per_c / per_raw},
-        {"case": "e", "what": f"peak memory of the batch path, {n} states", "n": n,
-         "peak_bytes": peak, "peak_over_input": peak / (inputs + P.nbytes)},
-    ]
+        def loop(args: list = args, pipe: Pipeline = pipe) -> None:
+            for a in args:
+                pipe(*a)
 
+        def raw(raw_one: Callable[[], None] = raw_one, k: int = len(scen)) -> None:
+            for _ in range(k):
+                raw_one()
+
+        def run(rig: Rig = rig, batch: StateBatch = batch, P: np.ndarray = P) -> None:
+            batch_motion(rig, batch, P, frames=("camera",))
+
+        c, b_loop = pair(run, loop, 1, repeats)
+        _, b_raw = pair(lambda: None, raw, 1, repeats)
+        per_c, per_loop, per_raw = c / n, b_loop / len(scen), b_raw / len(scen)
+        out += [
+            {"case": "c", "key": f"c-loop-{mode}", "n": n,
+             "what": f"{n} states, batch vs a loop of the hot path: {mode}",
+             "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_loop * 1e6,
+             "ratio": per_c / per_loop},
+            {"case": "c", "key": f"c-raw-{mode}", "n": n, "target": 0.5,
+             "what": f"{n} states, batch vs raw Pinocchio per state: {mode}",
+             "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_raw * 1e6,
+             "ratio": per_c / per_raw},
+        ]
+        if mode == "follow":
+            tracemalloc.start()
+            run()
+            _, peak = tracemalloc.get_traced_memory()
+            tracemalloc.stop()
+            inputs = sum(getattr(batch, k).nbytes for k in batch.__slots__
+                         if getattr(batch, k) is not None)
+            out.append({"case": "e", "what": f"peak memory of the batch path, {n} states", "n": n,
+                        "peak_bytes": peak, "peak_over_input": peak / (inputs + P.nbytes)})
+    follow = next(r for r in out if r.get("key") == "c-raw-follow")["candidate_us_per_state"]
+    for mode in BATCH_MODES[1:]:
+        mine = next(r for r in out if r.get("key") == f"c-raw-{mode}")["candidate_us_per_state"]
+        out.append({"case": "c", "key": f"c-{mode}-vs-follow", "n": n, "target": 1.25,
+                    "what": f"{n} states, batch in {mode} mode vs in follow mode",
+                    "candidate_us_per_state": mine, "baseline_us_per_state": follow,
+                    "ratio": mine / follow})
+    return out

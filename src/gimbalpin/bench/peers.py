@@ -10,7 +10,7 @@ import pinocchio as pin
 
 from ..model.rig import Rig
 from ..motion.kinematics import camera_motion
-from ..routes.check import sample_scenarios
+from ..routes.sampling import sample_scenarios
 from .timing import check_equal, time_per_call
 
 __all__ = ["case_peers"]

@@ -5,17 +5,20 @@ Run ``gimbalpin bench [--quick] [--json OUT.json] [--plot OUT.png]`` (or
 runs them and reports. Each case times the candidate and its baseline alternately,
 ``repeats`` times, and reports medians; the machine is described in the output. Cases:
 
-(a) one state, full pipeline (state in, stabilizer solved, camera twist, one point's velocity
-    out: :class:`gimbalpin.pipeline.Pipeline`) vs the raw Pinocchio calls it needs
-    (``forwardKinematics(q, v)`` + ``getFrameVelocity``, q and v given);
+(a) one state, the hot path (state in, stabilizer solved, camera twist, one point's velocity
+    out: :class:`gimbalpin.Pipeline`) vs the raw Pinocchio calls it needs
+    (``forwardKinematics(q, v)`` + ``updateFramePlacement`` + ``getFrameVelocity``, q and v
+    given), on the bundled rig in every stabilizer mode and on the variants of
+    :mod:`.rigs` (the general solve);
 (b) one state, N points (:func:`gimbalpin.point_velocity`) vs copying the same bytes;
-(c) N states (a trajectory): the batch path vs a Python loop of the single-state pipeline and
-    vs raw Pinocchio per state;
+(c) N states (a trajectory): the batch path vs a Python loop of the hot path and vs raw
+    Pinocchio per state, in every mode, and each mode against follow;
 (d) peers, where installed (Drake, MuJoCo): their twist of the same chain; skipped otherwise;
 (e) peak memory (tracemalloc) of (b) and (c), against the size of their inputs.
 
 Every case also checks that the candidate agrees with the reference path; a disagreement or an
-exception is an error (non-zero exit), timing never is.
+exception is an error (non-zero exit), timing never is. Where issue 10 set a target ratio, the
+report shows it beside the measured one.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import os
 from typing import Any
 
 from ..model.rig import Rig
-from ..routes.check import sample_scenarios
+from ..routes.sampling import sample_scenarios
 from .cases import case_batch, case_points, case_single
 from .peers import case_peers
 from .timing import machine
@@ -46,11 +49,12 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     rig = Rig.default() if rig is None else rig
     repeats = 3 if quick else 7
     scen = sample_scenarios(rig, 500, seed=0)
-    results = [case_single(rig, scen, repeats, 500 if quick else 4000)]
+    results = case_single(repeats, 500 if quick else 4000)
     sizes = [1_000, 100_000] if quick else [1_000, 10_000, 100_000, 1_000_000, 10_000_000]
     results += case_points(rig, scen, sizes, repeats)
-    results += case_batch(rig, 20_000 if quick else 100_000, repeats)
-    batch_us = next(r["candidate_us_per_state"] for r in results if r.get("key") == "c-raw")
+    results += case_batch(20_000 if quick else 100_000, repeats)
+    batch_us = next(r["candidate_us_per_state"] for r in results
+                    if r.get("key") == "c-raw-follow")
     results += case_peers(rig, repeats, batch_us)
     return {"machine": machine(), "quick": quick, "repeats": repeats, "results": results}
 
@@ -64,18 +68,18 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
              f"{report['machine']['cpus']} cpus, Python {report['machine']['python']}, numpy "
              f"{report['machine']['numpy']}, pinocchio {report['machine']['pinocchio']}; "
              f"medians of {report['repeats']} repeats",
-             f"{'case':<4} {'what':<62} {'candidate':>12} {'baseline':>12} {'ratio':>7}"
-             + (f" {'recorded':>9}" if recorded else "")]
+             f"{'case':<4} {'what':<66} {'candidate':>12} {'baseline':>12} {'ratio':>7} "
+             f"{'target':>7}" + (f" {'recorded':>9}" if recorded else "")]
     for r in report["results"]:
         if r["case"] == "b" and "peak_bytes" in r:
-            lines.append(f"{'e':<4} {'peak memory of ' + r['what'].split(' vs')[0][11:]:<62} "
+            lines.append(f"{'e':<4} {'peak memory of ' + r['what'].split(' vs')[0][11:]:<66} "
                          f"{r['peak_bytes'] / 1e6:>9.1f} MB {'':>12} "
                          f"{r['peak_over_input']:>6.2f}x input")
         if r.get("skipped"):
             lines.append(f"{r['case']:<4} {r['what']}")
             continue
         if "peak_bytes" in r and "ratio" not in r:
-            lines.append(f"{r['case']:<4} {r['what']:<62} {r['peak_bytes'] / 1e6:>9.1f} MB "
+            lines.append(f"{r['case']:<4} {r['what']:<66} {r['peak_bytes'] / 1e6:>9.1f} MB "
                          f"{'':>12} {r['peak_over_input']:>6.2f}x input")
             continue
         if "candidate_us" in r:
@@ -86,7 +90,9 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
         else:
             cand = f"{r['candidate_us_per_state']:.3f} us/st"
             base = f"{r['baseline_us_per_state']:.3f} us/st"
-        line = f"{r['case']:<4} {r['what']:<62} {cand:>12} {base:>12} {r['ratio']:>7.2f}"
+        target = f"<={r['target']:g}" if "target" in r else ""
+        line = (f"{r['case']:<4} {r['what']:<66} {cand:>12} {base:>12} {r['ratio']:>7.2f} "
+                f"{target:>7}")
         if recorded:
             prev = old.get(r.get("key", r["what"]))
             line += f" {prev:>9.2f}" if prev is not None else f" {'-':>9}"
@@ -109,7 +115,7 @@ def plot(report: dict[str, Any], path: str) -> str:
     ax.loglog(n, [r["baseline_ns_per_point"] * r["n"] * 1e-3 for r in pts], "s--",
               label="copying the same bytes [us]")
     for r in report["results"]:
-        if r["case"] == "c" and "loop" in r["what"]:
+        if r.get("key") == "c-loop-follow":
             ax.loglog([r["n"]], [r["candidate_us_per_state"] * r["n"]], "^",
                       label=f"batch path, {r['n']} states [us]")
             ax.loglog([r["n"]], [r["baseline_us_per_state"] * r["n"]], "v",

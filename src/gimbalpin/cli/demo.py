@@ -39,8 +39,9 @@ def run(args: argparse.Namespace) -> int:
     print("scenario (built in): body at " + vec(st.p_b_w, "m") + ",")
     print(f"  roll {rpy[0]:+.1f} deg, pitch {rpy[1]:+.1f} deg, yaw {rpy[2]:+.1f} deg; "
           "v " + vec(st.v_b_w, "m/s") + "; omega_B " + vec(st.omega_b_b, "rad/s"))
-    print(f"  gimbal yaw {np.degrees(st.alpha):+.1f} deg at {st.alpha_dot:+.2f} rad/s, "
-          f"pitch {np.degrees(st.beta):+.1f} deg at {st.beta_dot:+.2f} rad/s")
+    print(f"  gimbal yaw {np.degrees(st.gimbal_yaw):+.1f} deg at {st.gimbal_yaw_rate:+.2f} "
+          f"rad/s, pitch {np.degrees(st.gimbal_pitch):+.1f} deg at {st.gimbal_pitch_rate:+.2f} "
+          "rad/s")
     print()
     print(format_result(evaluate(rig, sc)))
     return 0

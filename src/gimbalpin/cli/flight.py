@@ -14,13 +14,12 @@ __all__ = ["finish_series"]
 def finish_series(rig: Any, series: Any, args: argparse.Namespace) -> int:
     """Evaluate ``series`` for ``args.point``, write ``args.out`` (and ``args.plot``)."""
     from ..flight.plots import plot_track
-    from ..flight.replay import track, write_results_csv
-    from ..motion.optics import Intrinsics
+    from ..flight.replay import evaluate_series, write_results_csv
 
-    intr = Intrinsics.from_mapping(rig.settings.camera)
-    results = track(rig, series, args.point, intr, progress=sys.stderr.isatty())
+    intr = rig.intrinsics
+    results = evaluate_series(rig, series, args.point, intr, progress=sys.stderr.isatty())
     path = write_results_csv(args.out, series, results)
-    shown = int(np.sum(~results["outside"].astype(bool)))
+    shown = int(np.sum(~results["image_outside_image"].astype(bool)))
     print(f"wrote {path}: {len(series.t)} samples over {series.t[-1]:.1f} s; the point is in "
           f"the image in {shown} of them")
     if args.plot:

@@ -49,6 +49,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _twist(t: np.ndarray) -> dict[str, list[float]]:
+    return {"linear": t[:3].tolist(), "angular": t[3:].tolist()}
+
+
 def evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
     """Everything ``velocity`` and ``demo`` report, as the documented JSON object."""
     from ..motion.kinematics import camera_motion
@@ -63,12 +67,11 @@ def evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
             "frame": cam.name,
             "position": cam.p_f_w.tolist(),
             "rotation": cam.R_wf.tolist(),
-            "twist_local": {"linear": cam.twist_local[:3].tolist(),
-                            "angular": cam.twist_local[3:].tolist()},
-            "twist_world": {"linear": cam.twist_local_world_aligned[:3].tolist(),
-                            "angular": cam.twist_local_world_aligned[3:].tolist()},
-            "twist_spatial": {"linear": cam.twist_world[:3].tolist(),
-                              "angular": cam.twist_world[3:].tolist()},
+            "twist_local": _twist(cam.twist_local),
+            "twist_world_aligned": _twist(cam.twist_world_aligned),
+            "twist_spatial": _twist(cam.twist_spatial),
+            # gimbalpin 0.1's key for twist_world_aligned, kept for this version (deprecated)
+            "twist_world": _twist(cam.twist_world_aligned),
         },
         "point": {
             "position_world": scenario.p_i_w.tolist(),
@@ -86,13 +89,14 @@ def evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
             "pitch_rate": float(m.v[rig.joints["stabilizer_pitch"].idx_v]),
             "angular_velocity_world": m.stabilizer.omega_f_w.tolist(),
         },
-        "units": "m, m/s, rad/s; twist_local in C; twist_world = velocity of C's origin and "
-                 "angular velocity in W axes (Pinocchio LOCAL_WORLD_ALIGNED); twist_spatial = "
-                 "Pinocchio WORLD (linear part: velocity of the point at W's origin)",
+        "units": "m, m/s, rad/s; twist_local in C (Pinocchio LOCAL); twist_world_aligned = "
+                 "velocity of C's origin and angular velocity in W axes (LOCAL_WORLD_ALIGNED); "
+                 "twist_spatial = Pinocchio WORLD (linear part: velocity of the point at W's "
+                 "origin); twist_world: deprecated alias of twist_world_aligned",
     }
-    from ..motion.optics import Intrinsics, image_motion
+    from ..motion.optics import image_motion
 
-    intr = Intrinsics.from_mapping(rig.settings.camera)
+    intr = rig.intrinsics
     im = image_motion(m, scenario.p_i_w, scenario.v_i_w, intr)
     behind = bool(im.behind[0])
 
@@ -151,8 +155,8 @@ def format_result(res: dict[str, Any]) -> str:
         "                              " + vec(c["rotation"][2], ""),
         f"  twist in C (LOCAL)      v   {vec(c['twist_local']['linear'], 'm/s')}",
         f"                          w   {vec(c['twist_local']['angular'], 'rad/s')}",
-        f"  twist in W axes (LWA)   v   {vec(c['twist_world']['linear'], 'm/s')}",
-        f"                          w   {vec(c['twist_world']['angular'], 'rad/s')}",
+        f"  twist in W axes (LWA)   v   {vec(c['twist_world_aligned']['linear'], 'm/s')}",
+        f"                          w   {vec(c['twist_world_aligned']['angular'], 'rad/s')}",
         "stabilizer: roll joint {:+.5f} rad at {:+.5f} rad/s, pitch joint {:+.5f} rad at "
         "{:+.5f} rad/s".format(res["stabilizer"]["roll"], res["stabilizer"]["roll_rate"],
                                res["stabilizer"]["pitch"], res["stabilizer"]["pitch_rate"]),

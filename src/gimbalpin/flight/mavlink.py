@@ -30,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidInputError, SingularityError
-from ..state import as_vector
+from ..inputs import as_vector
 
 __all__ = [
     "FLAG_YAW_IN_EARTH_FRAME",

@@ -31,17 +31,18 @@ def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics:
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     ax = axes[0]
     for name in ("x", "y", "z"):
-        ax.plot(t, results[f"point_v{name}_c"], label=f"C_pdot_i {name}")
+        ax.plot(t, results[f"point_velocity_camera_{name}"], label=f"C_pdot_i {name}")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("point velocity in C [m/s]")
     ax.set_title("the point's velocity relative to the camera")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     ax = axes[1]
-    inside = ~results["outside"].astype(bool)
+    inside = ~results["image_outside_image"].astype(bool)
     ax.plot([0, intrinsics.width, intrinsics.width, 0, 0],
             [0, 0, intrinsics.height, intrinsics.height, 0], "k-", lw=1)
-    sc = ax.scatter(results["u"][inside], results["v"][inside], c=t[inside], s=4, cmap="viridis")
+    sc = ax.scatter(results["image_pixel_u"][inside], results["image_pixel_v"][inside],
+                    c=t[inside], s=4, cmap="viridis")
     fig.colorbar(sc, ax=ax, label="time [s]")
     ax.set_xlim(-0.05 * intrinsics.width, 1.05 * intrinsics.width)
     ax.set_ylim(1.05 * intrinsics.height, -0.05 * intrinsics.height)  # image v points down
@@ -51,8 +52,8 @@ def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics:
     ax.set_title(f"pixel track ({int(inside.sum())} of {len(t)} samples in view)")
     ax = axes[2]
     deg = np.degrees
-    ax.plot(t, deg(series.states.alpha), label="gimbal yaw alpha")
-    ax.plot(t, deg(series.states.beta), label="gimbal pitch beta")
+    ax.plot(t, deg(series.states.gimbal_yaw), label="gimbal yaw")
+    ax.plot(t, deg(series.states.gimbal_pitch), label="gimbal pitch")
     ax.plot(t, deg(results["stabilizer_roll"]), label="stabilizer roll joint")
     ax.plot(t, deg(results["stabilizer_pitch"]), label="stabilizer pitch joint")
     ax.set_xlabel("time [s]")

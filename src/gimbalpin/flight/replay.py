@@ -33,9 +33,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from ..conventions import R_ENU_NED, R_FLU_FRD
-from ..errors import InputFileError, InvalidInputError
-from ..state import StateBatch, rotation_from_quaternion
+from ..conventions import R_ENU_NED, R_FLU_FRD, RESULT_FIELDS
+from ..errors import GimbalpinDeprecationWarning, InputFileError, InvalidInputError
+from ..inputs import rotation_from_quaternion
+from ..state import StateBatch
 
 if TYPE_CHECKING:
     from ..model.rig import Rig
@@ -48,6 +49,7 @@ __all__ = [
     "frd_ned_to_zup",
     "gimbal_from_log",
     "read_px4_log",
+    "evaluate_series",
     "read_states_csv",
     "track",
     "write_results_csv",
@@ -56,10 +58,11 @@ __all__ = [
 
 STATE_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
                  "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
-RESULT_COLUMNS = ("cam_vx", "cam_vy", "cam_vz", "cam_wx", "cam_wy", "cam_wz",
-                  "point_x_c", "point_y_c", "point_z_c", "point_vx_c", "point_vy_c", "point_vz_c",
-                  "u", "v", "u_dot", "v_dot", "depth", "depth_rate", "behind", "outside",
-                  "stabilizer_roll", "stabilizer_pitch")
+#: The results' columns, in order: the camera's twist in C (LOCAL), the point's position and
+#: velocity relative to C in C, its pixel and pixel velocity, depth and depth rate in O, the
+#: behind/outside flags (1.0 / 0.0), the stabilizer joint angles; named after the JSON keys of
+#: ``velocity --json`` (:data:`gimbalpin.conventions.RESULT_FIELDS`).
+RESULT_COLUMNS = tuple(c for cols in RESULT_FIELDS.values() for c in cols)
 _TOPICS = ("vehicle_attitude", "vehicle_local_position")
 
 
@@ -240,32 +243,41 @@ def _is_float(x: Any) -> bool:
     return True
 
 
-def track(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
-          intrinsics: Intrinsics | None = None, progress: bool = False) -> dict[str, np.ndarray]:
+def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
+                    intrinsics: Intrinsics | None = None,
+                    progress: bool = False) -> dict[str, np.ndarray]:
     """Camera twist, the point's camera-frame velocity and its pixel track for every sample.
 
-    Uses the batch path (:mod:`gimbalpin.batch`) in blocks; with ``progress`` a bar on stderr.
+    The batch path (:func:`gimbalpin.batch_motion`) in blocks; with ``progress`` a bar on
+    stderr.
+
+    Args:
+        rig: the rig.
+        series: the states over time.
+        p_i_w: (3,) the world point [m].
+        intrinsics: the camera (default: the rig's ``rig.intrinsics``).
+        progress: draw a progress bar on stderr.
 
     Returns:
-        column name -> (N,) array, for :data:`RESULT_COLUMNS`.
+        column name -> (N,) array, for :data:`RESULT_COLUMNS` (frames and units:
+        :data:`gimbalpin.conventions.RESULT_FIELDS`).
     """
-    from ..motion.batch import BatchKinematics
+    from ..motion.batch import batch_motion
     from ..motion.optics import image_from_optical
+    from ..motion.points import point_position, point_velocity
 
     point = np.asarray(p_i_w, dtype=float)
     if point.shape != (3,) or not np.all(np.isfinite(point)):
         raise InvalidInputError("point", "three finite numbers X Y Z [m] in W", repr(p_i_w))
-    bk = BatchKinematics(rig)
+    intrinsics = rig.intrinsics if intrinsics is None else intrinsics
     n = len(series.t)
     block = 20_000
     parts = []
     for start in range(0, n, block):
         sl = slice(start, min(start + block, n))
-        sub = StateBatch(*(getattr(series.states, k)[sl] for k in (
-            "p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")))
-        res = bk.run(sub, point)
-        P = res.optical.point_position(point)
-        Pd = res.optical.point_velocity(point)
+        res = batch_motion(rig, series.states[sl], point)
+        P = point_position(res, point, "optical")
+        Pd = point_velocity(res, point, None, "optical")
         im = image_from_optical(P, Pd, intrinsics)
         parts.append(np.column_stack([
             res.camera.twist_local, res.p_i_c, res.pdot_i_c, im.uv, im.uv_dot, im.depth,
@@ -281,6 +293,15 @@ def track(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
     return {c: table[:, i] for i, c in enumerate(RESULT_COLUMNS)}
 
 
+def track(*args: Any, **kwargs: Any) -> dict[str, np.ndarray]:
+    """Deprecated name (gimbalpin 0.1) of :func:`evaluate_series`."""
+    import warnings
+
+    warnings.warn("gimbalpin.flight.replay.track is deprecated; use evaluate_series",
+                  GimbalpinDeprecationWarning, stacklevel=2)
+    return evaluate_series(*args, **kwargs)
+
+
 def write_results_csv(path: str | os.PathLike[str], series: FlightSeries,
                       results: dict[str, np.ndarray]) -> Path:
     """Write the states and results, one row per sample, atomically (no half file)."""
@@ -292,8 +313,9 @@ def write_results_csv(path: str | os.PathLike[str], series: FlightSeries,
             "qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "qw": q[:, 3],
             "vx": s.v_b_w[:, 0], "vy": s.v_b_w[:, 1], "vz": s.v_b_w[:, 2],
             "wx": s.omega_b_b[:, 0], "wy": s.omega_b_b[:, 1], "wz": s.omega_b_b[:, 2],
-            "gimbal_yaw": s.alpha, "gimbal_pitch": s.beta, "gimbal_yaw_rate": s.alpha_dot,
-            "gimbal_pitch_rate": s.beta_dot, **results}
+            "gimbal_yaw": s.gimbal_yaw, "gimbal_pitch": s.gimbal_pitch,
+            "gimbal_yaw_rate": s.gimbal_yaw_rate, "gimbal_pitch_rate": s.gimbal_pitch_rate,
+            **results}
     names = list(STATE_COLUMNS) + list(RESULT_COLUMNS)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -344,5 +366,6 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
     alpha_dot = np.gradient(alpha) / dt if len(series.t) > 1 else np.zeros(1)
     beta_dot = np.gradient(beta) / dt if len(series.t) > 1 else np.zeros(1)
     alpha = np.remainder(alpha + np.pi, 2 * np.pi) - np.pi
-    states = StateBatch(s.p_b_w, s.R_wb, s.v_b_w, s.omega_b_b, alpha, beta, alpha_dot, beta_dot)
+    states = StateBatch(s.p_b_w, s.R_wb, s.v_b_w, s.omega_b_b, alpha, beta, alpha_dot, beta_dot,
+                        s.lock_yaw)
     return FlightSeries(series.t, states, getattr(series, "t0", 0.0))

@@ -1,7 +1,35 @@
 """The rig's model: URDF (untrusted) to a Pinocchio model with named roles, configs, builders.
 
-Modules: :mod:`.urdf_io` (safe reading of URDF files, mesh references), :mod:`.rig` (the
-:class:`~gimbalpin.model.rig.Rig`), :mod:`.config` (TOML rig configs), :mod:`.build` (the
-yourdfpy rig builder and gimbal attach). Nothing here solves a state: that is
-:mod:`gimbalpin.configuration`.
+Modules: :mod:`.urdf_io` (safe reading of URDF files, mesh references), :mod:`.settings`
+(what a config says), :mod:`.roles` (roles resolved and checked on the model), :mod:`.chain`
+(the stabilizer chain's constants), :mod:`.note` (the note's geometry), :mod:`.camera` (the
+camera's intrinsics), :mod:`.rig` (the :class:`~gimbalpin.model.rig.Rig`), :mod:`.config`
+(TOML rig configs), :mod:`.build` (the yourdfpy rig builder and gimbal attach). Nothing here
+solves a state: that is :mod:`gimbalpin.configuration`.
 """
+
+from ..conventions import STABILIZER_MODES
+from ..errors import JointLimitError
+from .camera import DEFAULT_INTRINSICS, Intrinsics
+from .config import RigConfig, config_template, dump_config, load_config, parse_config
+from .note import NoteGeometry
+from .rig import Rig
+from .settings import JointSlot, RigSettings, default_config_path, default_urdf_path
+
+__all__ = [
+    "DEFAULT_INTRINSICS",
+    "STABILIZER_MODES",
+    "Intrinsics",
+    "JointLimitError",
+    "JointSlot",
+    "NoteGeometry",
+    "Rig",
+    "RigConfig",
+    "RigSettings",
+    "config_template",
+    "default_config_path",
+    "default_urdf_path",
+    "dump_config",
+    "load_config",
+    "parse_config",
+]

@@ -48,9 +48,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from ..conventions import STABILIZER_MODES
 from ..errors import InputFileError, InvalidInputError
-from ..motion.optics import Intrinsics
-from .rig import STABILIZER_MODES, Rig, RigSettings, default_config_path
+from ..inputs import as_mapping, no_unknown_keys
+from .camera import CAMERA_KEYS, Intrinsics
+from .settings import RigSettings, default_config_path
 
 __all__ = ["RigConfig", "config_template", "dump_config", "load_config"]
 
@@ -58,7 +60,7 @@ _SECTIONS = {"rig", "roles", "stabilizer", "limits", "joints", "camera"}
 _ROLE_KEYS = {"base_link", "stabilizer_roll", "stabilizer_pitch", "stabilizer_frame",
               "gimbal_yaw", "gimbal_pitch", "camera_frame", "optical_frame"}
 _REQUIRED_ROLES = _ROLE_KEYS - {"stabilizer_frame", "optical_frame"}
-_CAMERA_KEYS = {"fx", "fy", "cx", "cy", "width", "height"}
+_CAMERA_KEYS = set(CAMERA_KEYS)
 
 
 @dataclass(frozen=True)
@@ -69,15 +71,19 @@ class RigConfig:
         path: the config file (None for one built in memory).
         urdf: the URDF it names, resolved against the config's folder.
         settings: roles, held joints, limits, stabilizer mode, camera intrinsics.
+
+    ``gimbalpin.Rig.from_config(config)`` builds the rig it describes.
     """
 
     path: Path | None
     urdf: Path
     settings: RigSettings
 
-    def build(self) -> Rig:
-        """Load the URDF and build the rig."""
-        return Rig.from_urdf(self.urdf, settings=self.settings)
+    def __getattr__(self, name: str) -> Any:
+        if name == "build":  # gimbalpin 0.1
+            raise AttributeError("RigConfig.build() was removed in gimbalpin 0.2; use "
+                                 "gimbalpin.Rig.from_config(config)")
+        raise AttributeError(f"'RigConfig' object has no attribute {name!r}")
 
     def replace(self, **changes: Any) -> RigConfig:
         """A copy with some settings changed (e.g. ``enforce_limits=False``)."""
@@ -85,19 +91,11 @@ class RigConfig:
 
 
 def _unknown(section: Mapping[str, Any], known: set[str], where: str) -> None:
-    extra = sorted(set(section) - known)
-    if extra:
-        raise InvalidInputError(
-            f"{where}.{extra[0]}" if where else extra[0],
-            f"one of {sorted(known)} (check for a typo)", f"unknown key(s) {extra}",
-        )
+    no_unknown_keys(section, where, known)
 
 
 def _table(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
-    value = data.get(key, {})
-    if not isinstance(value, Mapping):
-        raise InvalidInputError(f"[{key}]", "a table", type(value).__name__)
-    return value
+    return as_mapping(data, key, required=False, what="a TOML table")
 
 
 def _number(value: Any, field: str, expected: str) -> float:

@@ -2,7 +2,7 @@
 
 The batch path is a pure function of arrays, so :func:`dask_camera_motion` maps it over the
 blocks of Dask arrays chunked along the states: each block is validated and run by
-:class:`gimbalpin.batch.BatchKinematics` on whichever worker holds it. Workers rebuild the rig
+:func:`gimbalpin.motion.batch.batch_motion` on whichever worker holds it. Workers rebuild the rig
 from its URDF text and settings (cached once per worker process), so nothing but plain data
 travels. The result is the same, number for number, as the in-memory batch path
 (``tests/test_distributed.py``).
@@ -24,32 +24,36 @@ if TYPE_CHECKING:
 
 __all__ = ["dask_camera_motion"]
 
-_FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "alpha", "beta", "alpha_dot", "beta_dot")
+_FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch",
+           "gimbal_yaw_rate", "gimbal_pitch_rate")
 
 
 @functools.lru_cache(maxsize=8)
-def _kinematics(key: str, blob: bytes) -> Any:
-    """The worker's BatchKinematics for a rig (rebuilt from its URDF text and settings)."""
+def _rig(key: str, blob: bytes) -> Any:
+    """The worker's copy of a rig (rebuilt from its URDF text and settings, once per process)."""
     from ..model.rig import Rig
-    from .batch import BatchKinematics
 
     text, settings, source = pickle.loads(blob)
-    return BatchKinematics(Rig.from_urdf_string(text, settings=settings, source=source))
+    return Rig.from_urdf_string(text, settings=settings, source=source)
 
 
 def _block(key: str, blob: bytes, p_b_w: np.ndarray, R_wb: np.ndarray, v_b_w: np.ndarray,
-           omega_b_b: np.ndarray, alpha: np.ndarray, beta: np.ndarray, alpha_dot: np.ndarray,
-           beta_dot: np.ndarray, p_i_w: np.ndarray) -> np.ndarray:
+           omega_b_b: np.ndarray, gimbal_yaw: np.ndarray, gimbal_pitch: np.ndarray,
+           gimbal_yaw_rate: np.ndarray, gimbal_pitch_rate: np.ndarray,
+           p_i_w: np.ndarray) -> np.ndarray:
     """One block: (n, 9) = [camera twist in C (6) | point velocity in C (3)]."""
     from ..state import StateBatch
+    from .batch import batch_motion
 
-    batch = StateBatch(p_b_w, R_wb, v_b_w, omega_b_b, alpha, beta, alpha_dot, beta_dot)
-    res = _kinematics(key, blob).run(batch, p_i_w, frames=("camera",))
+    batch = StateBatch(p_b_w, R_wb, v_b_w, omega_b_b, gimbal_yaw, gimbal_pitch,
+                       gimbal_yaw_rate, gimbal_pitch_rate)
+    res = batch_motion(_rig(key, blob), batch, p_i_w, frames=("camera",))
     return np.concatenate([res.camera.twist_local, res.pdot_i_c], axis=1)
 
 
 def dask_camera_motion(rig: Rig, p_b_w: Any, R_wb: Any, v_b_w: Any, omega_b_b: Any,
-                       alpha: Any, beta: Any, alpha_dot: Any, beta_dot: Any,
+                       gimbal_yaw: Any, gimbal_pitch: Any, gimbal_yaw_rate: Any,
+                       gimbal_pitch_rate: Any,
                        p_i_w: Any) -> tuple[Any, Any]:
     """Camera twists and point velocities for Dask arrays of states (lazy).
 
@@ -59,10 +63,10 @@ def dask_camera_motion(rig: Rig, p_b_w: Any, R_wb: Any, v_b_w: Any, omega_b_b: A
         R_wb: (N, 3, 3) body attitudes, B to W.
         v_b_w: (N, 3) body velocities in W [m/s].
         omega_b_b: (N, 3) body angular velocities in B [rad/s].
-        alpha: (N,) gimbal yaw [rad].
-        beta: (N,) gimbal pitch [rad].
-        alpha_dot: (N,) gimbal yaw rate [rad/s].
-        beta_dot: (N,) gimbal pitch rate [rad/s].
+        gimbal_yaw: (N,) gimbal yaw [rad].
+        gimbal_pitch: (N,) gimbal pitch [rad].
+        gimbal_yaw_rate: (N,) gimbal yaw rate [rad/s].
+        gimbal_pitch_rate: (N,) gimbal pitch rate [rad/s].
         p_i_w: (N, 3) one world point per state [m].
 
     Returns:
@@ -77,8 +81,8 @@ def dask_camera_motion(rig: Rig, p_b_w: Any, R_wb: Any, v_b_w: Any, omega_b_b: A
         raise RigError("the rig must come from a URDF for the workers to rebuild it")
     blob = pickle.dumps((rig.urdf_text, rig.settings, rig.source))
     key = hashlib.sha256(blob).hexdigest()
-    arrays = [da.asarray(a) for a in (p_b_w, R_wb, v_b_w, omega_b_b, alpha, beta, alpha_dot,
-                                      beta_dot, p_i_w)]
+    arrays = [da.asarray(a) for a in (p_b_w, R_wb, v_b_w, omega_b_b, gimbal_yaw, gimbal_pitch,
+                                      gimbal_yaw_rate, gimbal_pitch_rate, p_i_w)]
     n = arrays[0].shape[0]
     chunks = arrays[0].chunks[0]
     for name, a in zip((*_FIELDS, "p_i_w"), arrays, strict=True):

@@ -1,36 +1,32 @@
-"""Camera pose and twist through Pinocchio.
+"""The reference path for one state: the configuration core, then Pinocchio's kinematics.
 
-The three reference frames of Pinocchio, and what the linear part of a twist means in each
-(written for a frame F, e.g. the camera frame C):
-
-* ``"local"`` (``pin.LOCAL``): [v; omega] = velocity of F's origin and angular velocity of F,
-  both expressed in F's axes.
-* ``"local_world_aligned"`` (``pin.LOCAL_WORLD_ALIGNED``): velocity of F's origin and angular
-  velocity, both expressed in world axes. This is ``d/dt p_f_w`` and ``omega_f_w``.
-* ``"world"`` (``pin.WORLD``): the spatial twist, in world axes. Its angular part is
-  ``omega_f_w``, but its linear part is the velocity of the body point that is passing through
-  the **world origin**: ``v_world = v_lwa + p_f_w x omega_f_w``. It is **not** the velocity of F's
-  origin (a classic mistake).
-
-Every twist here is ordered [linear (m/s); angular (rad/s)], shape (6,) (Pinocchio's order;
-Drake and MuJoCo put angular first).
+:func:`camera_motion` takes (q, v) from :mod:`gimbalpin.configuration` and reads every rig
+frame with ``pin.forwardKinematics(model, data, q, v)``, ``pin.updateFramePlacement`` and
+``pin.getFrameVelocity`` in the three reference frames (their names and meaning:
+:mod:`gimbalpin.motion.frames`). Everything else about one state is compared with it: the batch
+path and the hot path (same core, other kinematics) and the independent routes
+(:mod:`gimbalpin.routes`).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidInputError
+from ..configuration import solver_for
+from ..errors import GimbalpinDeprecationWarning, InvalidInputError
+from .frames import REFERENCE_FRAMES, TwistViews, reference_frame
 
 if TYPE_CHECKING:
     from ..model.rig import Rig
     from ..state import State
 
 __all__ = [
+    "FRAME_ROLES_OF",
     "REFERENCE_FRAMES",
     "CameraMotion",
     "FrameMotion",
@@ -40,87 +36,43 @@ __all__ = [
     "reference_frame",
 ]
 
-#: Names accepted for a twist's reference frame, and the Pinocchio enum each stands for.
-REFERENCE_FRAMES = {
-    "local": pin.ReferenceFrame.LOCAL,
-    "local_world_aligned": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
-    "world": pin.ReferenceFrame.WORLD,
-}
-
-_FRAME_ROLE = {"camera": "camera_frame", "optical": "optical_frame",
-               "stabilizer": "stabilizer_frame", "body": "base_link"}
-
-
-def reference_frame(reference: str | pin.ReferenceFrame) -> pin.ReferenceFrame:
-    """Resolve a reference-frame name (``"local"``, ``"local_world_aligned"``, ``"world"``)."""
-    if isinstance(reference, pin.ReferenceFrame):
-        return reference
-    key = str(reference).lower()
-    if key not in REFERENCE_FRAMES:
-        raise InvalidInputError("reference", f"one of {sorted(REFERENCE_FRAMES)}", repr(reference))
-    return REFERENCE_FRAMES[key]
+#: The frames a motion reports: name -> the rig role it is.
+FRAME_ROLES_OF = {"camera": "camera_frame", "optical": "optical_frame",
+                  "stabilizer": "stabilizer_frame", "body": "base_link"}
 
 
 @dataclass(frozen=True, eq=False)
-class FrameMotion:
+class FrameMotion(TwistViews):
     """Pose and twist of one frame F of the rig at one state.
 
     Attributes:
         name: the frame's URDF name.
         R_wf: (3, 3) rotation taking F coordinates to W.
         p_f_w: (3,) position of F's origin in W [m].
-        twist_local: (6,) [v_f_f; omega_f_f]: velocity of F's origin and angular velocity of F
-            relative to W, expressed in F (``pin.LOCAL``) [m/s; rad/s].
-        twist_local_world_aligned: (6,) [v_f_w; omega_f_w]: the same, expressed in W
-            (``pin.LOCAL_WORLD_ALIGNED``).
-        twist_world: (6,) spatial twist in W (``pin.WORLD``): linear part is
+        twist_local: (6,) [v_f_f; omega_f_f], in F (``pin.LOCAL``) [m/s; rad/s].
+        twist_world_aligned: (6,) [v_f_w; omega_f_w], in W (``pin.LOCAL_WORLD_ALIGNED``).
+        twist_spatial: (6,) the spatial twist in W (``pin.WORLD``): linear part
             v_f_w + p_f_w x omega_f_w, the velocity of the point at W's origin.
+
+    Also ``twist(reference)``, ``v_f_f``, ``omega_f_f``, ``v_f_w``, ``omega_f_w``
+    (:class:`~gimbalpin.motion.frames.TwistViews`).
     """
 
     name: str
     R_wf: np.ndarray
     p_f_w: np.ndarray
     twist_local: np.ndarray
-    twist_local_world_aligned: np.ndarray
-    twist_world: np.ndarray
-
-    def twist(self, reference: str | pin.ReferenceFrame = "local") -> np.ndarray:
-        """Twist (6,) [linear; angular] in ``reference`` (see the module docstring)."""
-        ref = reference_frame(reference)
-        if ref == pin.ReferenceFrame.LOCAL:
-            return self.twist_local
-        if ref == pin.ReferenceFrame.LOCAL_WORLD_ALIGNED:
-            return self.twist_local_world_aligned
-        return self.twist_world
-
-    @property
-    def omega_f_f(self) -> np.ndarray:
-        """Angular velocity of F relative to W, expressed in F [rad/s], (3,)."""
-        return self.twist_local[3:]
-
-    @property
-    def omega_f_w(self) -> np.ndarray:
-        """Angular velocity of F relative to W, expressed in W [rad/s], (3,)."""
-        return self.twist_local_world_aligned[3:]
-
-    @property
-    def v_f_f(self) -> np.ndarray:
-        """Velocity of F's origin relative to W, expressed in F [m/s], (3,)."""
-        return self.twist_local[:3]
-
-    @property
-    def v_f_w(self) -> np.ndarray:
-        """Velocity of F's origin relative to W, expressed in W [m/s], (3,)."""
-        return self.twist_local_world_aligned[:3]
+    twist_world_aligned: np.ndarray
+    twist_spatial: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
 class CameraMotion:
-    """Everything Pinocchio says about the rig at one state.
+    """Everything the reference path says about the rig at one state.
 
     Attributes:
-        q: (nq,) Pinocchio configuration (stabilizer solved).
-        v: (nv,) Pinocchio velocity (stabilizer rates solved).
+        q: (nq,) Pinocchio configuration (:mod:`gimbalpin.configuration`).
+        v: (nv,) Pinocchio velocity.
         camera: motion of the camera frame C (``camera_link``).
         optical: motion of the optical frame O (``camera_optical_frame``).
         stabilizer: motion of the stabilizer frame S.
@@ -136,8 +88,8 @@ class CameraMotion:
 
     def frame(self, which: str) -> FrameMotion:
         """The motion of ``"camera"``, ``"optical"``, ``"stabilizer"`` or ``"body"``."""
-        if which not in _FRAME_ROLE:
-            raise InvalidInputError("frame", f"one of {sorted(_FRAME_ROLE)}", repr(which))
+        if which not in FRAME_ROLES_OF:
+            raise InvalidInputError("frame", f"one of {sorted(FRAME_ROLES_OF)}", repr(which))
         return getattr(self, which)
 
 
@@ -146,24 +98,22 @@ def _frame_motion(rig: Rig, role: str) -> FrameMotion:
     model, data = rig.model, rig.data
     fid = rig.frame_ids[role]
     oMf = pin.updateFramePlacement(model, data, fid)
-    local = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.copy()
-    lwa = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector.copy()
-    world = pin.getFrameVelocity(model, data, fid, pin.WORLD).vector.copy()
     return FrameMotion(
         name=model.frames[fid].name,
         R_wf=oMf.rotation.copy(),
         p_f_w=oMf.translation.copy(),
-        twist_local=local,
-        twist_local_world_aligned=lwa,
-        twist_world=world,
+        twist_local=pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.copy(),
+        twist_world_aligned=pin.getFrameVelocity(
+            model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector.copy(),
+        twist_spatial=pin.getFrameVelocity(model, data, fid, pin.WORLD).vector.copy(),
     )
 
 
 def camera_motion(rig: Rig, state: State) -> CameraMotion:
     """Pose and twist of the camera (and of S, B and the optical frame) at ``state``.
 
-    Solves the stabilizer (:func:`gimbalpin.stabilizer.solve_configuration`), then runs
-    ``pin.forwardKinematics(model, data, q, v)`` and reads each frame with
+    (q, v) from the configuration core (stabilizer solved in the rig's mode, limits checked),
+    then ``pin.forwardKinematics(model, data, q, v)`` and, per frame,
     ``pin.updateFramePlacement`` and ``pin.getFrameVelocity`` in LOCAL, LOCAL_WORLD_ALIGNED and
     WORLD.
 
@@ -173,12 +123,15 @@ def camera_motion(rig: Rig, state: State) -> CameraMotion:
 
     Returns:
         A :class:`CameraMotion` snapshot (arrays are copies, independent of ``rig.data``).
+
+    Raises:
+        SingularityError: the stabilizer's singularity (body pitch at +-90 deg on the note's rig).
+        JointLimitError: a gimbal angle outside its limits, when the rig enforces them.
     """
-    q, v = rig.configuration(state)
+    q, v = solver_for(rig).qv(state)
     pin.forwardKinematics(rig.model, rig.data, q, v)
     return CameraMotion(
-        q=q,
-        v=v,
+        q=q, v=v,
         camera=_frame_motion(rig, "camera_frame"),
         optical=_frame_motion(rig, "optical_frame"),
         stabilizer=_frame_motion(rig, "stabilizer_frame"),
@@ -197,39 +150,26 @@ def frame_pose(rig: Rig, state: State, frame: str = "camera") -> pin.SE3:
     Returns:
         ``pin.SE3`` W_M_F (a copy): rotation R_wf (F to W) and the origin p_f_w [m].
     """
-    if frame not in _FRAME_ROLE:
-        raise InvalidInputError("frame", f"one of {sorted(_FRAME_ROLE)}", repr(frame))
-    from ..configuration.stabilizer import solve_angles
-
-    q = solve_angles(rig, state)
-    fid = rig.frame_ids[_FRAME_ROLE[frame]]
+    if frame not in FRAME_ROLES_OF:
+        raise InvalidInputError("frame", f"one of {sorted(FRAME_ROLES_OF)}", repr(frame))
+    q = solver_for(rig).q_of(state)
+    fid = rig.frame_ids[FRAME_ROLES_OF[frame]]
     pin.forwardKinematics(rig.model, rig.data, q)
     return pin.updateFramePlacement(rig.model, rig.data, fid).copy()
 
 
-def frame_twist(
-    rig: Rig,
-    state: State,
-    frame: str = "camera",
-    reference: str | pin.ReferenceFrame = "local",
-) -> np.ndarray:
-    """Twist of a rig frame by the Jacobian route, ``computeFrameJacobian(q, frame, ref) @ v``.
+def frame_twist(rig: Rig, state: State, frame: str = "camera",
+                reference: str | pin.ReferenceFrame = "local") -> np.ndarray:
+    """Deprecated (gimbalpin 0.1): the twist by ``computeFrameJacobian(q, frame, ref) @ v``.
 
-    An independent Pinocchio route to the same twist that :func:`camera_motion` reads with
-    ``getFrameVelocity``.
-
-    Args:
-        rig: the rig.
-        state: the state.
-        frame: ``"camera"``, ``"optical"``, ``"stabilizer"`` or ``"body"``.
-        reference: ``"local"``, ``"local_world_aligned"`` or ``"world"`` (module docstring).
-
-    Returns:
-        (6,) twist [linear (m/s); angular (rad/s)] of the frame relative to W, in ``reference``.
+    Use ``camera_motion(rig, state).frame(frame).twist(reference)``; the Jacobian route is
+    compared with it in ``tests/test_kinematics.py``.
     """
-    if frame not in _FRAME_ROLE:
-        raise InvalidInputError("frame", f"one of {sorted(_FRAME_ROLE)}", repr(frame))
+    warnings.warn("gimbalpin.frame_twist is deprecated; use camera_motion(rig, state)"
+                  ".frame(frame).twist(reference)", GimbalpinDeprecationWarning, stacklevel=2)
+    if frame not in FRAME_ROLES_OF:
+        raise InvalidInputError("frame", f"one of {sorted(FRAME_ROLES_OF)}", repr(frame))
     ref = reference_frame(reference)
-    q, v = rig.configuration(state)
-    J = pin.computeFrameJacobian(rig.model, rig.data, q, rig.frame_ids[_FRAME_ROLE[frame]], ref)
+    q, v = solver_for(rig).qv(state)
+    J = pin.computeFrameJacobian(rig.model, rig.data, q, rig.frame_ids[FRAME_ROLES_OF[frame]], ref)
     return J @ v

@@ -1,5 +1,7 @@
 """World points seen from a moving frame: position and velocity in the camera or optical frame.
 
+One way in for one state and for N states: both functions take a motion of either path.
+
 For a frame F with pose (R_wf, p_f_w) and LOCAL twist (v_f_f, omega_f_f), and a world point i at
 p_i_w moving with velocity v_i_w (both in W), the point in F is (note eq. (14))::
 
@@ -23,85 +25,97 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidInputError
+from ..inputs import as_points
+from .batch import BatchFrame, BatchMotion
 from .kinematics import CameraMotion, FrameMotion
 
 __all__ = ["as_points", "point_position", "point_velocity"]
 
+Motion = CameraMotion | FrameMotion | BatchMotion | BatchFrame
 
-def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
-    """Validate points: (3,) or (N, 3) finite floats.
 
-    Returns:
-        (points as a (N, 3) array, True if the input was a single (3,) point).
-    """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(field, "a point [x, y, z] or an (N, 3) array of points") from None
-    single = arr.ndim == 1
+def _frame(motion: Any, frame: str) -> FrameMotion | BatchFrame:
+    """The frame motion itself, or the named frame of anything with a ``frame(name)`` method."""
+    return motion if isinstance(motion, FrameMotion | BatchFrame) else motion.frame(frame)
+
+
+def _per_state(pts: np.ndarray, single: bool, n: int, field: str) -> np.ndarray:
+    """(3, 1) for one point shared by every state, (3, N) for one per state."""
     if single:
-        arr = arr.reshape(1, -1)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise InvalidInputError(
-            field, "a point [x, y, z] or an (N, 3) array of points", f"shape {np.shape(value)}"
-        )
-    # One BLAS pass and no temporary: a NaN or infinity anywhere makes the sum of squares
-    # non-finite; only then (or on overflow, |x| > 1e154) is each element looked at.
-    flat = arr.reshape(-1) if arr.flags.c_contiguous else None
-    if (flat is None or not np.isfinite(flat @ flat)) and not np.all(np.isfinite(arr)):
-        raise InvalidInputError(field, "finite numbers (no NaN or infinity)")
-    return arr, single
+        return pts[0].reshape(3, 1)
+    if pts.shape[0] != n:
+        raise InvalidInputError(field, f"one point (3,) for every state or one per state "
+                                f"({n}, 3)", f"{pts.shape[0]} points")
+    return pts.T
 
 
-def _frame(motion: CameraMotion | FrameMotion, frame: str) -> FrameMotion:
-    """The FrameMotion itself, or the named frame of anything with a ``frame(name)`` method."""
-    return motion if isinstance(motion, FrameMotion) else motion.frame(frame)
+def _batch_position(f: BatchFrame, p: np.ndarray) -> np.ndarray:
+    d = p - f.p
+    return np.stack([f.RT[k][0] * d[0] + f.RT[k][1] * d[1] + f.RT[k][2] * d[2]
+                     for k in range(3)], axis=1)
 
 
-def point_position(
-    motion: CameraMotion | FrameMotion, p_i_w: Any, frame: str = "camera"
-) -> np.ndarray:
+def _batch_velocity(f: BatchFrame, p: np.ndarray, vel: np.ndarray | None) -> np.ndarray:
+    d = p - f.p
+    w = f.omega
+    rel = np.stack([d[1] * w[2] - d[2] * w[1], d[2] * w[0] - d[0] * w[2],
+                    d[0] * w[1] - d[1] * w[0]])  # -omega x d
+    rel -= f.v
+    if vel is not None:
+        rel += vel
+    return np.stack([f.RT[k][0] * rel[0] + f.RT[k][1] * rel[1] + f.RT[k][2] * rel[2]
+                     for k in range(3)], axis=1)
+
+
+def point_position(motion: Motion, p_i_w: Any, frame: str = "camera") -> np.ndarray:
     """Position of world points in a frame of the rig (note eq. (14)).
 
     Args:
-        motion: a :class:`~gimbalpin.kinematics.CameraMotion` (then ``frame`` picks
-            ``"camera"`` = C or ``"optical"`` = O) or a single
-            :class:`~gimbalpin.kinematics.FrameMotion`.
-        p_i_w: point(s) in W [m], shape (3,) or (N, 3).
-        frame: which frame of a CameraMotion.
+        motion: one state's :class:`~gimbalpin.motion.kinematics.CameraMotion` or N states'
+            :class:`~gimbalpin.motion.batch.BatchMotion` (then ``frame`` picks ``"camera"`` = C
+            or ``"optical"`` = O), or one frame's motion (FrameMotion, BatchFrame).
+        p_i_w: point(s) in W [m]: (3,) or (M, 3) for one state; for N states one point (3,)
+            for every state or one per state (N, 3).
+        frame: which frame of a CameraMotion or BatchMotion.
 
     Returns:
-        p_i_f: the point(s) expressed in the frame [m], same shape as ``p_i_w``.
+        p_i_f: the point(s) expressed in the frame [m]: the shape of ``p_i_w`` for one state,
+        (N, 3) for N states.
     """
     f = _frame(motion, frame)
     pts, single = as_points(p_i_w, "point.position")
+    if isinstance(f, BatchFrame):
+        return _batch_position(f, _per_state(pts, single, len(f), "point.position"))
     p_i_f = (pts - f.p_f_w) @ f.R_wf  # row-wise R_wf^T (p - p_f)
     return p_i_f[0] if single else p_i_f
 
 
-def point_velocity(
-    motion: CameraMotion | FrameMotion,
-    p_i_w: Any,
-    v_i_w: Any = None,
-    frame: str = "camera",
-) -> np.ndarray:
+def point_velocity(motion: Motion, p_i_w: Any, v_i_w: Any = None,
+                   frame: str = "camera") -> np.ndarray:
     """Velocity of world points relative to a moving frame of the rig, expressed in that frame.
 
     ``pdot_i_f = R_wf^T v_i_w - v_f_f - omega_f_f x p_i_f`` (note eq. (18); the first term is
     gimbalpin's extension for a moving point, zero for the note's static point).
 
     Args:
-        motion: a CameraMotion (with ``frame`` = ``"camera"`` or ``"optical"``) or a FrameMotion.
-        p_i_w: point(s) in W [m], shape (3,) or (N, 3).
+        motion: as for :func:`point_position` (one state or N states).
+        p_i_w: point(s) in W [m], as for :func:`point_position`.
         v_i_w: velocity of the point(s) relative to W, expressed in W [m/s], shape (3,) (one
-            velocity for all points) or matching ``p_i_w``; None for static points.
-        frame: which frame of a CameraMotion.
+            velocity for all) or matching ``p_i_w``; None for static points.
+        frame: which frame of a CameraMotion or BatchMotion.
 
     Returns:
-        pdot_i_f [m/s], same shape as ``p_i_w``.
+        pdot_i_f [m/s]: the shape of ``p_i_w`` for one state, (N, 3) for N states.
     """
     f = _frame(motion, frame)
     pts, single = as_points(p_i_w, "point.position")
+    if isinstance(f, BatchFrame):
+        n = len(f)
+        vel = None
+        if v_i_w is not None:
+            v_arr, v_single = as_points(v_i_w, "point.velocity")
+            vel = _per_state(v_arr, v_single, n, "point.velocity")
+        return _batch_velocity(f, _per_state(pts, single, n, "point.position"), vel)
     # pdot = -v - omega x (R^T d), d = p - p_f: with S = [omega]x, omega x x = S x, so
     # pdot^T = -(S R^T) d^T - v. The origin is subtracted first (accurate far from W's origin:
     # one temporary), then one BLAS product into the (3, N) result and an in-place subtraction

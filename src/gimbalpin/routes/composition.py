@@ -16,6 +16,13 @@ with V_B = [R_wb^T v_b_w; omega_b_b] the body's twist in B. The placements F_M_B
 from Pinocchio's forward kinematics of the *poses* only; no Pinocchio velocity or Jacobian is
 used. The stabilizer rates are solved from the levelling constraint written in the same terms:
 the world-x and world-y components of R_WS (omega part of V_S) vanish.
+
+What this route shares with the others, and what it does not: it takes the joint *angles*
+(the levelled stabilizer, lock mode's yaw joint, the limits) from the configuration core, as
+every path does (the closed form checks those angles on the note's rig, eq. (3)); its joint
+*rates* and every velocity are its own (adjoints of placements, no Pinocchio velocity, no
+Jacobian, not the core's rates), so a wrong rate or twist in the core or in Pinocchio's use
+shows up as a difference in ``gimbalpin check``.
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from ..configuration.stabilizer import STABILIZER_SINGULARITY_TOL, solve_angles
+from ..configuration import STABILIZER_SINGULARITY_TOL, solver_for
 from ..errors import SingularityError
 from ..motion.kinematics import FrameMotion
 
@@ -82,19 +89,19 @@ def composed_motion(rig: Rig, state: State) -> ComposedMotion:
         state: the state.
 
     Returns:
-        A :class:`ComposedMotion`; each FrameMotion's ``twist_world`` is the spatial twist
+        A :class:`ComposedMotion`; each FrameMotion's ``twist_spatial`` is the spatial twist
         Ad(W_M_F) V_F.
 
     Raises:
         SingularityError: the levelling constraint is singular (body pitch at +-90 deg).
     """
     model, data = rig.model, rig.data
-    q = solve_angles(rig, state)
+    q = solver_for(rig).q_of(state)  # the core's angles (and limits); the rates are ours
     pin.framesForwardKinematics(model, data, q)
     oMb = data.oMf[rig.frame_ids["base_link"]]
     V_b = np.concatenate([state.R_wb.T @ state.v_b_w, state.omega_b_b])  # body twist, in B
 
-    rates = {"gimbal_yaw": state.alpha_dot, "gimbal_pitch": state.beta_dot}
+    rates = {"gimbal_yaw": state.gimbal_yaw_rate, "gimbal_pitch": state.gimbal_pitch_rate}
 
     def parts(role: str) -> tuple[pin.SE3, np.ndarray, dict[str, np.ndarray]]:
         fid = rig.frame_ids[role]
@@ -131,7 +138,7 @@ def composed_motion(rig: Rig, state: State) -> ComposedMotion:
         yaw = rig.joints["gimbal_yaw"]
         axis_w = data.oMi[yaw.joint_id].rotation @ np.array(yaw.axis)
         sign = 1.0 if axis_w[2] > 0 else -1.0
-        rates["gimbal_yaw"] = sign * (state.alpha_dot - float(omega_s[2]))
+        rates["gimbal_yaw"] = sign * (state.gimbal_yaw_rate - float(omega_s[2]))
 
     def motion(role: str) -> FrameMotion:
         oMf, base, units = cache[role]
@@ -141,8 +148,8 @@ def composed_motion(rig: Rig, state: State) -> ComposedMotion:
         world = oMf.action @ local
         return FrameMotion(
             name=model.frames[rig.frame_ids[role]].name, R_wf=R.copy(),
-            p_f_w=oMf.translation.copy(), twist_local=local, twist_local_world_aligned=lwa,
-            twist_world=world,
+            p_f_w=oMf.translation.copy(), twist_local=local, twist_world_aligned=lwa,
+            twist_spatial=world,
         )
 
     return ComposedMotion(

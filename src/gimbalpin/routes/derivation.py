@@ -304,9 +304,10 @@ def derive(
 
     Args:
         state: anything with the :class:`gimbalpin.State` attributes (p_b_w, R_wb, v_b_w,
-            omega_b_b, alpha, beta, alpha_dot, beta_dot).
+            omega_b_b, gimbal_yaw = alpha, gimbal_pitch = beta, gimbal_yaw_rate,
+            gimbal_pitch_rate).
         geometry: the stabilizer offset B_t_S (3,) expressed in B [m], or an object with
-            attributes ``t_bs``, ``R_gc``, ``t_gc`` (:class:`gimbalpin.rig.NoteGeometry`: the
+            attributes ``t_bs``, ``R_gc``, ``t_gc`` (:class:`gimbalpin.model.note.NoteGeometry`: the
             offset plus a camera mount on the gimbal pitch link, see :func:`mounted_camera`).
         p_i_w: optional point(s) in W [m], (3,) or (N, 3).
         v_i_w: optional point velocity in W [m/s]; None for the note's static point.
@@ -323,9 +324,10 @@ def derive(
     roll, pitch, yaw = rpy_from_rotation(state.R_wb)                      # eq. (1)
     R_ws = stabilizer_rotation(yaw)                                       # eq. (3)-(4)
     omega_s_w = stabilizer_angular_velocity(roll, pitch, state.omega_b_b)  # eq. (6)-(8)
-    R_sc = gimbal_rotation(state.alpha, state.beta)                       # eq. (9)-(10)
+    alpha, beta = state.gimbal_yaw, state.gimbal_pitch  # the note's symbols
+    R_sc = gimbal_rotation(alpha, beta)                                   # eq. (9)-(10)
     R_wc = R_ws @ R_sc                                                    # eq. (10)
-    Rdot_sc = gimbal_rotation_rate(state.alpha, state.beta, state.alpha_dot, state.beta_dot)
+    Rdot_sc = gimbal_rotation_rate(alpha, beta, state.gimbal_yaw_rate, state.gimbal_pitch_rate)
     omega_c_w, bracket, residual = camera_angular_velocity(omega_s_w, R_ws, R_wc, Rdot_sc)
     p_c_w = camera_position(state.p_b_w, state.R_wb, t_bs)                # eq. (13)
     v_c_w = camera_velocity(state.v_b_w, state.R_wb, state.omega_b_b, t_bs)

@@ -204,8 +204,9 @@ def builtin_manoeuvre(duration: float = 6.0, fps: float = 25.0) -> list[tuple[fl
         state = State(
             p_b_w=pos, R_wb=pin.rpy.rpyToMatrix(*rpy), v_b_w=vel,
             omega_b_b=body_rates_from_rpy_rates(rpy, rpy_dot),
-            alpha=0.6 * math.sin(w3 * t), beta=0.6 + 0.35 * math.sin(w4 * t),
-            alpha_dot=0.6 * w3 * math.cos(w3 * t), beta_dot=0.35 * w4 * math.cos(w4 * t),
+            gimbal_yaw=0.6 * math.sin(w3 * t), gimbal_pitch=0.6 + 0.35 * math.sin(w4 * t),
+            gimbal_yaw_rate=0.6 * w3 * math.cos(w3 * t),
+            gimbal_pitch_rate=0.35 * w4 * math.cos(w4 * t),
         )
         out.append((t, state))
     return out

@@ -1,0 +1,193 @@
+"""The levelling solve: the stabilizer's joint angles and rates that keep S level.
+
+This is the one home of the solve (:mod:`gimbalpin.configuration.solver` calls it for every
+path). It is written once, as straight-line arithmetic on vector components, and runs on
+floats for one state (:data:`~gimbalpin.backend.SCALAR`) and on (N,) arrays for N states
+(:data:`~gimbalpin.backend.ARRAY`); the chain's constants come from :mod:`gimbalpin.model.chain`
+(R_WS = R_WB A1 Rot(a1, q1) A2 Rot(a2, q2) A3).
+
+* **Angles** (general rigs). Levelling, z_S = z_W, reads Rot(b, q2) u = Rot(a1, -q1) w with
+  b = A2 a2, u = A2 A3 e_z and w = A1^T R_WB^T e_z: a vector c on two cones, one about a1 and
+  one about b (Paden and Kahan's subproblem 2), with up to two solutions. The one taken is the
+  one whose S x axis is nearest the horizontal projection of the body's forward direction (the
+  "body's yaw"); the *margin*, half the gap between the two solutions' alignment with it,
+  measures how far the attitude is from the mechanism's flip, where S's yaw is undefined.
+* **Angles** (the note's chain: roll about x, then pitch about y, no rotated placements).
+  The two-cone solution reduces to eq. (3), ``stabilizer_roll = -roll`` and
+  ``stabilizer_pitch = -pitch``, whose cosines and sines are ratios of R_WB's entries: no
+  trigonometry beyond two atan2 (a specialisation, tested equal to the general solve).
+* **Rates.** The angular velocity of S in world axes is omega_B + a1_W qdot1 + a2_W qdot2
+  (a1_W, a2_W the joint axes in world axes); levelling keeps its world-x and world-y parts zero:
+  two linear equations in the two rates, solved in closed form. Their determinant is
+  cos(pitch) on the note's rig.
+* **Singularity.** A margin or a determinant below ``STABILIZER_SINGULARITY_TOL`` = 1e-6 is
+  refused by the caller.
+
+:meth:`Levelling.solve` returns the tuple (q_outer, q_inner, cos_outer, sin_outer, cos_inner,
+sin_inner, rate_outer, rate_inner, margin, det, x_s_x, x_s_y, omega_s_z): the two joints'
+angles [rad], their cosines and sines, their rates [rad/s], the two conditioning measures,
+S's (horizontal) x axis in W and S's world-z angular velocity [rad/s] (its only component).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..backend import Backend
+from ..model.chain import StabilizerGeometry
+
+__all__ = ["SOLUTION_FIELDS", "Levelling"]
+
+#: The order of the fields of a solution (module docstring).
+SOLUTION_FIELDS = ("q_outer", "q_inner", "cos_outer", "sin_outer", "cos_inner", "sin_inner",
+                   "rate_outer", "rate_inner", "margin", "det", "x_s_x", "x_s_y", "omega_s_z")
+
+
+def _f(v: Any) -> tuple[float, ...]:
+    return tuple(float(x) for x in np.asarray(v, dtype=float).reshape(-1))
+
+
+class Levelling:
+    """The levelling solve for one rig's stabilizer chain (module docstring).
+
+    Args:
+        geometry: the chain's constants (:func:`gimbalpin.model.chain.stabilizer_geometry`).
+    """
+
+    def __init__(self, geometry: StabilizerGeometry) -> None:
+        g = self.geometry = geometry
+        self.note_order = g.note_order
+        a, b, u = g.a1, g.b, g.u
+        self.a, self.b, self.u = _f(a), _f(b), _f(u)
+        self.ab, self.bu = float(a @ b), float(b @ u)
+        self.den = 1.0 - self.ab * self.ab
+        n = np.cross(a, b)
+        self.n, self.nn = _f(n), float(n @ n)
+        self.bxu = _f(np.cross(b, u))
+        self.A1, self.A1T, self.A2 = _f(g.A1), _f(g.A1.T), _f(g.A2)
+        self.x_s_b = _f(g.x_s_b)
+        # Rot(a2, q) A3 e_x = P cos q + K sin q + Q (Rodrigues with a constant vector)
+        x3 = g.A3[:, 0]
+        a2 = g.a2
+        par = a2 * float(a2 @ x3)
+        self.P, self.K, self.Q = _f(x3 - par), _f(np.cross(a2, x3)), _f(par)
+        # A1 Rot(a1, q) b = Pb cos q + Kb sin q + Qb: the inner axis in B
+        par_b = a * float(a @ b)
+        self.Pb, self.Kb, self.Qb = (_f(g.A1 @ (b - par_b)), _f(g.A1 @ np.cross(a, b)),
+                                     _f(g.A1 @ par_b))
+        self.a1_b = _f(g.A1 @ a)
+
+    def solve(self, R: Any, omega_w: Any, xp: Backend) -> tuple[Any, ...]:
+        """The levelling solution (module docstring).
+
+        Args:
+            R: R_WB as rows of components (``R[i][j]``, floats or (N,) arrays).
+            omega_w: the body's angular velocity in W [rad/s], components.
+            xp: the backend of R's components.
+        """
+        if self.note_order:
+            return self._note_order(R, omega_w, xp)
+        return self._general(R, omega_w, xp)
+
+    @staticmethod
+    def _note_order(R: Any, omega_w: Any, xp: Backend) -> tuple[Any, ...]:
+        """Eq. (3) on the note's chain (the specialisation)."""
+        (r00, _, _), (r10, _, _), (r20, r21, r22) = R
+        cp = xp.sqrt(r21 * r21 + r22 * r22)  # cos(pitch) >= 0
+        h = xp.sqrt(r00 * r00 + r10 * r10)  # |horizontal heading| = cos(pitch) too
+        cp_safe = xp.where(cp == 0.0, 1.0, cp)
+        h_safe = xp.where(h == 0.0, 1.0, h)
+        cr, sr = r22 / cp_safe, r21 / cp_safe  # cos, sin of the body roll
+        c_y, s_y = r00 / h_safe, r10 / h_safe  # cos, sin of the body yaw
+        # levelling: [a1_W a2_W]_xy rates = -omega_xy, a1_W = R e_x, a2_W = Rz(yaw) e_y
+        bx, by = -omega_w[0], -omega_w[1]
+        rate_roll = (c_y * bx + s_y * by) / h_safe
+        rate_pitch = (r00 * by - r10 * bx) / h_safe
+        return (-xp.atan2(r21, r22), -xp.atan2(-r20, cp), cr, -sr, cp, r20,
+                rate_roll, rate_pitch, h, h, c_y, s_y, omega_w[2] + r20 * rate_roll)
+
+    def _branch(self, gam: Any, c00: Any, c01: Any, c02: Any, w0: Any, w1: Any, w2: Any,
+                aw: Any, R: Any, f0: Any, f1: Any, xp: Backend) -> tuple[Any, ...]:
+        """One of the two cone intersections c = c0 + gam n: its angles and S's heading score."""
+        n0, n1, n2 = self.n
+        c0, c1, c2 = c00 + gam * n0, c01 + gam * n1, c02 + gam * n2
+        b0, b1, b2 = self.b
+        u0, u1, u2 = self.u
+        e0, e1, e2 = self.bxu
+        a0, a1, a2 = self.a
+        # q2: the angle about b taking u to c
+        y = e0 * c0 + e1 * c1 + e2 * c2
+        x = u0 * c0 + u1 * c1 + u2 * c2 - self.bu * (b0 * c0 + b1 * c1 + b2 * c2)
+        r = xp.sqrt(x * x + y * y)
+        zero = r == 0.0
+        r = xp.where(zero, 1.0, r)
+        q2, cq2, sq2 = xp.atan2(y, x), xp.where(zero, 1.0, x / r), y / r
+        # q1: minus the angle about a taking w to c
+        y = a0 * (w1 * c2 - w2 * c1) + a1 * (w2 * c0 - w0 * c2) + a2 * (w0 * c1 - w1 * c0)
+        x = w0 * c0 + w1 * c1 + w2 * c2 - aw * (a0 * c0 + a1 * c1 + a2 * c2)
+        r = xp.sqrt(x * x + y * y)
+        zero = r == 0.0
+        r = xp.where(zero, 1.0, r)
+        q1, cq1, sq1 = -xp.atan2(y, x), xp.where(zero, 1.0, x / r), -y / r
+        # S's x axis: R A1 Rot(a, q1) A2 Rot(a2, q2) A3 e_x
+        (p0, p1, p2), (k0, k1, k2), (s0, s1, s2) = self.P, self.K, self.Q
+        v0, v1, v2 = p0 * cq2 + k0 * sq2 + s0, p1 * cq2 + k1 * sq2 + s1, p2 * cq2 + k2 * sq2 + s2
+        m = self.A2
+        v0, v1, v2 = (m[0] * v0 + m[1] * v1 + m[2] * v2, m[3] * v0 + m[4] * v1 + m[5] * v2,
+                      m[6] * v0 + m[7] * v1 + m[8] * v2)
+        kv = (a0 * v0 + a1 * v1 + a2 * v2) * (1.0 - cq1)
+        v0, v1, v2 = (cq1 * v0 + sq1 * (a1 * v2 - a2 * v1) + a0 * kv,
+                      cq1 * v1 + sq1 * (a2 * v0 - a0 * v2) + a1 * kv,
+                      cq1 * v2 + sq1 * (a0 * v1 - a1 * v0) + a2 * kv)
+        m = self.A1
+        v0, v1, v2 = (m[0] * v0 + m[1] * v1 + m[2] * v2, m[3] * v0 + m[4] * v1 + m[5] * v2,
+                      m[6] * v0 + m[7] * v1 + m[8] * v2)
+        (r00, r01, r02), (r10, r11, r12), _ = R
+        X, Y = r00 * v0 + r01 * v1 + r02 * v2, r10 * v0 + r11 * v1 + r12 * v2
+        return X * f0 + Y * f1, q1, q2, cq1, sq1, cq2, sq2, X, Y
+
+    def _general(self, R: Any, omega_w: Any, xp: Backend) -> tuple[Any, ...]:
+        """The two-cone solve on any chain that can level S."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+        m = self.A1T
+        w0 = m[0] * r20 + m[1] * r21 + m[2] * r22  # world up in the outer joint's frame
+        w1 = m[3] * r20 + m[4] * r21 + m[5] * r22
+        w2 = m[6] * r20 + m[7] * r21 + m[8] * r22
+        a0, a1, a2 = self.a
+        b0, b1, b2 = self.b
+        aw = a0 * w0 + a1 * w1 + a2 * w2
+        alpha = (aw - self.ab * self.bu) / self.den
+        beta = (self.bu - self.ab * aw) / self.den
+        c00, c01, c02 = alpha * a0 + beta * b0, alpha * a1 + beta * b1, alpha * a2 + beta * b2
+        gamma2 = (1.0 - (c00 * c00 + c01 * c01 + c02 * c02)) / self.nn
+        reach = gamma2 >= -1e-9
+        gamma = xp.sqrt(xp.where(gamma2 > 0.0, gamma2, 0.0))
+        x0, x1, x2 = self.x_s_b
+        f0, f1 = r00 * x0 + r01 * x1 + r02 * x2, r10 * x0 + r11 * x1 + r12 * x2
+        p = self._branch(gamma, c00, c01, c02, w0, w1, w2, aw, R, f0, f1, xp)
+        q = self._branch(-gamma, c00, c01, c02, w0, w1, w2, aw, R, f0, f1, xp)
+        first = p[0] >= q[0]
+        q1, q2, cq1, sq1, cq2, sq2, X, Y = (xp.where(first, u, v) for u, v in zip(p[1:], q[1:],
+                                                                                  strict=True))
+        margin = xp.where(reach, 0.5 * xp.abs(p[0] - q[0]), 0.0)
+        # rates: the joints' world axes, a1_W = R A1 a1 and a2_W = R A1 Rot(a1, q1) b
+        e0, e1, e2 = self.a1_b
+        A0, A1_, A2_ = (r00 * e0 + r01 * e1 + r02 * e2, r10 * e0 + r11 * e1 + r12 * e2,
+                        r20 * e0 + r21 * e1 + r22 * e2)
+        (p0, p1, p2), (k0, k1, k2), (s0, s1, s2) = self.Pb, self.Kb, self.Qb
+        v0, v1, v2 = p0 * cq1 + k0 * sq1 + s0, p1 * cq1 + k1 * sq1 + s1, p2 * cq1 + k2 * sq1 + s2
+        B0, B1, B2 = (r00 * v0 + r01 * v1 + r02 * v2, r10 * v0 + r11 * v1 + r12 * v2,
+                      r20 * v0 + r21 * v1 + r22 * v2)
+        det = A0 * B1 - A1_ * B0
+        det_safe = xp.where(det == 0.0, 1.0, det)
+        bx, by = -omega_w[0], -omega_w[1]
+        rate1 = (B1 * bx - B0 * by) / det_safe
+        rate2 = (A0 * by - A1_ * bx) / det_safe
+        return (q1, q2, cq1, sq1, cq2, sq2, rate1, rate2, margin, det, X, Y,
+                omega_w[2] + A2_ * rate1 + B2 * rate2)
+
+    def flip_margin(self, R: Any, xp: Backend) -> Any:
+        """The margin alone (module docstring), for samplers that keep away from the flip."""
+        return self.solve(R, (0.0, 0.0, 0.0), xp)[8]

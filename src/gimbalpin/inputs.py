@@ -1,0 +1,288 @@
+"""The one validator of numbers given to gimbalpin: vectors, scalars, arrays, attitudes, points.
+
+Every public entry point (``State``, ``StateBatch``, state files, points, configs) converts
+user values here, so one rule holds everywhere: a number is an int or a float (a numpy
+integer or floating value counts), never a boolean, a string (not even ``"1.5"``), a complex
+number or None; it is finite (no NaN or infinity) and within float range; an array has the
+documented shape. A violation raises :class:`~gimbalpin.errors.InvalidInputError` naming the
+field (``body.position``; ``body.position[7]`` for the eighth state of a batch) and what is
+expected. Attitudes are checked to be rotations and projected onto SO(3) (tolerances in
+:mod:`gimbalpin.conventions`).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .conventions import QUATERNION_NORM_TOLERANCE, ROTATION_TOLERANCE
+from .errors import InvalidInputError
+
+__all__ = [
+    "as_array",
+    "as_mapping",
+    "as_points",
+    "as_rotation",
+    "as_scalar",
+    "as_vector",
+    "describe",
+    "no_unknown_keys",
+    "rotation_from_quaternion",
+    "rotation_from_rpy",
+]
+
+#: numpy dtype kinds accepted as numbers (signed, unsigned integers; floats).
+_NUMBER_KINDS = "iuf"
+#: Deepest nesting of lists accepted as an array (a (N, 3, 3) attitude array is 3).
+_MAX_DEPTH = 8
+
+
+def describe(value: Any) -> str:
+    """A short description of a given value, for error messages."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _leaf_ok(x: Any) -> bool:
+    if isinstance(x, bool | np.bool_):
+        return False
+    return isinstance(x, numbers.Real) and not isinstance(x, np.ndarray)
+
+
+def _check_types(value: Any, field: str, expected: str, depth: int = 0) -> None:
+    """Refuse booleans, strings, complex, None and other non-numbers anywhere in ``value``."""
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind not in _NUMBER_KINDS:
+            kind = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes",
+                    "O": "Python objects"}.get(value.dtype.kind, f"dtype {value.dtype}")
+            raise InvalidInputError(field, f"{expected} (real numbers)", f"an array of {kind}")
+        return
+    if isinstance(value, list | tuple):
+        if depth >= _MAX_DEPTH:
+            raise InvalidInputError(field, expected, "lists nested too deep")
+        for x in value:
+            _check_types(x, field, expected, depth + 1)
+        return
+    if not _leaf_ok(value):
+        what = ("a boolean" if isinstance(value, bool | np.bool_) else
+                "a string (write the number without quotes)" if isinstance(value, str) else
+                "a complex number" if isinstance(value, complex | np.complexfloating) else
+                describe(value))
+        raise InvalidInputError(field, expected, what)
+
+
+def _floats(value: Any, field: str, expected: str) -> np.ndarray:
+    _check_types(value, field, expected)
+    try:
+        return np.asarray(value, dtype=float)
+    except OverflowError:
+        raise InvalidInputError(field, f"{expected} within float range (|x| < 1.8e308)",
+                                "a number too large") from None
+    except (TypeError, ValueError):
+        raise InvalidInputError(field, expected, describe(value)) from None
+
+
+def _indexed(field: str, shape: tuple[int, ...], flat_index: int, per_item: int) -> str:
+    """``field[i]`` for the state holding element ``flat_index`` of a batch array."""
+    if per_item <= 0 or len(shape) == 0:
+        return field
+    return f"{field}[{flat_index // per_item}]"
+
+
+def _finite(arr: np.ndarray, field: str, batched: bool, per_item: int) -> None:
+    if arr.size and not np.isfinite(arr).all():
+        bad = int(np.flatnonzero(~np.isfinite(arr.reshape(-1)))[0])
+        name = _indexed(field, arr.shape, bad, per_item) if batched else field
+        raise InvalidInputError(name, "finite numbers (no NaN or infinity)",
+                                describe(arr.reshape(-1)[bad]))
+
+
+def as_scalar(value: Any, field: str) -> float:
+    """A finite real number as a float."""
+    arr = _floats(value, field, "a number")
+    if arr.shape != ():
+        raise InvalidInputError(field, "a number", f"shape {arr.shape}")
+    x = float(arr)
+    if not math.isfinite(x):
+        raise InvalidInputError(field, "a finite number (no NaN or infinity)", describe(value))
+    return x
+
+
+def as_vector(value: Any, field: str, n: int = 3) -> np.ndarray:
+    """A finite float vector of shape (n,)."""
+    arr = _floats(value, field, f"a list of {n} numbers")
+    if arr.shape != (n,):
+        raise InvalidInputError(field, f"a list of {n} numbers", f"shape {arr.shape}")
+    _finite(arr, field, False, 0)
+    return arr
+
+
+def as_array(value: Any, field: str, tail: tuple[int, ...], n: int | None = None) -> np.ndarray:
+    """A finite float array of shape (N, *tail).
+
+    With ``n`` given, a per-state value (shape ``tail``) is broadcast to N = n states. Errors
+    name the state: ``field[i]``.
+    """
+    expected = f"an array of shape (N, {', '.join(map(str, tail))})" if tail else \
+        "an array of shape (N,)"
+    arr = _floats(value, field, expected)
+    if n is not None and arr.shape == tail:
+        arr = np.broadcast_to(arr, (n, *tail))
+    if arr.ndim != len(tail) + 1 or arr.shape[1:] != tail or (n is not None and len(arr) != n):
+        want = f"({n if n is not None else 'N'}{''.join(f', {t}' for t in tail)})"
+        raise InvalidInputError(field, f"an array of shape {want}"
+                                + (f" or {tail if tail else 'a number'} for every state"
+                                   if n is not None else ""), f"shape {arr.shape}")
+    _finite(arr, field, True, int(np.prod(tail)) if tail else 1)
+    return arr
+
+
+def as_rotation(value: Any, field: str) -> np.ndarray:
+    """Rotation matrices (3, 3) or (N, 3, 3), projected onto SO(3).
+
+    Each must be orthonormal within ``ROTATION_TOLERANCE`` with determinant +1; it is then
+    projected (polar decomposition) so that identities hold to round-off.
+    """
+    R = _floats(value, field, "a 3x3 rotation matrix")
+    if R.shape[-2:] != (3, 3) or R.ndim not in (2, 3):
+        raise InvalidInputError(field, "a 3x3 rotation matrix (or (N, 3, 3))", f"shape {R.shape}")
+    batched = R.ndim == 3
+    _finite(R, field, batched, 9)
+    RtR = np.einsum("...ji,...jk->...ik", R, R) if batched else R.T @ R
+    err = np.max(np.abs(RtR - np.eye(3)), axis=(-2, -1))
+    det = np.linalg.det(R)
+    bad = np.flatnonzero(np.atleast_1d((err > ROTATION_TOLERANCE) | (det <= 0.0)))
+    if bad.size:
+        i = int(bad[0])
+        e, d = np.atleast_1d(err)[i], np.atleast_1d(det)[i]
+        raise InvalidInputError(
+            f"{field}[{i}]" if batched else field,
+            f"a rotation matrix (orthonormal within {ROTATION_TOLERANCE:g}, determinant +1)",
+            f"max|R^T R - I| = {e:.3g}, det = {d:.6g}")
+    off = np.atleast_1d(err > 1e-13)
+    if not off.any():
+        return R
+    R = np.array(R, dtype=float)
+    if batched:
+        U, _, Vt = np.linalg.svd(R[off])
+        R[off] = U @ Vt
+        return R
+    U, _, Vt = np.linalg.svd(R)
+    return U @ Vt
+
+
+def rotation_from_quaternion(quaternion_xyzw: Any, field: str = "quaternion") -> np.ndarray:
+    """Rotation matrices of unit quaternions [x, y, z, w]: (4,) -> (3, 3), (N, 4) -> (N, 3, 3).
+
+    A norm within ``QUATERNION_NORM_TOLERANCE`` of 1 is normalised; zero or farther is refused.
+    For a body attitude the result is R_wb, taking B coordinates to W.
+    """
+    q = _floats(quaternion_xyzw, field, "a unit quaternion [x, y, z, w]")
+    if q.shape[-1:] != (4,) or q.ndim not in (1, 2):
+        raise InvalidInputError(field, "a unit quaternion [x, y, z, w] (or (N, 4))",
+                                f"shape {q.shape}")
+    batched = q.ndim == 2
+    _finite(q, field, batched, 4)
+    norm = np.linalg.norm(q, axis=-1)
+    bad = np.flatnonzero(np.atleast_1d(np.abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE))
+    if bad.size:
+        i = int(bad[0])
+        nv = float(np.atleast_1d(norm)[i])
+        raise InvalidInputError(
+            f"{field}[{i}]" if batched else field,
+            f"a unit quaternion [x, y, z, w] (norm within {QUATERNION_NORM_TOLERANCE:g} of 1; "
+            "normalise it first)", "the zero quaternion" if nv == 0.0 else f"norm {nv:.9g}")
+    if not batched:
+        x, y, z, w = q / norm
+        return np.array(pin.Quaternion(w, x, y, z).toRotationMatrix())  # w-first constructor
+    x, y, z, w = (q / norm[:, None]).T
+    R = np.empty((len(q), 3, 3))
+    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    R[:, 0, 1] = 2 * (x * y - z * w)
+    R[:, 0, 2] = 2 * (x * z + y * w)
+    R[:, 1, 0] = 2 * (x * y + z * w)
+    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    R[:, 1, 2] = 2 * (y * z - x * w)
+    R[:, 2, 0] = 2 * (x * z - y * w)
+    R[:, 2, 1] = 2 * (y * z + x * w)
+    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) of roll-pitch-yaw angles [rad] (eq. (1)).
+
+    (3,) -> (3, 3), (N, 3) -> (N, 3, 3).
+    """
+    a = _floats(rpy, field, "[roll, pitch, yaw] [rad]")
+    if a.shape[-1:] != (3,) or a.ndim not in (1, 2):
+        raise InvalidInputError(field, "[roll, pitch, yaw] [rad] (or (N, 3))", f"shape {a.shape}")
+    _finite(a, field, a.ndim == 2, 3)
+    if a.ndim == 1:
+        return np.array(pin.rpy.rpyToMatrix(float(a[0]), float(a[1]), float(a[2])))
+    cr, sr = np.cos(a[:, 0]), np.sin(a[:, 0])
+    cp, sp = np.cos(a[:, 1]), np.sin(a[:, 1])
+    cy, sy = np.cos(a[:, 2]), np.sin(a[:, 2])
+    R = np.empty((len(a), 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = -sp, cp * sr, cp * cr
+    return R
+
+
+def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
+    """Points (3,) or (N, 3) of finite floats.
+
+    Returns:
+        (the points as an (N, 3) array, True if the input was a single (3,) point).
+    """
+    expected = "a point [x, y, z] or an (N, 3) array of points"
+    if isinstance(value, np.ndarray) and value.dtype == np.float64:
+        arr = value  # the fast path for large arrays: no copy, one pass to check
+    else:
+        arr = _floats(value, field, expected)
+    single = arr.ndim == 1
+    if single:
+        arr = arr.reshape(1, -1)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise InvalidInputError(field, expected, f"shape {np.shape(value)}")
+    # One BLAS pass and no temporary: a NaN or infinity anywhere makes the sum of squares
+    # non-finite; only then (or on overflow, |x| > 1e154) is each element looked at.
+    flat = arr.reshape(-1) if arr.flags.c_contiguous else None
+    if (flat is None or not np.isfinite(flat @ flat)) and not np.all(np.isfinite(arr)):
+        raise InvalidInputError(field, "finite numbers (no NaN or infinity)")
+    return arr, single
+
+
+def as_mapping(data: Any, key: str, *, required: bool = True, where: str = "",
+               what: str = "a JSON object") -> Mapping[str, Any]:
+    """The section ``key`` of a parsed file (a JSON object, a TOML table).
+
+    An absent section that is not required is {}.
+    """
+    if not isinstance(data, Mapping):
+        raise InvalidInputError(where or "(top level)", what, type(data).__name__)
+    name = f"{where}.{key}" if where else key
+    if key not in data:
+        if required:
+            raise InvalidInputError(name, f"a '{key}' section ({what})", "nothing")
+        return {}
+    section = data[key]
+    if not isinstance(section, Mapping):
+        raise InvalidInputError(name, what, type(section).__name__)
+    return section
+
+
+def no_unknown_keys(section: Mapping[str, Any], where: str, known: set[str] | frozenset[str]
+                    ) -> None:
+    """Refuse a key that is not in ``known`` (a typo must not pass silently), naming it."""
+    unknown = sorted(set(section) - set(known))
+    if unknown:
+        raise InvalidInputError(f"{where}.{unknown[0]}" if where else unknown[0],
+                                f"one of the keys {sorted(known)} (check for a typo)",
+                                f"unknown key(s) {unknown}")

@@ -1,0 +1,91 @@
+"""Random scenarios for the comparison, drawn reproducibly for any rig and stabilizer mode."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..configuration import solver_for
+from ..errors import InvalidInputError, RigError
+from ..inputs import rotation_from_rpy
+from ..scenario import Scenario
+from ..state import StateBatch
+
+if TYPE_CHECKING:
+    from ..model.rig import Rig
+
+__all__ = ["sample_scenarios"]
+
+_SAMPLE_MARGIN = 0.17  # = cos 80 deg
+#: How far inside the joint limits the yaw joint is drawn in lock mode [rad]: the joint then
+#: follows S's heading, which turns fast near 80 deg pitch, and the finite differences'
+#: +-2e-4 s must not cross a limit.
+_LOCK_LIMIT_MARGIN = 0.05
+
+
+def _draw_rpy(rng: np.random.Generator, n: int) -> np.ndarray:
+    return np.column_stack([rng.uniform(-math.pi, math.pi, n),
+                            rng.uniform(-math.radians(80), math.radians(80), n),
+                            rng.uniform(-math.pi, math.pi, n)])
+
+
+def sample_scenarios(rig: Rig, n: int, seed: int = 0) -> list[Scenario]:
+    """Random scenarios, drawn with ``numpy.random.default_rng(seed)`` (reproducible).
+
+    Distribution (all uniform, independent):
+
+    * body position: x, y in [-50, 50] m, z in [0, 120] m;
+    * attitude: roll in [-pi, pi], pitch in [-80, 80] deg (10 deg away from the stabilizer's
+      singularity), yaw in [-pi, pi]; on rigs whose stabilizer has another singular set (pitch
+      joint outermost: roll at +-90 deg), attitudes whose levelling margin
+      (:mod:`gimbalpin.configuration.levelling`) is below 0.17 (= cos 80 deg, the same
+      distance) are drawn again;
+    * body velocity in W: each component in [-15, 15] m/s; body rates in B: [-3, 3] rad/s;
+    * gimbal yaw and pitch joints within the rig's URDF limits (1e-3 rad inside them, so that
+      the finite-difference steps stay inside too; 0.05 rad for the yaw joint in lock mode);
+      their rates in [-2, 2] rad/s. In lock mode every state holds its own heading, uniform in
+      [-pi, pi], and its gimbal yaw is the one that puts the yaw joint at the drawn angle;
+    * point: body position + d u, u uniform on the unit sphere, d in [1, 100] m;
+    * point velocity: zero for even-numbered samples (the note's static point), else each
+      component in [-10, 10] m/s.
+    """
+    if n < 1:
+        raise InvalidInputError("samples", "a positive number of samples", str(n))
+    solver = solver_for(rig)
+    lock = solver.mode == "lock"
+    rng = np.random.default_rng(seed)
+    yaw_j, pitch_j = rig.joints["gimbal_yaw"], rig.joints["gimbal_pitch"]
+    inside = np.array([_LOCK_LIMIT_MARGIN if lock else 1e-3, 1e-3])
+    lo = np.array([yaw_j.lower, pitch_j.lower])
+    hi = np.array([yaw_j.upper, pitch_j.upper])
+    lo = np.where(np.isfinite(lo) & (lo > -1e3), lo + inside, -math.pi)
+    hi = np.where(np.isfinite(hi) & (hi < 1e3), hi - inside, math.pi)
+    pos = np.column_stack([rng.uniform(-50, 50, (n, 2)), rng.uniform(0, 120, n)])
+    rpy = _draw_rpy(rng, n)
+    vel = rng.uniform(-15, 15, (n, 3))
+    omega = rng.uniform(-3, 3, (n, 3))
+    gimbal = rng.uniform(lo, hi, (n, 2))
+    gimbal_rates = rng.uniform(-2, 2, (n, 2))
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    d = rng.uniform(1, 100, (n, 1))
+    v_i = rng.uniform(-10, 10, (n, 3))
+    v_i[0::2] = 0.0
+    lock_yaw = rng.uniform(-math.pi, math.pi, n) if lock else None
+    R = rotation_from_rpy(rpy)
+    for _ in range(100):  # rejection: stay as far from any stabilizer flip as the pitch cap
+        bad = np.flatnonzero(solver.flip_margin(R) < _SAMPLE_MARGIN)
+        if not bad.size:
+            break
+        R[bad] = rotation_from_rpy(_draw_rpy(rng, len(bad)))
+    else:  # pragma: no cover - a rig that is almost never levelled
+        raise RigError("cannot draw attitudes this rig's stabilizer levels with a margin")
+    batch = StateBatch(pos, R, vel, omega, gimbal[:, 0], gimbal[:, 1], gimbal_rates[:, 0],
+                       gimbal_rates[:, 1], lock_yaw)
+    if lock:  # the drawn angle is the yaw joint's: the state's gimbal_yaw follows from it
+        batch = StateBatch(pos, R, vel, omega, solver.yaw_for_joint(batch, gimbal[:, 0]),
+                           gimbal[:, 1], gimbal_rates[:, 0], gimbal_rates[:, 1], lock_yaw)
+    p_i = pos + d * u
+    return [Scenario(batch[i], p_i[i], v_i[i]) for i in range(n)]
