@@ -100,7 +100,7 @@ def test_oversized_and_binary_files(tmp_path, monkeypatch):
     big = tmp_path / "big.urdf"
     big.write_text("<robot name='x'>" + " " * 2000 + "</robot>")
     monkeypatch.setattr(urdfio, "MAX_URDF_BYTES", 1000)
-    with pytest.raises(gp.InputFileError, match="more than a URDF needs"):
+    with pytest.raises(gp.InputFileError, match="larger than the limit for a URDF"):
         gp.Rig.from_urdf(big)
     monkeypatch.undo()
     binary = tmp_path / "bin.urdf"

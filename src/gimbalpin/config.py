@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputFileError, InvalidInputError
+from .files import MAX_CONFIG_BYTES, read_input_text
 from .optics import Intrinsics
 from .rig import STABILIZER_MODES, Rig, RigSettings, default_config_path
 
@@ -179,19 +180,10 @@ def load_config(path: str | os.PathLike[str]) -> RigConfig:
         InvalidInputError: an unknown key, a missing role, a value of the wrong kind.
     """
     p = Path(path)
+    text = read_input_text(path, "a rig config (TOML, see 'gimbalpin config --template')",
+                           MAX_CONFIG_BYTES)  # a regular file, UTF-8, at most the limit
     try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise InputFileError(str(path), "no such file (give the path of a rig config, "
-                                        "see 'gimbalpin config --template')") from None
-    except IsADirectoryError:
-        raise InputFileError(str(path), "is a folder, not a rig config file") from None
-    except OSError as exc:
-        raise InputFileError(str(path), f"cannot be read ({exc.strerror or exc})") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise InputFileError(str(path), "is not UTF-8 text") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputFileError(str(path), f"invalid TOML: {exc}") from None
     return parse_config(data, p.absolute().parent, p)

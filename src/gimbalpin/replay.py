@@ -35,6 +35,7 @@ import pinocchio as pin
 
 from .conventions import R_ENU_NED, R_FLU_FRD
 from .errors import InputFileError, InvalidInputError
+from .files import MAX_CSV_BYTES, read_input_text
 from .state import StateBatch, rotation_from_quaternion
 
 if TYPE_CHECKING:
@@ -199,12 +200,7 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
     Raises:
         InputFileError: missing file, a missing column (named), a non-number (row and column).
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputFileError(str(path), "no such file (give the path of a states CSV)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(str(path), f"cannot be read ({exc})") from None
+    text = read_input_text(path, "a states CSV", MAX_CSV_BYTES)  # regular, UTF-8, limit
     reader = csv.DictReader(io.StringIO(text))
     missing = [c for c in STATE_COLUMNS if c not in (reader.fieldnames or [])]
     if missing:

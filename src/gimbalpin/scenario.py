@@ -20,12 +20,12 @@ import json
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .errors import InputFileError, InvalidInputError
+from .files import MAX_JSON_BYTES, read_input_text
 from .state import State, as_vector
 
 __all__ = ["Scenario", "demo_scenario", "load_scenario"]
@@ -82,17 +82,7 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         InputFileError: missing or unreadable file, invalid JSON.
         InvalidInputError: a missing key or malformed value (the message names the field).
     """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputFileError(
-            str(path), "no such file (give the path of a state JSON file)"
-        ) from None
-    except IsADirectoryError:
-        raise InputFileError(str(path), "is a folder, not a state JSON file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(str(path), f"cannot be read ({exc})") from None
+    text = read_input_text(path, "a state JSON file", MAX_JSON_BYTES)  # regular, UTF-8, limit
     try:
         data = json.loads(text)  # NaN/Infinity parse here and are refused by field below
     except json.JSONDecodeError as exc:

@@ -18,6 +18,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import InputFileError, RigError
+from .files import read_input_bytes, shown_path
 
 __all__ = [
     "MAX_URDF_BYTES",
@@ -86,31 +87,15 @@ def read_urdf_text(path: str | os.PathLike[str]) -> str:
     """Read a URDF file as text, with the untrusted-file checks of this module.
 
     Raises:
-        InputFileError: missing, a folder, unreadable, too large, not UTF-8.
+        InputFileError: missing, not a regular file, unreadable, too large, not UTF-8.
         RigError: it declares a DTD or an entity.
     """
-    p = Path(path)
-    try:
-        size = p.stat().st_size
-        if p.is_dir():
-            raise IsADirectoryError
-        if size > MAX_URDF_BYTES:
-            raise InputFileError(str(path), f"is {size} bytes, more than a URDF needs "
-                                            f"(limit {MAX_URDF_BYTES})")
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise InputFileError(str(path), "no such file (give the path of a URDF file)") from None
-    except IsADirectoryError:
-        raise InputFileError(str(path), "is a folder, not a URDF file") from None
-    except PermissionError:
-        raise InputFileError(str(path), "cannot be read (permission denied)") from None
-    except OSError as exc:
-        raise InputFileError(str(path), f"cannot be read ({exc.strerror or exc})") from None
-    check_untrusted_xml(raw, str(path))
+    raw = read_input_bytes(path, "a URDF file", MAX_URDF_BYTES)
+    check_untrusted_xml(raw, shown_path(path))
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise InputFileError(str(path), "is not UTF-8 text") from None
+        raise InputFileError(shown_path(path), "is not UTF-8 text") from None
 
 
 def mesh_references(xml: str) -> list[tuple[str, str]]:
