@@ -389,7 +389,7 @@ class Rig:
         settings: RigSettings | None = None,
     ) -> Rig:
         """Load a rig from URDF text (see :meth:`from_urdf`)."""
-        check_untrusted_xml(xml, source)
+        xml = check_untrusted_xml(xml, source)  # decoded as a parser would, DTDs refused
         try:
             root = ET.fromstring(xml)
         except ET.ParseError as exc:

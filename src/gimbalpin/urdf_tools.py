@@ -32,7 +32,7 @@ import pinocchio as pin
 from .config import dump_config
 from .errors import InputFileError, InvalidInputError, MissingNameError, RigError
 from .rig import RigSettings
-from .urdfio import atomic_write, read_urdf_text
+from .urdfio import atomic_write, parse_untrusted_xml, read_urdf_text
 
 __all__ = ["GimbalParams", "attach_gimbal", "build_rig", "write_rig"]
 
@@ -289,10 +289,13 @@ def attach_gimbal(
     """
     y = _yourdfpy()
     params = GimbalParams() if params is None else params
-    read_urdf_text(uav_urdf)  # the untrusted-file checks, before lxml sees the file
+    # the untrusted-file checks, then lxml parses those checked bytes strictly (never the path:
+    # yourdfpy's own loader would parse it again, with its own parser, and 'recover' a bad file)
+    root = parse_untrusted_xml(read_urdf_text(uav_urdf), str(uav_urdf))
+    if root.tag != "robot":
+        raise RigError(f"{uav_urdf}: not a URDF (root element <{root.tag}>, expected <robot>)")
     try:
-        uav = y.URDF.load(str(uav_urdf), build_scene_graph=False, load_meshes=False,
-                          load_collision_meshes=False)
+        uav = _urdf_from_element(y, root)
     except Exception as exc:  # yourdfpy raises many kinds on a broken file
         raise RigError(f"{uav_urdf}: yourdfpy could not read it ({exc})") from None
     robot = uav.robot
@@ -311,6 +314,16 @@ def attach_gimbal(
     robot.materials.extend(m for m in mats if m.name not in mat_names)
     root = _root_link(robot)
     return _to_text(y, robot), RigSettings(names={"base_link": root, **params.names()})
+
+
+def _urdf_from_element(y: Any, root: Any) -> Any:
+    """The yourdfpy model of a parsed URDF, as ``yourdfpy.URDF.load`` builds it after parsing."""
+    from lxml import etree
+
+    etree.strip_tags(root, etree.Comment)
+    etree.cleanup_namespaces(root)
+    return y.URDF(robot=y.URDF._parse_robot(xml_element=root), build_scene_graph=False,
+                  load_meshes=False, load_collision_meshes=False)
 
 
 def _root_link(robot: Any) -> str:

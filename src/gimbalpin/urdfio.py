@@ -3,8 +3,12 @@
 A URDF is a file from elsewhere. gimbalpin refuses any document type declaration (``<!DOCTYPE``)
 or entity declaration (``<!ENTITY``) before an XML parser sees the text: URDF never needs them, and
 they are how XML external entities read local files and how entity-expansion bombs exhaust
-memory. Mesh files are only needed for drawing; a missing one is a warning, never an error of the
-kinematics.
+memory. The check is made on the decoded text, with the encoding decided the way an XML parser
+decides it (:func:`decode_untrusted_xml`), and only UTF-8 is accepted: a UTF-16 or UTF-32 file, or
+one declaring another encoding, would hide a declaration from a byte-level check but not from
+the parser. Where lxml parses a URDF (``urdf attach``), it parses the checked bytes, strictly,
+with entities, DTD loading and network access off (:func:`parse_untrusted_xml`). Mesh files are
+only needed for drawing; a missing one is a warning, never an error of the kinematics.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from .errors import InputFileError, RigError
 from .files import read_input_bytes, shown_path
@@ -26,7 +31,9 @@ __all__ = [
     "GimbalpinWarning",
     "MissingMeshWarning",
     "check_untrusted_xml",
+    "decode_untrusted_xml",
     "mesh_references",
+    "parse_untrusted_xml",
     "read_urdf_text",
     "resolve_meshes_for_drawing",
     "resolve_mesh",
@@ -36,7 +43,21 @@ __all__ = [
 #: Largest URDF accepted [bytes]; real robot descriptions are far smaller.
 MAX_URDF_BYTES = 50 * 1024 * 1024
 
-_DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+#: Byte order marks (longest first): UTF-8 is accepted and dropped, the others refused.
+_BOMS = ((b"\x00\x00\xfe\xff", "UTF-32 (big-endian)"),
+         (b"\xff\xfe\x00\x00", "UTF-32 (little-endian)"),
+         (b"\x00\x00\xff\xfe", "UCS-4 (unusual byte order)"),
+         (b"\xfe\xff\x00\x00", "UCS-4 (unusual byte order)"),
+         (b"\xef\xbb\xbf", "UTF-8"), (b"\xfe\xff", "UTF-16 (big-endian)"),
+         (b"\xff\xfe", "UTF-16 (little-endian)"))
+#: An XML declaration at the start, up to its '>' (more lenient than a parser: leading blanks,
+#: any case, no '?>' needed), so that every declaration a parser would honour is seen.
+_XML_DECL = re.compile(rb"[ \t\r\n]*<\?xml[ \t\r\n]([^>]*)", re.IGNORECASE)
+_DECL_ENCODING = re.compile(rb"encoding[ \t\r\n]*=[ \t\r\n]*[\"']?([^\"' \t\r\n?>]*)",
+                            re.IGNORECASE)
+#: ``<!`` that opens neither a comment nor a CDATA section: a DTD or one of its declarations.
+_MARKUP_DECL = re.compile(r"<!(?!--|\[CDATA\[)")
+_DECL_WORD = re.compile(r"\s*([A-Za-z]*)")
 
 
 class GimbalpinWarning(UserWarning):
@@ -67,20 +88,106 @@ def atomic_write(path: str | os.PathLike[str], text: str) -> None:
         raise InputFileError(str(p), f"cannot be written ({exc.strerror or exc})") from None
 
 
-def check_untrusted_xml(data: str | bytes, source: str) -> None:
-    """Refuse DTDs and entity declarations (XXE, entity-expansion bombs) before parsing.
+def _encoding_from_bytes(raw: bytes) -> tuple[str | None, int]:
+    """(encoding other than UTF-8 that an XML parser would read, or None; byte order mark length).
+
+    XML 1.0, appendix F: a byte order mark first, else the byte patterns of ``<?`` (and of any
+    ASCII character) in UTF-16 or UTF-32, else EBCDIC's ``<?xm``; what is left is read as
+    UTF-8, whose XML declaration is checked by the caller.
+    """
+    for bom, name in _BOMS:
+        if raw.startswith(bom):
+            return (None if name == "UTF-8" else name), len(bom)
+    head = raw[:4]
+    if len(head) == 4:
+        a, b, c, d = head
+        if a == b == c == 0 and d:
+            return "UTF-32 (big-endian)", 0
+        if a and b == c == d == 0:
+            return "UTF-32 (little-endian)", 0
+        if (a, b, d) == (0, 0, 0) or (a, c, d) == (0, 0, 0):
+            return "UCS-4 (unusual byte order)", 0
+        if a == c == 0 and b and d:
+            return "UTF-16 (big-endian)", 0
+        if b == d == 0 and a and c:
+            return "UTF-16 (little-endian)", 0
+        if head == b"\x4c\x6f\xa7\x94":
+            return "EBCDIC", 0
+    return None, 0
+
+
+def decode_untrusted_xml(raw: bytes, source: str) -> str:
+    """The text of an untrusted URDF, decoded as an XML parser would, and checked.
+
+    The encoding is decided as XML parsers decide it (a byte order mark, the UTF-16/32 byte
+    patterns of the first characters, the XML declaration); anything but UTF-8 is refused, so
+    that the text checked here is the text any parser reads. A UTF-8 byte order mark is
+    dropped. Then any ``<!`` other than a comment or CDATA (``<!DOCTYPE``, ``<!ENTITY``, in any
+    case or spacing) is refused, and so is a NUL character.
+
+    Args:
+        raw: the file's bytes.
+        source: the file, for messages.
+
+    Returns:
+        The checked text (no byte order mark).
 
     Raises:
+        InputFileError: not UTF-8 (UTF-16, UTF-32, EBCDIC, another declared encoding, bytes that
+            do not decode), or a NUL character.
+        RigError: a DTD, entity or other markup declaration.
+    """
+    encoding, bom = _encoding_from_bytes(raw)
+    if encoding is not None:
+        raise InputFileError(source, f"is {encoding} text; gimbalpin reads URDF in UTF-8 only "
+                                     "(an encoding it does not check could hide a DTD): save it "
+                                     "as UTF-8")
+    body = raw[bom:]
+    decl = _XML_DECL.match(body)
+    if decl:
+        enc = _DECL_ENCODING.search(decl.group(1))
+        name = enc.group(1) if enc else b"UTF-8"
+        if name.lower() not in (b"utf-8", b"utf8"):
+            shown = name.decode("ascii", "replace")
+            raise InputFileError(source, f"declares encoding {shown!r}; gimbalpin reads URDF in "
+                                         "UTF-8 only: save it as UTF-8 (encoding=\"UTF-8\", or "
+                                         "no encoding declared)")
+    try:
+        text = body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputFileError(source, f"is not UTF-8 text (byte {exc.start + bom}); save it as "
+                                     "UTF-8") from None
+    nul = text.find("\0")
+    if nul >= 0:
+        raise InputFileError(source, f"has a NUL character (line {text.count(chr(10), 0, nul) + 1}"
+                                     "); a URDF is XML text in UTF-8: save it as UTF-8")
+    m = _MARKUP_DECL.search(text)
+    if m:
+        w = _DECL_WORD.match(text, m.end())
+        word = w.group(1).upper() if w else ""
+        line = text.count("\n", 0, m.start()) + 1
+        raise RigError(
+            f"{source}: refused: the file declares <!{word} ...> at line {line} (XML entities can "
+            "read local files or expand without bound, and URDF never needs them); remove the "
+            "declaration"
+        )
+    return text
+
+
+def check_untrusted_xml(data: str | bytes, source: str) -> str:
+    """Refuse DTDs and entity declarations (XXE, entity-expansion bombs) before parsing.
+
+    Text is checked as its UTF-8 encoding; see :func:`decode_untrusted_xml`.
+
+    Returns:
+        The checked text.
+
+    Raises:
+        InputFileError: not UTF-8 (or declares another encoding), or a NUL character.
         RigError: the text declares a DOCTYPE or an ENTITY.
     """
-    raw = data.encode("utf-8", "replace") if isinstance(data, str) else data
-    m = _DTD.search(raw)
-    if m:
-        raise RigError(
-            f"{source}: refused: the file declares <!{m.group(1).decode().upper()} ...> (XML "
-            "entities can read local files or expand without bound, and URDF never needs them); "
-            "remove the declaration"
-        )
+    raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data
+    return decode_untrusted_xml(raw, source)
 
 
 def read_urdf_text(path: str | os.PathLike[str]) -> str:
@@ -91,11 +198,37 @@ def read_urdf_text(path: str | os.PathLike[str]) -> str:
         RigError: it declares a DTD or an entity.
     """
     raw = read_input_bytes(path, "a URDF file", MAX_URDF_BYTES)
-    check_untrusted_xml(raw, shown_path(path))
+    return decode_untrusted_xml(raw, shown_path(path))
+
+
+def parse_untrusted_xml(text: str, source: str) -> Any:
+    """Parse checked URDF text (:func:`decode_untrusted_xml`) with lxml, strictly.
+
+    The parser resolves no entity, loads no DTD, uses no network, keeps the huge-tree limits,
+    reads the bytes as UTF-8 whatever they declare, and never recovers: a file that is not
+    well-formed is an error, never a guess.
+
+    Returns:
+        The root element (``lxml.etree._Element``).
+
+    Raises:
+        RigError: not well-formed XML (the message has lxml's line), or lxml is missing.
+    """
     try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise InputFileError(shown_path(path), "is not UTF-8 text") from None
+        from lxml import etree
+    except ImportError:  # pragma: no cover - a dependency of yourdfpy
+        raise RigError("reading this URDF needs lxml: pip install 'gimbalpin[urdf]'") from None
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
+                             recover=False, huge_tree=False, remove_blank_text=True,
+                             encoding="utf-8")
+    try:
+        root = etree.fromstring(text.encode("utf-8"), parser)
+    except etree.XMLSyntaxError as exc:
+        raise RigError(f"{source}: not well-formed XML ({exc.msg or exc}); fix the file (a "
+                       "broken URDF is not repaired or guessed)") from None
+    if root is None:  # pragma: no cover - lxml raises on an empty document
+        raise RigError(f"{source}: not a URDF (no root element)")
+    return root
 
 
 def mesh_references(xml: str) -> list[tuple[str, str]]:
