@@ -4,8 +4,6 @@ motion, the states CSV, and the replay CLI."""
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,16 +21,11 @@ from gimbalpin.replay import (
     write_results_csv,
     zup_to_frd_ned,
 )
+from px4_data import LOGS, needs_logs
 
 from conftest import assert_close
 
 pyulog = pytest.importorskip("pyulog")
-# ../shared/data/px4 beside the checkout (CI lays a copy of shared/ beside its clone)
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "px4"
-LOGS = sorted(DATA.glob("*.ulg")) if DATA.is_dir() else []
-if os.environ.get("GIMBALPIN_REQUIRE_PX4_DATA") and not LOGS:  # .ci/run sets it: run, not skip
-    raise RuntimeError(f"GIMBALPIN_REQUIRE_PX4_DATA is set but {DATA} has no .ulg logs")
-needs_logs = pytest.mark.skipif(not LOGS, reason="shared/data/px4 is not on this machine")
 
 
 def test_ned_frd_to_zup_exactly_and_back():
@@ -227,6 +220,7 @@ def test_gimbal_from_log_reads_the_reported_attitude(monkeypatch, tmp_path, rig)
             self.data_list = [Data()]
 
     monkeypatch.setattr(pyulog, "ULog", FakeULog)
+    (tmp_path / "x.ulg").write_bytes(b"ULog\x01\x12\x35\x01" + bytes(8))  # passes the pre-scan
     out = replay.gimbal_from_log(tmp_path / "x.ulg", series)
     assert_close(out.states.alpha, 0.5 * np.sin(t), 1e-6, "alpha from the reports")
     assert_close(out.states.beta, 0.6 + 0.2 * np.cos(t), 1e-6, "beta from the reports")

@@ -37,6 +37,7 @@ from .conventions import R_ENU_NED, R_FLU_FRD
 from .errors import InputFileError, InvalidInputError
 from .files import MAX_CSV_BYTES, read_input_text
 from .state import StateBatch, rotation_from_quaternion
+from .ulog_guard import read_ulog
 
 if TYPE_CHECKING:
     from .optics import Intrinsics
@@ -147,19 +148,9 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
         InputFileError: missing or unreadable file, not a ULog, a needed topic absent (the
             message lists the topics the log has), or no time span common to them.
     """
-    try:
-        from pyulog import ULog
-    except ImportError:  # pragma: no cover - the extra is installed in CI
-        raise InputFileError(str(path), "reading ULog needs pyulog: pip install pyulog") from None
-    if not Path(path).is_file():
-        raise InputFileError(str(path), "no such file (give the path of a PX4 .ulg log)")
     if not rate > 0:
         raise InvalidInputError("rate", "a positive rate [Hz]", repr(rate))
-    try:
-        ulog = ULog(str(path), [*_TOPICS, "vehicle_angular_velocity"])
-    except Exception as exc:  # pyulog raises many kinds on a broken file
-        raise InputFileError(str(path), f"not a readable ULog ({type(exc).__name__}: {exc})") \
-            from None
+    ulog = read_ulog(path, [*_TOPICS, "vehicle_angular_velocity"])  # pre-scanned: cannot loop
     att = _topic(ulog, "vehicle_attitude", str(path))
     pos = _topic(ulog, "vehicle_local_position", str(path))
     try:
@@ -313,13 +304,11 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
         InputFileError: the log has no such topic (the message lists those it has).
         SingularityError: a report with the camera straight down or up.
     """
-    from pyulog import ULog
-
     from .gimbal_attitude import gimbal_from_reported, heading_ned_of
 
-    ulog = ULog(str(path), ["gimbal_device_attitude_status"])
+    ulog = read_ulog(path, ["gimbal_device_attitude_status"])  # pre-scanned: cannot loop
     if not ulog.data_list:
-        names = sorted({d.name for d in ULog(str(path)).data_list})
+        names = sorted({d.name for d in read_ulog(path).data_list})
         raise InputFileError(str(path), "--gimbal-from-log: the log has no topic "
                                         f"'gimbal_device_attitude_status'; it has: "
                                         f"{', '.join(names)}; give --gimbal YAW,PITCH")
