@@ -361,11 +361,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--plot", metavar="OUT.png")
     p.add_argument("--compare", metavar="RECORDED.json")
     a = p.parse_args(argv)
-    report = run_suite(quick=a.quick)
     recorded = None
-    if a.compare and os.path.exists(a.compare):
-        with open(a.compare) as fh:
-            recorded = json.load(fh)
+    if a.compare and os.path.exists(a.compare):  # read first: a bad file fails before the runs
+        from .errors import InputFileError
+        from .files import MAX_JSON_BYTES, read_input_text
+
+        text = read_input_text(a.compare, "a bench report (JSON)", MAX_JSON_BYTES)
+        try:
+            recorded = json.loads(text)
+        except (ValueError, RecursionError) as exc:
+            raise InputFileError(a.compare, f"not a bench report (invalid JSON: {exc})") from None
+        if not isinstance(recorded, dict):
+            raise InputFileError(a.compare, "not a bench report (a JSON object is expected)")
+    report = run_suite(quick=a.quick)
     print(format_report(report, recorded))
     if a.json:
         from .urdfio import atomic_write

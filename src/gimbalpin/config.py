@@ -184,6 +184,8 @@ def load_config(path: str | os.PathLike[str]) -> RigConfig:
                            MAX_CONFIG_BYTES)  # a regular file, UTF-8, at most the limit
     try:
         data = tomllib.loads(text)
+    except RecursionError:
+        raise InputFileError(str(path), "nested too deeply to be a rig config") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputFileError(str(path), f"invalid TOML: {exc}") from None
     return parse_config(data, p.absolute().parent, p)

@@ -25,7 +25,7 @@ import csv
 import io
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -193,12 +193,13 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
     """
     text = read_input_text(path, "a states CSV", MAX_CSV_BYTES)  # regular, UTF-8, limit
     reader = csv.DictReader(io.StringIO(text))
+    records = _csv_records(reader, str(path))  # a csv error (a huge field, a bare CR): one line
     missing = [c for c in STATE_COLUMNS if c not in (reader.fieldnames or [])]
     if missing:
         raise InputFileError(str(path), f"missing column(s) {missing}; the columns are "
                                         f"{list(STATE_COLUMNS)}")
     rows = []
-    for i, row in enumerate(reader, start=2):
+    for i, row in enumerate(records, start=2):
         try:
             rows.append([float(row[c]) for c in STATE_COLUMNS])
         except (TypeError, ValueError):
@@ -217,6 +218,25 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
     states = StateBatch(a[:, 1:4], R, a[:, 8:11], a[:, 11:14], a[:, 14], a[:, 15], a[:, 16],
                         a[:, 17])
     return FlightSeries(a[:, 0], states)
+
+
+def _csv_records(reader: csv.DictReader, path: str) -> Iterator[dict[str, Any]]:
+    """The reader's rows, its header read; a csv error is an InputFileError naming the line."""
+
+    def error(exc: csv.Error) -> InputFileError:
+        return InputFileError(path, f"line {reader.line_num}: not valid CSV ({exc})")
+
+    def rows() -> Iterator[dict[str, Any]]:
+        try:
+            yield from reader
+        except csv.Error as exc:
+            raise error(exc) from None
+
+    try:
+        reader.fieldnames  # noqa: B018 - reads the header line
+    except csv.Error as exc:
+        raise error(exc) from None
+    return rows()
 
 
 def _is_float(x: Any) -> bool:

@@ -85,6 +85,8 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     text = read_input_text(path, "a state JSON file", MAX_JSON_BYTES)  # regular, UTF-8, limit
     try:
         data = json.loads(text)  # NaN/Infinity parse here and are refused by field below
+    except RecursionError:
+        raise InputFileError(str(path), "nested too deeply to be a state file") from None
     except json.JSONDecodeError as exc:
         raise InputFileError(
             str(path), f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
