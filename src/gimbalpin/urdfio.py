@@ -18,7 +18,7 @@ import os
 import re
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -272,17 +272,21 @@ def resolve_mesh(
 def resolve_meshes_for_drawing(
     xml: str, urdf_dir: str | os.PathLike[str] | None, source: str,
     package_dirs: Iterable[str] = (), placeholder: float = 0.05,
+    loadable: Callable[[Path, tuple[float, float, float]], str | None] | None = None,
 ) -> tuple[str, list[tuple[str, str]]]:
     """The URDF text with every visual mesh path made absolute, or replaced by a placeholder box.
 
     A viewer (Pinocchio's geometry loader) then needs no package paths, and a missing mesh
     becomes a ``placeholder``-sized box with a :class:`MissingMeshWarning`, never an error.
+    With ``loadable`` (e.g. :class:`gimbalpin.viz.meshes.MeshProbe`: (path, scale) -> why it
+    cannot be loaded, or None), a mesh file that exists but does not load is a box too.
 
     Returns:
-        (new URDF text, the (link, filename) pairs that were missing).
+        (new URDF text, the (link, filename) pairs drawn as placeholders).
     """
     root = ET.fromstring(xml)
     missing = []
+    not_found, unloadable = [], []
     for link in root.iter("link"):
         for visual in link.findall("visual"):
             geometry = visual.find("geometry")
@@ -290,18 +294,35 @@ def resolve_meshes_for_drawing(
             if geometry is None or mesh is None or not mesh.get("filename"):
                 continue
             path = resolve_mesh(mesh.get("filename", ""), urdf_dir, package_dirs)
-            if path is None:
+            if path is not None:
+                path = path.resolve()  # the name Pinocchio will load (and a loader caches)
+            why = None if path is None or loadable is None else loadable(path, _scale(mesh))
+            if path is None or why is not None:
                 missing.append((link.get("name", "?"), mesh.get("filename", "")))
+                if why is None:
+                    not_found.append(mesh.get("filename", ""))
+                else:
+                    unloadable.append(f"{mesh.get('filename', '')} ({why})")
                 geometry.remove(mesh)
                 ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
             else:
-                mesh.set("filename", str(path.resolve()))
-    if missing:
-        shown = ", ".join(f for _, f in missing[:3])
-        warnings.warn(f"{source}: {len(missing)} visual mesh file(s) not found ({shown}"
-                      f"{', ...' if len(missing) > 3 else ''}); drawn as placeholder boxes",
-                      MissingMeshWarning, stacklevel=3)
+                mesh.set("filename", str(path))
+    for what, files in (("not found", not_found), ("that are not loadable meshes", unloadable)):
+        if files:
+            shown = ", ".join(files[:3])
+            warnings.warn(f"{source}: {len(files)} visual mesh file(s) {what} ({shown}"
+                          f"{', ...' if len(files) > 3 else ''}); drawn as placeholder boxes",
+                          MissingMeshWarning, stacklevel=3)
     return ET.tostring(root, encoding="unicode"), missing
+
+
+def _scale(mesh: ET.Element) -> tuple[float, float, float]:
+    """A mesh element's scale (1, 1, 1 where absent or malformed)."""
+    try:
+        x, y, z = (float(v) for v in mesh.get("scale", "1 1 1").split())
+    except ValueError:
+        return (1.0, 1.0, 1.0)
+    return (x, y, z)
 
 
 def warn_missing_meshes(

@@ -20,6 +20,7 @@ import pinocchio as pin
 from ..errors import RigError
 from ..urdfio import resolve_meshes_for_drawing
 from .geometry import ArrowShape, frustum_segments, viewer_camera_position
+from .meshes import MeshProbe
 from .scene import LEGEND, TRIAD_LENGTHS, SceneFrame, ViewOptions
 
 if TYPE_CHECKING:
@@ -144,11 +145,13 @@ class RigView:
         if rig.urdf_text is None:  # pragma: no cover - every loader keeps the text
             raise RigError("this rig was not loaded from a URDF; nothing to draw")
         urdf_dir = rig.urdf_path.parent if rig.urdf_path is not None else None
+        probe = MeshProbe()  # a file that exists but is no mesh: a placeholder, not an error
         xml, _ = resolve_meshes_for_drawing(rig.urdf_text, urdf_dir, rig.source,
-                                            rig.settings.package_dirs)
+                                            rig.settings.package_dirs, loadable=probe)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            visual = pin.buildGeomFromUrdfString(rig.model, xml, pin.GeometryType.VISUAL)
+            visual = pin.buildGeomFromUrdfString(rig.model, xml, pin.GeometryType.VISUAL,
+                                                 mesh_loader=probe.loader)
         self.visual_model = visual
         self.visual_data = visual.createData()
         self._pin_viz = MeshcatVisualizer(rig.model, pin.GeometryModel(), visual)
