@@ -224,7 +224,7 @@ def _csv_records(reader: csv.DictReader, path: str) -> Iterator[dict[str, Any]]:
     """The reader's rows, its header read; a csv error is an InputFileError naming the line."""
 
     def error(exc: csv.Error) -> InputFileError:
-        return InputFileError(path, f"line {reader.line_num}: not valid CSV ({exc})")
+        return InputFileError(path, f"line {reader.line_num + 1}: not valid CSV ({exc})")
 
     def rows() -> Iterator[dict[str, Any]]:
         try:
