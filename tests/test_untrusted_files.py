@@ -68,7 +68,7 @@ def test_a_file_longer_than_its_size_says_is_cut_at_the_limit():
 
 @pytest.mark.parametrize("reader, needle", [
     (load_scenario, "state JSON"), (load_config, "rig config"), (read_urdf_text, "URDF"),
-    (gp.Rig.from_urdf, "URDF"), (read_states_csv, "states CSV"), (read_px4_log, "ULog"),
+    (gp.Rig.from_urdf, "URDF"), (read_states_csv, "states CSV"), (read_px4_log, "PX4 log"),
 ])
 def test_missing_folder_and_nul_paths(tmp_path, reader, needle):
     with pytest.raises(gp.InputFileError, match=f"no such file .*{needle}"):

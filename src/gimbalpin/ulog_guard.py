@@ -252,7 +252,7 @@ def open_checked_ulog(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     Raises:
         InputFileError: not a regular file, too large, unreadable, or :func:`scan_ulog` refuses.
     """
-    with open_input_file(path, "a PX4 ULog log (.ulg)", MAX_ULOG_BYTES) as fh:
+    with open_input_file(path, "a PX4 log (.ulg)", MAX_ULOG_BYTES) as fh:
         try:
             scan_ulog(fh, shown_path(path))
             fh.seek(0)
