@@ -25,7 +25,7 @@ import csv
 import io
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -35,8 +35,10 @@ import pinocchio as pin
 
 from ..conventions import R_ENU_NED, R_FLU_FRD, RESULT_FIELDS
 from ..errors import GimbalpinDeprecationWarning, InputFileError, InvalidInputError
+from ..files import MAX_CSV_BYTES, read_input_text
 from ..inputs import rotation_from_quaternion
 from ..state import StateBatch
+from .ulog_guard import read_ulog
 
 if TYPE_CHECKING:
     from ..model.rig import Rig
@@ -149,19 +151,9 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
         InputFileError: missing or unreadable file, not a ULog, a needed topic absent (the
             message lists the topics the log has), or no time span common to them.
     """
-    try:
-        from pyulog import ULog
-    except ImportError:  # pragma: no cover - the extra is installed in CI
-        raise InputFileError(str(path), "reading ULog needs pyulog: pip install pyulog") from None
-    if not Path(path).is_file():
-        raise InputFileError(str(path), "no such file (give the path of a PX4 .ulg log)")
     if not rate > 0:
         raise InvalidInputError("rate", "a positive rate [Hz]", repr(rate))
-    try:
-        ulog = ULog(str(path), [*_TOPICS, "vehicle_angular_velocity"])
-    except Exception as exc:  # pyulog raises many kinds on a broken file
-        raise InputFileError(str(path), f"not a readable ULog ({type(exc).__name__}: {exc})") \
-            from None
+    ulog = read_ulog(path, [*_TOPICS, "vehicle_angular_velocity"])  # pre-scanned: cannot loop
     att = _topic(ulog, "vehicle_attitude", str(path))
     pos = _topic(ulog, "vehicle_local_position", str(path))
     try:
@@ -202,19 +194,15 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
     Raises:
         InputFileError: missing file, a missing column (named), a non-number (row and column).
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputFileError(str(path), "no such file (give the path of a states CSV)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(str(path), f"cannot be read ({exc})") from None
+    text = read_input_text(path, "a states CSV", MAX_CSV_BYTES)  # regular, UTF-8, limit
     reader = csv.DictReader(io.StringIO(text))
+    records = _csv_records(reader, str(path))  # a csv error (a huge field, a bare CR): one line
     missing = [c for c in STATE_COLUMNS if c not in (reader.fieldnames or [])]
     if missing:
         raise InputFileError(str(path), f"missing column(s) {missing}; the columns are "
                                         f"{list(STATE_COLUMNS)}")
     rows = []
-    for i, row in enumerate(reader, start=2):
+    for i, row in enumerate(records, start=2):
         try:
             rows.append([float(row[c]) for c in STATE_COLUMNS])
         except (TypeError, ValueError):
@@ -233,6 +221,25 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
     states = StateBatch(a[:, 1:4], R, a[:, 8:11], a[:, 11:14], a[:, 14], a[:, 15], a[:, 16],
                         a[:, 17])
     return FlightSeries(a[:, 0], states)
+
+
+def _csv_records(reader: csv.DictReader, path: str) -> Iterator[dict[str, Any]]:
+    """The reader's rows, its header read; a csv error is an InputFileError naming the line."""
+
+    def error(exc: csv.Error) -> InputFileError:
+        return InputFileError(path, f"line {reader.line_num + 1}: not valid CSV ({exc})")
+
+    def rows() -> Iterator[dict[str, Any]]:
+        try:
+            yield from reader
+        except csv.Error as exc:
+            raise error(exc) from None
+
+    try:
+        reader.fieldnames  # noqa: B018 - reads the header line
+    except csv.Error as exc:
+        raise error(exc) from None
+    return rows()
 
 
 def _is_float(x: Any) -> bool:
@@ -339,13 +346,11 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
         InputFileError: the log has no such topic (the message lists those it has).
         SingularityError: a report with the camera straight down or up.
     """
-    from pyulog import ULog
-
     from .mavlink import gimbal_from_reported, heading_ned_of
 
-    ulog = ULog(str(path), ["gimbal_device_attitude_status"])
+    ulog = read_ulog(path, ["gimbal_device_attitude_status"])  # pre-scanned: cannot loop
     if not ulog.data_list:
-        names = sorted({d.name for d in ULog(str(path)).data_list})
+        names = sorted({d.name for d in read_ulog(path).data_list})
         raise InputFileError(str(path), "--gimbal-from-log: the log has no topic "
                                         f"'gimbal_device_attitude_status'; it has: "
                                         f"{', '.join(names)}; give --gimbal YAW,PITCH")

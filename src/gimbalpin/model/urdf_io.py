@@ -3,8 +3,12 @@
 A URDF is a file from elsewhere. gimbalpin refuses any document type declaration (``<!DOCTYPE``)
 or entity declaration (``<!ENTITY``) before an XML parser sees the text: URDF never needs them, and
 they are how XML external entities read local files and how entity-expansion bombs exhaust
-memory. Mesh files are only needed for drawing; a missing one is a warning, never an error of the
-kinematics.
+memory. The check is made on the decoded text, with the encoding decided the way an XML parser
+decides it (:func:`decode_untrusted_xml`), and only UTF-8 is accepted: a UTF-16 or UTF-32 file, or
+one declaring another encoding, would hide a declaration from a byte-level check but not from
+the parser. Where lxml parses a URDF (``urdf attach``), it parses the checked bytes, strictly,
+with entities, DTD loading and network access off (:func:`parse_untrusted_xml`). Mesh files are
+only needed for drawing; a missing one is a warning, never an error of the kinematics.
 """
 
 from __future__ import annotations
@@ -14,10 +18,12 @@ import os
 import re
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 from ..errors import InputFileError, RigError
+from ..files import read_input_bytes, shown_path
 
 __all__ = [
     "MAX_URDF_BYTES",
@@ -25,7 +31,9 @@ __all__ = [
     "GimbalpinWarning",
     "MissingMeshWarning",
     "check_untrusted_xml",
+    "decode_untrusted_xml",
     "mesh_references",
+    "parse_untrusted_xml",
     "read_urdf_text",
     "resolve_meshes_for_drawing",
     "resolve_mesh",
@@ -35,7 +43,21 @@ __all__ = [
 #: Largest URDF accepted [bytes]; real robot descriptions are far smaller.
 MAX_URDF_BYTES = 50 * 1024 * 1024
 
-_DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+#: Byte order marks (longest first): UTF-8 is accepted and dropped, the others refused.
+_BOMS = ((b"\x00\x00\xfe\xff", "UTF-32 (big-endian)"),
+         (b"\xff\xfe\x00\x00", "UTF-32 (little-endian)"),
+         (b"\x00\x00\xff\xfe", "UCS-4 (unusual byte order)"),
+         (b"\xfe\xff\x00\x00", "UCS-4 (unusual byte order)"),
+         (b"\xef\xbb\xbf", "UTF-8"), (b"\xfe\xff", "UTF-16 (big-endian)"),
+         (b"\xff\xfe", "UTF-16 (little-endian)"))
+#: An XML declaration at the start, up to its '>' (more lenient than a parser: leading blanks,
+#: any case, no '?>' needed), so that every declaration a parser would honour is seen.
+_XML_DECL = re.compile(rb"[ \t\r\n]*<\?xml[ \t\r\n]([^>]*)", re.IGNORECASE)
+_DECL_ENCODING = re.compile(rb"encoding[ \t\r\n]*=[ \t\r\n]*[\"']?([^\"' \t\r\n?>]*)",
+                            re.IGNORECASE)
+#: ``<!`` that opens neither a comment nor a CDATA section: a DTD or one of its declarations.
+_MARKUP_DECL = re.compile(r"<!(?!--|\[CDATA\[)")
+_DECL_WORD = re.compile(r"\s*([A-Za-z]*)")
 
 
 class GimbalpinWarning(UserWarning):
@@ -66,51 +88,147 @@ def atomic_write(path: str | os.PathLike[str], text: str) -> None:
         raise InputFileError(str(p), f"cannot be written ({exc.strerror or exc})") from None
 
 
-def check_untrusted_xml(data: str | bytes, source: str) -> None:
-    """Refuse DTDs and entity declarations (XXE, entity-expansion bombs) before parsing.
+def _encoding_from_bytes(raw: bytes) -> tuple[str | None, int]:
+    """(encoding other than UTF-8 that an XML parser would read, or None; byte order mark length).
+
+    XML 1.0, appendix F: a byte order mark first, else the byte patterns of ``<?`` (and of any
+    ASCII character) in UTF-16 or UTF-32, else EBCDIC's ``<?xm``; what is left is read as
+    UTF-8, whose XML declaration is checked by the caller.
+    """
+    for bom, name in _BOMS:
+        if raw.startswith(bom):
+            return (None if name == "UTF-8" else name), len(bom)
+    head = raw[:4]
+    if len(head) == 4:
+        a, b, c, d = head
+        if a == b == c == 0 and d:
+            return "UTF-32 (big-endian)", 0
+        if a and b == c == d == 0:
+            return "UTF-32 (little-endian)", 0
+        if (a, b, d) == (0, 0, 0) or (a, c, d) == (0, 0, 0):
+            return "UCS-4 (unusual byte order)", 0
+        if a == c == 0 and b and d:
+            return "UTF-16 (big-endian)", 0
+        if b == d == 0 and a and c:
+            return "UTF-16 (little-endian)", 0
+        if head == b"\x4c\x6f\xa7\x94":
+            return "EBCDIC", 0
+    return None, 0
+
+
+def decode_untrusted_xml(raw: bytes, source: str) -> str:
+    """The text of an untrusted URDF, decoded as an XML parser would, and checked.
+
+    The encoding is decided as XML parsers decide it (a byte order mark, the UTF-16/32 byte
+    patterns of the first characters, the XML declaration); anything but UTF-8 is refused, so
+    that the text checked here is the text any parser reads. A UTF-8 byte order mark is
+    dropped. Then any ``<!`` other than a comment or CDATA (``<!DOCTYPE``, ``<!ENTITY``, in any
+    case or spacing) is refused, and so is a NUL character.
+
+    Args:
+        raw: the file's bytes.
+        source: the file, for messages.
+
+    Returns:
+        The checked text (no byte order mark).
 
     Raises:
+        InputFileError: not UTF-8 (UTF-16, UTF-32, EBCDIC, another declared encoding, bytes that
+            do not decode), or a NUL character.
+        RigError: a DTD, entity or other markup declaration.
+    """
+    encoding, bom = _encoding_from_bytes(raw)
+    if encoding is not None:
+        raise InputFileError(source, f"is {encoding} text; gimbalpin reads URDF in UTF-8 only "
+                                     "(an encoding it does not check could hide a DTD): save it "
+                                     "as UTF-8")
+    body = raw[bom:]
+    decl = _XML_DECL.match(body)
+    if decl:
+        enc = _DECL_ENCODING.search(decl.group(1))
+        name = enc.group(1) if enc else b"UTF-8"
+        if name.lower() not in (b"utf-8", b"utf8"):
+            shown = name.decode("ascii", "replace")
+            raise InputFileError(source, f"declares encoding {shown!r}; gimbalpin reads URDF in "
+                                         "UTF-8 only: save it as UTF-8 (encoding=\"UTF-8\", or "
+                                         "no encoding declared)")
+    try:
+        text = body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputFileError(source, f"is not UTF-8 text (byte {exc.start + bom}); save it as "
+                                     "UTF-8") from None
+    nul = text.find("\0")
+    if nul >= 0:
+        raise InputFileError(source, f"has a NUL character (line {text.count(chr(10), 0, nul) + 1}"
+                                     "); a URDF is XML text in UTF-8: save it as UTF-8")
+    m = _MARKUP_DECL.search(text)
+    if m:
+        w = _DECL_WORD.match(text, m.end())
+        word = w.group(1).upper() if w else ""
+        line = text.count("\n", 0, m.start()) + 1
+        raise RigError(
+            f"{source}: refused: the file declares <!{word} ...> at line {line} (XML entities can "
+            "read local files or expand without bound, and URDF never needs them); remove the "
+            "declaration"
+        )
+    return text
+
+
+def check_untrusted_xml(data: str | bytes, source: str) -> str:
+    """Refuse DTDs and entity declarations (XXE, entity-expansion bombs) before parsing.
+
+    Text is checked as its UTF-8 encoding; see :func:`decode_untrusted_xml`.
+
+    Returns:
+        The checked text.
+
+    Raises:
+        InputFileError: not UTF-8 (or declares another encoding), or a NUL character.
         RigError: the text declares a DOCTYPE or an ENTITY.
     """
-    raw = data.encode("utf-8", "replace") if isinstance(data, str) else data
-    m = _DTD.search(raw)
-    if m:
-        raise RigError(
-            f"{source}: refused: the file declares <!{m.group(1).decode().upper()} ...> (XML "
-            "entities can read local files or expand without bound, and URDF never needs them); "
-            "remove the declaration"
-        )
+    raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data
+    return decode_untrusted_xml(raw, source)
 
 
 def read_urdf_text(path: str | os.PathLike[str]) -> str:
     """Read a URDF file as text, with the untrusted-file checks of this module.
 
     Raises:
-        InputFileError: missing, a folder, unreadable, too large, not UTF-8.
+        InputFileError: missing, not a regular file, unreadable, too large, not UTF-8.
         RigError: it declares a DTD or an entity.
     """
-    p = Path(path)
+    raw = read_input_bytes(path, "a URDF file", MAX_URDF_BYTES)
+    return decode_untrusted_xml(raw, shown_path(path))
+
+
+def parse_untrusted_xml(text: str, source: str) -> Any:
+    """Parse checked URDF text (:func:`decode_untrusted_xml`) with lxml, strictly.
+
+    The parser resolves no entity, loads no DTD, uses no network, keeps the huge-tree limits,
+    reads the bytes as UTF-8 whatever they declare, and never recovers: a file that is not
+    well-formed is an error, never a guess.
+
+    Returns:
+        The root element (``lxml.etree._Element``).
+
+    Raises:
+        RigError: not well-formed XML (the message has lxml's line), or lxml is missing.
+    """
     try:
-        size = p.stat().st_size
-        if p.is_dir():
-            raise IsADirectoryError
-        if size > MAX_URDF_BYTES:
-            raise InputFileError(str(path), f"is {size} bytes, more than a URDF needs "
-                                            f"(limit {MAX_URDF_BYTES})")
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise InputFileError(str(path), "no such file (give the path of a URDF file)") from None
-    except IsADirectoryError:
-        raise InputFileError(str(path), "is a folder, not a URDF file") from None
-    except PermissionError:
-        raise InputFileError(str(path), "cannot be read (permission denied)") from None
-    except OSError as exc:
-        raise InputFileError(str(path), f"cannot be read ({exc.strerror or exc})") from None
-    check_untrusted_xml(raw, str(path))
+        from lxml import etree
+    except ImportError:  # pragma: no cover - a dependency of yourdfpy
+        raise RigError("reading this URDF needs lxml: pip install 'gimbalpin[urdf]'") from None
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
+                             recover=False, huge_tree=False, remove_blank_text=True,
+                             encoding="utf-8")
     try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise InputFileError(str(path), "is not UTF-8 text") from None
+        root = etree.fromstring(text.encode("utf-8"), parser)
+    except etree.XMLSyntaxError as exc:
+        raise RigError(f"{source}: not well-formed XML ({exc.msg or exc}); fix the file (a "
+                       "broken URDF is not repaired or guessed)") from None
+    if root is None:  # pragma: no cover - lxml raises on an empty document
+        raise RigError(f"{source}: not a URDF (no root element)")
+    return root
 
 
 def mesh_references(xml: str) -> list[tuple[str, str]]:
@@ -154,17 +272,21 @@ def resolve_mesh(
 def resolve_meshes_for_drawing(
     xml: str, urdf_dir: str | os.PathLike[str] | None, source: str,
     package_dirs: Iterable[str] = (), placeholder: float = 0.05,
+    loadable: Callable[[Path, tuple[float, float, float]], str | None] | None = None,
 ) -> tuple[str, list[tuple[str, str]]]:
     """The URDF text with every visual mesh path made absolute, or replaced by a placeholder box.
 
     A viewer (Pinocchio's geometry loader) then needs no package paths, and a missing mesh
     becomes a ``placeholder``-sized box with a :class:`MissingMeshWarning`, never an error.
+    With ``loadable`` (e.g. :class:`gimbalpin.viz.meshes.MeshProbe`: (path, scale) -> why it
+    cannot be loaded, or None), a mesh file that exists but does not load is a box too.
 
     Returns:
-        (new URDF text, the (link, filename) pairs that were missing).
+        (new URDF text, the (link, filename) pairs drawn as placeholders).
     """
     root = ET.fromstring(xml)
     missing = []
+    not_found, unloadable = [], []
     for link in root.iter("link"):
         for visual in link.findall("visual"):
             geometry = visual.find("geometry")
@@ -172,18 +294,35 @@ def resolve_meshes_for_drawing(
             if geometry is None or mesh is None or not mesh.get("filename"):
                 continue
             path = resolve_mesh(mesh.get("filename", ""), urdf_dir, package_dirs)
-            if path is None:
+            if path is not None:
+                path = path.resolve()  # the name Pinocchio will load (and a loader caches)
+            why = None if path is None or loadable is None else loadable(path, _scale(mesh))
+            if path is None or why is not None:
                 missing.append((link.get("name", "?"), mesh.get("filename", "")))
+                if why is None:
+                    not_found.append(mesh.get("filename", ""))
+                else:
+                    unloadable.append(f"{mesh.get('filename', '')} ({why})")
                 geometry.remove(mesh)
                 ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
             else:
-                mesh.set("filename", str(path.resolve()))
-    if missing:
-        shown = ", ".join(f for _, f in missing[:3])
-        warnings.warn(f"{source}: {len(missing)} visual mesh file(s) not found ({shown}"
-                      f"{', ...' if len(missing) > 3 else ''}); drawn as placeholder boxes",
-                      MissingMeshWarning, stacklevel=3)
+                mesh.set("filename", str(path))
+    for what, files in (("not found", not_found), ("that are not loadable meshes", unloadable)):
+        if files:
+            shown = ", ".join(files[:3])
+            warnings.warn(f"{source}: {len(files)} visual mesh file(s) {what} ({shown}"
+                          f"{', ...' if len(files) > 3 else ''}); drawn as placeholder boxes",
+                          MissingMeshWarning, stacklevel=3)
     return ET.tostring(root, encoding="unicode"), missing
+
+
+def _scale(mesh: ET.Element) -> tuple[float, float, float]:
+    """A mesh element's scale (1, 1, 1 where absent or malformed)."""
+    try:
+        x, y, z = (float(v) for v in mesh.get("scale", "1 1 1").split())
+    except ValueError:
+        return (1.0, 1.0, 1.0)
+    return (x, y, z)
 
 
 def warn_missing_meshes(
