@@ -27,8 +27,7 @@ from conftest import assert_close
 
 RIGS = general_rigs()
 ROLES = ("stabilizer_roll", "stabilizer_pitch", "gimbal_yaw", "gimbal_pitch")
-CASES = [(name, mode) for name in sorted(RIGS) for mode in ("follow", "lock", "none")
-         if not (mode == "lock" and name == "iris")]
+CASES = [(name, mode) for name in sorted(RIGS) for mode in ("follow", "lock", "none")]
 
 
 def in_mode(name, mode):

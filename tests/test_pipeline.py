@@ -19,8 +19,6 @@ RIGS = general_rigs()
 @pytest.mark.parametrize("mode", ["follow", "lock", "none"])
 @pytest.mark.parametrize("name", sorted(RIGS))
 def test_pipeline_equals_the_reference_path(name, mode):
-    if mode == "lock" and name == "iris":
-        pytest.skip("the attached gimbal's yaw joint is on S: covered by the others")
     rig = RIGS[name].with_settings(stabilizer_mode=mode, lock_yaw=1.3)
     pipe = Pipeline(rig)
     for sc in gp.sample_scenarios(rig, 150, seed=8):

@@ -26,12 +26,9 @@ MAX_MESH_BYTES = 200 << 20
 
 def _coal() -> Any:
     try:
-        import coal
-    except ImportError:  # pragma: no cover - Pinocchio before 3.4 ships hpp-fcl
-        try:
-            import hppfcl as coal
-        except ImportError:
-            return None
+        import coal  # Pinocchio's collision library (pin >= 3.4 depends on it)
+    except ImportError:  # pragma: no cover - declared with pin
+        return None
     return coal
 
 
