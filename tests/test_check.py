@@ -20,6 +20,7 @@ from gimbalpin.routes.check import (
     pinocchio_route,
     run_check,
 )
+from rigs import general_rigs
 
 from conftest import TOL_EXACT, TOL_FD, assert_close
 
@@ -161,3 +162,23 @@ def test_property_pinocchio_equals_closed_form(free_rig, pos, roll, pitch, yaw, 
                 float(np.linalg.norm(b.v_c_w)), float(np.linalg.norm(v)))
     diff = float(np.max(np.abs(a.pdot_i_c - b.pdot_i_c)))
     assert diff <= TOL_EXACT * terms, f"pdot_i_c: {diff:.3e} > {TOL_EXACT:g} * {terms:.3g}"
+
+
+GENERAL = general_rigs()
+
+
+@pytest.mark.parametrize("mode", ["follow", "lock", "none"])
+@pytest.mark.parametrize("name", sorted(GENERAL))
+def test_every_path_in_every_mode_on_every_rig(name, mode):
+    """Item 6 of the one-house issue: the batch path and the hot path are in the comparison."""
+    rig = GENERAL[name].with_settings(stabilizer_mode=mode, lock_yaw=2.0)
+    scenarios = gp.sample_scenarios(rig, 120, seed=17)
+    if mode == "lock":
+        assert len({s.state.lock_yaw for s in scenarios}) == len(scenarios)
+    report = run_check(rig, scenarios)
+    assert report.passed, report.format_table()
+    assert report.mode == mode
+    assert {"pinocchio", "adjoint", "batch", "hotpath"} <= set(report.routes)
+    pairs = {(r.quantity, r.a, r.b) for r in report.rows}
+    assert ("pdot_i_c", "batch", "hotpath") in pairs
+    assert ("pdot_i_c", "hotpath", "finite_diff") in pairs

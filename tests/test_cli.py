@@ -91,8 +91,16 @@ def test_check_passes_and_reports_json(capsys):
     assert rep["routes"] == ["pinocchio", "closed_form", "adjoint", "batch", "hotpath"]
     assert {c["quantity"] for c in rep["comparisons"]} >= {"R_wc", "omega_c_w", "v_c_w",
                                                            "p_i_c", "pdot_i_c"}
+    assert rep["mode"] == "follow" and not rep["skipped_modes"]
+    assert [o["mode"] for o in rep["other_modes"]] == ["lock", "none"]
+    assert all(o["passed"] and "closed_form" not in o["routes"] for o in rep["other_modes"])
     code, out, err = run(["check", "--samples", "20"], capsys)
     assert code == 0 and "all differences within tolerance" in out
+    for mode in ("follow", "lock", "none"):
+        assert f"gimbalpin check, {mode} mode" in out
+    code, out, err = run(["check", "--samples", "20", "--mode", "lock", "--json"], capsys)
+    rep = json.loads(out)
+    assert code == 0 and rep["mode"] == "lock" and rep["other_modes"] == []
 
 
 def test_check_exit_code_is_one_when_a_difference_exceeds_tolerance(capsys, monkeypatch):

@@ -92,7 +92,7 @@ def test_exp3_of_a_skew_matrix_is_a_rotation_and_log3_inverts_it():
         assert_close(R.T @ R, np.eye(3), TOL_EXACT, "property 1: R^T R = I")
         assert np.linalg.det(R) == pytest.approx(1.0, abs=TOL_EXACT)
         Q = gp.State.from_rpy([0, 0, 0], RNG.uniform(-3, 3, 3)).R_wb
-        # 2e-10: pin.log3 loses accuracy just below pi (test_log3_accuracy_dip_below_pi)
+        # 2e-10: pin.log3 loses accuracy just below pi (test_log3_accuracy_is_bounded_below_pi)
         assert_close(pin.exp3(pin.log3(Q)), Q, 2e-10, "property 2: every R is an exponential")
 
 
@@ -136,10 +136,11 @@ def test_log3_near_pi(gap):
         assert min(np.linalg.norm(w / math.pi - u), np.linalg.norm(w / math.pi + u)) < 1e-6
 
 
-def test_log3_accuracy_dip_below_pi():
-    """Measured, not assumed: pin.log3's angle error grows like ~1e-15 / (pi - theta)^2 until
-    it switches to its near-pi branch at pi - theta ~ 3.5e-3, peaking near 1e-10 rad there
-    (pin 4.1.0). Far from pi and on the near-pi branch it is at round-off."""
+def test_log3_accuracy_is_bounded_below_pi():
+    """pin.log3's angle error, bounded: measured with pin 4.1.0 it grows like
+    ~1e-15 / (pi - theta)^2 until its near-pi branch at pi - theta ~ 3.5e-3, peaking near
+    1e-10 rad (docs/slides.md); far from pi and on the near-pi branch it is at round-off. The
+    bounds hold whether or not a later Pinocchio removes the dip."""
     rng = np.random.default_rng(1)
     worst = {}
     for gap in (0.3, 0.03, 0.01, 0.005, 0.0036, 0.003, 1e-4):
@@ -152,7 +153,6 @@ def test_log3_accuracy_dip_below_pi():
         worst[gap] = err
     assert worst[0.3] < 1e-13 and worst[0.003] < 1e-14 and worst[1e-4] < 1e-14
     assert max(worst.values()) < 2e-10
-    assert worst[0.0036] > 1e-12  # the dip is real: if Pinocchio fixes it, update docs/slides.md
 
 
 # -------------------------------------------- Exponential of a 3x3 Skew Symmetric Matrix

@@ -24,6 +24,29 @@ from gimbalpin.viz.meshcat_layer import RigView, new_visualizer  # noqa: E402
 from gimbalpin.viz.scene import scene_frame, view_scenario  # noqa: E402
 from gimbalpin.viz.server import ServerError, ViewerServer  # noqa: E402
 
+#: How long a condition may take to come true on a loaded 2-core machine [s]: the tests return
+#: as soon as it holds, so a generous deadline costs nothing when the machine is idle.
+LOADED_DEADLINE = 60.0
+
+
+def wait_until(condition, timeout: float) -> bool:
+    """True as soon as ``condition()`` holds, False if it still does not after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while True:
+        if condition():
+            return True
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+
+
+def process_gone(pid: int) -> bool:
+    """The process has exited (no /proc entry, or a zombie waiting for its parent)."""
+    try:
+        return "zombie" in Path(f"/proc/{pid}/status").read_text().lower()
+    except FileNotFoundError:
+        return True
+
 
 def _listening_addresses(pid: int) -> list[tuple[str, int]]:
     """(address, port) of every listening TCP socket of a process, from /proc."""
@@ -150,10 +173,8 @@ def test_cli_view_serves_until_ctrl_c_and_leaves_nothing_behind(tmp_path):
         port = int(url.split(":")[2].split("/")[0])
         with pytest.raises(OSError):
             socket.create_connection(("127.0.0.1", port), timeout=2).close()
-        time.sleep(0.2)
-        for pid in children:
-            assert not Path(f"/proc/{pid}").exists() or \
-                "zombie" in Path(f"/proc/{pid}/status").read_text().lower()
+        for pid in children:  # each server child ends: wait on that, not on a fixed sleep
+            assert wait_until(lambda pid=pid: process_gone(int(pid)), LOADED_DEADLINE), pid
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -182,13 +203,8 @@ def test_server_exits_when_its_parent_is_killed_outright():
         child = int(parent.stdout.readline())
         parent.kill()  # SIGKILL: no atexit, no cleanup
         parent.wait()
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline:
-            status = Path(f"/proc/{child}/status")
-            if not status.exists() or "zombie" in status.read_text().lower():
-                break
-            time.sleep(0.2)
-        else:
+        # the child polls its parent once a second; on a loaded machine that can take a while
+        if not wait_until(lambda: process_gone(child), LOADED_DEADLINE):
             os.kill(child, signal.SIGKILL)
             pytest.fail("the server outlived its killed parent")
     finally:
