@@ -23,6 +23,14 @@ def assert_close(actual, expected, tol, what=""):
     assert diff <= tol * scale, f"{what}: |diff| = {diff:.3e} > {tol:g} * {scale:.3g}"
 
 
+def pytest_configure(config):
+    # The suite uses the current API; gimbalpin 0.1's names are tested on purpose (pytest.warns).
+    # Set here, not in pyproject.toml, where naming the class would import gimbalpin before
+    # coverage starts measuring.
+    config.addinivalue_line("filterwarnings",
+                            "error::gimbalpin.errors.GimbalpinDeprecationWarning")
+
+
 @pytest.fixture(scope="session")
 def rig() -> gp.Rig:
     return gp.Rig.default()
