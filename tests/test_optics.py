@@ -108,3 +108,24 @@ def test_intrinsics_validation_and_defaults():
         Intrinsics(fx=1.0, fy=1.0, cx=0.0, cy=0.0, width=10.5, height=10)
     with pytest.raises(gp.InvalidInputError, match="camera.cy"):
         Intrinsics.from_mapping({"fx": 1.0, "fy": 1.0, "cx": 0.0})
+
+
+def test_the_library_uses_the_rig_s_camera_by_default(tmp_path):
+    """Issue 11: one intrinsics object on the rig, used by the library and the CLI alike."""
+    import shutil
+
+    shutil.copy(gp.default_urdf_path(), tmp_path / "r.urdf")
+    cfg = tmp_path / "r.toml"
+    cfg.write_text(gp.config_template().replace('urdf = "uav_gimbal.urdf"', 'urdf = "r.urdf"')
+                   + "\n[camera]\nfx = 500.0\nfy = 400.0\ncx = 320.0\ncy = 240.0\n"
+                     "width = 640\nheight = 480\n")
+    rig = gp.Rig.from_config(cfg)
+    assert rig.intrinsics == gp.Intrinsics(500.0, 400.0, 320.0, 240.0, 640, 480)
+    st = gp.State.from_rpy([0, 0, 10], [0, 0, 0], gimbal_pitch=0.5)
+    m = gp.camera_motion(rig, st)
+    point = m.optical.p_f_w + m.optical.R_wf @ [1.0, 0.5, 4.0]
+    im = image_motion(m, point)
+    assert im.uv[0] == pytest.approx([320.0 + 500.0 / 4.0, 240.0 + 400.0 * 0.5 / 4.0], abs=1e-9)
+    batch = gp.batch_motion(rig, gp.StateBatch.from_states([st]))
+    assert batch.intrinsics is rig.intrinsics
+    assert gp.Rig.default().intrinsics is DEFAULT_INTRINSICS

@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from ..configuration import Configuration, solver_for
 from ..errors import GimbalpinDeprecationWarning, InvalidInputError
+from ..model.camera import Intrinsics
 from ..state import StateBatch
 from .frames import TwistViews
 from .soa import Cols, apply_const, cross, dot, rotate, vec_const
@@ -119,6 +120,7 @@ class BatchMotion:
             None unless asked for).
         p_i_c: (N, 3) the points given to :func:`batch_motion`, in C [m], else None.
         pdot_i_c: (N, 3) their velocity relative to C, in C [m/s], else None.
+        intrinsics: the rig's camera (``rig.intrinsics``), the default of the optics.
 
     Points are also reached as for one state: ``gimbalpin.point_velocity(motion, p_i_w)``.
     """
@@ -129,6 +131,7 @@ class BatchMotion:
     stabilizer: BatchFrame | None = None
     p_i_c: np.ndarray | None = None
     pdot_i_c: np.ndarray | None = None
+    intrinsics: Intrinsics | None = None
 
     def __len__(self) -> int:
         return len(self.configuration)
@@ -195,6 +198,7 @@ class BatchKinematics:
         self._supports = {name: [role_of[j] for j in model.supports[pj] if j in role_of]
                           for name, (pj, _, _) in self._frames.items()}
         self._joint_of = {r: rig.joints[r].joint_id for r in _ROLES}
+        self.intrinsics = rig.intrinsics
 
     def run(self, batch: StateBatch, p_i_w: Any = None, v_i_w: Any = None,
             frames: tuple[str, ...] = ("stabilizer", "camera", "optical")) -> BatchMotion:
@@ -237,7 +241,7 @@ class BatchKinematics:
         return BatchMotion(configuration=conf, camera=out["camera"], optical=out.get("optical"),
                            stabilizer=out.get("stabilizer"),
                            p_i_c=None if pc is None else pc.T,
-                           pdot_i_c=None if pv is None else pv.T)
+                           pdot_i_c=None if pv is None else pv.T, intrinsics=self.intrinsics)
 
     def _run_block(self, batch: StateBatch, p_i_w: Any, v_i_w: Any, names: list[str],
                    offset: int, sl: slice, out: dict[str, BatchFrame],

@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from ..configuration import solver_for
 from ..errors import GimbalpinDeprecationWarning, InvalidInputError
+from ..model.camera import Intrinsics
 from .frames import REFERENCE_FRAMES, TwistViews, reference_frame
 
 if TYPE_CHECKING:
@@ -77,6 +78,7 @@ class CameraMotion:
         optical: motion of the optical frame O (``camera_optical_frame``).
         stabilizer: motion of the stabilizer frame S.
         body: motion of the body frame B.
+        intrinsics: the rig's camera (``rig.intrinsics``), the default of the optics.
     """
 
     q: np.ndarray
@@ -85,6 +87,7 @@ class CameraMotion:
     optical: FrameMotion
     stabilizer: FrameMotion
     body: FrameMotion
+    intrinsics: Intrinsics | None = None
 
     def frame(self, which: str) -> FrameMotion:
         """The motion of ``"camera"``, ``"optical"``, ``"stabilizer"`` or ``"body"``."""
@@ -136,6 +139,7 @@ def camera_motion(rig: Rig, state: State) -> CameraMotion:
         optical=_frame_motion(rig, "optical_frame"),
         stabilizer=_frame_motion(rig, "stabilizer_frame"),
         body=_frame_motion(rig, "base_link"),
+        intrinsics=rig.intrinsics,
     )
 
 

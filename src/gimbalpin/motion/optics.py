@@ -121,7 +121,8 @@ def image_motion(motion: Any, p_i_w: Any, v_i_w: Any = None,
             ``frame("optical")``).
         p_i_w: (3,) or (N, 3) points in W [m].
         v_i_w: their velocity in W [m/s] ((3,) or (N, 3)), None for static points.
-        intrinsics: the camera (default :data:`DEFAULT_INTRINSICS`).
+        intrinsics: the camera (default: the motion's, i.e. the rig's ``[camera]``, else
+            :data:`DEFAULT_INTRINSICS`).
 
     Returns:
         An :class:`ImageMotion` with a leading axis N (N = 1 for one point).
@@ -130,6 +131,8 @@ def image_motion(motion: Any, p_i_w: Any, v_i_w: Any = None,
 
     P = np.atleast_2d(point_position(motion, p_i_w, "optical"))
     Pd = np.atleast_2d(point_velocity(motion, p_i_w, v_i_w, "optical"))
+    if intrinsics is None:
+        intrinsics = getattr(motion, "intrinsics", None)
     return image_from_optical(P, Pd, intrinsics)
 
 
