@@ -7,7 +7,10 @@ are listed in ``docs/errata.md`` with the tests that prove them.
 
 This module deliberately re-implements the small SO(3) helpers it needs (skew, vee, elementary
 rotations, the roll-pitch-yaw read-out) in numpy: it is an independent route, compared against
-Pinocchio, so it must not call it.
+Pinocchio, so it must not call it. It shares nothing with the configuration core either: the
+stabilizer comes from the note's own eq. (3) and (7)-(8), not from the levelling solve; only the
+rig's constant offsets (B_t_S, the camera mount: :mod:`gimbalpin.model.note`) are read from the
+model. So on the note's rig it checks the core's angles and rates as well as the kinematics.
 
 Inputs are plain arrays; frames and names follow the README, "Frames and conventions".
 """
