@@ -31,6 +31,7 @@ from .errors import (
     RigError,
     SingularityError,
 )
+from .flight.track import TrackResult, track_flight
 from .model.camera import Intrinsics
 from .model.config import RigConfig, config_template, load_config
 from .model.rig import Rig
@@ -43,6 +44,8 @@ from .motion.points import point_position, point_velocity
 from .routes import derivation
 from .routes.check import CheckReport, run_check, sample_scenarios
 from .scenario import Scenario, demo_scenario, load_scenario
+from .sensor.aim import AIM_SINGULARITY_TOL, AimResult, aim
+from .sensor.locate import LocateResult, locate
 from .state import State, StateBatch
 
 _legacy.install()  # gimbalpin 0.1's module paths (gimbalpin.optics, ...) keep working, warned
@@ -69,6 +72,8 @@ def __getattr__(name: str) -> object:
 
 
 __all__ = [
+    "AIM_SINGULARITY_TOL",
+    "AimResult",
     "BatchFrame",
     "BatchKinematics",
     "BatchMotion",
@@ -82,6 +87,7 @@ __all__ = [
     "Intrinsics",
     "InvalidInputError",
     "JointLimitError",
+    "LocateResult",
     "MissingDependencyError",
     "MissingMeshWarning",
     "MissingNameError",
@@ -95,7 +101,9 @@ __all__ = [
     "SingularityError",
     "State",
     "StateBatch",
+    "TrackResult",
     "__version__",
+    "aim",
     "batch_motion",
     "camera_motion",
     "config_template",
@@ -109,8 +117,10 @@ __all__ = [
     "frame_twist",
     "load_config",
     "load_scenario",
+    "locate",
     "point_position",
     "point_velocity",
     "run_check",
     "sample_scenarios",
+    "track_flight",
 ]

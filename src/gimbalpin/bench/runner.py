@@ -14,7 +14,9 @@ runs them and reports. Each case times the candidate and its baseline alternatel
 (c) N states (a trajectory): the batch path vs a Python loop of the hot path and vs raw
     Pinocchio per state, in every mode, and each mode against follow;
 (d) peers, where installed (Drake, MuJoCo): their twist of the same chain; skipped otherwise;
-(e) peak memory (tracemalloc) of (b) and (c), against the size of their inputs.
+(e) peak memory (tracemalloc) of (b) and (c), against the size of their inputs;
+(f) the camera as a sensor (:mod:`.track_cases`): one aim vs one camera_motion, and ``track``
+    per sample vs the batch path per sample.
 
 Every case also checks that the candidate agrees with the reference path; a disagreement or an
 exception is an error (non-zero exit), timing never is. Where issue 10 set a target ratio, the
@@ -32,6 +34,7 @@ from ..routes.sampling import sample_scenarios
 from .cases import case_batch, case_points, case_single
 from .peers import case_peers
 from .timing import machine
+from .track_cases import case_track
 
 __all__ = ["format_report", "main", "plot", "run_suite"]
 
@@ -56,6 +59,7 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     batch_us = next(r["candidate_us_per_state"] for r in results
                     if r.get("key") == "c-raw-follow")
     results += case_peers(rig, repeats, batch_us)
+    results += case_track(repeats, quick)  # (f) the camera as a sensor: aim, track
     return {"machine": machine(), "quick": quick, "repeats": repeats, "results": results}
 
 

@@ -15,13 +15,14 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import GimbalpinError
-from . import bench, check, config, demo, replay, series, urdf, velocity, view
+from . import aim, bench, check, config, demo, locate, replay, series, track, urdf, velocity, view
 from .common import FMT, FRAMES_HELP, Parser
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The command modules, in the order ``--help`` lists them; each has ``register(sub)``.
 COMMANDS = (demo, velocity, check, view, replay, series, bench, config, urdf)
+COMMANDS += (aim, locate, track)  # the camera as a sensor (issue 12)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,85 @@
+"""Case (f): the camera as a sensor. ``track`` per sample against the batch path per sample.
+
+* ``f-aim``: one :func:`gimbalpin.aim` (angles by Newton, feed-forward rates, verification)
+  against one :func:`gimbalpin.camera_motion` of the same state (the reference path it calls).
+* ``f-track``: :func:`gimbalpin.flight.track.track_flight` (commands at 10 Hz on 50 Hz samples
+  and both simulated gimbals) per sample, against :func:`gimbalpin.batch_motion` of the same
+  states per sample.
+
+Both check first that the candidate agrees with the reference path: the aimed target on the
+principal point at every command sample (1e-6 px), and the simulated gimbal's pixel of a few
+samples equal to the reference path's through the same state (1e-9 px).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..euler import body_rates_from_rpy_rates
+from ..flight.replay import FlightSeries
+from ..flight.track import track_flight
+from ..model.rig import Rig
+from ..motion.batch import batch_motion
+from ..motion.kinematics import camera_motion
+from ..motion.optics import image_motion
+from ..sensor.aim import aim
+from ..state import StateBatch
+from .timing import BenchError, check_equal, pair
+
+__all__ = ["TARGET", "case_track", "orbit_flight"]
+
+#: The tracked target of the synthetic flight, W [m].
+TARGET = (2.0, 3.0, 0.0)
+
+
+def orbit_flight(n: int, rate: float = 50.0) -> FlightSeries:
+    """A smooth flight of n samples: a 20 m orbit at 15 m, rolling and pitching, exact rates."""
+    t = np.arange(n) / rate
+    psi = 0.3 * t
+    p = np.column_stack([20 * np.cos(psi), 20 * np.sin(psi), 15 + np.sin(0.5 * t)])
+    v = np.column_stack([-6 * np.sin(psi), 6 * np.cos(psi), 0.5 * np.cos(0.5 * t)])
+    rpy = np.column_stack([0.1 * np.sin(1.3 * t), 0.08 * np.cos(0.9 * t), psi + np.pi / 2])
+    rpy_dot = np.column_stack([0.13 * np.cos(1.3 * t), -0.072 * np.sin(0.9 * t),
+                               np.full(n, 0.3)])
+    R = np.array([pin.rpy.rpyToMatrix(*a) for a in rpy])
+    w = np.array([body_rates_from_rpy_rates(a, d) for a, d in zip(rpy, rpy_dot, strict=True)])
+    return FlightSeries(t, StateBatch(p, R, v, w))
+
+
+def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
+    """(f) the aim and the track (module docstring)."""
+    rig = Rig.default()
+    n = 1000 if quick else 5000
+    series = orbit_flight(n)
+    result = track_flight(rig, series, TARGET)
+    for name in ("angles_only", "feedforward"):
+        err = getattr(result, name).pixel_error[result.commands.index]
+        if not np.all(err < 1e-6):
+            raise BenchError(f"(f) {name}: the target is {err.max():.3g} px off the principal "
+                             "point at a command")
+    sim = result.feedforward
+    for j in range(3, n, max(1, n // 20)):
+        st = series.states[j].replace(gimbal_yaw=float(sim.gimbal_yaw[j]),
+                                      gimbal_pitch=float(sim.gimbal_pitch[j]),
+                                      gimbal_yaw_rate=float(sim.gimbal_yaw_rate[j]),
+                                      gimbal_pitch_rate=float(sim.gimbal_pitch_rate[j]))
+        ref = image_motion(camera_motion(rig, st), result.target_w[j]).uv[0]
+        check_equal("(f) track pixel vs the reference path", sim.pixel[j], ref, tol=1e-12)
+    states = series.states
+    c, b = pair(lambda: track_flight(rig, series, TARGET),
+                lambda: batch_motion(rig, states, frames=("camera", "optical")), 1, repeats)
+    st = states[n // 2]
+    ca, cb = pair(lambda: aim(rig, st, TARGET), lambda: camera_motion(rig, st),
+                  20 if quick else 100, repeats)
+    k = len(result.commands)
+    return [
+        {"case": "f", "key": "f-aim", "what": "one aim (angles, rates, verified) vs one "
+         "camera_motion", "candidate_us": ca * 1e6, "baseline_us": cb * 1e6, "ratio": ca / cb},
+        {"case": "f", "key": "f-track", "n": n, "commands": k,
+         "what": f"track, {n} samples ({k} commands) vs the batch path, per sample",
+         "candidate_us_per_state": c / n * 1e6, "baseline_us_per_state": b / n * 1e6,
+         "ratio": c / b},
+    ]

@@ -1,0 +1,107 @@
+"""``gimbalpin aim STATE.json``: the gimbal angles and rates that hold the state file's point.
+
+The target is the state file's ``point`` (its ``velocity`` if given); the file's gimbal angles
+and rates are ignored (its ``gimbal.lock_yaw``, a lock mode's held heading, is used).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, vec
+
+__all__ = ["evaluate", "register", "run"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``aim`` command."""
+    p = sub.add_parser(
+        "aim", help="aim the gimbal at the state file's point: angles, feed-forward rates, the "
+        "MAVLink command",
+        description="Solve the gimbal angles that put the state file's point on the optical "
+        "axis (exactly, for any rig and stabilizer mode) and the gimbal rates that keep it "
+        "there while the vehicle and the point move (its image velocity zero), and the "
+        "MAVLink GIMBAL_MANAGER_SET_ATTITUDE carrying both. The file's gimbal angles are "
+        "ignored. The 'gimbal' block printed has the state file's meaning for this rig and "
+        "mode (lock mode: yaw from the held heading), so it can be pasted back.",
+        epilog=FRAMES_HELP + "\n\nMAVLink: q = [w, x, y, z] of the camera's FRD frame (x the "
+        "optical axis, y right, z down) in the vehicle's level heading frame (default) or in "
+        "north-east-down (--earth-frame); angular_velocity = the rates of its roll, pitch, yaw "
+        "[rad/s] (pitch up, yaw right positive); null where they are singular (camera "
+        "straight down or up).", formatter_class=FMT,
+    )
+    p.add_argument("state", metavar="STATE.json", help="a state file with a point (the target)")
+    add_rig_options(p)
+    p.add_argument("--earth-frame", action="store_true",
+                   help="the MAVLink yaw relative to north (YAW_LOCK | YAW_IN_EARTH_FRAME) "
+                        "instead of the vehicle's heading")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def evaluate(rig: Any, scenario: Any, earth: bool = False) -> dict[str, Any]:
+    """The aim of a scenario as the documented JSON object."""
+    from ..flight.mavlink_command import gimbal_command
+    from ..sensor.aim import aim
+
+    a = aim(rig, scenario.state, scenario.p_i_w, scenario.v_i_w)
+    cmd = gimbal_command(a.motion, "earth" if earth else "vehicle", at_singularity="nan")
+    alt = None if a.alternative is None else {"gimbal_yaw": a.alternative[0],
+                                              "gimbal_pitch": a.alternative[1]}
+    return {
+        "gimbal": a.gimbal_dict(),
+        "mavlink": cmd.as_dict(),
+        "joints": {"gimbal_yaw": a.joint_yaw, "gimbal_pitch": a.joint_pitch,
+                   "gimbal_yaw_rate": a.joint_yaw_rate, "gimbal_pitch_rate": a.joint_pitch_rate},
+        "alternative_joints": alt,
+        "mode": rig.settings.stabilizer_mode,
+        "target": {"position": a.target_w.tolist(), "velocity": a.target_velocity_w.tolist(),
+                   "range": a.range},
+        "check": {"axis_error": a.axis_error, "cross_axis_velocity": a.cross_axis_velocity,
+                  "conditioning": a.conditioning, "iterations": a.iterations},
+        "units": "rad, rad/s; gimbal: the state file's gimbal block for this rig and mode; "
+                 "joints: the gimbal joints' angles and rates; target in W [m, m/s], range = "
+                 "its depth along the optical axis [m]; check: the reference path's off-axis "
+                 "distance and cross-axis velocity of the target, each over max(1, |.|)",
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``aim``."""
+    from ..scenario import load_scenario
+
+    sc = load_scenario(args.state)
+    rig = load_rig(args)
+    res = evaluate(rig, sc, args.earth_frame)
+    print(json.dumps(res, indent=2) if args.json else _format(res))
+    return 0
+
+
+def _format(res: dict[str, Any]) -> str:
+    g, m, j, t = res["gimbal"], res["mavlink"], res["joints"], res["target"]
+    deg = math.degrees
+    w = m["angular_velocity"]
+    lines = [
+        f"aim at W_p_t {vec(t['position'], 'm')}, moving {vec(t['velocity'], 'm/s')} "
+        f"({res['mode']} mode), {t['range']:.3f} m along the optical axis:",
+        f"  gimbal (state file): yaw {g['yaw']:+.6f} rad ({deg(g['yaw']):+.2f} deg), pitch "
+        f"{g['pitch']:+.6f} rad ({deg(g['pitch']):+.2f} deg)",
+        f"                       yaw_rate {g['yaw_rate']:+.6f} rad/s, pitch_rate "
+        f"{g['pitch_rate']:+.6f} rad/s",
+        f"  joints: yaw {j['gimbal_yaw']:+.6f} rad, pitch {j['gimbal_pitch']:+.6f} rad",
+        f"  MAVLink GIMBAL_MANAGER_SET_ATTITUDE ({m['frame']} frame, flags {m['flags']}): q "
+        f"[w, x, y, z] = {vec(m['q'], '')}",
+        "    angular_velocity [roll, pitch, yaw rates] = "
+        + ("null (singular: the camera straight down or up)" if None in w
+           else vec(w, "rad/s")),
+        f"  check (reference path): off-axis {res['check']['axis_error']:.1e}, cross-axis "
+        f"velocity {res['check']['cross_axis_velocity']:.1e}",
+    ]
+    if res["alternative_joints"]:
+        a = res["alternative_joints"]
+        lines.append(f"  the other solution within the limits: joints yaw "
+                     f"{a['gimbal_yaw']:+.6f} rad, pitch {a['gimbal_pitch']:+.6f} rad")
+    return "\n".join(lines)

@@ -1,0 +1,108 @@
+"""``gimbalpin locate STATE.json --pixel U V``: the ground point a pixel sees, and its velocity.
+
+The state file needs no ``point`` (one that is there is ignored): :func:`load_state` reads the
+body and gimbal sections only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from typing import Any
+
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, vec
+
+__all__ = ["evaluate", "load_state", "register", "run"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``locate`` command."""
+    p = sub.add_parser(
+        "locate", help="the ground point a pixel sees (and its velocity from the pixel's rate)",
+        description="Intersect the ray of pixel (U, V) (the rig's pinhole intrinsics, from "
+        "the optical frame's origin) with the plane z = H (W, z up) and print the world point "
+        "and its distance from the camera; with --pixel-rate, also the world velocity in that "
+        "plane of a target whose image moves so. Rays within 1 deg of the plane, rays that miss "
+        "it in front of the camera and pixels outside the image are errors.",
+        epilog=FRAMES_HELP, formatter_class=FMT,
+    )
+    p.add_argument("state", metavar="STATE.json", help="a state file (its point is ignored)")
+    p.add_argument("--pixel", type=float, nargs=2, metavar=("U", "V"), required=True,
+                   help="the pixel [px] (u right, v down, from the image's top-left corner)")
+    p.add_argument("--pixel-rate", type=float, nargs=2, metavar=("DU", "DV"),
+                   help="the target's image velocity [px/s]")
+    p.add_argument("--ground-height", type=float, default=0.0, metavar="H",
+                   help="the ground plane z = H in W [m] (default 0)")
+    add_rig_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def load_state(path: str | os.PathLike[str]) -> Any:
+    """The :class:`~gimbalpin.State` of a state file whose ``point`` is optional and ignored.
+
+    Raises:
+        InputFileError: missing or unreadable file, invalid JSON.
+        InvalidInputError: a malformed body or gimbal section (the message names the field).
+    """
+    from ..errors import InputFileError, InvalidInputError
+    from ..files import MAX_JSON_BYTES, read_input_text
+    from ..inputs import no_unknown_keys
+    from ..state import State
+
+    text = read_input_text(path, "a state JSON file", MAX_JSON_BYTES)
+    try:
+        data = json.loads(text)
+    except RecursionError:
+        raise InputFileError(str(path), "nested too deeply to be a state file") from None
+    except json.JSONDecodeError as exc:
+        raise InputFileError(str(path), f"invalid JSON at line {exc.lineno}, column "
+                                        f"{exc.colno}: {exc.msg}") from None
+    if not isinstance(data, dict):
+        raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
+    no_unknown_keys(data, "", {"body", "gimbal", "point"})
+    return State.from_dict(data)
+
+
+def evaluate(rig: Any, state: Any, pixel: Any, pixel_rate: Any = None,
+             ground_height: float = 0.0) -> dict[str, Any]:
+    """The located point as the documented JSON object."""
+    from ..sensor.locate import locate
+
+    r = locate(rig, state, pixel, pixel_rate, ground_height)
+    return {
+        "point": {"position": r.point_w.tolist(),
+                  "velocity": None if r.velocity_w is None else r.velocity_w.tolist()},
+        "range": r.range,
+        "pixel": r.pixel.tolist(),
+        "pixel_rate": None if r.pixel_rate is None else r.pixel_rate.tolist(),
+        "ground_height": r.ground_height,
+        "camera_position": r.motion.optical.p_f_w.tolist(),
+        "ray_world": r.ray_w.tolist(),
+        "grazing_angle": r.grazing_angle,
+        "units": "point in W [m, m/s] on the plane z = ground_height (velocity null without "
+                 "--pixel-rate); range from the optical frame's origin [m]; ray_world: the "
+                 "pixel's unit ray in W; grazing_angle between ray and plane [rad]",
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``locate``."""
+    state = load_state(args.state)
+    rig = load_rig(args)
+    res = evaluate(rig, state, args.pixel, args.pixel_rate, args.ground_height)
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    p = res["point"]
+    lines = [f"pixel ({res['pixel'][0]:g}, {res['pixel'][1]:g}) sees the plane z = "
+             f"{res['ground_height']:g} m at W_p {vec(p['position'], 'm')}, "
+             f"{res['range']:.3f} m from the camera (its ray meets the plane at "
+             f"{math.degrees(res['grazing_angle']):.2f} deg)"]
+    if p["velocity"] is not None:
+        lines.append(f"  moving at W_v {vec(p['velocity'], 'm/s')} for an image velocity "
+                     f"({res['pixel_rate'][0]:g}, {res['pixel_rate'][1]:g}) px/s")
+    print("\n".join(lines))
+    return 0

@@ -1,0 +1,135 @@
+"""``gimbalpin track LOG.ulg|STATES.csv --target X Y Z``: hold a target in view along a flight.
+
+Gimbal commands at a command rate and an ideal gimbal following them two ways (angles only;
+angles plus feed-forward rates), the target's pixel error of each (:mod:`gimbalpin.flight.track`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig
+
+__all__ = ["register", "run"]
+
+
+def _positive(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (x > 0 and x < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return x
+
+
+def register(sub: Any) -> None:
+    """Add the ``track`` command."""
+    p = sub.add_parser(
+        "track", help="aim at a target along a real flight: commands, and the pixel error of "
+        "angles-only vs feed-forward tracking",
+        description="Along a PX4 log (.ulg; resampled, NED/FRD converted) or a states CSV "
+        "(its gimbal columns ignored), aim the gimbal at a world target (optionally moving) "
+        "at a command rate, and simulate an ideal gimbal following the commands in the rig's "
+        "mode: (a) angles only, held between commands; (b) angles plus the feed-forward rates, "
+        "integrated between commands. Reports the target's distance from the principal point "
+        "[px] for both; samples out of reach (clamped to the limits), singular, behind the "
+        "camera or outside the image are counted apart, never averaged in.",
+        epilog=FRAMES_HELP + "\n\nJSON (--json): {\"samples\": n, \"commands\": k, "
+        "\"pixel_error\": {\"angles_only\": {\"median\", \"p95\", \"max\"}, \"feedforward\": "
+        "{...}}, \"excluded\": {...}, ...} in px.", formatter_class=FMT,
+    )
+    p.add_argument("flight", metavar="LOG.ulg|STATES.csv", help="a PX4 ULog or a states CSV")
+    p.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+                   help="the target W_p_t [m] at the flight's start (W: z up; a log's x east, y "
+                        "north of its origin)")
+    p.add_argument("--target-velocity", type=float, nargs=3, metavar=("VX", "VY", "VZ"),
+                   help="its constant velocity in W [m/s] (default: static)")
+    p.add_argument("--command-rate", type=_positive, default=10.0, metavar="HZ",
+                   help="gimbal commands per second (default 10)")
+    p.add_argument("--rate", type=_positive, default=50.0, metavar="HZ",
+                   help="a log's resampling rate [Hz] (default 50; a CSV keeps its samples)")
+    add_rig_options(p)
+    p.add_argument("--out", metavar="OUT.csv", required=True, help="the per-sample CSV")
+    p.add_argument("--mavlink-out", metavar="CMDS.tlog",
+                   help="the commands as GIMBAL_MANAGER_SET_ATTITUDE messages in a telemetry "
+                        "log (MAVLink 2; needs gimbalpin[mavlink])")
+    p.add_argument("--earth-frame", action="store_true",
+                   help="MAVLink yaw relative to north instead of the vehicle's heading")
+    p.add_argument("--plot", metavar="OUT.png", help="the pixel-error figure (needs matplotlib)")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="the flight, the camera frustum and the target as a meshcat animation")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=run)
+
+
+def _read(args: argparse.Namespace) -> Any:
+    from ..errors import InputFileError
+    from ..flight.replay import read_px4_log, read_states_csv
+
+    suffix = Path(args.flight).suffix.lower()
+    if suffix == ".ulg":
+        return read_px4_log(args.flight, rate=args.rate)
+    if suffix == ".csv":
+        return read_states_csv(args.flight)
+    raise InputFileError(args.flight, "expected a PX4 log (.ulg) or a states CSV (.csv)")
+
+
+def _needs(args: argparse.Namespace) -> None:
+    """Fail on a missing optional package before anything is computed or written."""
+    from ..errors import MissingDependencyError
+
+    wanted = [("--plot", args.plot, "matplotlib", "plot"),
+              ("--mavlink-out", args.mavlink_out, "pymavlink", "mavlink")]
+    for option, given, package, extra in wanted:
+        if not given:
+            continue
+        try:
+            __import__(package)
+        except ImportError:
+            raise MissingDependencyError(option, package, extra) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``track``."""
+    from ..flight.track import track_flight, write_track_csv
+
+    _needs(args)
+    rig = load_rig(args)
+    series = _read(args)
+    result = track_flight(rig, series, args.target, args.target_velocity, args.command_rate)
+    say = (lambda m: print(m, file=sys.stderr)) if args.json else print
+    say(f"wrote {write_track_csv(args.out, result)}")
+    if args.mavlink_out:
+        from ..flight.mavlink_command import write_tlog
+
+        cmds = result.mavlink_commands("earth" if args.earth_frame else "vehicle")
+        path = write_tlog(args.mavlink_out, cmds, result.commands.t + series.t0)
+        say(f"wrote {path}: {len(cmds)} GIMBAL_MANAGER_SET_ATTITUDE commands")
+    if args.plot:
+        from ..flight.track_plot import plot_tracking
+
+        title = (f"{Path(args.flight).name}: target {list(args.target)} m, rig "
+                 f"{rig.settings.stabilizer_mode} mode")
+        say(f"wrote {plot_tracking(result, args.plot, title)}")
+    if args.html:
+        from ..viz.track_view import write_track_html
+
+        say(f"wrote {write_track_html(rig, result, args.html)} (self-contained)")
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{summary['samples']} samples over {series.t[-1]:.2f} s, {summary['commands']} "
+          f"commands at {args.command_rate:g} Hz")
+    for name, label in (("angles_only", "angles only "), ("feedforward", "feed-forward")):
+        s, ex = summary["pixel_error"][name], summary["excluded"][name]
+        shown = ("no sample in view" if s is None else
+                 f"median {s['median']:.3f} px, p95 {s['p95']:.3f} px, max {s['max']:.3f} px")
+        left = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in ex.items() if v)
+        print(f"  {label}: {shown}" + (f" (excluded: {left})" if left else ""))
+    return 0

@@ -1,0 +1,1 @@
+"""The camera as a sensor: what it sees and where it must look."""

@@ -1,0 +1,133 @@
+"""Locate: the world point a pixel sees on a ground plane, and its velocity from the pixel's rate.
+
+For a pixel (u, v) [px] the ray leaves the optical frame's origin O along
+d_O = ((u - cx) / fx, (v - cy) / fy, 1) (in O; the rig's pinhole intrinsics, no distortion), in
+W along d_W = R_WO d_O. It meets the plane z = H (W, z up) at s = (H - z_O) / d_W,z, in front
+of the camera when s > 0: the point W_p = W_p_O + s d_W, at ``range`` = s |d_O| [m] from O.
+
+With a pixel rate (du, dv) [px/s], the target's velocity in the plane, W_v = (vx, vy, 0), is the
+one whose image moves so: the image velocity of a world point is affine in its world velocity
+(the existing projection, :func:`gimbalpin.motion.optics.image_motion`, evaluated for the point
+at rest and moving with e_x and with e_y gives the offset and the 2x2 matrix), so two linear
+equations give vx, vy. Their determinant vanishes as the ray grazes the plane (a motion along
+the ray's ground track barely moves the image); rays within :data:`MIN_GRAZING_ANGLE` = 1 deg of
+the plane are refused (:class:`~gimbalpin.errors.SingularityError`; the position's own error
+grows as 1 / sin of that angle too).
+
+Errors: a pixel outside the width x height image, or whose ray does not meet the plane in front
+of the camera, is an :class:`~gimbalpin.errors.InvalidInputError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import InvalidInputError, SingularityError
+from ..inputs import as_scalar, as_vector
+from ..model.camera import Intrinsics
+from ..motion.kinematics import CameraMotion, camera_motion
+from ..motion.optics import image_motion
+
+if TYPE_CHECKING:
+    from ..model.rig import Rig
+    from ..state import State
+
+__all__ = ["MIN_GRAZING_ANGLE", "LocateResult", "locate"]
+
+#: Smallest accepted angle between the pixel's ray and the ground plane [rad] (1 deg).
+MIN_GRAZING_ANGLE = math.radians(1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class LocateResult:
+    """What a pixel sees on the ground plane (module docstring).
+
+    Attributes:
+        point_w: (3,) the world point W_p [m] (z = ground_height).
+        velocity_w: (3,) its velocity in W [m/s] (z component 0), None without a pixel rate.
+        range: its distance from O [m].
+        ray_w: (3,) the ray's unit direction in W; ray_o: (3,) d_O = (x, y, 1) in O.
+        grazing_angle: the angle between the ray and the plane [rad].
+        pixel: (2,) (u, v) [px]; pixel_rate: (2,) (du, dv) [px/s] or None.
+        ground_height: H [m]; intrinsics: the camera used; motion: the reference path's
+            :class:`~gimbalpin.motion.kinematics.CameraMotion` of the state.
+    """
+
+    point_w: np.ndarray
+    velocity_w: np.ndarray | None
+    range: float
+    ray_w: np.ndarray
+    ray_o: np.ndarray
+    grazing_angle: float
+    pixel: np.ndarray
+    pixel_rate: np.ndarray | None
+    ground_height: float
+    intrinsics: Intrinsics
+    motion: CameraMotion
+
+
+def locate(rig: Rig, state: State, pixel: Any, pixel_rate: Any = None,
+           ground_height: float = 0.0, intrinsics: Intrinsics | None = None) -> LocateResult:
+    """The point on the plane z = ``ground_height`` that ``pixel`` sees (module docstring).
+
+    Args:
+        rig: the rig.
+        state: the rig's state (body pose and velocity, gimbal angles and rates; the camera's
+            motion comes from the reference path, :func:`gimbalpin.camera_motion`).
+        pixel: (u, v) [px], inside the image (0 <= u < width, 0 <= v < height).
+        pixel_rate: (du, dv) [px/s] of the target's image, or None (no velocity).
+        ground_height: H [m], the plane z = H in W (z up).
+        intrinsics: the camera (default: the rig's, ``rig.intrinsics``).
+
+    Returns:
+        A :class:`LocateResult` (point and velocity in W).
+
+    Raises:
+        InvalidInputError: a pixel outside the image, or a ray that does not meet the plane in
+            front of the camera.
+        SingularityError: the ray within :data:`MIN_GRAZING_ANGLE` of the plane.
+    """
+    k = rig.intrinsics if intrinsics is None else intrinsics
+    uv = as_vector(pixel, "pixel", 2)
+    H = as_scalar(ground_height, "ground_height")
+    rate = None if pixel_rate is None else as_vector(pixel_rate, "pixel_rate", 2)
+    if not (0.0 <= uv[0] < k.width and 0.0 <= uv[1] < k.height):
+        raise InvalidInputError("pixel", f"a pixel inside the {k.width}x{k.height} image "
+                                f"(0 <= u < {k.width}, 0 <= v < {k.height}) [px]",
+                                f"({uv[0]:g}, {uv[1]:g})")
+    m = camera_motion(rig, state)
+    d_o = np.array([(uv[0] - k.cx) / k.fx, (uv[1] - k.cy) / k.fy, 1.0])
+    d_w = m.optical.R_wf @ d_o
+    p_o = m.optical.p_f_w
+    s = (H - p_o[2]) / d_w[2] if d_w[2] != 0.0 else math.nan
+    if not s > 0.0:
+        where = "above" if p_o[2] > H else "below" if p_o[2] < H else "on"
+        raise InvalidInputError(
+            "pixel", f"a pixel whose ray meets the ground plane z = {H:g} m in front of the "
+            "camera", f"({uv[0]:g}, {uv[1]:g}), whose ray points "
+            f"{'level' if d_w[2] == 0.0 else 'up' if d_w[2] > 0 else 'down'} from a camera "
+            f"{where} the plane (z_O = {p_o[2]:.6g} m)")
+    norm = float(np.linalg.norm(d_w))
+    grazing = math.asin(min(1.0, abs(float(d_w[2])) / norm))
+    if grazing < MIN_GRAZING_ANGLE:
+        raise SingularityError(
+            "the ground point of this pixel", grazing, MIN_GRAZING_ANGLE,
+            f"its ray grazes the plane z = {H:g} m (at {math.degrees(grazing):.3g} deg, below "
+            f"{math.degrees(MIN_GRAZING_ANGLE):g} deg): its point and velocity are "
+            "ill-conditioned; use a pixel lower in the image")
+    point = p_o + s * d_w
+    point[2] = H
+    velocity = None
+    if rate is not None:
+        ups = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        im = image_motion(m, np.tile(point, (3, 1)), ups, k)
+        A = (im.uv_dot[1:] - im.uv_dot[0]).T  # d(uv_dot) / d(vx, vy), (2, 2)
+        vxy = np.linalg.solve(A, rate - im.uv_dot[0])
+        velocity = np.array([vxy[0], vxy[1], 0.0])
+    return LocateResult(point_w=point, velocity_w=velocity, range=float(s * np.linalg.norm(d_o)),
+                        ray_w=d_w / norm, ray_o=d_o, grazing_angle=grazing, pixel=uv,
+                        pixel_rate=rate, ground_height=H, intrinsics=k, motion=m)
