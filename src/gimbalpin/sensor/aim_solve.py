@@ -22,7 +22,8 @@ X = Y = 0 and Z > 0: two equations in the two angles, solved in two steps.
    track): theta <- theta - A^-1 (X, Y), where A is the 2x2 of dP_xy/dtheta from Pinocchio's
    frame Jacobian of O (a joint k with LOCAL column [v_k; w_k] gives dP/dtheta_k =
    -(v_k + w_k x P)), each step limited to :data:`NEWTON_MAX_STEP`, until a step is below
-   :data:`NEWTON_STEP_TOL`. Convergence is quadratic (the seed's error is of the order of the
+   :data:`NEWTON_STEP_TOL` (or, below 1e-10 rad, stops shrinking: round-off where A is
+   ill-conditioned). Convergence is quadratic (the seed's error is of the order of the
    offsets over the range); measured on the general rigs of the tests with targets 1-100 m away:
    at most 6 iterations, the target then on the axis to 1e-15 (relative).
 
@@ -68,6 +69,7 @@ NEWTON_STEP_TOL = 1e-14
 #: Largest Newton step [rad] (each joint).
 NEWTON_MAX_STEP = 0.5
 _MAX_ITER = 40
+_STALL = 1e-10  # [rad]: a step this small that stops shrinking is round-off
 _TWO_PI = 2.0 * math.pi
 _UPRIGHT = 0.5 * math.pi + 1e-12
 
@@ -206,6 +208,7 @@ def _newton(chain: GimbalChain, base: tuple[Any, ...], t: np.ndarray, theta: np.
             ) -> tuple[np.ndarray, float, int] | None:
     """Newton from ``theta``: (joint angles, Z of the target in O, iterations), or None."""
     theta = np.array(theta, dtype=float)
+    last = math.inf
     for it in range(1, _MAX_ITER + 1):
         R, p, J = chain.placement(base, theta)
         P = R.T @ (t - p)
@@ -218,8 +221,11 @@ def _newton(chain: GimbalChain, base: tuple[Any, ...], t: np.ndarray, theta: np.
         if size > NEWTON_MAX_STEP:
             step *= NEWTON_MAX_STEP / size
         theta += step
-        if size <= NEWTON_STEP_TOL:
+        # done: a step below the tolerance, or one that no longer shrinks at round-off level
+        # (an ill-conditioned A floors the step above NEWTON_STEP_TOL)
+        if size <= NEWTON_STEP_TOL or (size < _STALL and size > 0.5 * last):
             return theta, float(P[2]), it
+        last = size
     return None
 
 

@@ -1,0 +1,172 @@
+"""GIMBAL_MANAGER_SET_ATTITUDE: built from R_WC, checked against an independent construction,
+against finite differences of its own Euler angles, and through pymavlink (float32) both ways."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import gimbalpin as gp
+from gimbalpin.conventions import R_ENU_NED
+from gimbalpin.flight.mavlink import reported_from_gimbal
+from gimbalpin.flight.mavlink_command import (
+    FLAGS,
+    decode_set_attitude,
+    encode_set_attitude,
+    gimbal_command,
+    write_tlog,
+)
+from gimbalpin.routes.finite_differences import advance
+from rigs import general_rigs
+from test_aim import reachable_cases
+
+MODES = ("follow", "lock", "none")
+
+
+def quaternion_wxyz(R):
+    """Unit quaternion [w, x, y, z], w >= 0, of a rotation (the textbook trace formula)."""
+    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
+    return np.array([w, x, y, z])
+
+
+def independent(R_wc, R_wb, frame):
+    """The camera's FRD attitude in H or NED from C (x optical, y left, z up) and the heading."""
+    R_ned_f = R_ENU_NED @ R_wc @ np.diag([1.0, -1.0, -1.0])
+    if frame == "earth":
+        return R_ned_f
+    psi = math.atan2(R_wb[0, 0], R_wb[1, 0])  # the nose: east over north
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ R_ned_f
+
+
+def zyx(R):
+    """[roll, pitch, yaw] with R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return np.array([math.atan2(R[2, 1], R[2, 2]), -math.asin(R[2, 0]),
+                     math.atan2(R[1, 0], R[0, 0])])
+
+
+@pytest.fixture(scope="module")
+def aims():
+    out = []
+    for name, base in general_rigs().items():
+        for mode in MODES:
+            rig = base if mode == "follow" else base.with_settings(stabilizer_mode=mode)
+            for state, target, vel in reachable_cases(rig, 6, seed=21):
+                out.append((name, mode, rig, gp.aim(rig, state, target, vel)))
+    return out
+
+
+def test_quaternion_and_flags_equal_an_independent_construction(aims):
+    for name, mode, _, a in aims:
+        for frame in ("vehicle", "earth"):
+            cmd = gimbal_command(a.motion, frame)
+            want = quaternion_wxyz(independent(a.motion.camera.R_wf, a.state.R_wb, frame))
+            assert np.max(np.abs(cmd.q - want)) < 1e-12, (name, mode, frame)
+            assert cmd.flags == {"vehicle": 4 | 8 | 32, "earth": 4 | 8 | 16 | 64}[frame]
+
+
+def test_angular_velocity_is_the_rate_of_the_attitudes_euler_angles(aims):
+    """5-point differences of the commanded attitude's ZYX angles along the aimed motion."""
+    h = 1e-5
+    for name, mode, rig, a in aims[::3]:
+        for frame in ("vehicle", "earth"):
+            cmd = gimbal_command(a.motion, frame)
+
+            def angles(t, frame=frame, rig=rig, a=a):
+                s = advance(a.state, t)
+                R_wc = gp.frame_pose(rig, s, "camera").rotation
+                return zyx(independent(R_wc, s.R_wb, frame))
+
+            e0 = angles(0.0)
+            d = {k: np.remainder(angles(k * h) - e0 + np.pi, 2 * np.pi) - np.pi  # across a wrap
+                 for k in (-2, -1, 1, 2)}
+            fd = (d[-2] - 8 * d[-1] + 8 * d[1] - d[2]) / (12 * h)
+            scale = max(1.0, float(np.max(np.abs(cmd.angular_velocity))))
+            assert np.max(np.abs(fd - cmd.angular_velocity)) < 1e-6 * scale, (name, mode, frame)
+
+
+def test_the_bundled_rig_in_follow_mode_reduces_to_minus_alpha_minus_beta(rig):
+    state = gp.State.from_rpy([0, 0, 30], [0.17, 0.09, 0.7], [6.1, 5.1, 0.5], [0.05, -0.02, 0.15])
+    a = gp.aim(rig, state, [20, 28, 0], [1, 0, 0])
+    cmd = gimbal_command(a.motion)
+    q = reported_from_gimbal(a.gimbal_yaw, a.gimbal_pitch)
+    assert np.max(np.abs(cmd.q - q * np.sign(q[0]))) < 1e-12
+    assert cmd.angular_velocity == pytest.approx([0.0, -a.gimbal_pitch_rate,
+                                                  -a.gimbal_yaw_rate], abs=1e-12)
+    earth = gimbal_command(a.motion, "earth")
+    turn = -(a.state.R_wb @ a.state.omega_b_b)[2]  # the vehicle's heading rate, NED (R_wb level)
+    assert earth.angular_velocity[2] == pytest.approx(-a.gimbal_yaw_rate + turn, abs=0.02)
+
+
+def test_pymavlink_round_trip_at_float32(aims):
+    for k, (name, mode, _, a) in enumerate(aims[::2]):
+        for frame in ("vehicle", "earth"):
+            cmd = gimbal_command(a.motion, frame)
+            packet = encode_set_attitude(cmd, target_system=1, target_component=154,
+                                         sequence=k % 256)
+            assert packet[0] == 0xFD  # MAVLink 2
+            msg = decode_set_attitude(packet)
+            assert msg["mavpackettype"] == "GIMBAL_MANAGER_SET_ATTITUDE"
+            assert msg["flags"] == FLAGS[frame] and msg["target_component"] == 154
+            assert msg["q"] == [float(np.float32(x)) for x in cmd.q], (name, mode)
+            got = [msg[f"angular_velocity_{c}"] for c in "xyz"]
+            assert got == [float(np.float32(x)) for x in cmd.angular_velocity]
+    with pytest.raises(gp.InvalidInputError, match="packet"):
+        decode_set_attitude(packet[:-3] + b"\x00\x00\x00")  # a broken checksum
+
+
+def test_straight_down_the_euler_rates_are_singular(rig):
+    state = gp.State.from_rpy([0, 0, 30], [0, 0, 0.4], gimbal_pitch=math.pi / 2,
+                              gimbal_yaw_rate=0.2)
+    m = gp.camera_motion(rig, state)
+    with pytest.raises(gp.SingularityError, match="Euler"):
+        gimbal_command(m)
+    cmd = gimbal_command(m, at_singularity="nan")
+    assert np.all(np.isnan(cmd.angular_velocity)) and cmd.as_dict()["angular_velocity"] == [
+        None, None, None]
+    with pytest.raises(gp.InvalidInputError, match="frame"):
+        gimbal_command(m, "body")
+
+
+def test_a_telemetry_log_reads_back_with_mavutil(tmp_path, monkeypatch, aims):
+    monkeypatch.setenv("MAVLINK20", "1")
+    from pymavlink import mavutil
+
+    cmds = [gimbal_command(a.motion) for *_, a in aims] * 3
+    times = 100.0 + 0.1 * np.arange(len(cmds))
+    path = write_tlog(tmp_path / "c.tlog", cmds, times)
+    raw = path.read_bytes()
+    assert int.from_bytes(raw[:8], "big") == 100_000_000  # microseconds, big-endian
+    conn = mavutil.mavlink_connection(str(path), dialect="common")
+    got = []
+    while (msg := conn.recv_match(type="GIMBAL_MANAGER_SET_ATTITUDE")) is not None:
+        got.append(msg)
+    assert len(got) == len(cmds) > 256  # the sequence number wraps
+    for msg, cmd, t in zip(got, cmds, times, strict=True):
+        assert msg.q == [float(np.float32(x)) for x in cmd.q]
+        assert msg._timestamp == pytest.approx(t, abs=1e-6)
+    with pytest.raises(gp.InvalidInputError, match="times_s"):
+        write_tlog(tmp_path / "d.tlog", cmds[:2], [1.0, 0.5])
+    assert not (tmp_path / "d.tlog").exists()
+
+
+def test_without_pymavlink_the_error_names_the_extra(monkeypatch, rig):
+    monkeypatch.setitem(sys.modules, "pymavlink", None)
+    monkeypatch.setitem(sys.modules, "pymavlink.dialects", None)
+    monkeypatch.setitem(sys.modules, "pymavlink.dialects.v20", None)
+    m = gp.camera_motion(rig, gp.State.from_rpy([0, 0, 30], [0, 0, 0], gimbal_pitch=0.5))
+    with pytest.raises(gp.MissingDependencyError, match=r"gimbalpin\[mavlink\]"):
+        encode_set_attitude(gimbal_command(m))
+
+
+def test_import_gimbalpin_does_not_import_pymavlink():
+    code = "import sys, gimbalpin; print('pymavlink' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
