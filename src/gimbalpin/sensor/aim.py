@@ -9,13 +9,14 @@ into a state file (or ``state.replace(...)``) reproduces the aim through every p
   (:meth:`~gimbalpin.configuration.ConfigurationSolver.yaw_for_joint`).
 * **Rates**: the target's velocity relative to O, in O (``point_velocity(motion, target,
   target_velocity, frame="optical")``), is affine in the two state rates: Pdot = Pdot_0 + A s,
-  where Pdot_0 is the reference path's value at the aimed angles with zero gimbal rates, and
-  A = -[v_k + w_k x P]_k D: the LOCAL frame Jacobian columns [v_k; w_k] of O for the two joints
-  (Pinocchio) times D, the joint rates per unit state rate (the core: the identity, except
-  lock mode's yaw joint). Zeroing Pdot's two components across the axis (X, Y) is two linear
-  equations in s; the target's image is then still (xdot = Xdot / Z = 0 on the axis). Their
-  conditioning |det A| / Z^2 is the sine of the angle between the yaw axis and the line of sight
-  on an ideal gimbal; below :data:`AIM_SINGULARITY_TOL` the aim is refused.
+  where Pdot_0 is its value at the aimed angles with zero gimbal rates (O's twist there is
+  Pinocchio's LOCAL frame Jacobian of O times the core's v), and A = -[v_k + w_k x P]_k D: the
+  Jacobian's columns [v_k; w_k] for the two joints times D, the joint rates per unit state
+  rate (the core: the identity, except lock mode's yaw joint). Zeroing Pdot's two components
+  across the axis (X, Y) is two linear equations in s; the target's image is then still
+  (xdot = Xdot / Z = 0 on the axis). Their conditioning |det A| / Z^2 is the sine of the angle
+  between the yaw axis and the line of sight on an ideal gimbal; below
+  :data:`AIM_SINGULARITY_TOL` the aim is refused.
 * **Verification**: the aimed state goes through :func:`gimbalpin.camera_motion` (the
   reference path); the target's off-axis distance and cross-axis velocity are reported
   (``axis_error``, ``cross_axis_velocity``, each scaled by max(1, |.|)) and an aim beyond
@@ -32,7 +33,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import GimbalpinError, SingularityError
 from ..inputs import as_vector
@@ -150,12 +150,15 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     prev = ((previous.joint_yaw, previous.joint_pitch) if isinstance(previous, AimResult)
             else None if previous is None else (float(previous[0]), float(previous[1])))
     chain = gimbal_chain(rig)
-    pointing = solve_pointing(rig, state, t, prev, clamp)
+    base = chain.base(state)
+    pointing = solve_pointing(rig, state, t, prev, clamp, base)
     yaw = chain.state_yaw(state, pointing.joint_yaw)
-    still = state.replace(gimbal_yaw=yaw, gimbal_pitch=pointing.joint_pitch,
-                          gimbal_yaw_rate=0.0, gimbal_pitch_rate=0.0)
-    rates, cond = (_rates(rig, still, t, v) if pointing.reachable else ((0.0, 0.0), math.nan))
-    final = still.replace(gimbal_yaw_rate=rates[0], gimbal_pitch_rate=rates[1])
+    rates, cond = ((0.0, 0.0), math.nan)
+    if pointing.reachable:
+        rates, cond = _rates(chain, base, state, (pointing.joint_yaw, pointing.joint_pitch),
+                             (yaw, pointing.joint_pitch), t, v)
+    final = state.replace(gimbal_yaw=yaw, gimbal_pitch=pointing.joint_pitch,
+                          gimbal_yaw_rate=rates[0], gimbal_pitch_rate=rates[1])
     m = camera_motion(rig, final)  # the reference path: the verification
     P = point_position(m, t, "optical")
     Pd = point_velocity(m, t, v, "optical")
@@ -176,23 +179,27 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
         iterations=pointing.iterations)
 
 
-def _rates(rig: Rig, still: State, t: np.ndarray, v: np.ndarray
+def _rates(chain: Any, base: tuple[Any, ...], state: State, joints: tuple[float, float],
+           gimbal: tuple[float, float], t: np.ndarray, v: np.ndarray
            ) -> tuple[tuple[float, float], float]:
-    """The state rates zeroing the target's cross-axis velocity in O (module docstring)."""
-    chain = gimbal_chain(rig)
-    m0 = camera_motion(rig, still)
-    P = point_position(m0, t, "optical")
-    Pd0 = point_velocity(m0, t, v, "optical")
-    model, data = chain.model, chain.data
-    pin.computeJointJacobians(model, data, m0.q)
-    pin.updateFramePlacement(model, data, chain.fid)
-    J = pin.getFrameJacobian(model, data, chain.fid, pin.LOCAL)[:, chain.iv]
-    A_joint = -(J[:3] + cross_columns(J[3:], P))  # dPdot / d(joint rates), (3, 2)
-    R = still.R_wb.tolist()
-    y, p = still.gimbal_yaw, still.gimbal_pitch
-    r0 = chain.joints(still, R, y, p, 0.0, 0.0)[1]
-    r_yaw = chain.joints(still, R, y, p, 1.0, 0.0)[1]
-    r_pitch = chain.joints(still, R, y, p, 0.0, 1.0)[1]
+    """The state rates zeroing the target's cross-axis velocity in O (module docstring).
+
+    O's twist at zero gimbal rates is Pinocchio's LOCAL frame Jacobian times the core's v
+    (the body's motion and the stabilizer's rates, lock mode's yaw joint rate included); the
+    result is then verified by :func:`aim` through the reference path, which shares neither.
+    """
+    R_wo, p_o, J = chain.frame_jacobian(base, joints)
+    P = R_wo.T @ (t - p_o)
+    R = state.R_wb.tolist()
+    yaw, pitch = gimbal
+    angles, r0 = chain.joints(state, R, yaw, pitch, 0.0, 0.0)
+    _, v0 = chain.solver.pack(base[0], R, state.v_b_w.tolist(), state.omega_b_b.tolist(),
+                              angles, r0)
+    twist = J @ np.array(v0)  # [v; omega] of O in O, gimbal rates zero
+    Pd0 = R_wo.T @ v - twist[:3] - cross_columns(twist[3:, None], P)[:, 0]
+    A_joint = -(J[:3, chain.iv] + cross_columns(J[3:, chain.iv], P))  # dPdot / d(joint rates)
+    r_yaw = chain.joints(state, R, yaw, pitch, 1.0, 0.0)[1]
+    r_pitch = chain.joints(state, R, yaw, pitch, 0.0, 1.0)[1]
     D = np.array([[r_yaw[2] - r0[2], r_pitch[2] - r0[2]],
                   [r_yaw[3] - r0[3], r_pitch[3] - r0[3]]])  # joint rates per state rate
     A = A_joint[:2] @ D
@@ -204,4 +211,3 @@ def _rates(rig: Rig, still: State, t: np.ndarray, v: np.ndarray
             "undefined; move the target or the vehicle")
     s = np.linalg.solve(A, -Pd0[:2])
     return (float(s[0]), float(s[1])), cond
-

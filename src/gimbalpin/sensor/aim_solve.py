@@ -107,13 +107,18 @@ class GimbalChain:
         ``base`` = (p_b_w, R_wb rows, stabilizer angles) from :meth:`base`; J holds the LOCAL
         frame Jacobian columns of O for the (yaw, pitch) joints ([v; omega] in O per rad/s).
         """
+        R, p, J = self.frame_jacobian(base, theta)
+        return R, p, J[:, self.iv]
+
+    def frame_jacobian(self, base: tuple[Any, ...], theta: Any) -> tuple[np.ndarray, ...]:
+        """(R_wo, p_o_w, J (6, nv)): O's pose and its whole LOCAL frame Jacobian (Pinocchio)."""
         p, R, s0, s1 = base
         q, _ = self.solver.pack(p, R, None, None, (s0, s1, float(theta[0]), float(theta[1])),
                                 None)
         q_arr = np.array(q)
         pin.computeJointJacobians(self.model, self.data, q_arr)
         M = pin.updateFramePlacement(self.model, self.data, self.fid)
-        J = pin.getFrameJacobian(self.model, self.data, self.fid, pin.LOCAL)[:, self.iv]
+        J = pin.getFrameJacobian(self.model, self.data, self.fid, pin.LOCAL)
         return M.rotation.copy(), M.translation.copy(), J
 
     def base(self, state: State) -> tuple[Any, ...]:
@@ -265,7 +270,8 @@ def _preference(c: tuple[float, float], previous: tuple[float, float] | None) ->
 
 
 def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
-                   previous: tuple[float, float] | None = None, clamp: bool = False) -> Pointing:
+                   previous: tuple[float, float] | None = None, clamp: bool = False,
+                   base: tuple[Any, ...] | None = None) -> Pointing:
     """The gimbal joint angles that put ``target_w`` on the optical axis (module docstring).
 
     Args:
@@ -276,6 +282,7 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
             nearest candidate is taken; None: the upright image, then the smallest angles.
         clamp: a target out of the joints' reach gives the least-violating solution clamped to
             the limits (``reachable`` False) instead of an error.
+        base: the state's :meth:`GimbalChain.base`, if the caller has it.
 
     Raises:
         SingularityError: the target straight along the outer (yaw) axis, or the stabilizer's
@@ -286,7 +293,7 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
             plane).
     """
     chain = gimbal_chain(rig)
-    base = chain.base(state)
+    base = chain.base(state) if base is None else base
     t = np.asarray(target_w, dtype=float)
     ref = np.array(chain.mid if previous is None else previous, dtype=float)
     R, p, J = chain.placement(base, ref)
