@@ -24,8 +24,10 @@ X = Y = 0 and Z > 0: two equations in the two angles, solved in two steps.
    -(v_k + w_k x P)), each step limited to :data:`NEWTON_MAX_STEP`, until a step is below
    :data:`NEWTON_STEP_TOL` (or, below 1e-10 rad, stops shrinking: round-off where A is
    ill-conditioned). Convergence is quadratic (the seed's error is of the order of the
-   offsets over the range); measured on the general rigs of the tests with targets 1-100 m away:
-   at most 6 iterations, the target then on the axis to 1e-15 (relative).
+   offsets over the range). Measured on the general rigs of the tests in every mode, 2592 aims
+   at targets 1-100 m away: 1 iteration (2 in 3% of them) where the optical centre is on the
+   gimbal's axes (the seed is then exact), 3-9 with the tests' mount offset and rotation; the
+   target then on the axis within 1e-12 (relative), by the reference path.
 
 Solutions behind the camera (Z <= 0) are dropped; each solution's 2 pi representatives within
 the joint limits are candidates (lock mode: only the joint angle in [-pi, pi], as the core wraps
