@@ -27,7 +27,7 @@ from gimbalpin.model.config import load_config
 from gimbalpin.model.urdf_io import MAX_URDF_BYTES, read_urdf_text
 from gimbalpin.scenario import load_scenario
 
-STATE = ('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 0]}, '
+STATE = ('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 0]}, "gimbal": {"yaw": 0, "pitch": 0}, '
          '"point": {"position": [1, 0, 0]}}')
 HEADER = ",".join(STATE_COLUMNS)
 DEADLINE = 60.0  # [s] per subprocess; a refusal takes well under a second
@@ -277,7 +277,10 @@ def test_view_draws_placeholders_for_files_that_are_not_meshes(tmp_path):
                                           "--static"], tmp_path)
     assert code == 0, err
     assert html.is_file() and "internal error" not in err and "Traceback" not in err
-    assert "MissingMeshWarning" in err and "not loadable meshes" in err
+    warned = [line for line in err.splitlines() if line.strip()]
+    assert all(line.startswith("gimbalpin view: warning: ") for line in warned), err
+    assert len(warned) == 2, err  # not found (said once, at load), not loadable: a line each
+    assert "not loadable meshes" in err
     assert "text.stl" in err and "bad.dae" in err and "good.stl" not in err
     for n in ("folder.stl", "/dev/null", "fifo.stl"):
         assert n in err  # missing: not regular files

@@ -96,7 +96,7 @@ def test_html_export_through_the_cli(tmp_path, capsys):
     assert "self-contained" in capsys.readouterr().out
     state = tmp_path / "s.json"
     state.write_text('{"body": {"position": [0, 0, 3], "rpy": [0.1, 0, 0.5]}, '
-                     '"gimbal": {"pitch": 0.6}, "point": {"position": [2, 2, 0]}}')
+                     '"gimbal": {"yaw": 0, "pitch": 0.6}, "point": {"position": [2, 2, 0]}}')
     assert main(["view", str(state), "--html", str(tmp_path / "s.html")]) == 0
 
 
@@ -108,8 +108,12 @@ def test_missing_mesh_draws_a_placeholder_and_warns(tmp_path, rig):
     urdf.write_text(text)
     with pytest.warns(gp.MissingMeshWarning):
         other = gp.Rig.from_urdf(urdf)
-    with pytest.warns(gp.MissingMeshWarning, match="placeholder"):
+    with warnings.catch_warnings():  # said once, at load: drawing it does not repeat it
+        warnings.simplefilter("error", gp.MissingMeshWarning)
         view = RigView(new_visualizer(), other)
+    from_text = gp.Rig.from_urdf_string(text)  # no file: the drawing is the first to say it
+    with pytest.warns(gp.MissingMeshWarning, match="placeholder"):
+        RigView(new_visualizer(), from_text)
     names = [g.name for g in view.visual_model.geometryObjects]
     assert len(names) == len([g for g in RigView(new_visualizer(), rig).visual_model
                               .geometryObjects])

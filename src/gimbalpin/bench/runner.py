@@ -102,9 +102,11 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
 
 def plot(report: dict[str, Any], path: str) -> str:
     """A log-log plot of time per call against N for (b) and (c) (needs matplotlib)."""
-    import matplotlib
+    from ..flight.plots import plot_format
+    from ..optional import require
 
-    matplotlib.use("Agg")
+    fmt = plot_format(path)
+    require("matplotlib", "the benchmark plot").use("Agg")
     import matplotlib.pyplot as plt
 
     pts = [r for r in report["results"] if r["case"] == "b"]
@@ -125,7 +127,7 @@ def plot(report: dict[str, Any], path: str) -> str:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format=fmt)
     plt.close(fig)
     return path
 
@@ -152,14 +154,23 @@ def main(argv: list[str] | None = None) -> int:
             raise InputFileError(a.compare, f"not a bench report (invalid JSON: {exc})") from None
         if not isinstance(recorded, dict):
             raise InputFileError(a.compare, "not a bench report (a JSON object is expected)")
+    from ..output_files import OutputFiles
+
+    out = OutputFiles()  # checked before the runs; written together after them
+    if a.json:
+        out.check(a.json, "the report (--json)")
+    if a.plot:
+        from ..flight.plots import plot_format
+
+        plot_format(a.plot)
+        out.check(a.plot, "the plot (--plot)")
     report = run_suite(quick=a.quick)
     print(format_report(report, recorded))
-    if a.json:
-        from ..model.urdf_io import atomic_write
-
-        atomic_write(a.json, json.dumps(report, indent=2))
-    if a.plot:
-        plot(report, a.plot)
+    with out:
+        if a.json:
+            out.write_text(a.json, json.dumps(report, indent=2), "the report (--json)")
+        if a.plot:
+            plot(report, str(out.temp_path(a.plot, "the plot (--plot)")))
     return 0
 
 

@@ -1,4 +1,9 @@
-"""Plots of a replayed flight (matplotlib, optional: ``pip install "gimbalpin[plot]"``)."""
+"""Plots of a replayed flight (matplotlib, optional: ``pip install "gimbalpin[plot]"``).
+
+:func:`plot_format` checks, before anything is computed, that matplotlib is installed and can
+write a path's format (its suffix: ``.png``, ``.pdf``, ``.svg``, ...; none: PNG); the plot is
+then written in that format to exactly the path given (never with a suffix appended).
+"""
 
 from __future__ import annotations
 
@@ -8,11 +13,33 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..errors import InvalidInputError
+from ..optional import require
+
 if TYPE_CHECKING:
     from ..motion.optics import Intrinsics
     from .replay import FlightSeries
 
-__all__ = ["plot_track"]
+__all__ = ["plot_format", "plot_track"]
+
+
+def plot_format(path: str | os.PathLike[str], what: str = "--plot") -> str:
+    """The format matplotlib writes ``path`` in (its suffix, else ``"png"``), checked.
+
+    Raises:
+        MissingDependencyError: matplotlib is not installed (``gimbalpin[plot]``).
+        InvalidInputError: matplotlib cannot write that format (the message lists those it
+            can).
+    """
+    require("matplotlib", what)
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    fmt = Path(path).suffix[1:].lower() or "png"
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if fmt not in formats:
+        raise InvalidInputError(what, f"a file name ending in one of {sorted(formats)}",
+                                repr(os.fspath(path)))
+    return fmt
 
 
 def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics: Intrinsics,
@@ -22,8 +49,8 @@ def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics:
     Panels: the point's camera-frame velocity, its pixel track on the image rectangle, and the
     gimbal and stabilizer angles over time.
     """
-    import matplotlib
-
+    fmt = plot_format(path)
+    matplotlib = require("matplotlib", "a plot")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -62,6 +89,6 @@ def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, format=fmt)
     plt.close(fig)
     return Path(path)

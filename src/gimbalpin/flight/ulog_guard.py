@@ -29,6 +29,7 @@ from typing import Any, BinaryIO
 
 from ..errors import InputFileError
 from ..files import MAX_ULOG_BYTES, open_input_file, shown_path
+from ..optional import require
 
 __all__ = ["ULOG_MAGIC", "ULogScan", "open_checked_ulog", "read_ulog", "scan_ulog"]
 
@@ -272,14 +273,11 @@ def read_ulog(path: str | os.PathLike[str], topics: list[str] | None = None) -> 
         topics: the topics to load (None: all).
 
     Raises:
-        InputFileError: pyulog is missing, the checks of :func:`open_checked_ulog` fail, or
-            pyulog cannot read the file (its error, in one line).
+        MissingDependencyError: pyulog is missing (``pip install "gimbalpin[replay]"``).
+        InputFileError: the checks of :func:`open_checked_ulog` fail, or pyulog cannot read
+            the file (its error, in one line).
     """
-    try:
-        from pyulog import ULog
-    except ImportError:  # pragma: no cover - the extra is installed in CI
-        raise InputFileError(shown_path(path),
-                             "reading ULog needs pyulog: pip install pyulog") from None
+    ULog = require("pyulog", "reading a PX4 log (.ulg)").ULog  # noqa: N806 - the class
     try:
         with open_checked_ulog(path) as fh:
             return ULog(fh, topics)

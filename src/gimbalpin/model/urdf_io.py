@@ -13,7 +13,6 @@ only needed for drawing; a missing one is a warning, never an error of the kinem
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
 import warnings
@@ -24,6 +23,7 @@ from typing import Any
 
 from ..errors import InputFileError, RigError
 from ..files import read_input_bytes, shown_path
+from ..output_files import atomic_write  # it lived here in gimbalpin 0.1; kept importable
 
 __all__ = [
     "MAX_URDF_BYTES",
@@ -66,26 +66,6 @@ class GimbalpinWarning(UserWarning):
 
 class MissingMeshWarning(GimbalpinWarning):
     """A visual mesh named by the URDF cannot be found (drawing uses a placeholder)."""
-
-
-def atomic_write(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename: never a half file.
-
-    Raises:
-        InputFileError: the folder cannot be written.
-    """
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise InputFileError(str(p), f"cannot be written ({exc.strerror or exc})") from None
 
 
 def _encoding_from_bytes(raw: bytes) -> tuple[str | None, int]:
@@ -212,12 +192,12 @@ def parse_untrusted_xml(text: str, source: str) -> Any:
         The root element (``lxml.etree._Element``).
 
     Raises:
-        RigError: not well-formed XML (the message has lxml's line), or lxml is missing.
+        RigError: not well-formed XML (the message has lxml's line).
+        MissingDependencyError: lxml is missing.
     """
-    try:
-        from lxml import etree
-    except ImportError:  # pragma: no cover - a dependency of yourdfpy
-        raise RigError("reading this URDF needs lxml: pip install 'gimbalpin[urdf]'") from None
+    from ..optional import require
+
+    etree = require("lxml.etree", "reading an untrusted URDF (lxml)")
     parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
                              recover=False, huge_tree=False, remove_blank_text=True,
                              encoding="utf-8")
@@ -251,7 +231,8 @@ def resolve_mesh(
 
     ``package://PKG/rest`` is looked up as ``D/PKG/rest`` and ``D/rest`` for D in ``package_dirs``,
     ``ROS_PACKAGE_PATH``, and the ancestors of ``urdf_dir`` (so that a URDF inside its package
-    finds its meshes); ``file://`` and plain paths are taken relative to ``urdf_dir``.
+    finds its meshes); ``file://`` and plain relative paths relative to ``urdf_dir``, then to
+    each of ``package_dirs`` (a rig written elsewhere than its UAV's URDF: ``urdf attach``).
     """
     base = Path(urdf_dir) if urdf_dir is not None else Path.cwd()
     if filename.startswith("package://"):
@@ -265,14 +246,19 @@ def resolve_mesh(
                     return candidate
         return None
     path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
-    path = path if path.is_absolute() else base / path
-    return path if path.is_file() else None
+    if path.is_absolute():
+        return path if path.is_file() else None
+    for d in (base, *map(Path, package_dirs)):
+        if (d / path).is_file():
+            return d / path
+    return None
 
 
 def resolve_meshes_for_drawing(
     xml: str, urdf_dir: str | os.PathLike[str] | None, source: str,
     package_dirs: Iterable[str] = (), placeholder: float = 0.05,
     loadable: Callable[[Path, tuple[float, float, float]], str | None] | None = None,
+    warn_not_found: bool = True,
 ) -> tuple[str, list[tuple[str, str]]]:
     """The URDF text with every visual mesh path made absolute, or replaced by a placeholder box.
 
@@ -280,6 +266,8 @@ def resolve_meshes_for_drawing(
     becomes a ``placeholder``-sized box with a :class:`MissingMeshWarning`, never an error.
     With ``loadable`` (e.g. :class:`gimbalpin.viz.meshes.MeshProbe`: (path, scale) -> why it
     cannot be loaded, or None), a mesh file that exists but does not load is a box too.
+    ``warn_not_found=False``: no warning for files not found (a rig loaded from a file has
+    said so once already, :func:`warn_missing_meshes`); files that do not load still warn.
 
     Returns:
         (new URDF text, the (link, filename) pairs drawn as placeholders).
@@ -307,7 +295,8 @@ def resolve_meshes_for_drawing(
                 ET.SubElement(geometry, "box", size=f"{placeholder} {placeholder} {placeholder}")
             else:
                 mesh.set("filename", str(path))
-    for what, files in (("not found", not_found), ("that are not loadable meshes", unloadable)):
+    for what, files in (("not found", not_found if warn_not_found else []),
+                        ("that are not loadable meshes", unloadable)):
         if files:
             shown = ", ".join(files[:3])
             warnings.warn(f"{source}: {len(files)} visual mesh file(s) {what} ({shown}"

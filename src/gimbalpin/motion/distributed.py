@@ -73,10 +73,9 @@ def dask_camera_motion(rig: Rig, p_b_w: Any, R_wb: Any, v_b_w: Any, omega_b_b: A
         (twist of C in C, (N, 6) [m/s; rad/s] (``pin.LOCAL``), point velocity in C, (N, 3)
         [m/s]) as lazy Dask arrays; ``.compute()`` runs them on the current scheduler.
     """
-    try:
-        import dask.array as da
-    except ImportError:  # pragma: no cover - the extra is installed in CI
-        raise RigError("the Dask path needs dask: pip install 'dask[array]'") from None
+    from ..optional import require
+
+    da = require("dask.array", "the Dask path (dask_camera_motion)")
     if rig.urdf_text is None:  # pragma: no cover - every loader keeps the text
         raise RigError("the rig must come from a URDF for the workers to rebuild it")
     blob = pickle.dumps((rig.urdf_text, rig.settings, rig.source))

@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from ..errors import RigError
 from ..model.urdf_io import resolve_meshes_for_drawing
+from ..optional import require
 from .geometry import ArrowShape, frustum_segments, viewer_camera_position
 from .meshes import MeshProbe
 from .scene import LEGEND, TRIAD_LENGTHS, SceneFrame, ViewOptions
@@ -33,11 +34,8 @@ _TINY = 1e-6
 
 
 def _meshcat() -> Any:
-    try:
-        import meshcat
-        import meshcat.geometry
-    except ImportError:  # pragma: no cover - the extra is installed in CI
-        raise RigError("the viewer needs meshcat: pip install 'gimbalpin[viz]'") from None
+    meshcat = require("meshcat", "the viewer (gimbalpin view)")
+    require("meshcat.geometry", "the viewer (gimbalpin view)")
     return meshcat
 
 
@@ -146,8 +144,9 @@ class RigView:
             raise RigError("this rig was not loaded from a URDF; nothing to draw")
         urdf_dir = rig.urdf_path.parent if rig.urdf_path is not None else None
         probe = MeshProbe()  # a file that exists but is no mesh: a placeholder, not an error
-        xml, _ = resolve_meshes_for_drawing(rig.urdf_text, urdf_dir, rig.source,
-                                            rig.settings.package_dirs, loadable=probe)
+        xml, _ = resolve_meshes_for_drawing(  # a rig loaded from a file warned of missing ones
+            rig.urdf_text, urdf_dir, rig.source, rig.settings.package_dirs, loadable=probe,
+            warn_not_found=rig.urdf_path is None)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             visual = pin.buildGeomFromUrdfString(rig.model, xml, pin.GeometryType.VISUAL,
@@ -264,8 +263,9 @@ class RigView:
         return self.vis.static_html()
 
     def write_html(self, path: str | Path) -> Path:
-        """Write :meth:`static_html` to ``path`` atomically."""
-        from ..model.urdf_io import atomic_write
+        """Write :meth:`static_html` to ``path`` atomically (a one-file transaction)."""
+        from ..output_files import OutputFiles
 
-        atomic_write(path, self.static_html())
+        with OutputFiles() as out:
+            out.write_text(path, self.static_html(), "the HTML view")
         return Path(path)
