@@ -135,9 +135,11 @@ def _bad_states():
         "missing point": (mod(["point"], KeyError), "point"),
         "short vector": (mod(["body", "linear_velocity"], [1, 2]), "body.linear_velocity"),
         "NaN": ('{"body": {"position": [0, 0, NaN], "rpy": [0, 0, 0]}, '
-                '"point": {"position": [1, 1, 1]}}', "body.position"),
+                '"gimbal": {"yaw": 0, "pitch": 0}, "point": {"position": [1, 1, 1]}}',
+                "body.position"),
         "infinity": ('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 1e999]}, '
-                     '"point": {"position": [1, 1, 1]}}', "body.rpy"),
+                     '"gimbal": {"yaw": 0, "pitch": 0}, "point": {"position": [1, 1, 1]}}',
+                     "body.rpy"),
         "NaN gimbal": (mod(["gimbal", "yaw_rate"], "nan"), "gimbal.yaw_rate"),
         "zero quaternion": (mod(["body"], {"position": [0, 0, 0],
                                            "quaternion": [0, 0, 0, 0]}), "zero quaternion"),
@@ -196,7 +198,11 @@ def test_bad_urdfs_give_one_line(tmp_path, capsys):
     semantic = tmp_path / "semantic.urdf"
     semantic.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'>"
                         "<parent link='a'/><child link='missing'/></joint></robot>")
-    cases[str(semantic)] = "Pinocchio could not build"
+    cases[str(semantic)] = "joint 'j' names the child link 'missing'"
+    odd = tmp_path / "odd.urdf"
+    odd.write_text("<robot name='x'><link name='a'/><link name='b'/><joint name='j' "
+                   "type='spinny'><parent link='a'/><child link='b'/></joint></robot>")
+    cases[str(odd)] = "Pinocchio could not build"
     for path, needle in cases.items():
         code, out, err = run(["velocity", state, "--urdf", path], capsys)
         assert code == 2, err

@@ -66,7 +66,7 @@ def test_untrusted_files_through_attach_and_the_cli(tmp_path, capsys):
         attach_gimbal(urdf, "base_link")
     state = tmp_path / "s.json"
     state.write_text('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 0]}, '
-                     '"point": {"position": [1, 0, 0]}}')
+                     '"gimbal": {"yaw": 0, "pitch": 0}, "point": {"position": [1, 0, 0]}}')
     bomb = tmp_path / "bomb.urdf"
     bomb.write_text(BOMB)
     for path in (urdf, bomb):

@@ -22,7 +22,7 @@ SECRET = "TOP-SECRET-5c1e9"
 DECL = '<?xml version="1.0"?>'
 CLEAN = gp.default_urdf_path().read_text()
 assert CLEAN.startswith(DECL + "\n") and CLEAN.count('<robot name="uav_gimbal">') == 1
-STATE = ('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 0]}, '
+STATE = ('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 0]}, "gimbal": {"yaw": 0, "pitch": 0}, '
          '"point": {"position": [1, 0, 0]}}')
 
 

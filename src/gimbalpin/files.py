@@ -13,16 +13,25 @@ Limits [bytes] (real files are far smaller): :data:`MAX_CONFIG_BYTES` for rig co
 :data:`MAX_JSON_BYTES` for state files and reports, :data:`MAX_CSV_BYTES` for states CSVs,
 :data:`MAX_ULOG_BYTES` for PX4 logs (which pyulog streams; only their size is checked), and
 ``gimbalpin.urdfio.MAX_URDF_BYTES`` for URDFs.
+
+A JSON file is parsed by :func:`parse_json`: a key given twice in one object is an error naming
+it (never last-wins), an integer or a float beyond float range stays too large to pass the
+validator of numbers (:mod:`gimbalpin.inputs`), deep nesting is an error.
+
+Every output of a command goes through :class:`OutputFiles` (:mod:`gimbalpin.output_files`):
+written to temporary files beside their targets and moved into place only when all of them
+were written.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import stat
-from typing import BinaryIO
+from typing import Any, BinaryIO
 
-from .errors import InputFileError
+from .errors import InputFileError, InvalidInputError
 
 __all__ = [
     "MAX_CONFIG_BYTES",
@@ -31,6 +40,7 @@ __all__ = [
     "MAX_ULOG_BYTES",
     "decode_text",
     "open_input_file",
+    "parse_json",
     "read_input_bytes",
     "read_input_text",
     "shown_path",
@@ -193,3 +203,85 @@ def read_input_text(path: str | os.PathLike[str], what: str, limit: int) -> str:
         InputFileError: as :func:`read_input_bytes` and :func:`decode_text`.
     """
     return decode_text(read_input_bytes(path, what, limit), path, what)
+
+
+#: Beyond float range (|x| > 1.8e308): what a JSON number too large for a float becomes, so that
+#: the validator of numbers refuses it by field ("within float range"), never as infinity.
+_TOO_LARGE = 10 ** 309
+#: Longest integer literal converted exactly (Python refuses more than 4300 digits).
+_MAX_INT_DIGITS = 400
+
+
+def _json_int(text: str) -> int:
+    if len(text) - text.startswith("-") <= _MAX_INT_DIGITS:
+        return int(text)
+    return -_TOO_LARGE if text.startswith("-") else _TOO_LARGE
+
+
+def _json_float(text: str) -> float | int:
+    x = float(text)
+    if x in (float("inf"), float("-inf")):  # 1e400: overflowed while parsing, not Infinity
+        return -_TOO_LARGE if x < 0 else _TOO_LARGE
+    return x
+
+
+class _Object(dict):  # type: ignore[type-arg]
+    """A JSON object that remembers the keys it was given more than once."""
+
+    repeated: tuple[tuple[str, int], ...] = ()
+
+
+def _object(pairs: list[tuple[str, Any]]) -> _Object:
+    obj = _Object(pairs)
+    if len(obj) != len(pairs):
+        keys = [k for k, _ in pairs]
+        obj.repeated = tuple((k, keys.count(k)) for k in dict.fromkeys(keys)
+                             if keys.count(k) > 1)
+    return obj
+
+
+def _first_repeated(value: Any, where: str) -> tuple[str, int] | None:
+    """(dotted field, times given) of the first key given twice, depth first, or None."""
+    stack: list[tuple[Any, str]] = [(value, where)]
+    while stack:
+        node, path = stack.pop(0)
+        if isinstance(node, _Object):
+            if node.repeated:
+                key, n = node.repeated[0]
+                return (f"{path}.{key}" if path else key), n
+            stack[0:0] = [(v, f"{path}.{k}" if path else k) for k, v in node.items()]
+        elif isinstance(node, list):
+            stack[0:0] = [(v, f"{path}[{i}]") for i, v in enumerate(node)]
+    return None
+
+
+def parse_json(text: str, path: str | os.PathLike[str], what: str) -> Any:
+    """Parse a user's JSON file (module docstring).
+
+    Args:
+        text: the file's text (:func:`read_input_text`).
+        path: the file, for messages.
+        what: what the file should be, e.g. ``"a state file"``.
+
+    Raises:
+        InputFileError: not JSON (line and column), or nested too deeply.
+        InvalidInputError: a key given twice in one object (the field named, dotted).
+    """
+    shown = shown_path(path)
+    try:
+        data = json.loads(text, object_pairs_hook=_object, parse_int=_json_int,
+                          parse_float=_json_float)
+    except RecursionError:
+        raise InputFileError(shown, f"nested too deeply to be {what}") from None
+    except json.JSONDecodeError as exc:
+        raise InputFileError(shown, f"invalid JSON at line {exc.lineno}, column {exc.colno}: "
+                                    f"{exc.msg}") from None
+    try:
+        repeated = _first_repeated(data, "")
+    except RecursionError:  # pragma: no cover - json.loads refuses such depth first
+        raise InputFileError(shown, f"nested too deeply to be {what}") from None
+    if repeated is not None:
+        field, n = repeated
+        raise InvalidInputError(field, "each key once in an object (a repeated key would "
+                                "silently replace the first)", f"the key given {n} times")
+    return data

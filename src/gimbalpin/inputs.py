@@ -254,7 +254,9 @@ def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
     # One BLAS pass and no temporary: a NaN or infinity anywhere makes the sum of squares
     # non-finite; only then (or on overflow, |x| > 1e154) is each element looked at.
     flat = arr.reshape(-1) if arr.flags.c_contiguous else None
-    if (flat is None or not np.isfinite(flat @ flat)) and not np.all(np.isfinite(arr)):
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow of the sum is expected
+        square = None if flat is None else flat @ flat
+    if (square is None or not np.isfinite(square)) and not np.all(np.isfinite(arr)):
         raise InvalidInputError(field, "finite numbers (no NaN or infinity)")
     return arr, single
 

@@ -12,11 +12,17 @@ The state file (all vectors in the frames of the README, "Frames and conventions
                 "yaw_rate": ad, "pitch_rate": bd},        # [rad/s]
      "point": {"position": [x, y, z],                     # p_i_w [m]
                "velocity": [vx, vy, vz]}}                 # v_i_w [m/s], optional, default 0
+
+Body velocities, gimbal rates and the point's velocity default to 0. Where the file gives the
+gimbal's actual state (``gimbalpin velocity``, ``gimbalpin view``: ``require_gimbal=True``),
+``gimbal.yaw`` and ``gimbal.pitch`` are required: a missing angle would silently point the
+camera straight ahead. A key given twice, a boolean or a string where a number belongs, and a
+number beyond float range are errors naming the field (:func:`gimbalpin.files.parse_json`,
+:mod:`gimbalpin.inputs`).
 """
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -24,8 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputFileError, InvalidInputError
-from .files import MAX_JSON_BYTES, read_input_text
+from .conventions import STATE_FIELDS
+from .errors import InvalidInputError
+from .files import MAX_JSON_BYTES, parse_json, read_input_text
 from .inputs import as_mapping, as_vector, no_unknown_keys
 from .state import State
 
@@ -41,12 +48,18 @@ class Scenario:
     v_i_w: np.ndarray
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
-        """Scenario from a parsed state file (module docstring); errors name the field."""
+    def from_dict(cls, data: Mapping[str, Any], *, require_gimbal: bool = False) -> Scenario:
+        """Scenario from a parsed state file (module docstring); errors name the field.
+
+        Args:
+            data: the parsed file.
+            require_gimbal: the gimbal's yaw and pitch must be given (a file that gives the
+                gimbal's actual state); otherwise they default to 0.
+        """
         if not isinstance(data, Mapping):
             raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
         no_unknown_keys(data, "", {"body", "gimbal", "point"})
-        state = State.from_dict(data)
+        state = State.from_dict(data, require_gimbal=require_gimbal)
         point = as_mapping(data, "point", what="a JSON object with a 'position' [m]")
         no_unknown_keys(point, "point", {"position", "velocity"})
         if "position" not in point:
@@ -55,6 +68,20 @@ class Scenario:
         v_i_w = as_vector(point.get("velocity", (0.0, 0.0, 0.0)), "point.velocity")
         return cls(state, p_i_w, v_i_w)
 
+    def input_fields(self) -> dict[str, Any]:
+        """State-file field -> value of every number given (``body.position``, ...).
+
+        The body attitude is left out (a rotation is bounded); for
+        :func:`gimbalpin.outputs.ensure_finite`, which names the input of a result that
+        overflowed.
+        """
+        st = self.state
+        out: dict[str, Any] = {STATE_FIELDS[k]: getattr(st, k) for k in STATE_FIELDS
+                               if k != "R_wb"}
+        out["point.position"] = self.p_i_w
+        out["point.velocity"] = self.v_i_w
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         """The scenario as a state-file dictionary."""
         d = self.state.to_dict()
@@ -62,23 +89,22 @@ class Scenario:
         return d
 
 
-def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+def load_scenario(path: str | os.PathLike[str], *, require_gimbal: bool = False) -> Scenario:
     """Read a state file (JSON, module docstring).
 
+    Args:
+        path: the file.
+        require_gimbal: ``gimbal.yaw`` and ``gimbal.pitch`` must be given (a command that
+            takes the gimbal's actual state from the file: ``velocity``, ``view``).
+
     Raises:
-        InputFileError: missing or unreadable file, invalid JSON.
-        InvalidInputError: a missing key or malformed value (the message names the field).
+        InputFileError: missing or unreadable file, invalid JSON, nested too deeply.
+        InvalidInputError: a missing key, a key given twice or a malformed value (the message
+            names the field).
     """
     text = read_input_text(path, "a state JSON file", MAX_JSON_BYTES)  # regular, UTF-8, limit
-    try:
-        data = json.loads(text)  # NaN/Infinity parse here and are refused by field below
-    except RecursionError:
-        raise InputFileError(str(path), "nested too deeply to be a state file") from None
-    except json.JSONDecodeError as exc:
-        raise InputFileError(
-            str(path), f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
-        ) from None
-    return Scenario.from_dict(data)
+    data = parse_json(text, path, "a state file")  # NaN/Infinity parse: refused by field below
+    return Scenario.from_dict(data, require_gimbal=require_gimbal)
 
 
 def demo_scenario() -> Scenario:

@@ -194,22 +194,24 @@ class State(_Common):
                 "body", "exactly one attitude: 'rpy' [r, p, y], 'quaternion' [x, y, z, w] "
                 "or 'rotation' (3x3 rows)", f"{given or 'none'}",
             )
-        if require_gimbal:
-            for key in ("yaw", "pitch"):
-                if key not in gimbal:
-                    raise InvalidInputError(f"gimbal.{key}", "the gimbal's actual angle [rad] "
-                                            "(this command needs the gimbal's state)", "nothing")
         kind = given[0]
         R_wb = (rotation_from_rpy(body[kind], "body.rpy") if kind == "rpy" else
                 rotation_from_quaternion(body[kind], "body.quaternion") if kind == "quaternion"
                 else as_rotation(body[kind], "body.rotation"))
         if R_wb.shape != (3, 3):
             raise InvalidInputError(f"body.{kind}", "one attitude", f"shape {R_wb.shape}")
-        return cls(body["position"], R_wb,
-                   body.get("linear_velocity", _ZERO3), body.get("angular_velocity", _ZERO3),
-                   gimbal.get("yaw", 0.0), gimbal.get("pitch", 0.0),
-                   gimbal.get("yaw_rate", 0.0), gimbal.get("pitch_rate", 0.0),
-                   gimbal.get("lock_yaw"))
+        state = cls(body["position"], R_wb,
+                    body.get("linear_velocity", _ZERO3), body.get("angular_velocity", _ZERO3),
+                    gimbal.get("yaw", 0.0), gimbal.get("pitch", 0.0),
+                    gimbal.get("yaw_rate", 0.0), gimbal.get("pitch_rate", 0.0),
+                    gimbal.get("lock_yaw"))
+        if require_gimbal:  # after the body, in the file's order
+            for key in ("yaw", "pitch"):
+                if key not in gimbal:
+                    raise InvalidInputError(f"gimbal.{key}", "the gimbal's actual angle [rad] "
+                                            "(this command needs the gimbal's state; rates "
+                                            "default to 0)", "nothing")
+        return state
 
     # ------------------------------------------------------------------ views
     @property

@@ -1,11 +1,19 @@
 """What every command shares: the parser class, argument types, the rig options, loading a rig.
 
 The frames-and-units epilog repeats the README's "Frames and conventions" in brief.
+:func:`command_context` is what every command runs in: numpy's floating-point warnings off
+(an overflow is caught by :mod:`gimbalpin.outputs` and reported as one error line instead) and
+gimbalpin's warnings as one line each, never with a source line.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import sys
+import warnings
+from collections.abc import Iterator
 from typing import Any, NoReturn
 
 import numpy as np
@@ -15,9 +23,11 @@ __all__ = [
     "FRAMES_HELP",
     "Parser",
     "add_rig_options",
+    "command_context",
     "floats",
     "integer",
     "load_rig",
+    "positive_float",
     "positive_int",
     "vec",
 ]
@@ -35,12 +45,56 @@ frames and units (details: README, "Frames and conventions"):
   twists are [linear (m/s); angular (rad/s)]."""
 
 
+def _numbers_text(text: str) -> bool:
+    """True for ``-0.1,0,-0.05`` and ``-2``: comma-separated numbers, the first negative."""
+    if not text.startswith("-") or len(text) < 2:
+        return False
+    try:
+        for part in text.split(","):
+            float(part)
+    except ValueError:
+        return False
+    return True
+
+
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line."""
+    """An ArgumentParser whose usage errors are one line, and that takes negative vectors.
+
+    ``--stabilizer-offset -0.1,0,-0.05`` and ``--point -5e3 0 0``: argparse takes any token
+    starting with ``-`` that is not a plain negative number for an option; a token made of
+    comma-separated numbers is a value here, for every option of every command.
+    """
 
     def error(self, message: str) -> NoReturn:
         """Print the usage error as one line and exit with code 2."""
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+    def _parse_optional(self, arg_string: str) -> Any:
+        if _numbers_text(arg_string):
+            return None  # a value (positional), not an option
+        return super()._parse_optional(arg_string)
+
+
+@contextlib.contextmanager
+def command_context(command: str) -> Iterator[None]:
+    """Run a command: floating-point warnings off, other warnings one line each on stderr.
+
+    A closed stdout (``gimbalpin ... | head``) ends the command quietly (exit code 141).
+    """
+
+    def show(message: Any, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        text = " ".join(str(message).split())
+        print(f"gimbalpin {command}: warning: {text}", file=sys.stderr if file is None else file)
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.showwarning = show
+        try:
+            yield
+        except BrokenPipeError:  # the reader went away (| head): stop quietly, as cat does
+            with contextlib.suppress(OSError, ValueError):
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            raise SystemExit(141) from None  # 128 + SIGPIPE, as a shell reports it
 
 
 def positive_int(text: str) -> int:
@@ -52,6 +106,17 @@ def positive_int(text: str) -> int:
     if n < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {n}")
     return n
+
+
+def positive_float(text: str) -> float:
+    """Argument type: a finite number > 0."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (np.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite positive number, got {text!r}")
+    return x
 
 
 def integer(text: str) -> int:

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from .. import __version__
 from ..errors import GimbalpinError
 from . import bench, check, config, demo, replay, series, urdf, velocity, view
-from .common import FMT, FRAMES_HELP, Parser
+from .common import FMT, FRAMES_HELP, Parser, command_context
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -50,7 +50,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version, usage errors
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     try:
-        return int(args.func(args))
+        with command_context(args.command):
+            return int(args.func(args))
     except GimbalpinError as exc:
         print(f"gimbalpin {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2

@@ -19,7 +19,8 @@ __all__ = ["evaluate", "format_result", "register", "run"]
 STATE_FILE_HELP = (
     '{"body": {"position": [..], "rpy": [r, p, y] | "quaternion": [x, y, z, w], '
     '"linear_velocity": [..], "angular_velocity": [..]},\n   "gimbal": {"yaw": a, "pitch": b, '
-    '"yaw_rate": ad, "pitch_rate": bd},\n   "point": {"position": [..], "velocity": [..]}}'
+    '"yaw_rate": ad, "pitch_rate": bd},\n   "point": {"position": [..], "velocity": [..]}}\n'
+    '  gimbal yaw and pitch are required; velocities and rates default to 0'
 )
 
 
@@ -42,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``velocity``."""
     from ..scenario import load_scenario
 
-    sc = load_scenario(args.state)
+    sc = load_scenario(args.state, require_gimbal=True)  # the gimbal's actual state
     rig = load_rig(args)
     res = evaluate(rig, sc)
     print(json.dumps(res, indent=2) if args.json else format_result(res))
@@ -54,7 +55,20 @@ def _twist(t: np.ndarray) -> dict[str, list[float]]:
 
 
 def evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
-    """Everything ``velocity`` and ``demo`` report, as the documented JSON object."""
+    """Everything ``velocity`` and ``demo`` report, as the documented JSON object.
+
+    Raises:
+        InvalidInputError: the result overflowed (:func:`gimbalpin.outputs.ensure_finite`:
+            the message names the input that caused it); nothing may be printed then.
+    """
+    from ..outputs import ensure_finite
+
+    out = _evaluate(rig, scenario)
+    ensure_finite(out, scenario.input_fields(), "the result")  # JSON null pixels are by design
+    return out
+
+
+def _evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
     from ..motion.kinematics import camera_motion
     from ..motion.points import point_position, point_velocity
     from ..routes import derivation

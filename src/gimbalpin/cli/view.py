@@ -22,7 +22,7 @@ def register(sub: Any) -> None:
         "relative to the camera (colours: README, 'Viewer'). Without STATE.json: a built-in "
         "manoeuvre, animated. Without --html: starts a meshcat server on 127.0.0.1, prints "
         "its URL and serves until Ctrl-C. With --html: writes one self-contained HTML file "
-        "that opens offline. Needs gimbalpin[viz].",
+        "that opens offline. A state file must give the gimbal's yaw and pitch.",
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("state", metavar="STATE.json", nargs="?", help="a state file (optional)")
@@ -45,18 +45,22 @@ def _build_view(rig: Any, args: argparse.Namespace, zmq_url: str | None) -> Any:
     import contextlib
     import io
 
+    from ..outputs import ensure_finite
     from ..viz.meshcat_layer import RigView, new_visualizer
     from ..viz.scene import builtin_manoeuvre, default_view, scene_frame, view_scenario
 
     if args.state:
         from ..scenario import load_scenario
 
-        sc, animate = load_scenario(args.state), False
+        sc, animate = load_scenario(args.state, require_gimbal=True), False
     else:
         sc, animate = view_scenario(), not args.static
+    first = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
+    target, eye = default_view(sc.state, sc.p_i_w)
+    # the output guard: an overflow is an error naming its input, before anything is drawn
+    ensure_finite({"scene": first, "view": (target, eye)}, sc.input_fields(), "the scene")
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we print ours
         vis = new_visualizer(zmq_url)
-    first = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
     depth = first.point_depth if np.isfinite(first.point_depth) else 1.5
     view = RigView(vis, rig, frustum_depth=float(np.clip(depth, 0.5, 5.0)))
     if animate:
@@ -66,7 +70,6 @@ def _build_view(rig: Any, args: argparse.Namespace, zmq_url: str | None) -> Any:
         view.animate(frames, fps)
     else:
         view.show(first)
-    target, eye = default_view(sc.state, sc.p_i_w)
     view.set_view(args.target if args.target is not None else target,
                   args.eye if args.eye is not None else eye)
     return view
@@ -76,15 +79,22 @@ def run(args: argparse.Namespace) -> int:
     """Run ``view``."""
     import time
 
+    from ..optional import require
+    from ..output_files import OutputFiles
+
+    require("meshcat", "the viewer (gimbalpin view)")  # before anything starts
     rig = load_rig(args)
     if args.state:  # validate before anything starts
         from ..scenario import load_scenario
 
-        load_scenario(args.state)
+        load_scenario(args.state, require_gimbal=True)
     if args.html:
+        out = OutputFiles()
+        out.check(args.html, "the HTML view (--html)")
         view = _build_view(rig, args, None)
-        path = view.write_html(args.html)
-        print(f"wrote {path} (self-contained; open it in a browser, no network needed)")
+        with out:
+            out.write_text(args.html, view.static_html(), "the HTML view (--html)")
+        print(f"wrote {args.html} (self-contained; open it in a browser, no network needed)")
         return 0
     from ..viz.server import ViewerServer
 
