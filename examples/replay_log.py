@@ -1,10 +1,16 @@
 """Replay a real PX4 flight: where a ground mark moves in the gimbal camera's image.
 
-Reads a ULog (the two in ../shared/data/px4 by default), resamples it at 50 Hz, and writes the
-camera twist, the mark's camera-frame velocity and its pixel track per sample, as CSV and as a
-plot (needs `pip install "gimbalpin[replay,plot]"`).
+Reads one ULog (e.g. ../shared/data/px4/sample_log_small.ulg), resamples it at 50 Hz with the
+gimbal fixed 34 deg down and straight ahead, puts a mark on the ground 5 m east and 5 m north
+of the first position, and writes per sample the camera twist, the mark's camera-frame
+velocity and its pixel track as OUT_DIR/replay.csv and OUT_DIR/replay.png (needs
+`pip install "gimbalpin[replay,plot]"`; OUT_DIR default: a new temporary folder).
 
-Run:  python examples/replay_log.py [LOG.ulg] [OUT_DIR]
+Both shared logs flag their horizontal position and velocity invalid (PX4's xy_valid and
+v_xy_valid are 0 throughout): the replay goes ahead anyway, as `gimbalpin replay
+--allow-invalid` does, and the CSV's column log_invalid marks those samples.
+
+Run:  python examples/replay_log.py LOG.ulg [OUT_DIR]
 """
 
 import sys
@@ -16,21 +22,22 @@ import numpy as np
 import gimbalpin as gp
 from gimbalpin.flight.plots import plot_track
 from gimbalpin.flight.replay import evaluate_series, read_px4_log, write_results_csv
-from gimbalpin.motion.optics import DEFAULT_INTRINSICS
 
-LOG = Path(__file__).resolve().parents[2] / "shared" / "data" / "px4" / "sample_log_small.ulg"
+USAGE = "usage: python examples/replay_log.py LOG.ulg [OUT_DIR]"
 
 
 def main(log: Path, out_dir: Path) -> None:
     rig = gp.Rig.default()
-    series = read_px4_log(log, rate=50.0, gimbal=(0.0, 0.6))   # gimbal 34 deg down, ahead
+    series = read_px4_log(log, rate=50.0, gimbal=(0.0, 0.6),   # gimbal 34 deg down, ahead
+                          allow_invalid=True)
     mark = series.states.p_b_w[0] + [5.0, 5.0, -series.states.p_b_w[0][2]]  # on the ground
     results = evaluate_series(rig, series, mark)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv = write_results_csv(out_dir / "replay.csv", series, results)
-    png = plot_track(series, results, DEFAULT_INTRINSICS, out_dir / "replay.png")
+    png = plot_track(series, results, rig.intrinsics, out_dir / "replay.png")
     seen = ~results["image_outside_image"].astype(bool)
-    print(f"{log.name}: {len(series.t)} samples over {series.t[-1]:.1f} s, the mark in view in "
+    print(f"{log.name}: {len(series.t)} samples over {series.t[-1]:.1f} s "
+          f"({int(series.invalid.sum())} flagged invalid by the log), the mark in view in "
           f"{int(seen.sum())}; wrote {csv} and {png}")
     if seen.any():
         speed = np.hypot(results["image_pixel_velocity_u"][seen],
@@ -40,6 +47,12 @@ def main(log: Path, out_dir: Path) -> None:
 
 
 if __name__ == "__main__":
-    log = Path(sys.argv[1]) if len(sys.argv) > 1 and sys.argv[1].endswith(".ulg") else LOG
+    if len(sys.argv) not in (2, 3) or sys.argv[1] in ("-h", "--help"):
+        print(USAGE, file=sys.stderr)
+        sys.exit(2)
     out = Path(sys.argv[2]) if len(sys.argv) > 2 else Path(tempfile.mkdtemp())
-    main(log, out)
+    try:
+        main(Path(sys.argv[1]), out)
+    except gp.GimbalpinError as exc:
+        print(f"replay_log.py: error: {exc}", file=sys.stderr)
+        sys.exit(2)

@@ -47,12 +47,33 @@ EXAMPLES = {
 def test_examples_run(capsys, monkeypatch, tmp_path):
     import runpy
 
+    from px4_data import LOGS
+
     scripts = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
     assert scripts == sorted(EXAMPLES), "every example has an expected output here"
-    logs = ROOT.parent / "shared" / "data" / "px4"
     for name in scripts:
-        if name == "replay_log.py" and not logs.is_dir():
-            continue  # needs ../shared/data/px4 (tests/test_replay.py requires it in CI)
-        monkeypatch.setattr("sys.argv", [name, str(tmp_path / f"{name}.out")])
+        args = [str(tmp_path / f"{name}.out")]
+        if name == "replay_log.py":
+            if not LOGS:
+                continue  # needs ../shared/data/px4 (tests/test_replay.py requires it in CI)
+            args = [str(LOGS[0]), *args]
+        monkeypatch.setattr("sys.argv", [name, *args])
         runpy.run_path(str(ROOT / "examples" / name), run_name="__main__")
         assert EXAMPLES[name] in capsys.readouterr().out, name
+
+
+def test_replay_example_without_a_log_says_how_to_run_it():
+    import subprocess
+    import sys
+
+    if not (ROOT / "examples").is_dir():
+        pytest.skip("not run from a checkout")
+    for argv in ([], ["a.ulg", "b", "c"]):
+        r = subprocess.run([sys.executable, str(ROOT / "examples" / "replay_log.py"), *argv],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert r.stderr.strip() == "usage: python examples/replay_log.py LOG.ulg [OUT_DIR]"
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "replay_log.py"), "none.ulg"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "none.ulg: no such file" in r.stderr

@@ -63,6 +63,9 @@ def _write_log(path, motion, topics=("vehicle_attitude", "vehicle_angular_veloci
         for k in list(d.data):
             d.data[k] = np.zeros(n, dtype=d.data[k].dtype)
         d.data["timestamp"] = t_us.copy()
+        for k in d.data:
+            if k.endswith("_valid"):  # PX4's validity flags: every sample valid
+                d.data[k] = np.ones(n, dtype=d.data[k].dtype)
         for k, v in values.get(d.name, {}).items():
             d.data[k] = np.asarray(v, dtype=d.data[k].dtype)
     u.write_ulog(str(path))
@@ -132,8 +135,8 @@ def test_a_missing_topic_is_named_with_what_the_log_has(tmp_path):
 @needs_logs
 @pytest.mark.parametrize("log", LOGS, ids=[p.name for p in LOGS])
 def test_real_logs_replay(log, rig, tmp_path):
-    series = read_px4_log(log, rate=50, gimbal=(0.0, 0.6))
-    assert len(series.t) > 100
+    series = read_px4_log(log, rate=50, gimbal=(0.0, 0.6), allow_invalid=True)  # xy_valid 0
+    assert len(series.t) > 100 and series.invalid.all()
     res = evaluate_series(rig, series, [2.0, 2.0, 0.0])
     assert set(res) == set(RESULT_COLUMNS)
     # spot-check against the single-state path, which knows nothing of the batch path
@@ -144,7 +147,7 @@ def test_real_logs_replay(log, rig, tmp_path):
                      "point velocity")
     out = write_results_csv(tmp_path / "r.csv", series, res)
     header = out.read_text().splitlines()[0].split(",")
-    assert header == list(STATE_COLUMNS) + list(RESULT_COLUMNS)
+    assert header == list(STATE_COLUMNS) + list(RESULT_COLUMNS) + ["log_invalid"]
 
 
 def test_states_csv_round_trip_and_errors(tmp_path, rig):
@@ -171,11 +174,11 @@ def test_states_csv_round_trip_and_errors(tmp_path, rig):
 def test_replay_cli(tmp_path, capsys):
     out, png = tmp_path / "r.csv", tmp_path / "r.png"
     assert main(["replay", str(LOGS[0]), "--point", "5", "5", "0", "--out", str(out),
-                 "--plot", str(png)]) == 0
+                 "--plot", str(png), "--allow-invalid"]) == 0
     assert out.is_file() and png.stat().st_size > 10_000
     assert "samples" in capsys.readouterr().out
     assert main(["replay", str(LOGS[0]), "--point", "5", "5", "0", "--out", str(out),
-                 "--gimbal-from-log"]) == 2
+                 "--gimbal-from-log", "--allow-invalid"]) == 2
     err = capsys.readouterr().err
     assert "gimbal_device_attitude_status" in err and len(err.strip().splitlines()) == 1
     assert main(["replay", str(tmp_path / "none.ulg"), "--point", "0", "0", "0",

@@ -249,9 +249,9 @@ def test_real_logs_pass_and_replay_exactly_as_without_the_guard(log, monkeypatch
     with open(log, "rb") as fh:
         s = scan_ulog(fh, str(log))
     assert s.size == len(raw) and s.messages == len(message_offsets(raw)) and not s.truncated
-    guarded = read_px4_log(log)
+    guarded = read_px4_log(log, allow_invalid=True)  # both logs: xy_valid 0 throughout
     monkeypatch.setattr(ulog_guard, "scan_ulog", lambda fh, source: None)
-    plain = read_px4_log(log)
+    plain = read_px4_log(log, allow_invalid=True)
     assert np.array_equal(guarded.t, plain.t) and guarded.t0 == plain.t0
     for k in ("p_b_w", "R_wb", "v_b_w", "omega_b_b"):
         assert np.array_equal(getattr(guarded.states, k), getattr(plain.states, k)), k
@@ -268,11 +268,11 @@ def test_a_real_log_with_unknown_messages_and_a_cut_replays_the_same(tmp_path):
     extra = msg("Z", b"a message type from the future")
     mixed = tmp_path / "mixed.ulg"
     mixed.write_bytes(raw[:at] + extra + raw[at:])
-    a, b = read_px4_log(log), read_px4_log(mixed)
+    a, b = read_px4_log(log, allow_invalid=True), read_px4_log(mixed, allow_invalid=True)
     assert np.array_equal(a.t, b.t) and np.array_equal(a.states.p_b_w, b.states.p_b_w)
     cut = tmp_path / "cut.ulg"
     cut.write_bytes(raw[: starts[-5] + 7])  # power lost: the last message is half written
-    c = read_px4_log(cut)
+    c = read_px4_log(cut, allow_invalid=True)
     assert 0 < len(c.t) <= len(a.t)
 
 
@@ -284,7 +284,8 @@ for path, out in json.loads(sys.argv[1]):
     t0 = time.monotonic()
     print(json.dumps({"case": path, "started": True}), flush=True)
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(o):
-        code = main(["replay", path, "--point", "5", "5", "0", "--out", out, "--rate", "5"])
+        code = main(["replay", path, "--point", "5", "5", "0", "--out", out, "--rate", "5",
+                     "--allow-invalid"])
     print(json.dumps({"case": path, "code": code, "err": err.getvalue(),
                       "seconds": time.monotonic() - t0}), flush=True)
 """

@@ -1,4 +1,4 @@
-"""What ``replay`` and ``series`` share: evaluate a flight series and write its results."""
+"""What ``replay`` and ``series`` share: plan the outputs, evaluate a series, write it all."""
 
 from __future__ import annotations
 
@@ -8,20 +8,47 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["finish_series"]
+__all__ = ["finish_series", "plan_outputs"]
 
 
-def finish_series(rig: Any, series: Any, args: argparse.Namespace) -> int:
-    """Evaluate ``series`` for ``args.point``, write ``args.out`` (and ``args.plot``)."""
+def plan_outputs(args: argparse.Namespace) -> Any:
+    """The command's outputs, checked before anything is read or computed.
+
+    ``--out`` must be writable, and so must ``--plot`` (with matplotlib installed and the
+    format known), so that a bad plot path never leaves a CSV behind.
+
+    Returns:
+        The :class:`~gimbalpin.output_files.OutputFiles` to write them with.
+    """
+    from ..output_files import OutputFiles
+
+    out = OutputFiles()
+    out.check(args.out, "the results CSV (--out)")
+    if args.plot:
+        from ..flight.plots import plot_format
+
+        plot_format(args.plot)  # matplotlib installed, the format known
+        out.check(args.plot, "the plot (--plot)")
+    return out
+
+
+def finish_series(rig: Any, series: Any, args: argparse.Namespace, out: Any = None) -> int:
+    """Evaluate ``series`` for ``args.point``, write ``args.out`` (and ``args.plot``) together."""
     from ..flight.plots import plot_track
-    from ..flight.replay import evaluate_series, write_results_csv
+    from ..flight.replay import evaluate_series
+    from ..flight.series import results_csv_text
 
+    out = plan_outputs(args) if out is None else out
     intr = rig.intrinsics
     results = evaluate_series(rig, series, args.point, intr, progress=sys.stderr.isatty())
-    path = write_results_csv(args.out, series, results)
+    text = results_csv_text(series, results)  # the output guard: an overflow is an error here
+    with out:
+        out.write_text(args.out, text, "the results CSV (--out)")
+        if args.plot:
+            plot_track(series, results, intr, out.temp_path(args.plot, "the plot (--plot)"))
     shown = int(np.sum(~results["image_outside_image"].astype(bool)))
-    print(f"wrote {path}: {len(series.t)} samples over {series.t[-1]:.1f} s; the point is in "
-          f"the image in {shown} of them")
+    print(f"wrote {args.out}: {len(series.t)} samples over {series.t[-1]:.1f} s; the point is "
+          f"in the image in {shown} of them")
     if args.plot:
-        print(f"wrote {plot_track(series, results, intr, args.plot)}")
+        print(f"wrote {args.plot}")
     return 0

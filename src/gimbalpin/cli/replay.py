@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig
-from .flight import finish_series
+from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, positive_float
+from .flight import finish_series, plan_outputs
 
 __all__ = ["register", "run"]
 
@@ -19,7 +19,10 @@ def register(sub: Any) -> None:
         "vehicle_local_position; needs pyulog), resample it onto one time base (linear "
         "interpolation of positions, velocities and rates, slerp of attitudes), convert NED/FRD "
         "to gimbalpin's z-up frames, and write per sample the camera twist, the point's "
-        "position and velocity in C and its pixel track (CSV; columns: gimbalpin.flight).",
+        "position and velocity in C and its pixel track (CSV; columns: gimbalpin.flight). "
+        "Samples PX4's validity flags mark (vehicle_local_position xy_valid, z_valid, "
+        "v_xy_valid, v_z_valid) are refused unless --allow-invalid is given; they are then "
+        "marked in the CSV's column log_invalid. Needs pip install \"gimbalpin[replay]\".",
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("log", metavar="LOG.ulg", help="a PX4 ULog file")
@@ -31,7 +34,11 @@ def register(sub: Any) -> None:
                    help="fixed gimbal yaw, pitch [rad] relative to S (default 0,0.6)")
     g.add_argument("--gimbal-from-log", action="store_true",
                    help="take the gimbal from the log's gimbal_device_attitude_status")
-    p.add_argument("--rate", type=float, default=50.0, help="resampling rate [Hz] (default 50)")
+    p.add_argument("--rate", type=positive_float, default=50.0,
+                   help="resampling rate [Hz] (default 50; at most 10^6 samples in all)")
+    p.add_argument("--allow-invalid", action="store_true",
+                   help="replay samples the log's validity flags mark invalid (column "
+                        "log_invalid = 1) instead of refusing the log")
     p.add_argument("--out", metavar="OUT.csv", required=True, help="the results CSV")
     p.add_argument("--plot", metavar="OUT.png", help="also draw the results (needs matplotlib)")
     p.set_defaults(func=run)
@@ -40,10 +47,15 @@ def register(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``replay``."""
     from ..flight.replay import gimbal_from_log, read_px4_log
+    from ..optional import require
 
+    require("pyulog", "reading a PX4 log (replay)")
     rig = load_rig(args)
     if args.gimbal_from_log:
-        series = gimbal_from_log(args.log, read_px4_log(args.log, rate=args.rate))
+        series = gimbal_from_log(args.log, read_px4_log(args.log, rate=args.rate,
+                                                        allow_invalid=args.allow_invalid))
     else:
-        series = read_px4_log(args.log, rate=args.rate, gimbal=args.gimbal)
-    return finish_series(rig, series, args)
+        series = read_px4_log(args.log, rate=args.rate, gimbal=args.gimbal,
+                              allow_invalid=args.allow_invalid)
+    out = plan_outputs(args)  # before any computing: a bad --out or --plot writes nothing
+    return finish_series(rig, series, args, out)

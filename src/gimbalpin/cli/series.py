@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from .common import FMT, FRAMES_HELP, add_rig_options, load_rig
-from .flight import finish_series
+from .flight import finish_series, plan_outputs
 
 __all__ = ["register", "run"]
 
@@ -17,7 +17,8 @@ def register(sub: Any) -> None:
         "series", help="a time series of states (CSV) in, camera twist and pixel track out",
         description="Read states over time from a CSV (columns: t, x, y, z, qx, qy, qz, qw, vx, "
         "vy, vz, wx, wy, wz, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate; "
-        "W z-up, B_omega_B in the body) and write the replay columns per sample.",
+        "W z-up, B_omega_B in the body; lines counted from 1; times must increase) and write "
+        "the replay columns per sample (CSV, and a plot with --plot: both or neither).",
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("states", metavar="STATES.csv")
@@ -31,7 +32,9 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``series``."""
-    from ..flight.replay import read_states_csv
+    from ..flight.series import read_states_csv
 
     rig = load_rig(args)
-    return finish_series(rig, read_states_csv(args.states), args)
+    series = read_states_csv(args.states)
+    out = plan_outputs(args)  # before any computing: a bad --out or --plot writes nothing
+    return finish_series(rig, series, args, out)

@@ -13,31 +13,41 @@ Frames: PX4's world NED and body FRD become gimbalpin's z-up frames exactly (REA
 conventions"): ``p_w = R_ENU_NED p_ned``, ``v_b = R_FLU_FRD v_frd``, and the attitude
 ``R_wb = R_ENU_NED R_ned_frd R_FLU_FRD`` (both matrices are their own inverses).
 
-The time series CSV (input of ``gimbalpin series``, and what ``replay`` writes beside its
-results) has the columns of :data:`STATE_COLUMNS`: ``t`` [s]; ``x, y, z`` (W_p_B [m]);
-``qx, qy, qz, qw`` (R_wb, B to W); ``vx, vy, vz`` (W_v_B [m/s]); ``wx, wy, wz`` (B_omega_B
-[rad/s]); ``gimbal_yaw, gimbal_pitch`` [rad]; ``gimbal_yaw_rate, gimbal_pitch_rate`` [rad/s].
+The log is not trusted blindly: PX4 marks local position estimates it does not trust
+(``vehicle_local_position``: ``xy_valid`` for x, y; ``z_valid`` for z; ``v_xy_valid`` for vx, vy;
+``v_z_valid`` for vz; :data:`VALIDITY_FLAGS`). A replay that would use a sample so marked is
+refused, naming the flags and how many samples they mark, unless ``allow_invalid`` is given; the
+series then carries the mask (``FlightSeries.invalid``) and the results CSV marks those samples
+(column ``log_invalid``). At most :data:`MAX_REPLAY_SAMPLES` samples are made (a rate is refused
+before anything is allocated).
+
+The states CSV, the series and the results CSV: :mod:`gimbalpin.flight.series` (its names are
+also importable from here).
 """
 
 from __future__ import annotations
 
-import csv
-import io
+import dataclasses
 import os
 import sys
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
-from pathlib import Path
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
-from ..conventions import R_ENU_NED, R_FLU_FRD, RESULT_FIELDS
+from ..conventions import R_ENU_NED, R_FLU_FRD
 from ..errors import GimbalpinDeprecationWarning, InputFileError, InvalidInputError
-from ..files import MAX_CSV_BYTES, read_input_text
-from ..inputs import rotation_from_quaternion
+from ..files import shown_path
+from ..inputs import as_scalar
 from ..state import StateBatch
+from .series import (
+    RESULT_COLUMNS,
+    STATE_COLUMNS,
+    FlightSeries,
+    read_states_csv,
+    write_results_csv,
+)
 from .ulog_guard import read_ulog
 
 if TYPE_CHECKING:
@@ -45,8 +55,10 @@ if TYPE_CHECKING:
     from ..motion.optics import Intrinsics
 
 __all__ = [
+    "MAX_REPLAY_SAMPLES",
     "RESULT_COLUMNS",
     "STATE_COLUMNS",
+    "VALIDITY_FLAGS",
     "FlightSeries",
     "frd_ned_to_zup",
     "gimbal_from_log",
@@ -58,29 +70,12 @@ __all__ = [
     "zup_to_frd_ned",
 ]
 
-STATE_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
-                 "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
-#: The results' columns, in order: the camera's twist in C (LOCAL), the point's position and
-#: velocity relative to C in C, its pixel and pixel velocity, depth and depth rate in O, the
-#: behind/outside flags (1.0 / 0.0), the stabilizer joint angles; named after the JSON keys of
-#: ``velocity --json`` (:data:`gimbalpin.conventions.RESULT_FIELDS`).
-RESULT_COLUMNS = tuple(c for cols in RESULT_FIELDS.values() for c in cols)
 _TOPICS = ("vehicle_attitude", "vehicle_local_position")
-
-
-@dataclass(frozen=True, eq=False)
-class FlightSeries:
-    """States over time.
-
-    Attributes:
-        t: (N,) time from the start [s].
-        states: the :class:`~gimbalpin.state.StateBatch`.
-        t0: the start on the source's clock [s] (a log's timestamps).
-    """
-
-    t: np.ndarray
-    states: StateBatch
-    t0: float = 0.0
+#: PX4's validity flags of ``vehicle_local_position`` -> the fields each one vouches for.
+VALIDITY_FLAGS = {"xy_valid": ("x", "y"), "z_valid": ("z",), "v_xy_valid": ("vx", "vy"),
+                  "v_z_valid": ("vz",)}
+#: Most samples a replay makes (about 5.5 hours at 50 Hz).
+MAX_REPLAY_SAMPLES = 1_000_000
 
 
 def frd_ned_to_zup(q_wxyz_ned_frd: np.ndarray, p_ned: np.ndarray, v_ned: np.ndarray,
@@ -139,25 +134,34 @@ def _topic(ulog: Any, name: str, path: str) -> dict[str, np.ndarray]:
 
 
 def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
-                 gimbal: tuple[float, float] = (0.0, 0.0)) -> FlightSeries:
+                 gimbal: tuple[float, float] = (0.0, 0.0), *,
+                 allow_invalid: bool = False) -> FlightSeries:
     """Read a PX4 ULog and resample it (module docstring) into gimbalpin's states.
 
     Args:
         path: the .ulg file.
-        rate: samples per second of the common time base [Hz].
+        rate: samples per second of the common time base [Hz]; at most
+            :data:`MAX_REPLAY_SAMPLES` samples over the log's span.
         gimbal: fixed gimbal (yaw, pitch) [rad] (rates zero).
+        allow_invalid: replay samples the log's validity flags mark (:data:`VALIDITY_FLAGS`);
+            they are marked in ``FlightSeries.invalid``. Otherwise such samples are an error.
 
     Raises:
+        InvalidInputError: ``rate`` is not a finite positive number, or gives more samples
+            than the limit (the message gives the largest rate for this log).
         InputFileError: missing or unreadable file, not a ULog, a needed topic absent (the
-            message lists the topics the log has), or no time span common to them.
+            message lists the topics the log has), no time span common to them, or samples
+            the log marks invalid (the flags named, with how many samples each marks).
     """
+    rate = as_scalar(rate, "rate")
     if not rate > 0:
         raise InvalidInputError("rate", "a positive rate [Hz]", repr(rate))
+    shown = shown_path(path)
     ulog = read_ulog(path, [*_TOPICS, "vehicle_angular_velocity"])  # pre-scanned: cannot loop
-    att = _topic(ulog, "vehicle_attitude", str(path))
-    pos = _topic(ulog, "vehicle_local_position", str(path))
+    att = _topic(ulog, "vehicle_attitude", shown)
+    pos = _topic(ulog, "vehicle_local_position", shown)
     try:
-        gyro: dict[str, np.ndarray] | None = _topic(ulog, "vehicle_angular_velocity", str(path))
+        gyro: dict[str, np.ndarray] | None = _topic(ulog, "vehicle_angular_velocity", shown)
     except InputFileError:
         gyro = None
     t_att = att["timestamp"] * 1e-6
@@ -168,8 +172,13 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
         spans.append((t_gyr[0], t_gyr[-1]))
     t0, t1 = max(s[0] for s in spans), min(s[1] for s in spans)
     if not t1 > t0:
-        raise InputFileError(str(path), "its attitude, position and rate topics share no time")
+        raise InputFileError(shown, "its attitude, position and rate topics share no time")
+    if (t1 - t0) * rate >= MAX_REPLAY_SAMPLES:
+        raise InvalidInputError("rate", f"at most {MAX_REPLAY_SAMPLES / (t1 - t0):.6g} Hz for "
+                                f"this log's {t1 - t0:.3f} s (a replay makes at most "
+                                f"{MAX_REPLAY_SAMPLES} samples)", f"{rate:g} Hz")
     t = np.arange(t0, t1, 1.0 / rate)
+    invalid = _invalid_samples(pos, t_pos, t, shown, allow_invalid)
     q = _slerp(t_att, np.column_stack([att[f"q[{i}]"] for i in range(4)]), t)
     p_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("x", "y", "z")])
     v_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("vx", "vy", "vz")])
@@ -180,74 +189,42 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
         w_frd = np.zeros((len(t), 3))
         for k in range(len(t)):
             a, b = max(k - 1, 0), min(k + 1, len(t) - 1)
-            w_frd[k] = pin.log3(R[a].T @ R[b]) / (t[b] - t[a])
+            w_frd[k] = pin.log3(R[a].T @ R[b]) / (t[b] - t[a]) if b > a else 0.0
     R_wb, p, v, w = frd_ned_to_zup(q, p_ned, v_ned, w_frd)
     n = len(t)
     states = StateBatch(p, R_wb, v, w, np.full(n, float(gimbal[0])), np.full(n, float(gimbal[1])),
                         np.zeros(n), np.zeros(n))
-    return FlightSeries(t - t[0], states, float(t[0]))
+    return FlightSeries(t - t[0], states, float(t[0]), source=shown, invalid=invalid)
 
 
-def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
-    """Read a time series CSV (columns :data:`STATE_COLUMNS`, module docstring).
+def _invalid_samples(pos: dict[str, np.ndarray], t_pos: np.ndarray, t: np.ndarray, path: str,
+                     allow: bool) -> np.ndarray:
+    """(N,) bool: the resampled times that use a local position sample a flag marks invalid.
+
+    A resampled time uses the two log samples around it (linear interpolation).
 
     Raises:
-        InputFileError: missing file, a missing column (named), a non-number (row and column).
+        InputFileError: some are marked and ``allow`` is False.
     """
-    text = read_input_text(path, "a states CSV", MAX_CSV_BYTES)  # regular, UTF-8, limit
-    reader = csv.DictReader(io.StringIO(text))
-    records = _csv_records(reader, str(path))  # a csv error (a huge field, a bare CR): one line
-    missing = [c for c in STATE_COLUMNS if c not in (reader.fieldnames or [])]
-    if missing:
-        raise InputFileError(str(path), f"missing column(s) {missing}; the columns are "
-                                        f"{list(STATE_COLUMNS)}")
-    rows = []
-    for i, row in enumerate(records, start=2):
-        try:
-            rows.append([float(row[c]) for c in STATE_COLUMNS])
-        except (TypeError, ValueError):
-            bad = next(c for c in STATE_COLUMNS if not _is_float(row.get(c)))
-            raise InputFileError(str(path), f"line {i}, column {bad!r}: not a number "
-                                            f"({row.get(bad)!r})") from None
-    if not rows:
-        raise InputFileError(str(path), "no data rows")
-    a = np.array(rows)
-    if not np.all(np.isfinite(a)):
-        i, j = np.argwhere(~np.isfinite(a))[0]
-        raise InputFileError(str(path), f"line {i + 2}, column {STATE_COLUMNS[j]!r}: "
-                                        "NaN or infinity")
-    R = np.array([rotation_from_quaternion(qi, f"line {k + 2}: qx..qw")
-                  for k, qi in enumerate(a[:, 4:8])])
-    states = StateBatch(a[:, 1:4], R, a[:, 8:11], a[:, 11:14], a[:, 14], a[:, 15], a[:, 16],
-                        a[:, 17])
-    return FlightSeries(a[:, 0], states)
-
-
-def _csv_records(reader: csv.DictReader, path: str) -> Iterator[dict[str, Any]]:
-    """The reader's rows, its header read; a csv error is an InputFileError naming the line."""
-
-    def error(exc: csv.Error) -> InputFileError:
-        return InputFileError(path, f"line {reader.line_num + 1}: not valid CSV ({exc})")
-
-    def rows() -> Iterator[dict[str, Any]]:
-        try:
-            yield from reader
-        except csv.Error as exc:
-            raise error(exc) from None
-
-    try:
-        reader.fieldnames  # noqa: B018 - reads the header line
-    except csv.Error as exc:
-        raise error(exc) from None
-    return rows()
-
-
-def _is_float(x: Any) -> bool:
-    try:
-        float(x)
-    except (TypeError, ValueError):
-        return False
-    return True
+    marked = np.zeros(len(t_pos), dtype=bool)
+    counts = []
+    for flag in VALIDITY_FLAGS:
+        if flag in pos:  # an older PX4 may lack a flag: nothing to honour then
+            bad = pos[flag] == 0
+            marked |= bad
+            if bad.any():
+                counts.append(f"{flag} is 0 in {int(bad.sum())}")
+    i = np.clip(np.searchsorted(t_pos, t, side="right") - 1, 0, len(t_pos) - 1)
+    j = np.minimum(i + 1, len(t_pos) - 1)
+    invalid = marked[i] | marked[j]
+    if invalid.any() and not allow:
+        raise InputFileError(path, f"the log marks its local position invalid: in "
+                                   f"vehicle_local_position ({len(t_pos)} samples), "
+                                   f"{', '.join(counts)}; they reach {int(invalid.sum())} of the "
+                                   f"{len(t)} replayed samples. Replay anyway with "
+                                   "--allow-invalid (allow_invalid=True): the results CSV's "
+                                   "column log_invalid marks them")
+    return invalid
 
 
 def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
@@ -309,31 +286,6 @@ def track(*args: Any, **kwargs: Any) -> dict[str, np.ndarray]:
     return evaluate_series(*args, **kwargs)
 
 
-def write_results_csv(path: str | os.PathLike[str], series: FlightSeries,
-                      results: dict[str, np.ndarray]) -> Path:
-    """Write the states and results, one row per sample, atomically (no half file)."""
-    from ..model.urdf_io import atomic_write
-
-    s = series.states
-    q = np.array([pin.Quaternion(R).coeffs() for R in s.R_wb])
-    cols = {"t": series.t, "x": s.p_b_w[:, 0], "y": s.p_b_w[:, 1], "z": s.p_b_w[:, 2],
-            "qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "qw": q[:, 3],
-            "vx": s.v_b_w[:, 0], "vy": s.v_b_w[:, 1], "vz": s.v_b_w[:, 2],
-            "wx": s.omega_b_b[:, 0], "wy": s.omega_b_b[:, 1], "wz": s.omega_b_b[:, 2],
-            "gimbal_yaw": s.gimbal_yaw, "gimbal_pitch": s.gimbal_pitch,
-            "gimbal_yaw_rate": s.gimbal_yaw_rate, "gimbal_pitch_rate": s.gimbal_pitch_rate,
-            **results}
-    names = list(STATE_COLUMNS) + list(RESULT_COLUMNS)
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(names)
-    table = np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
-    for row in table:
-        w.writerow([repr(float(x)) if np.isfinite(x) else "" for x in row])
-    atomic_write(path, buf.getvalue())
-    return Path(path)
-
-
 def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> FlightSeries:
     """The series with its gimbal angles and rates from the log's gimbal attitude reports.
 
@@ -373,4 +325,4 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
     alpha = np.remainder(alpha + np.pi, 2 * np.pi) - np.pi
     states = StateBatch(s.p_b_w, s.R_wb, s.v_b_w, s.omega_b_b, alpha, beta, alpha_dot, beta_dot,
                         s.lock_yaw)
-    return FlightSeries(series.t, states, getattr(series, "t0", 0.0))
+    return dataclasses.replace(series, states=states)

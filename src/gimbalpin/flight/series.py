@@ -1,0 +1,233 @@
+"""Flight series: states over time, the states CSV they are read from and the results CSV.
+
+The time series CSV (input of ``gimbalpin series``, and what ``replay`` writes beside its
+results) has the columns of :data:`STATE_COLUMNS`: ``t`` [s]; ``x, y, z`` (W_p_B [m]);
+``qx, qy, qz, qw`` (R_wb, B to W); ``vx, vy, vz`` (W_v_B [m/s]); ``wx, wy, wz`` (B_omega_B
+[rad/s]); ``gimbal_yaw, gimbal_pitch`` [rad]; ``gimbal_yaw_rate, gimbal_pitch_rate`` [rad/s].
+Other columns are ignored. Refused, each naming its line (lines counted from 1, as an editor
+shows them, the header being line 1): a column named twice, a row with more or fewer fields
+than the header, a value that is not a finite number, a quaternion that is not of unit norm,
+and a time that does not increase (a repeated or earlier ``t``). A UTF-8 byte order mark is
+dropped (:func:`gimbalpin.files.decode_text`).
+
+The results CSV (:func:`write_results_csv`) has the state columns, then
+:data:`RESULT_COLUMNS`, then, for a series replayed from a log, ``log_invalid`` (1 where a
+validity flag of the log marks the sample invalid, see :func:`gimbalpin.flight.replay.
+read_px4_log`). A cell is empty only where its value is undefined by design: the pixel columns
+of a sample whose point is behind the camera (``image_behind_camera`` 1). A result that
+overflowed is an error naming the sample and the input (:mod:`gimbalpin.outputs`), and
+nothing is written.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..conventions import QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
+from ..errors import InputFileError
+from ..files import MAX_CSV_BYTES, read_input_text, shown_path
+from ..inputs import rotation_from_quaternion
+from ..output_files import OutputFiles
+from ..outputs import ensure_finite_rows
+from ..state import StateBatch
+
+__all__ = [
+    "LOG_INVALID_COLUMN",
+    "RESULT_COLUMNS",
+    "STATE_COLUMNS",
+    "FlightSeries",
+    "read_states_csv",
+    "results_csv_text",
+    "state_columns",
+    "write_results_csv",
+]
+
+STATE_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
+                 "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
+#: The results' columns, in order: the camera's twist in C (LOCAL), the point's position and
+#: velocity relative to C in C, its pixel and pixel velocity, depth and depth rate in O, the
+#: behind/outside flags (1.0 / 0.0), the stabilizer joint angles; named after the JSON keys of
+#: ``velocity --json`` (:data:`gimbalpin.conventions.RESULT_FIELDS`).
+RESULT_COLUMNS = tuple(c for cols in RESULT_FIELDS.values() for c in cols)
+#: The column a replay adds: 1 where the log's validity flags mark the sample, else 0.
+LOG_INVALID_COLUMN = "log_invalid"
+#: Result columns undefined by design (NaN, an empty cell) where the point is behind the camera.
+_BEHIND_UNDEFINED = ("image_pixel_u", "image_pixel_v", "image_pixel_velocity_u",
+                     "image_pixel_velocity_v")
+
+
+@dataclass(frozen=True, eq=False)
+class FlightSeries:
+    """States over time.
+
+    Attributes:
+        t: (N,) time from the start [s].
+        states: the :class:`~gimbalpin.state.StateBatch`.
+        t0: the start on the source's clock [s] (a log's timestamps).
+        source: the file it was read from ("" if none), for messages.
+        lines: (N,) the line of each sample in a states CSV, or None.
+        invalid: (N,) bool, True where the log's validity flags mark the sample (a replayed
+            log only; None otherwise).
+    """
+
+    t: np.ndarray
+    states: StateBatch
+    t0: float = 0.0
+    source: str = ""
+    lines: np.ndarray | None = None
+    invalid: np.ndarray | None = None
+
+    def row_label(self, k: int) -> str:
+        """How a user finds sample ``k``: ``"states.csv line 7"`` or ``"log.ulg sample 7 ..."``."""
+        where = f"{self.source} " if self.source else ""
+        if self.lines is not None:
+            return f"{where}line {int(self.lines[k])}"
+        return f"{where}sample {k} (t = {float(self.t[k]):.3f} s)"
+
+
+def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
+    """Read a time series CSV (columns :data:`STATE_COLUMNS`, module docstring).
+
+    Raises:
+        InputFileError: missing file, a missing or repeated column, a row of the wrong length,
+            a non-number, a quaternion off unit norm, a time that does not increase (each
+            naming its line).
+    """
+    shown = shown_path(path)
+    text = read_input_text(path, "a states CSV", MAX_CSV_BYTES)  # regular, UTF-8, limit
+    reader = csv.reader(io.StringIO(text))
+    header, rows, lines = _records(reader, shown)
+    names = [h.strip() for h in header]
+    seen: dict[str, int] = {}
+    for j, name in enumerate(names):
+        if name and name in seen:
+            raise InputFileError(shown, f"line 1: the column {name!r} is named twice (fields "
+                                        f"{seen[name] + 1} and {j + 1}); name each column once")
+        seen.setdefault(name, j)
+    missing = [c for c in STATE_COLUMNS if c not in seen]
+    if missing:
+        raise InputFileError(shown, f"line 1: missing column(s) {missing}; the columns are "
+                                    f"{list(STATE_COLUMNS)}")
+    idx = [seen[c] for c in STATE_COLUMNS]
+    table = np.empty((len(rows), len(STATE_COLUMNS)))
+    for k, (row, line) in enumerate(zip(rows, lines, strict=True)):
+        if len(row) != len(header):
+            more = "an extra field" if len(row) > len(header) else "a missing field"
+            raise InputFileError(shown, f"line {line}: {len(row)} fields where the header has "
+                                        f"{len(header)} ({more}?)")
+        for j, c in zip(idx, STATE_COLUMNS, strict=True):
+            try:
+                table[k, STATE_COLUMNS.index(c)] = float(row[j])
+            except ValueError:
+                raise InputFileError(shown, f"line {line}, column {c!r}: not a number "
+                                            f"({row[j]!r})") from None
+    if not len(rows):
+        raise InputFileError(shown, "no data rows (a header line, then one line per sample)")
+    if not np.all(np.isfinite(table)):
+        k, j = np.argwhere(~np.isfinite(table))[0]
+        raise InputFileError(shown, f"line {lines[k]}, column {STATE_COLUMNS[j]!r}: NaN or "
+                                    "infinity; give a finite number")
+    t = table[:, 0]
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        k = int(back[0]) + 1
+        how = "repeats" if t[k] == t[k - 1] else "goes back to"
+        raise InputFileError(shown, f"line {lines[k]}, column 't': time {how} {float(t[k])!r} s "
+                                    f"after {float(t[k - 1])!r} s on line {lines[k - 1]}; times "
+                                    "must increase from row to row")
+    q = table[:, 4:8]
+    off = np.flatnonzero(np.abs(np.linalg.norm(q, axis=1) - 1.0) > QUATERNION_NORM_TOLERANCE)
+    if off.size:  # the validator's own message, for that line
+        k = int(off[0])
+        rotation_from_quaternion(q[k], f"{shown}: line {lines[k]}, columns qx, qy, qz, qw")
+    R = rotation_from_quaternion(q, "qx, qy, qz, qw")
+    states = StateBatch(table[:, 1:4], R, table[:, 8:11], table[:, 11:14], table[:, 14],
+                        table[:, 15], table[:, 16], table[:, 17])
+    return FlightSeries(t, states, source=shown, lines=np.asarray(lines))
+
+
+def _records(reader: Any, path: str) -> tuple[list[str], list[list[str]], list[int]]:
+    """(header, data rows, the line each row starts on); blank lines skipped.
+
+    A csv error (a huge field, a bare CR) is an InputFileError naming its line.
+    """
+    header: list[str] | None = None
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    last = 0
+    try:
+        for record in reader:
+            start, last = last + 1, reader.line_num
+            if not record:
+                continue  # a blank line
+            if header is None:
+                header = record
+            else:
+                rows.append(record)
+                lines.append(start)
+    except csv.Error as exc:
+        line = max(reader.line_num, 1)  # the line being read when the error was found
+        raise InputFileError(path, f"line {line}: not valid CSV ({exc})") from None
+    if header is None:
+        raise InputFileError(path, f"empty: no header line (the columns are "
+                                   f"{list(STATE_COLUMNS)})")
+    return header, rows, lines
+
+
+def state_columns(series: FlightSeries) -> dict[str, np.ndarray]:
+    """Column -> (N,) values of :data:`STATE_COLUMNS` for a series (attitude as quaternions)."""
+    s = series.states
+    q = np.array([pin.Quaternion(R).coeffs() for R in s.R_wb]).reshape(-1, 4)
+    return {"t": series.t, "x": s.p_b_w[:, 0], "y": s.p_b_w[:, 1], "z": s.p_b_w[:, 2],
+            "qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "qw": q[:, 3],
+            "vx": s.v_b_w[:, 0], "vy": s.v_b_w[:, 1], "vz": s.v_b_w[:, 2],
+            "wx": s.omega_b_b[:, 0], "wy": s.omega_b_b[:, 1], "wz": s.omega_b_b[:, 2],
+            "gimbal_yaw": s.gimbal_yaw, "gimbal_pitch": s.gimbal_pitch,
+            "gimbal_yaw_rate": s.gimbal_yaw_rate, "gimbal_pitch_rate": s.gimbal_pitch_rate}
+
+
+def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray]) -> str:
+    """The results CSV (module docstring) as text, after the output guard.
+
+    Raises:
+        InvalidInputError: a result overflowed (:func:`gimbalpin.outputs.ensure_finite_rows`
+            names the sample and its input of largest magnitude).
+    """
+    inputs = state_columns(series)
+    behind = np.asarray(results["image_behind_camera"], dtype=float) == 1.0
+    ensure_finite_rows({c: results[c] for c in RESULT_COLUMNS}, inputs, series.row_label,
+                       undefined={c: behind for c in _BEHIND_UNDEFINED})
+    cols = {**inputs, **results}
+    names = list(STATE_COLUMNS) + list(RESULT_COLUMNS)
+    if series.invalid is not None:
+        cols[LOG_INVALID_COLUMN] = np.asarray(series.invalid, dtype=float)
+        names.append(LOG_INVALID_COLUMN)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(names)
+    table = np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
+    for row in table:
+        w.writerow([repr(float(x)) if np.isfinite(x) else "" for x in row])
+    return buf.getvalue()
+
+
+def write_results_csv(path: str | os.PathLike[str], series: FlightSeries,
+                      results: dict[str, np.ndarray]) -> Path:
+    """Write the states and results, one row per sample, atomically (no half file).
+
+    Raises:
+        InvalidInputError: a result overflowed (:func:`results_csv_text`); nothing is written.
+        InputFileError: the file cannot be written.
+    """
+    text = results_csv_text(series, results)
+    with OutputFiles() as out:
+        out.write_text(path, text, "the results CSV")
+    return Path(path)
