@@ -72,8 +72,11 @@ def test_config_from_another_folder_and_absolute_path(rig_dir, tmp_path_factory)
 
 def test_template_round_trips_and_is_printed(capsys):
     assert main(["config", "--template"]) == 0
-    out = capsys.readouterr().out
-    assert out == config_template() == default_config_path().read_text()
+    out = capsys.readouterr().out  # names the bundled URDF by its absolute path
+    assert config_template() == default_config_path().read_text()
+    assert out == config_template(gp.default_urdf_path().resolve())
+    assert out.replace(f'urdf = "{gp.default_urdf_path().resolve()}"',
+                       'urdf = "uav_gimbal.urdf"') == config_template()
     assert main(["config", "--check", str(default_config_path())]) == 0
     assert "stabilizer_roll" in capsys.readouterr().out
 

@@ -156,10 +156,11 @@ def iris_rig(tmp_path_factory):
     out = tmp_path_factory.mktemp("iris")
     path = out / "iris_gimbal.urdf"
     path.write_text(text)
-    with warnings.catch_warnings(record=True) as caught:  # meshes stay behind in the package
+    assert settings.package_dirs  # the meshes stay behind in the package: attach says where
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         rig = gp.Rig.from_urdf(path, settings=settings)
-    assert any(issubclass(w.category, gp.MissingMeshWarning) for w in caught)
+    assert not any(issubclass(w.category, gp.MissingMeshWarning) for w in caught)
     return rig
 
 

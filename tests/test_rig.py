@@ -105,7 +105,8 @@ def test_unparsable_urdf(tmp_path):
         gp.Rig.from_urdf(bad)
     bad.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'>"
                    "<parent link='a'/><child link='missing'/></joint></robot>")
-    with pytest.raises(gp.RigError, match="Pinocchio could not build a model"):
+    with pytest.raises(gp.RigError, match="names the child link 'missing', which the URDF does "
+                                          "not define"):
         gp.Rig.from_urdf(bad)
 
 

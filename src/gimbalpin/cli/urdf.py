@@ -13,7 +13,7 @@ __all__ = ["register"]
 def register(sub: Any) -> None:
     """Add the ``urdf`` command and its actions ``build`` and ``attach``."""
     p = sub.add_parser("urdf", help="build a rig URDF, or attach a gimbal to a UAV URDF",
-                       description="Write a rig URDF and its config (needs gimbalpin[urdf]).",
+                       description="Write a rig URDF and its config (both or neither).",
                        formatter_class=FMT)
     usub = p.add_subparsers(dest="urdf_command", metavar="ACTION", parser_class=Parser)
     usub.required = True
@@ -35,8 +35,11 @@ def register(sub: Any) -> None:
 
 def _add_gimbal_args(p: argparse.ArgumentParser, body: bool) -> None:
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
-    p.add_argument("--name", default="rig", help="file names NAME.urdf and NAME.toml (default rig)")
-    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    p.add_argument("--name", default="rig",
+                   help="file names NAME.urdf and NAME.toml (default rig): letters, digits, "
+                        "'_', '-', '.'")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite existing files (both are replaced, or neither)")
     p.add_argument("--stabilizer-offset", type=floats(3), metavar="X,Y,Z",
                    help="S's origin in the mount link [m] (default 0.12,-0.03,-0.09)")
     p.add_argument("--order", choices=("roll-pitch", "pitch-roll"), default="roll-pitch",
@@ -46,8 +49,7 @@ def _add_gimbal_args(p: argparse.ArgumentParser, body: bool) -> None:
     p.add_argument("--camera-rpy", type=floats(3), metavar="R,P,Y",
                    help="camera rotation on the gimbal pitch link [rad] (default 0,0,0)")
     p.add_argument("--yaw-limits", type=floats(2), metavar="LO,HI",
-                   help="gimbal yaw limits [rad] (default -2.88,2.88 = +-165 deg); write "
-                        "--yaw-limits=-2,2 when the first is negative")
+                   help="gimbal yaw limits [rad] (default -2.88,2.88 = +-165 deg)")
     p.add_argument("--pitch-limits", type=floats(2), metavar="LO,HI",
                    help="gimbal pitch limits [rad], positive down (default -0.524,2.094)")
     p.add_argument("--masses", type=floats(3), metavar="STAB,YAW,CAM",
@@ -91,8 +93,9 @@ def _check_written(urdf_path: Any, cfg_path: Any) -> str:
 
 def run_build(args: argparse.Namespace) -> int:
     """Run ``urdf build``."""
-    from ..model.build import build_rig, write_rig
+    from ..model.build import build_rig, rig_name, write_rig
 
+    rig_name(args.name)  # before anything is built
     text, settings = build_rig(_gimbal_params(args), name=args.name)
     paths = write_rig(text, settings, args.out, args.name, overwrite=args.force,
                       header="rig config written by 'gimbalpin urdf build'")
@@ -102,8 +105,9 @@ def run_build(args: argparse.Namespace) -> int:
 
 def run_attach(args: argparse.Namespace) -> int:
     """Run ``urdf attach``."""
-    from ..model.build import attach_gimbal, write_rig
+    from ..model.build import attach_gimbal, rig_name, write_rig
 
+    rig_name(args.name)  # before anything is read
     text, settings = attach_gimbal(args.uav, args.at, _gimbal_params(args))
     paths = write_rig(text, settings, args.out, args.name, overwrite=args.force,
                       header=f"rig config written by 'gimbalpin urdf attach' from {args.uav}")

@@ -4,7 +4,15 @@
   camera) from :class:`GimbalParams` and returns its URDF text and config text.
 * :func:`attach_gimbal` adds a stabilizer and gimbal to an existing UAV URDF at a named link,
   keeping everything else in it as it was, and returns the new URDF and its config.
-* :func:`write_rig` writes a URDF and config pair atomically (no half-written file).
+* :func:`write_rig` writes a URDF and config pair: both or neither (no half-written file, and
+  with ``overwrite`` over an existing pair, both replaced or neither), after checking that the
+  pair loads as a rig.
+
+A rig's name is a plain file name (letters, digits, ``_``, ``-``, ``.``; :func:`rig_name`): it
+names the files and the URDF's robot. ``attach`` writes into the config's ``package_dirs`` the
+folders where the UAV's meshes are found, so that the written rig finds them from its own folder;
+yourdfpy resolves no file name (its messages about unresolved meshes would repeat what
+gimbalpin says once).
 
 The gimbal chain added (names prefixed with ``GimbalParams.prefix``)::
 
@@ -21,28 +29,50 @@ from __future__ import annotations
 
 import math
 import os
+import tomllib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-from ..errors import InputFileError, InvalidInputError, MissingNameError, RigError
-from .config import dump_config
-from .rig import RigSettings
-from .urdf_io import atomic_write, parse_untrusted_xml, read_urdf_text
+from ..errors import InvalidInputError, MissingNameError, RigError
+from ..optional import require
+from ..output_files import OutputFiles
+from .build_parts import body_parts, gimbal_parts
+from .config import dump_config, parse_config
+from .rig import Rig, RigSettings
+from .urdf_io import mesh_references, parse_untrusted_xml, read_urdf_text, resolve_mesh
+from .urdf_tree import check_tree
 
-__all__ = ["GimbalParams", "attach_gimbal", "build_rig", "write_rig"]
+__all__ = ["GimbalParams", "attach_gimbal", "build_rig", "rig_name", "write_rig"]
+
+_NAME_CHARS = "_-."
+_MAX_NAME = 100
 
 
 def _yourdfpy() -> Any:
-    try:
-        import yourdfpy
-    except ImportError:  # pragma: no cover - the extra is installed in CI
-        raise RigError("the rig builder needs yourdfpy: pip install 'gimbalpin[urdf]'") from None
-    return yourdfpy
+    return require("yourdfpy", "the rig builder (gimbalpin urdf)")
+
+
+def rig_name(name: Any, field: str = "name") -> str:
+    """A rig's name, checked to be a plain file name (module docstring).
+
+    Raises:
+        InvalidInputError: empty, too long, a folder, a leading ``.`` or ``-``, or a character
+            other than a letter, a digit, ``_``, ``-``, ``.`` (a space, a newline, a control
+            character, a slash).
+    """
+    expected = (f"a plain file name: letters, digits, '_', '-', '.', at most {_MAX_NAME} "
+                "characters, not starting with '.' or '-'")
+    if not isinstance(name, str) or not name:
+        raise InvalidInputError(field, expected, repr(name))
+    bad = next((c for c in name if not (c.isalnum() or c in _NAME_CHARS)), None)
+    if bad is not None or name[0] in ".-" or len(name) > _MAX_NAME:
+        why = f"{name!r} (the character {bad!r})" if bad is not None else repr(name)
+        raise InvalidInputError(field, expected, why)
+    return name
 
 
 def _vec(value: Sequence[float], name: str, n: int = 3) -> tuple[float, ...]:
@@ -132,126 +162,11 @@ class GimbalParams:
         }
 
 
-def _origin(xyz: Sequence[float] = (0, 0, 0), rpy: Sequence[float] = (0, 0, 0)) -> np.ndarray:
-    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz, dtype=float)).homogeneous
-
-
-def _box_inertia(y: Any, mass: float, size: Sequence[float], xyz: Sequence[float] = (0, 0, 0)):
-    x, yy, z = size
-    inertia = np.diag([mass / 12 * (yy**2 + z**2), mass / 12 * (x**2 + z**2),
-                       mass / 12 * (x**2 + yy**2)])
-    return y.Inertial(origin=_origin(xyz), mass=mass, inertia=inertia)
-
-
-def _material(y: Any, name: str, rgba: Sequence[float]) -> Any:
-    return y.Material(name=name, color=y.Color(rgba=np.array(rgba, dtype=float)))
-
-
-def _visual(y: Any, name: str, geometry: Any, material: Any, xyz=(0, 0, 0), rpy=(0, 0, 0)):
-    return y.Visual(name=name, origin=_origin(xyz, rpy), geometry=geometry, material=material)
-
-
-def _box(y: Any, size: Sequence[float]) -> Any:
-    return y.Geometry(box=y.Box(size=np.array(size, dtype=float)))
-
-
-def _cyl(y: Any, radius: float, length: float) -> Any:
-    return y.Geometry(cylinder=y.Cylinder(radius=radius, length=length))
-
-
-def _gimbal_parts(y: Any, params: GimbalParams, parent: str) -> tuple[list, list, list]:
-    """Links, joints and materials of the stabilizer + gimbal chain (module docstring)."""
-    p, n = params.prefix, params.names()
-    silver = _material(y, f"{p}gimbal_silver", (0.70, 0.72, 0.75, 1.0))
-    dark = _material(y, f"{p}camera_dark", (0.12, 0.12, 0.14, 1.0))
-    lens = _material(y, f"{p}lens_blue", (0.10, 0.30, 0.75, 1.0))
-    outer, inner = (("roll", "pitch") if params.stabilizer_order == "roll-pitch"
-                    else ("pitch", "roll"))
-    axis = {"roll": np.array([1.0, 0.0, 0.0]), "pitch": np.array([0.0, 1.0, 0.0])}
-    lo, hi = params.stabilizer_limits
-
-    def limit(lims: tuple[float, float], velocity: float) -> Any:
-        return y.Limit(effort=2.0, velocity=velocity, lower=lims[0], upper=lims[1])
-
-    m_s = params.stabilizer_mass
-    outer_link = f"{p}stabilizer_{outer}_link"
-    links = [
-        y.Link(name=outer_link, inertial=_box_inertia(y, m_s, (0.03, 0.03, 0.03)),
-               visuals=[_visual(y, f"{outer}_motor", _cyl(y, 0.014, 0.02), silver,
-                                (0, 0, 0.07), (0, math.pi / 2, 0))]),
-        y.Link(name=n["stabilizer_frame"], inertial=_box_inertia(y, m_s, (0.03, 0.03, 0.03)),
-               visuals=[_visual(y, f"{inner}_motor", _cyl(y, 0.014, 0.02), silver,
-                                (0, 0, 0.055), (math.pi / 2, 0, 0)),
-                        _visual(y, "yaw_motor", _cyl(y, 0.018, 0.012), silver, (0, 0, 0.04))]),
-        y.Link(name=f"{p}gimbal_yaw_link",
-               inertial=_box_inertia(y, params.gimbal_mass, (0.02, 0.09, 0.04), (0, 0, 0.02)),
-               visuals=[_visual(y, "yoke_bar", _box(y, (0.02, 0.09, 0.008)), silver, (0, 0, 0.03)),
-                        _visual(y, "yoke_left", _box(y, (0.02, 0.006, 0.036)), silver,
-                                (0, 0.042, 0.012)),
-                        _visual(y, "yoke_right", _box(y, (0.02, 0.006, 0.036)), silver,
-                                (0, -0.042, 0.012))]),
-    ]
-    joints = [
-        y.Joint(name=n[f"stabilizer_{outer}"], type="revolute", parent=parent, child=outer_link,
-                origin=_origin(params.stabilizer_offset), axis=axis[outer],
-                limit=limit((lo, hi), 1000.0)),
-        y.Joint(name=n[f"stabilizer_{inner}"], type="revolute", parent=outer_link,
-                child=n["stabilizer_frame"], origin=_origin(), axis=axis[inner],
-                limit=limit((lo, hi), 1000.0)),
-        y.Joint(name=n["gimbal_yaw"], type="revolute", parent=n["stabilizer_frame"],
-                child=f"{p}gimbal_yaw_link", origin=_origin(), axis=np.array([0.0, 0.0, 1.0]),
-                limit=limit(params.yaw_limits, 6.0)),
-    ]
-    cam_size = params.camera_size
-    camera_link = y.Link(
-        name=n["camera_frame"], inertial=_box_inertia(y, params.camera_mass, cam_size),
-        visuals=[_visual(y, "camera_body", _box(y, cam_size), dark),
-                 _visual(y, "lens", _cyl(y, 0.016, 0.022), lens,
-                         (cam_size[0] / 2 + 0.01, 0, 0), (0, math.pi / 2, 0))])
-    pitch_child = f"{p}gimbal_pitch_link" if params.has_mount else n["camera_frame"]
-    joints.append(y.Joint(name=n["gimbal_pitch"], type="revolute", parent=f"{p}gimbal_yaw_link",
-                          child=pitch_child, origin=_origin(), axis=np.array([0.0, 1.0, 0.0]),
-                          limit=limit(params.pitch_limits, 6.0)))
-    if params.has_mount:
-        links.append(y.Link(name=pitch_child,
-                            inertial=_box_inertia(y, 0.01, (0.01, 0.01, 0.01)),
-                            visuals=[_visual(y, "pitch_plate", _box(y, (0.03, 0.08, 0.005)),
-                                             silver)]))
-        joints.append(y.Joint(name=f"{p}camera_mount", type="fixed", parent=pitch_child,
-                              child=n["camera_frame"],
-                              origin=_origin(params.camera_offset, params.camera_rpy)))
-    links.append(camera_link)
-    links.append(y.Link(name=n["optical_frame"]))
-    joints.append(y.Joint(name=f"{p}camera_optical_joint", type="fixed",
-                          parent=n["camera_frame"], child=n["optical_frame"],
-                          origin=_origin((0, 0, 0), (-math.pi / 2, 0, -math.pi / 2))))
-    return links, joints, [silver, dark, lens]
-
-
-def _body(y: Any, params: GimbalParams, name: str) -> tuple[Any, list]:
-    grey = _material(y, "body_grey", (0.25, 0.27, 0.30, 1.0))
-    black = _material(y, "arm_black", (0.08, 0.08, 0.08, 1.0))
-    front = _material(y, "rotor_front", (0.90, 0.35, 0.10, 0.85))
-    back = _material(y, "rotor_back", (0.55, 0.60, 0.65, 0.85))
-    d = params.arm_span / math.sqrt(2.0)
-    visuals = [_visual(y, "hull", _box(y, params.body_size), grey)]
-    for k, yaw in enumerate((math.pi / 4, -math.pi / 4)):
-        visuals.append(_visual(y, f"arm_{k}", _box(y, (2 * params.arm_span, 0.025, 0.02)),
-                               black, (0, 0, 0.02), (0, 0, yaw)))
-    for sx, label in ((1, "front"), (-1, "back")):
-        for sy, side in ((1, "left"), (-1, "right")):
-            visuals.append(_visual(y, f"rotor_{label}_{side}",
-                                   _cyl(y, params.rotor_radius, 0.006),
-                                   front if sx > 0 else back, (sx * d, sy * d, 0.066)))
-    size = (2 * d, 2 * d, params.body_size[2])
-    link = y.Link(name=name, inertial=_box_inertia(y, params.body_mass, size), visuals=visuals)
-    return link, [grey, black, front, back]
-
-
 def _to_text(y: Any, robot: Any) -> str:
     from lxml import etree  # a dependency of yourdfpy
 
-    tree = y.URDF(robot=robot, build_scene_graph=False, load_meshes=False).write_xml()
+    tree = y.URDF(robot=robot, build_scene_graph=False, load_meshes=False,
+                  filename_handler=y.filename_handler_null).write_xml()
     return etree.tostring(tree, pretty_print=True, xml_declaration=True,
                           encoding="utf-8").decode("utf-8")
 
@@ -261,11 +176,15 @@ def build_rig(params: GimbalParams | None = None, name: str = "rig") -> tuple[st
 
     Returns:
         (URDF text, the :class:`~gimbalpin.rig.RigSettings` of its roles).
+
+    Raises:
+        InvalidInputError: ``name`` is not a plain file name (:func:`rig_name`).
     """
     y = _yourdfpy()
+    name = rig_name(name)
     params = GimbalParams() if params is None else params
-    body, body_mats = _body(y, params, "base_link")
-    links, joints, mats = _gimbal_parts(y, params, "base_link")
+    body, body_mats = body_parts(y, params, "base_link")
+    links, joints, mats = gimbal_parts(y, params, "base_link")
     robot = y.Robot(name=name, links=[body, *links], joints=joints, materials=body_mats + mats)
     names = {"base_link": "base_link", **params.names()}
     return _to_text(y, robot), RigSettings(names=names)
@@ -277,7 +196,9 @@ def attach_gimbal(
     """Add a stabilizer and gimbal to an existing UAV URDF at ``at_link``.
 
     Everything in the UAV's URDF is kept as it was (links, joints, visuals with their mesh
-    paths, materials); the gimbal's links and joints are appended.
+    paths, materials); the gimbal's links and joints are appended. The settings' package_dirs
+    are the folders where the UAV's meshes were found (absolute), so that the new rig finds
+    them wherever it is written.
 
     Returns:
         (new URDF text, its RigSettings: base link = the UAV's root link).
@@ -291,9 +212,11 @@ def attach_gimbal(
     params = GimbalParams() if params is None else params
     # the untrusted-file checks, then lxml parses those checked bytes strictly (never the path:
     # yourdfpy's own loader would parse it again, with its own parser, and 'recover' a bad file)
-    root = parse_untrusted_xml(read_urdf_text(uav_urdf), str(uav_urdf))
+    text = read_urdf_text(uav_urdf)
+    root = parse_untrusted_xml(text, str(uav_urdf))
     if root.tag != "robot":
         raise RigError(f"{uav_urdf}: not a URDF (root element <{root.tag}>, expected <robot>)")
+    check_tree(root, str(uav_urdf))
     try:
         uav = _urdf_from_element(y, root)
     except Exception as exc:  # yourdfpy raises many kinds on a broken file
@@ -302,7 +225,7 @@ def attach_gimbal(
     link_names = [link.name for link in robot.links]
     if at_link not in link_names:
         raise MissingNameError("link", at_link, link_names, str(uav_urdf))
-    links, joints, mats = _gimbal_parts(y, params, at_link)
+    links, joints, mats = gimbal_parts(y, params, at_link)
     taken = set(link_names) | {j.name for j in robot.joints}
     clash = sorted(({link.name for link in links} | {j.name for j in joints}) & taken)
     if clash:
@@ -313,7 +236,32 @@ def attach_gimbal(
     robot.joints.extend(joints)
     robot.materials.extend(m for m in mats if m.name not in mat_names)
     root = _root_link(robot)
-    return _to_text(y, robot), RigSettings(names={"base_link": root, **params.names()})
+    return _to_text(y, robot), RigSettings(names={"base_link": root, **params.names()},
+                                           package_dirs=_mesh_folders(text, uav_urdf))
+
+
+def _mesh_folders(text: str, urdf: str | os.PathLike[str]) -> tuple[str, ...]:
+    """The folders (absolute) that resolve the URDF's meshes found from its own folder.
+
+    A ``package://PKG/rest`` mesh found at ``F/rest`` gives ``F``; a relative path gives the
+    URDF's folder (:func:`gimbalpin.model.urdf_io.resolve_mesh` looks in both).
+    """
+    base = Path(urdf).absolute().parent
+    out: dict[str, None] = {}
+    for _, filename in mesh_references(text):
+        found = resolve_mesh(filename, base)
+        if found is None:
+            continue
+        if filename.startswith("package://"):
+            rest = Path(filename[len("package://"):].partition("/")[2])
+            n = len(rest.parts)
+            folder = Path(*found.absolute().parts[:-n]) if n else found.absolute().parent
+        elif Path(filename.removeprefix("file://")).is_absolute():
+            continue
+        else:
+            folder = base
+        out[str(folder)] = None
+    return tuple(out)
 
 
 def _urdf_from_element(y: Any, root: Any) -> Any:
@@ -323,7 +271,8 @@ def _urdf_from_element(y: Any, root: Any) -> Any:
     etree.strip_tags(root, etree.Comment)
     etree.cleanup_namespaces(root)
     return y.URDF(robot=y.URDF._parse_robot(xml_element=root), build_scene_graph=False,
-                  load_meshes=False, load_collision_meshes=False)
+                  load_meshes=False, load_collision_meshes=False,
+                  filename_handler=y.filename_handler_null)
 
 
 def _root_link(robot: Any) -> str:
@@ -338,27 +287,35 @@ def write_rig(
     urdf_text: str, settings: RigSettings, out_dir: str | os.PathLike[str], name: str,
     overwrite: bool = False, header: str = "",
 ) -> tuple[Path, Path]:
-    """Write ``NAME.urdf`` and ``NAME.toml`` into ``out_dir``, atomically.
+    """Write ``NAME.urdf`` and ``NAME.toml`` into ``out_dir``: both, or neither.
+
+    The pair is first checked to load as a rig (the URDF with these settings, the config
+    parsed back), so that a pair that would not load is never written; then both files go
+    through one :class:`~gimbalpin.output_files.OutputFiles` transaction (the folder is
+    created if needed, and removed again if nothing could be written).
 
     Returns:
         (urdf path, config path).
 
     Raises:
+        InvalidInputError: ``name`` is not a plain file name (:func:`rig_name`).
+        RigError: the URDF does not load as a rig with these settings.
         InputFileError: a target exists (and ``overwrite`` is False) or cannot be written.
     """
-    if not name or any(c in name for c in "/\\") or name.startswith("."):
-        raise InvalidInputError("name", "a plain file name without folders", repr(name))
+    name = rig_name(name)
     out = Path(out_dir)
     urdf_path, cfg_path = out / f"{name}.urdf", out / f"{name}.toml"
-    for path in (urdf_path, cfg_path):
-        if path.exists() and not overwrite:
-            raise InputFileError(str(path), "exists already (pass --force to overwrite)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputFileError(str(out),
-                             f"cannot create the folder ({exc.strerror or exc})") from None
+    files = OutputFiles(overwrite=overwrite, make_dirs=True)
+    files.check(urdf_path, "the rig URDF")
+    files.check(cfg_path, "the rig config")
     cfg_text = dump_config(urdf_path.name, settings, header=header)
-    atomic_write(urdf_path, urdf_text)
-    atomic_write(cfg_path, cfg_text)
+    try:
+        parsed = parse_config(tomllib.loads(cfg_text), out.absolute())  # it reads back as is
+    except tomllib.TOMLDecodeError as exc:  # pragma: no cover - dump_config escapes everything
+        raise RigError(f"the config for {cfg_path} would not read back ({exc})") from None
+    Rig.from_urdf_string(urdf_text, settings=replace(parsed.settings, package_dirs=()),
+                         source=str(urdf_path))  # it loads as a rig (meshes aside)
+    with files:
+        files.write_text(urdf_path, urdf_text, "the rig URDF")
+        files.write_text(cfg_path, cfg_text, "the rig config")
     return urdf_path, cfg_path

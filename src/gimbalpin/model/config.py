@@ -40,6 +40,7 @@ Format (every key is checked; an unknown key is an error that names it)::
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tomllib
@@ -189,9 +190,18 @@ def load_config(path: str | os.PathLike[str]) -> RigConfig:
     return parse_config(data, p.absolute().parent, p)
 
 
-def config_template() -> str:
-    """The bundled default rig's config, as a template to copy and edit."""
-    return default_config_path().read_text(encoding="utf-8")
+def config_template(urdf: str | os.PathLike[str] | None = None) -> str:
+    """The bundled default rig's config, as a template to copy and edit.
+
+    Args:
+        urdf: the URDF it names (``[rig] urdf``); None: as bundled, ``"uav_gimbal.urdf"``
+            beside the config. ``gimbalpin config --template`` gives the bundled URDF's
+            absolute path, so that the printed config loads from any folder.
+    """
+    text = default_config_path().read_text(encoding="utf-8")
+    if urdf is None:
+        return text
+    return text.replace('urdf = "uav_gimbal.urdf"', f"urdf = {_toml_value(os.fspath(urdf))}", 1)
 
 
 def _toml_value(v: Any) -> str:
@@ -201,8 +211,13 @@ def _toml_value(v: Any) -> str:
         return str(v)
     if isinstance(v, float):
         return repr(v)
-    s = str(v).replace("\\", "\\\\").replace('"', '\\"')
-    return f'"{s}"'
+    # a TOML basic string: JSON's escapes are TOML's (\\n, \\", \\uXXXX), DEL escaped too
+    return json.dumps(str(v), ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _comment(line: str) -> str:
+    """A TOML comment line's text: control characters (not allowed there) shown as '?'."""
+    return "".join(c if c.isprintable() or c == "\t" else "?" for c in line)
 
 
 def _toml_key(k: str) -> str:
@@ -211,7 +226,7 @@ def _toml_key(k: str) -> str:
 
 def dump_config(urdf: str, settings: RigSettings, header: str = "") -> str:
     """A config file's text for ``settings`` naming ``urdf`` (as written, e.g. relative)."""
-    lines = [f"# {line}" for line in header.splitlines()] + [""] if header else []
+    lines = [f"# {_comment(line)}" for line in header.splitlines()] + [""] if header else []
     lines += ["[rig]", f"urdf = {_toml_value(urdf)}"]
     if settings.package_dirs:
         lines.append("package_dirs = [" + ", ".join(_toml_value(d) for d in

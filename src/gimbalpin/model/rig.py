@@ -31,6 +31,7 @@ from .note import NoteGeometry, note_geometry
 from .roles import check_structure, held_configuration, joint_slot, resolve_frames
 from .settings import JointSlot, RigSettings, default_config_path
 from .urdf_io import check_untrusted_xml, read_urdf_text, warn_missing_meshes
+from .urdf_tree import check_tree
 
 __all__ = ["Rig"]
 
@@ -174,6 +175,7 @@ class Rig:
             raise RigError(f"{source}: not valid XML ({exc})") from None
         if root.tag != "robot":
             raise RigError(f"{source}: not a URDF (root element <{root.tag}>, expected <robot>)")
+        check_tree(root, source)  # one tree: said plainly, not as a body Pinocchio misses
         with _captured_stderr() as messages:
             try:
                 model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
