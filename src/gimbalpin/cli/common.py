@@ -84,9 +84,13 @@ def command_context(command: str) -> Iterator[None]:
 
     def show(message: Any, category: type[Warning], filename: str, lineno: int,
              file: Any = None, line: str | None = None) -> None:
+        if issubclass(category, DeprecationWarning | PendingDeprecationWarning):
+            previous(message, category, filename, lineno, file, line)  # for developers
+            return
         text = " ".join(str(message).split())
         print(f"gimbalpin {command}: warning: {text}", file=sys.stderr if file is None else file)
 
+    previous = warnings.showwarning
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.showwarning = show
         try:

@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..conventions import QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
-from ..errors import InputFileError
+from ..errors import InputFileError, InvalidInputError
 from ..files import MAX_CSV_BYTES, read_input_text, shown_path
 from ..inputs import rotation_from_quaternion
 from ..output_files import OutputFiles
@@ -145,9 +145,13 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
                                     "must increase from row to row")
     q = table[:, 4:8]
     off = np.flatnonzero(np.abs(np.linalg.norm(q, axis=1) - 1.0) > QUATERNION_NORM_TOLERANCE)
-    if off.size:  # the validator's own message, for that line
+    if off.size:  # the validator's own words, for that line
         k = int(off[0])
-        rotation_from_quaternion(q[k], f"{shown}: line {lines[k]}, columns qx, qy, qz, qw")
+        try:
+            rotation_from_quaternion(q[k], "qx, qy, qz, qw")
+        except InvalidInputError as exc:
+            raise InputFileError(shown, f"line {lines[k]}, columns qx, qy, qz, qw: expected "
+                                        f"{exc.expected}, got {exc.got}") from None
     R = rotation_from_quaternion(q, "qx, qy, qz, qw")
     states = StateBatch(table[:, 1:4], R, table[:, 8:11], table[:, 11:14], table[:, 14],
                         table[:, 15], table[:, 16], table[:, 17])
