@@ -338,3 +338,63 @@ def test_the_oversized_urdf_path_is_said_once(tmp_path, capsys):
     assert main(["urdf", "attach", str(big), "--at", "base_link", "--out", str(tmp_path / "o")]) \
         == 2
     assert capsys.readouterr().err.count("big.urdf") == 1
+
+
+# ------------------------------------------------------------------ missing packages, bench
+
+
+@pytest.mark.parametrize("module, argv, extra", [
+    ("meshcat", ["view", "--html", "OUT/v.html"], "viz"),
+    ("matplotlib", ["series", "CSV", "--point", "1", "0", "0", "--out", "OUT/o.csv", "--plot",
+                    "OUT/o.png"], "plot"),
+    ("pyulog", ["replay", "LOG", "--point", "1", "0", "0", "--out", "OUT/o.csv"], "replay"),
+    ("matplotlib", ["bench", "--quick", "--plot", "OUT/b.png"], "plot"),
+])
+def test_a_missing_package_names_its_extra_before_anything_runs(tmp_path, capsys, monkeypatch,
+                                                                module, argv, extra):
+    from gimbalpin.bench import runner
+    from gimbalpin.flight.series import STATE_COLUMNS
+
+    csv = tmp_path / "s.csv"
+    csv.write_text(",".join(STATE_COLUMNS) + "\n0,0,0,30,0,0,0,1,1,0,0,0,0,0,0,0.5,0,0\n")
+    log = tmp_path / "x.ulg"
+    log.write_bytes(b"ULog\x01\x12\x35\x01" + bytes(8))
+    out = tmp_path / "out"
+    out.mkdir()
+    argv = [str(csv) if a == "CSV" else str(log) if a == "LOG" else a.replace("OUT", str(out))
+            for a in argv]
+    monkeypatch.setitem(sys.modules, module, None)  # import fails, as if not installed
+    monkeypatch.setattr(runner, "run_suite", lambda **k: pytest.fail("ran without the package"))
+    assert main(argv) == 2
+    o, err = capsys.readouterr()
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert f"needs the package '{module}', which is not installed: pip install " \
+           f"\"gimbalpin[{extra}]\"" in err, err
+    assert list(out.iterdir()) == []
+
+
+def _fake_report(**kwargs):
+    return {"machine": {"processor": "x", "cpus": 2, "python": "3", "numpy": "2",
+                        "pinocchio": "3"}, "quick": True, "repeats": 1, "results": []}
+
+
+def test_bench_outputs_are_checked_first_and_written_together(tmp_path, capsys, monkeypatch):
+    from gimbalpin.bench import runner
+
+    monkeypatch.setattr(runner, "run_suite", lambda **k: pytest.fail("ran before the check"))
+    assert main(["bench", "--quick", "--json", str(tmp_path / "no" / "b.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["bench", "--quick", "--plot", str(tmp_path / "b.xyz")]) == 2
+    assert "--plot: expected a file name ending in one of" in capsys.readouterr().err
+    monkeypatch.setattr(runner, "run_suite", _fake_report)
+    monkeypatch.setattr(runner, "plot", lambda report, path: (_ for _ in ()).throw(
+        gp.InputFileError(path, "cannot be written (disk full)")))
+    assert main(["bench", "--quick", "--json", str(tmp_path / "b.json"), "--plot",
+                 str(tmp_path / "b.png")]) == 2
+    assert "disk full" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # the JSON waits for the plot: neither is written
+    monkeypatch.undo()
+    monkeypatch.setattr(runner, "run_suite", _fake_report)
+    assert main(["bench", "--quick", "--json", str(tmp_path / "b.json"), "--plot",
+                 str(tmp_path / "b.png")]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.json", "b.png"]
