@@ -33,7 +33,7 @@ def main(log: Path, out_dir: Path) -> None:
     mark = series.states.p_b_w[0] + [5.0, 5.0, -series.states.p_b_w[0][2]]  # on the ground
     results = evaluate_series(rig, series, mark)
     out_dir.mkdir(parents=True, exist_ok=True)
-    csv = write_results_csv(out_dir / "replay.csv", series, results)
+    csv = write_results_csv(out_dir / "replay.csv", series, results, point=mark)
     png = plot_track(series, results, rig.intrinsics, out_dir / "replay.png")
     seen = ~results["image_outside_image"].astype(bool)
     print(f"{log.name}: {len(series.t)} samples over {series.t[-1]:.1f} s "

@@ -249,3 +249,16 @@ def test_the_row_guard_skips_what_is_undefined_by_design():
     with pytest.raises(gp.InvalidInputError, match=r"^f.csv line 4, column 'vx'.*got 1e\+300"):
         ensure_finite_rows(cols, inputs, lambda k: label(k + 2),
                            undefined={"u": np.array([False, True, False])})
+
+
+def test_a_point_that_overflows_a_series_is_named(tmp_path, capsys):
+    rng = np.random.default_rng(12)
+    text, _, _ = _csv(rng, 4)
+    src, out = tmp_path / "in.csv", tmp_path / "o.csv"
+    src.write_text(text)
+    for point in (["-1.7e308", "0", "1e308"], ["1.6e308", "1.6e308", "-1.6e308"]):
+        code, stdout, err = _run(["series", str(src), "--point", *point, "--out", str(out)],
+                                 capsys)
+        assert code == 2 and not out.exists(), err
+        assert err.startswith("gimbalpin series: error: --point: expected values small enough")
+        assert re.search(r"at .*in\.csv line \d overflowed", err), err

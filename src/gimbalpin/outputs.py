@@ -123,8 +123,8 @@ def _plain(value: Any) -> Any:
 
 
 def ensure_finite_rows(columns: Mapping[str, np.ndarray], inputs: Mapping[str, np.ndarray],
-                       row: Callable[[int], str], undefined: Mapping[str, np.ndarray] | None = None
-                       ) -> None:
+                       row: Callable[[int], str], undefined: Mapping[str, np.ndarray] | None = None,
+                       constants: Mapping[str, Any] | None = None) -> None:
     """Refuse a results table with an infinity or NaN where a number must be.
 
     Args:
@@ -134,10 +134,12 @@ def ensure_finite_rows(columns: Mapping[str, np.ndarray], inputs: Mapping[str, n
         row: sample index -> how the user finds it (``"states.csv line 7"``).
         undefined: result column -> (N,) bool, True where the value is undefined by design
             (NaN allowed there).
+        constants: inputs shared by every sample (e.g. ``{"--point": p_i_w}``), named alone.
 
     Raises:
         InvalidInputError: ``"<row>, column '<input>'"`` of the input of largest magnitude in
-            the first sample whose result is not finite.
+            the first sample whose result is not finite (or the constant's name, if it is the
+            largest).
     """
     undefined = undefined or {}
     first: tuple[int, str] | None = None
@@ -153,7 +155,10 @@ def ensure_finite_rows(columns: Mapping[str, np.ndarray], inputs: Mapping[str, n
         return
     k, name = first
     value = float(np.asarray(columns[name], dtype=float)[k])
-    culprit = largest_input({c: np.asarray(v)[k] for c, v in inputs.items()})
+    shared = dict(constants or {})
+    culprit = largest_input({**{c: np.asarray(v)[k] for c, v in inputs.items()}, **shared})
     if culprit is None:
         raise InvalidInputError(row(k), "finite numbers", f"{name} = {value}")
+    if culprit[0] in shared:
+        raise _error(culprit[0], describe(_plain(culprit[1])), f"{name} at {row(k)}", value)
     raise _error(f"{row(k)}, column {culprit[0]!r}", describe(float(culprit[1])), name, value)

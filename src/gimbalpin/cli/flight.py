@@ -41,7 +41,7 @@ def finish_series(rig: Any, series: Any, args: argparse.Namespace, out: Any = No
     out = plan_outputs(args) if out is None else out
     intr = rig.intrinsics
     results = evaluate_series(rig, series, args.point, intr, progress=sys.stderr.isatty())
-    text = results_csv_text(series, results)  # the output guard: an overflow is an error here
+    text = results_csv_text(series, results, {"--point": args.point})  # the output guard
     with out:
         out.write_text(args.out, text, "the results CSV (--out)")
         if args.plot:

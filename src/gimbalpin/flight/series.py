@@ -198,8 +198,11 @@ def state_columns(series: FlightSeries) -> dict[str, np.ndarray]:
             "gimbal_yaw_rate": s.gimbal_yaw_rate, "gimbal_pitch_rate": s.gimbal_pitch_rate}
 
 
-def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray]) -> str:
+def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray],
+                     constants: dict[str, Any] | None = None) -> str:
     """The results CSV (module docstring) as text, after the output guard.
+
+    ``constants``: inputs every sample shares, for the guard's message (``{"--point": p}``).
 
     Raises:
         InvalidInputError: a result overflowed (:func:`gimbalpin.outputs.ensure_finite_rows`
@@ -208,7 +211,7 @@ def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray]) -> st
     inputs = state_columns(series)
     behind = np.asarray(results["image_behind_camera"], dtype=float) == 1.0
     ensure_finite_rows({c: results[c] for c in RESULT_COLUMNS}, inputs, series.row_label,
-                       undefined={c: behind for c in _BEHIND_UNDEFINED})
+                       undefined={c: behind for c in _BEHIND_UNDEFINED}, constants=constants)
     cols = {**inputs, **results}
     names = list(STATE_COLUMNS) + list(RESULT_COLUMNS)
     if series.invalid is not None:
@@ -224,14 +227,16 @@ def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray]) -> st
 
 
 def write_results_csv(path: str | os.PathLike[str], series: FlightSeries,
-                      results: dict[str, np.ndarray]) -> Path:
+                      results: dict[str, np.ndarray], point: Any = None) -> Path:
     """Write the states and results, one row per sample, atomically (no half file).
+
+    ``point``: the world point the results are for (named if it made them overflow).
 
     Raises:
         InvalidInputError: a result overflowed (:func:`results_csv_text`); nothing is written.
         InputFileError: the file cannot be written.
     """
-    text = results_csv_text(series, results)
+    text = results_csv_text(series, results, None if point is None else {"point": point})
     with OutputFiles() as out:
         out.write_text(path, text, "the results CSV")
     return Path(path)
