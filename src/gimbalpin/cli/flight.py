@@ -12,7 +12,7 @@ __all__ = ["finish_series", "plan_outputs"]
 
 
 def plan_outputs(args: argparse.Namespace) -> Any:
-    """The command's outputs, checked before anything is read or computed.
+    """The command's outputs, checked after the inputs are read, before any computing.
 
     ``--out`` must be writable, and so must ``--plot`` (with matplotlib installed and the
     format known), so that a bad plot path never leaves a CSV behind.
