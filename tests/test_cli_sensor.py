@@ -165,8 +165,9 @@ def test_track_errors_write_nothing(tmp_path, capsys):
 def test_track_the_shared_log_with_every_output(tmp_path, capsys, monkeypatch):
     out, tlog, png, html = (tmp_path / n for n in ("t.csv", "c.tlog", "t.png", "t.html"))
     res = run_json(capsys, ["track", str(DATA / "sample_log_small.ulg"), "--target", "5", "5",
-                            "0", "--out", str(out), "--mavlink-out", str(tlog), "--plot",
-                            str(png), "--html", str(html), "--json"])
+                            "0", "--allow-invalid", "--out", str(out), "--mavlink-out",
+                            str(tlog), "--plot", str(png), "--html", str(html), "--json"])
+    assert res["log_invalid_samples"] == res["samples"]  # the log's xy position is flagged
     k = res["commands"]
     assert k == 65 and res["pixel_error"]["feedforward"]["p95"] < res["pixel_error"][
         "angles_only"]["p95"]

@@ -99,7 +99,7 @@ def test_the_csv_has_a_row_per_sample(orbit, tmp_path):
 
 @needs_logs
 def test_on_the_shared_real_log_feedforward_has_the_lower_p95():
-    series = read_px4_log(DATA / "sample_log_small.ulg", rate=50.0)
+    series = read_px4_log(DATA / "sample_log_small.ulg", rate=50.0, allow_invalid=True)
     rig = gp.Rig.default()
     r = gp.track_flight(rig, series, [5.0, 5.0, 0.0])
     s = r.summary()
@@ -111,7 +111,7 @@ def test_on_the_shared_real_log_feedforward_has_the_lower_p95():
 
 @needs_logs
 def test_the_html_animation(tmp_path):
-    series = read_px4_log(DATA / "sample_log_small.ulg", rate=10.0)
+    series = read_px4_log(DATA / "sample_log_small.ulg", rate=10.0, allow_invalid=True)
     rig = gp.Rig.default()
     r = gp.track_flight(rig, series, [5.0, 5.0, 0.0], [0.2, 0.0, 0.0])
     from gimbalpin.viz.track_view import track_frames, write_track_html

@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .common import FMT, FRAMES_HELP, add_rig_options, load_rig
 
 __all__ = ["register", "run"]
@@ -53,6 +55,9 @@ def register(sub: Any) -> None:
                    help="gimbal commands per second (default 10)")
     p.add_argument("--rate", type=_positive, default=50.0, metavar="HZ",
                    help="a log's resampling rate [Hz] (default 50; a CSV keeps its samples)")
+    p.add_argument("--allow-invalid", action="store_true",
+                   help="track along samples a log's validity flags mark invalid (as replay "
+                        "--allow-invalid) instead of refusing the log")
     add_rig_options(p)
     p.add_argument("--out", metavar="OUT.csv", required=True, help="the per-sample CSV")
     p.add_argument("--mavlink-out", metavar="CMDS.tlog",
@@ -73,59 +78,80 @@ def _read(args: argparse.Namespace) -> Any:
 
     suffix = Path(args.flight).suffix.lower()
     if suffix == ".ulg":
-        return read_px4_log(args.flight, rate=args.rate)
+        return read_px4_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid)
     if suffix == ".csv":
         return read_states_csv(args.flight)
     raise InputFileError(args.flight, "expected a PX4 log (.ulg) or a states CSV (.csv)")
 
 
-def _needs(args: argparse.Namespace) -> None:
-    """Fail on a missing optional package before anything is computed or written."""
-    from ..errors import MissingDependencyError
+def _plan(args: argparse.Namespace) -> Any:
+    """Every output checked, and every optional package imported, before anything is computed."""
+    from ..optional import require
+    from ..output_files import OutputFiles
 
-    wanted = [("--plot", args.plot, "matplotlib", "plot"),
-              ("--mavlink-out", args.mavlink_out, "pymavlink", "mavlink")]
-    for option, given, package, extra in wanted:
-        if not given:
-            continue
-        try:
-            __import__(package)
-        except ImportError:
-            raise MissingDependencyError(option, package, extra) from None
+    out = OutputFiles()
+    out.check(args.out, "the per-sample CSV (--out)")
+    if args.plot:
+        from ..flight.plots import plot_format
+
+        plot_format(args.plot)  # matplotlib installed, the format known
+        out.check(args.plot, "the plot (--plot)")
+    if args.mavlink_out:
+        require("pymavlink", "--mavlink-out")
+        out.check(args.mavlink_out, "the telemetry log (--mavlink-out)")
+    if args.html:
+        out.check(args.html, "the animation (--html)")
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``track``."""
+    """Run ``track``: every output written together, or none."""
     from ..flight.track import track_flight, write_track_csv
+    from ..outputs import ensure_finite
 
-    _needs(args)
+    out = _plan(args)
     rig = load_rig(args)
     series = _read(args)
     result = track_flight(rig, series, args.target, args.target_velocity, args.command_rate)
-    say = (lambda m: print(m, file=sys.stderr)) if args.json else print
-    say(f"wrote {write_track_csv(args.out, result)}")
-    if args.mavlink_out:
-        from ..flight.mavlink_command import write_tlog
-
-        cmds = result.mavlink_commands("earth" if args.earth_frame else "vehicle")
-        path = write_tlog(args.mavlink_out, cmds, result.commands.t + series.t0)
-        say(f"wrote {path}: {len(cmds)} GIMBAL_MANAGER_SET_ATTITUDE commands")
-    if args.plot:
-        from ..flight.track_plot import plot_tracking
-
-        title = (f"{Path(args.flight).name}: target {list(args.target)} m, rig "
-                 f"{rig.settings.stabilizer_mode} mode")
-        say(f"wrote {plot_tracking(result, args.plot, title)}")
-    if args.html:
-        from ..viz.track_view import write_track_html
-
-        say(f"wrote {write_track_html(rig, result, args.html)} (self-contained)")
     summary = result.summary()
+    invalid = getattr(series, "invalid", None)
+    summary["log_invalid_samples"] = 0 if invalid is None else int(np.sum(invalid))
+    ensure_finite(summary, {"--target": args.target, "--target-velocity": args.target_velocity},
+                  "the tracking summary")
+    written = [args.out]
+    with out:
+        write_track_csv(out.temp_path(args.out, "the per-sample CSV (--out)"), result)
+        if args.mavlink_out:
+            from ..flight.mavlink_command import write_tlog
+
+            cmds = result.mavlink_commands("earth" if args.earth_frame else "vehicle")
+            write_tlog(out.temp_path(args.mavlink_out, "the telemetry log (--mavlink-out)"),
+                       cmds, result.commands.t + series.t0)
+            written.append(f"{args.mavlink_out}: {len(cmds)} GIMBAL_MANAGER_SET_ATTITUDE "
+                           "commands")
+        if args.plot:
+            from ..flight.track_plot import plot_tracking
+
+            title = (f"{Path(args.flight).name}: target {list(args.target)} m, rig "
+                     f"{rig.settings.stabilizer_mode} mode")
+            plot_tracking(result, out.temp_path(args.plot, "the plot (--plot)"), title)
+            written.append(args.plot)
+        if args.html:
+            from ..viz.track_view import write_track_html
+
+            write_track_html(rig, result, out.temp_path(args.html, "the animation (--html)"))
+            written.append(f"{args.html} (self-contained)")
+    say = (lambda m: print(m, file=sys.stderr)) if args.json else print
+    for line in written:
+        say(f"wrote {line}")
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
     print(f"{summary['samples']} samples over {series.t[-1]:.2f} s, {summary['commands']} "
           f"commands at {args.command_rate:g} Hz")
+    if summary["log_invalid_samples"]:
+        print(f"  {summary['log_invalid_samples']} samples use positions the log marks invalid "
+              "(--allow-invalid)")
     for name, label in (("angles_only", "angles only "), ("feedforward", "feed-forward")):
         s, ex = summary["pixel_error"][name], summary["excluded"][name]
         shown = ("no sample in view" if s is None else
