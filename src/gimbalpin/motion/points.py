@@ -15,6 +15,15 @@ extended by the point's own motion)::
 Eq. (18) of the note is the static case (v_i_w = 0) written with world-axes quantities:
 ``R_wf^T [omega_f_w]x (p_f_w - p_i_w) - R_wf^T v_f_w``; the two agree because
 ``R^T [w]x R = [R^T w]x``.
+
+Points come as rows, (N, 3) (``layout="rows"``, the default), or as a structure of arrays,
+(3, N) (``layout="columns"``: rows x, y, z, each contiguous over the points; a (3, 3) array is
+read either way, so the layout is always named); the result has the layout of the input. For
+one state both are one pass over the points: a compiled kernel where numba is installed
+(:mod:`gimbalpin.motion.kernels`), else numpy's passes. The frame's origin is always subtracted
+from the points *before* rotating (the fused ``M p - M p_f`` would lose eps |p| / |p - p_f| of
+relative precision far from W's origin: 1e-12 at 5 km). Columns are the faster layout
+(docs/benchmarks.md): every pass reads and writes contiguous rows.
 """
 
 from __future__ import annotations
@@ -27,11 +36,83 @@ import pinocchio as pin
 from ..errors import InvalidInputError
 from ..inputs import as_points
 from .batch import BatchFrame, BatchMotion
+from .kernels import kernels
 from .kinematics import CameraMotion, FrameMotion
 
-__all__ = ["as_points", "point_position", "point_velocity"]
+__all__ = ["LAYOUTS", "as_points", "point_position", "point_velocity"]
 
 Motion = CameraMotion | FrameMotion | BatchMotion | BatchFrame
+
+#: The layouts of many points: ``"rows"`` (N, 3) and ``"columns"`` (3, N).
+LAYOUTS = ("rows", "columns")
+_TILE = 1024  # points per row of the flat subtraction in _minus_origin
+
+
+def _points(value: Any, field: str, layout: str) -> tuple[np.ndarray, bool]:
+    """The points as an (N, 3) array (a transposed view for columns), and the one-point flag.
+
+    Every number goes through the one validator (:func:`gimbalpin.inputs.as_points`); a
+    C-contiguous (3, N) array is checked as the (N, 3) view of its memory (the same numbers).
+    """
+    if layout == "rows":
+        return as_points(value, field)
+    if layout != "columns":
+        raise InvalidInputError("layout", f"one of {list(LAYOUTS)}", repr(layout))
+    expected = "a (3, N) structure of arrays: rows x, y, z (layout='columns')"
+    try:
+        arr = value if isinstance(value, np.ndarray) else np.asarray(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(field, expected, "rows of unequal lengths") from None
+    if arr.ndim != 2:  # one point (3,): the same in both layouts (or the validator's error)
+        return as_points(value, field)
+    if arr.shape[0] != 3:
+        raise InvalidInputError(field, expected, f"shape {arr.shape}")
+    if arr.dtype == np.float64 and arr.flags.c_contiguous:
+        as_points(arr.reshape(-1, 3), field)
+        return arr.T, False
+    return as_points(arr.T, field)
+
+
+def _minus_origin(pts: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(3, N) d = (pts - p)^T for (N, 3) points, as the cheapest numpy passes allow.
+
+    Columns (a (3, N) array seen as rows) subtract along contiguous rows; C-contiguous rows
+    subtract as a flat array against the origin tiled _TILE times (numpy's broadcast over a
+    trailing axis of 3 costs 4-5 copies of the array, the flat form about one).
+    """
+    cols = pts.T
+    if cols.flags.c_contiguous or not pts.flags.c_contiguous or len(pts) < _TILE:
+        return cols - p[:, None]
+    d = np.empty_like(pts)
+    m = len(pts) - len(pts) % _TILE
+    np.subtract(pts[:m].reshape(-1, 3 * _TILE), np.tile(p, _TILE),
+                out=d[:m].reshape(-1, 3 * _TILE))
+    np.subtract(pts[m:], p, out=d[m:])
+    return d.T
+
+
+def _affine(pts: np.ndarray, p: np.ndarray, M: np.ndarray, v: np.ndarray | None) -> np.ndarray:
+    """(N, 3) rows M (pts - p) - v for (N, 3) points (a transposed view where columns came in).
+
+    One compiled pass where the accelerator runs (:mod:`.kernels`), its result in the input's
+    layout; else numpy: the subtraction, one BLAS product into a (3, N) array, the in-place
+    subtraction of v along its contiguous rows.
+    """
+    K = kernels(pts.size)
+    vv = np.zeros(3) if v is None else np.ascontiguousarray(v, dtype=float)
+    Mc = np.ascontiguousarray(M)
+    if K is not None and pts.flags.c_contiguous:
+        out = np.empty_like(pts)
+        K.affine_rows(pts, p, Mc, vv, out)
+        return out
+    if K is not None and pts.T.flags.c_contiguous:
+        out = np.empty((3, len(pts)))
+        K.affine_columns(pts.T, p, Mc, vv, out)
+        return out.T
+    out = Mc @ _minus_origin(pts, p)
+    if v is not None:
+        out -= vv[:, None]
+    return out.T
 
 
 def _frame(motion: Any, frame: str) -> FrameMotion | BatchFrame:
@@ -67,7 +148,8 @@ def _batch_velocity(f: BatchFrame, p: np.ndarray, vel: np.ndarray | None) -> np.
                      for k in range(3)], axis=1)
 
 
-def point_position(motion: Motion, p_i_w: Any, frame: str = "camera") -> np.ndarray:
+def point_position(motion: Motion, p_i_w: Any, frame: str = "camera", *,
+                   layout: str = "rows") -> np.ndarray:
     """Position of world points in a frame of the rig (note eq. (14)).
 
     Args:
@@ -77,21 +159,26 @@ def point_position(motion: Motion, p_i_w: Any, frame: str = "camera") -> np.ndar
         p_i_w: point(s) in W [m]: (3,) or (M, 3) for one state; for N states one point (3,)
             for every state or one per state (N, 3).
         frame: which frame of a CameraMotion or BatchMotion.
+        layout: ``"rows"``: points (M, 3) (or (N, 3)); ``"columns"``: a (3, M) (or (3, N))
+            structure of arrays, and the result the same (module docstring).
 
     Returns:
         p_i_f: the point(s) expressed in the frame [m]: the shape of ``p_i_w`` for one state,
-        (N, 3) for N states.
+        (N, 3) for N states ((3, N) for columns).
     """
     f = _frame(motion, frame)
-    pts, single = as_points(p_i_w, "point.position")
+    pts, single = _points(p_i_w, "point.position", layout)
     if isinstance(f, BatchFrame):
-        return _batch_position(f, _per_state(pts, single, len(f), "point.position"))
-    p_i_f = (pts - f.p_f_w) @ f.R_wf  # row-wise R_wf^T (p - p_f)
-    return p_i_f[0] if single else p_i_f
+        p_i_f = _batch_position(f, _per_state(pts, single, len(f), "point.position"))
+        return p_i_f.T if layout == "columns" else p_i_f
+    p_i_f = _affine(pts, f.p_f_w, f.R_wf.T, None)  # row-wise R_wf^T (p - p_f)
+    if single:
+        return p_i_f[0].copy()
+    return p_i_f.T if layout == "columns" else p_i_f
 
 
 def point_velocity(motion: Motion, p_i_w: Any, v_i_w: Any = None,
-                   frame: str = "camera") -> np.ndarray:
+                   frame: str = "camera", *, layout: str = "rows") -> np.ndarray:
     """Velocity of world points relative to a moving frame of the rig, expressed in that frame.
 
     ``pdot_i_f = R_wf^T v_i_w - v_f_f - omega_f_f x p_i_f`` (note eq. (18); the first term is
@@ -103,36 +190,37 @@ def point_velocity(motion: Motion, p_i_w: Any, v_i_w: Any = None,
         v_i_w: velocity of the point(s) relative to W, expressed in W [m/s], shape (3,) (one
             velocity for all) or matching ``p_i_w``; None for static points.
         frame: which frame of a CameraMotion or BatchMotion.
+        layout: ``"rows"`` or ``"columns"``, as for :func:`point_position`; ``v_i_w`` is given
+            in the same layout.
 
     Returns:
-        pdot_i_f [m/s]: the shape of ``p_i_w`` for one state, (N, 3) for N states.
+        pdot_i_f [m/s]: the shape of ``p_i_w`` for one state, (N, 3) for N states ((3, N) for
+        columns).
     """
     f = _frame(motion, frame)
-    pts, single = as_points(p_i_w, "point.position")
+    pts, single = _points(p_i_w, "point.position", layout)
     if isinstance(f, BatchFrame):
         n = len(f)
         vel = None
         if v_i_w is not None:
-            v_arr, v_single = as_points(v_i_w, "point.velocity")
+            v_arr, v_single = _points(v_i_w, "point.velocity", layout)
             vel = _per_state(v_arr, v_single, n, "point.velocity")
-        return _batch_velocity(f, _per_state(pts, single, n, "point.position"), vel)
+        pdot = _batch_velocity(f, _per_state(pts, single, n, "point.position"), vel)
+        return pdot.T if layout == "columns" else pdot
     # pdot = -v - omega x (R^T d), d = p - p_f: with S = [omega]x, omega x x = S x, so
-    # pdot^T = -(S R^T) d^T - v. The origin is subtracted first (accurate far from W's origin:
-    # one temporary), then one BLAS product into the (3, N) result and an in-place subtraction
-    # along its contiguous rows; the result is returned as its (N, 3) transpose (a view).
+    # pdot = -(S R^T) d - v, one pass over the points (_affine: the origin subtracted first,
+    # accurate far from W's origin).
     M = -(pin.skew(f.twist_local[3:]) @ f.R_wf.T)
-    d = pts - f.p_f_w
-    out = M @ d.T
-    del d
-    out -= f.twist_local[:3, None]
-    pdot = out.T
+    pdot = _affine(pts, f.p_f_w, M, f.twist_local[:3])
     if v_i_w is not None:
-        vel, _ = as_points(v_i_w, "point.velocity")
+        vel, _ = _points(v_i_w, "point.velocity", layout)
         if vel.shape[0] not in (1, pts.shape[0]):
             raise InvalidInputError(
                 "point.velocity", f"one velocity (3,) or one per point ({pts.shape[0]}, 3)",
                 f"{vel.shape[0]} velocities",
             )
         pdot += vel @ f.R_wf
-    return pdot[0].copy() if single else pdot
+    if single:
+        return pdot[0].copy()
+    return pdot.T if layout == "columns" else pdot
 

@@ -1,0 +1,94 @@
+"""The optional accelerator: compiled kernels (numba) for the loops that should run at memory speed.
+
+Two computations of gimbalpin are one pass over a large array whose numpy form takes several
+passes, each a full read and write of memory: the velocity of many world points for one state
+(:func:`gimbalpin.point_velocity`: subtract the frame's origin, rotate, subtract the twist) and
+the image velocity of every pixel of a depth image (:func:`gimbalpin.flow_field`). Where numba
+is installed (``pip install "gimbalpin[fast]"``) each runs as one compiled loop
+(:mod:`gimbalpin.motion._numba`), with exactly the arithmetic of the numpy code, operation by
+operation, so the two agree to the last bits (the tests compare them); without numba, or with
+``GIMBALPIN_ACCELERATOR=numpy`` in the environment, the numpy code runs. numba is imported on
+the first large call, never by ``import gimbalpin``; its kernels are compiled once and cached on
+disk (``cache=True``), so later processes load them in milliseconds.
+"""
+
+from __future__ import annotations
+
+import os
+from types import ModuleType
+
+from ..errors import InvalidInputError, MissingDependencyError
+
+__all__ = ["ACCELERATORS", "ENV_VAR", "MIN_KERNEL_SIZE", "accelerator", "kernels",
+           "set_accelerator"]
+
+#: The accelerator names: ``"auto"`` (numba where installed), ``"numba"``, ``"numpy"``.
+ACCELERATORS = ("auto", "numba", "numpy")
+#: The environment variable that chooses the accelerator (one of :data:`ACCELERATORS`).
+ENV_VAR = "GIMBALPIN_ACCELERATOR"
+#: Smallest array (points or pixels) given to a kernel: below it the call's fixed costs
+#: dominate and numpy is as fast.
+MIN_KERNEL_SIZE = 2048
+
+_state: dict[str, object] = {"choice": None, "module": None, "tried": False}
+
+
+def _choice() -> str:
+    choice = _state["choice"]
+    if choice is None:
+        choice = os.environ.get(ENV_VAR, "auto").strip().lower() or "auto"
+        if choice not in ACCELERATORS:
+            raise InvalidInputError(ENV_VAR, f"one of {list(ACCELERATORS)}", repr(choice))
+    return str(choice)
+
+
+def _load() -> ModuleType | None:
+    if not _state["tried"]:
+        _state["tried"] = True
+        try:
+            from . import _numba
+        except ImportError:
+            _state["module"] = None
+        else:
+            _state["module"] = _numba
+    module = _state["module"]
+    return module if isinstance(module, ModuleType) else None
+
+
+def set_accelerator(name: str | None) -> None:
+    """Choose the accelerator for this process: ``"auto"``, ``"numba"``, ``"numpy"``.
+
+    None goes back to the environment's choice (:data:`ENV_VAR`, default ``"auto"``).
+
+    Raises:
+        InvalidInputError: an unknown name.
+        MissingDependencyError: ``"numba"`` where numba is not installed.
+    """
+    if name is not None and name not in ACCELERATORS:
+        raise InvalidInputError("accelerator", f"one of {list(ACCELERATORS)}", repr(name))
+    if name == "numba" and _load() is None:
+        raise MissingDependencyError("the numba accelerator", "numba", "fast")
+    _state["choice"] = name
+
+
+def accelerator() -> str:
+    """The accelerator in use: ``"numba"`` or ``"numpy"`` (imports numba on the first call)."""
+    choice = _choice()
+    if choice == "numpy":
+        return "numpy"
+    if _load() is None:
+        if choice == "numba":
+            raise MissingDependencyError("the numba accelerator", "numba", "fast")
+        return "numpy"
+    return "numba"
+
+
+def kernels(size: int) -> ModuleType | None:
+    """The compiled kernels for an array of ``size`` elements, or None: use the numpy code.
+
+    None where the accelerator is numpy (chosen, or numba absent) or ``size`` is below
+    :data:`MIN_KERNEL_SIZE`.
+    """
+    if size < MIN_KERNEL_SIZE or accelerator() != "numba":
+        return None
+    return _load()
