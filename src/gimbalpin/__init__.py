@@ -43,6 +43,10 @@ from .motion.points import point_position, point_velocity
 from .routes import derivation
 from .routes.check import CheckReport, run_check, sample_scenarios
 from .scenario import Scenario, demo_scenario, load_scenario
+from .sensor.blur import MotionBlur, blur_length, motion_blur
+from .sensor.depth_files import load_depth
+from .sensor.flow import FlowParts, flow_field, flow_parts
+from .sensor.ground import ground_depth
 from .state import State, StateBatch
 
 _legacy.install()  # gimbalpin 0.1's module paths (gimbalpin.optics, ...) keep working, warned
@@ -75,6 +79,7 @@ __all__ = [
     "CameraMotion",
     "CheckReport",
     "Configuration",
+    "FlowParts",
     "FrameMotion",
     "GimbalpinError",
     "GimbalpinWarning",
@@ -85,6 +90,7 @@ __all__ = [
     "MissingDependencyError",
     "MissingMeshWarning",
     "MissingNameError",
+    "MotionBlur",
     "Pipeline",
     "Rig",
     "RigConfig",
@@ -97,6 +103,7 @@ __all__ = [
     "StateBatch",
     "__version__",
     "batch_motion",
+    "blur_length",
     "camera_motion",
     "config_template",
     "configure",
@@ -105,10 +112,15 @@ __all__ = [
     "demo_scenario",
     "derivation",
     "euler",
+    "flow_field",
+    "flow_parts",
     "frame_pose",
     "frame_twist",
+    "ground_depth",
     "load_config",
+    "load_depth",
     "load_scenario",
+    "motion_blur",
     "point_position",
     "point_velocity",
     "run_check",

@@ -1,0 +1,127 @@
+"""Depth images from files: a float ``.npy`` in metres, or a 16-bit PNG in millimetres.
+
+Both are the formats depth cameras and their tools write: NumPy's ``.npy`` of a float32 or
+float64 (H, W) array of z-depths [m] (read with ``allow_pickle=False``: a file holding Python
+objects is refused, never unpickled), and the 16-bit single-channel PNG of z-depths in
+millimetres (0 = no depth) that RealSense, Azure Kinect and ROS's ``16UC1`` images use, read with
+Pillow (which the default install has, through meshcat). The file is read through
+:mod:`gimbalpin.files` (a regular file, at most :data:`MAX_DEPTH_BYTES`); the kind is decided
+by its first bytes, not its name; a PNG's size and pixel format are checked from its header
+before a pixel is decoded (no decompression bomb). Depths that are 0, negative or not finite
+stay as they are: the flow is NaN there (:func:`gimbalpin.flow_field`).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import struct
+
+import numpy as np
+
+from ..errors import InputFileError, MissingDependencyError
+from ..files import read_input_bytes, shown_path
+from ..model.camera import Intrinsics
+
+__all__ = ["MAX_DEPTH_BYTES", "load_depth"]
+
+#: Largest depth file accepted [bytes] (a 4K float64 image is 66 MB).
+MAX_DEPTH_BYTES = 512 << 20
+_WHAT = "a depth image (.npy of float metres, or a 16-bit PNG of millimetres)"
+_NPY_MAGIC = b"\x93NUMPY"
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _npy(raw: bytes, shown: str) -> np.ndarray:
+    try:
+        arr = np.load(io.BytesIO(raw), allow_pickle=False)
+    except ValueError as exc:
+        if "allow_pickle" in str(exc) or "Object arrays" in str(exc):
+            raise InputFileError(shown, "holds Python objects (a pickle), which gimbalpin never "
+                                 "loads; save the depth as a float32 or float64 array") from None
+        raise InputFileError(shown, f"is not a readable .npy file ({exc})") from None
+    except (OSError, EOFError) as exc:
+        raise InputFileError(shown, f"is not a readable .npy file ({exc})") from None
+    if not isinstance(arr, np.ndarray):  # pragma: no cover - np.load of .npy gives an array
+        raise InputFileError(shown, "is not a .npy array")
+    if arr.dtype.kind != "f" or arr.dtype.itemsize not in (4, 8):
+        hint = (" (a 16-bit depth in millimetres goes in a PNG, or divide it by 1000.0)"
+                if arr.dtype.kind in "iu" else "")
+        raise InputFileError(shown, f"holds {arr.dtype} values; a .npy depth image is float32 "
+                             f"or float64 z-depth in metres{hint}")
+    if arr.ndim != 2:
+        raise InputFileError(shown, f"is an array of shape {arr.shape}; a depth image is 2-D "
+                             "(height, width)")
+    return np.ascontiguousarray(arr, dtype=arr.dtype.newbyteorder("="))
+
+
+def _png_header(raw: bytes, shown: str) -> tuple[int, int, int, int]:
+    """(width, height, bit depth, colour type) from the PNG's IHDR chunk."""
+    if len(raw) < 33 or raw[12:16] != b"IHDR":
+        raise InputFileError(shown, "is not a readable PNG (no IHDR header)")
+    width, height, depth, colour = struct.unpack(">IIBB", raw[16:26])
+    return width, height, depth, colour
+
+
+def _png(raw: bytes, shown: str, expected: tuple[int, int] | None) -> np.ndarray:
+    width, height, bits, colour = _png_header(raw, shown)
+    if bits != 16 or colour != 0:
+        kind = {0: "grayscale", 2: "RGB", 3: "palette", 4: "grayscale+alpha", 6: "RGBA"}.get(
+            colour, f"colour type {colour}")
+        article = "an" if bits == 8 else "a"
+        raise InputFileError(shown, f"is {article} {bits}-bit {kind} PNG; a depth PNG is 16-bit "
+                             "grayscale (one channel) in millimetres")
+    if expected is not None and (height, width) != expected:
+        raise InputFileError(shown, f"is a {width}x{height} image; the camera's is "
+                             f"{expected[1]}x{expected[0]} (the rig's [camera] intrinsics)")
+    try:
+        from PIL import Image
+    except ImportError:  # pragma: no cover - Pillow comes with the default install
+        raise MissingDependencyError("reading a PNG depth image", "pillow", "all") from None
+    try:
+        with Image.open(io.BytesIO(raw), formats=["PNG"]) as img:
+            img.load()
+            arr = np.asarray(img)
+    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as exc:
+        raise InputFileError(shown, f"is not a readable PNG ({exc})") from None
+    if arr.shape != (height, width) or arr.dtype.kind not in "iu" or arr.size and (
+            int(arr.min()) < 0 or int(arr.max()) > 65535):
+        raise InputFileError(shown, "did not decode to 16-bit depths (a grayscale PNG in "
+                             "millimetres)")
+    out = arr.astype(np.float32)
+    out /= np.float32(1000.0)  # millimetres to metres; 0 (no depth) stays 0: NaN flow
+    return out
+
+
+def load_depth(path: str | os.PathLike[str], intrinsics: Intrinsics | None = None
+               ) -> np.ndarray:
+    """A depth image from a file (module docstring).
+
+    Args:
+        path: a ``.npy`` (float z-depth [m]) or a 16-bit grayscale PNG (z-depth [mm]).
+        intrinsics: the camera; when given, the image must be its (height, width).
+
+    Returns:
+        (H, W) z-depth in the optical frame [m]: the ``.npy``'s dtype (native byte order), or
+        float32 for a PNG.
+
+    Raises:
+        InputFileError: not a regular file or too large (:mod:`gimbalpin.files`), neither a
+            .npy nor a PNG, a pickle, not float (.npy) or not 16-bit grayscale (PNG), not 2-D,
+            or not the camera's size; each message names the file and the fix.
+    """
+    shown = shown_path(path)
+    raw = read_input_bytes(path, _WHAT, MAX_DEPTH_BYTES)
+    expected = None if intrinsics is None else (intrinsics.height, intrinsics.width)
+    if raw.startswith(_NPY_MAGIC):
+        arr = _npy(raw, shown)
+    elif raw.startswith(_PNG_MAGIC):
+        arr = _png(raw, shown, expected)
+    else:
+        raise InputFileError(shown, f"is neither a NumPy .npy file nor a PNG image; give {_WHAT}")
+    if expected is not None and arr.shape != expected:
+        raise InputFileError(shown, f"is a {arr.shape[1]}x{arr.shape[0]} depth image; the "
+                             f"camera's is {expected[1]}x{expected[0]} (the rig's [camera] "
+                             "intrinsics)")
+    return arr
+
