@@ -34,19 +34,27 @@ __all__ = ["Scenario", "demo_scenario", "load_scenario"]
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """A state, one world point p_i_w (3,) [m] and its velocity v_i_w (3,) [m/s], both in W."""
+    """A state, one world point p_i_w (3,) [m] and its velocity v_i_w (3,) [m/s], both in W.
+
+    p_i_w and v_i_w are None for a file without a point read with ``require_point=False``.
+    """
 
     state: State
     p_i_w: np.ndarray
     v_i_w: np.ndarray
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
-        """Scenario from a parsed state file (module docstring); errors name the field."""
+    def from_dict(cls, data: Mapping[str, Any], *, require_point: bool = True) -> Scenario:
+        """Scenario from a parsed state file (module docstring); errors name the field.
+
+        ``require_point=False``: the point may be absent (commands that need only the state).
+        """
         if not isinstance(data, Mapping):
             raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
         no_unknown_keys(data, "", {"body", "gimbal", "point"})
         state = State.from_dict(data)
+        if not require_point and "point" not in data:
+            return cls(state, None, None)  # type: ignore[arg-type]
         point = as_mapping(data, "point", what="a JSON object with a 'position' [m]")
         no_unknown_keys(point, "point", {"position", "velocity"})
         if "position" not in point:
@@ -62,8 +70,8 @@ class Scenario:
         return d
 
 
-def load_scenario(path: str | os.PathLike[str]) -> Scenario:
-    """Read a state file (JSON, module docstring).
+def load_scenario(path: str | os.PathLike[str], *, require_point: bool = True) -> Scenario:
+    """Read a state file (JSON, module docstring); ``require_point=False``: the point may be absent.
 
     Raises:
         InputFileError: missing or unreadable file, invalid JSON.
@@ -78,7 +86,7 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         raise InputFileError(
             str(path), f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
         ) from None
-    return Scenario.from_dict(data)
+    return Scenario.from_dict(data, require_point=require_point)
 
 
 def demo_scenario() -> Scenario:

@@ -15,13 +15,13 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import GimbalpinError
-from . import bench, check, config, demo, replay, series, urdf, velocity, view
+from . import bench, check, config, demo, flow, replay, series, urdf, velocity, view
 from .common import FMT, FRAMES_HELP, Parser
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The command modules, in the order ``--help`` lists them; each has ``register(sub)``.
-COMMANDS = (demo, velocity, check, view, replay, series, bench, config, urdf)
+COMMANDS = (demo, velocity, check, view, replay, series, bench, config, urdf, flow)
 
 
 def build_parser() -> argparse.ArgumentParser:
