@@ -30,6 +30,7 @@ from typing import Any
 from ..model.rig import Rig
 from ..routes.sampling import sample_scenarios
 from .cases import case_batch, case_points, case_single
+from .flow_cases import case_flow
 from .peers import case_peers
 from .timing import machine
 
@@ -56,6 +57,7 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     batch_us = next(r["candidate_us_per_state"] for r in results
                     if r.get("key") == "c-raw-follow")
     results += case_peers(rig, repeats, batch_us)
+    results += case_flow(rig, repeats)  # (f), (g): issue 13's flow field and points
     return {"machine": machine(), "quick": quick, "repeats": repeats, "results": results}
 
 

@@ -1,0 +1,128 @@
+"""Benchmark cases of issue 13: whole-frame flow and many points at memory speed.
+
+(f) :func:`gimbalpin.flow_field` of a 1920x1080 float32 depth image against an allocating copy
+    of an (H, W, 3) float32 array (as many bytes as the depth in and the flow out; target 4x),
+    with the accelerator in use, and the numpy code alone (no target: the fallback);
+(g) :func:`gimbalpin.point_velocity` of 10^6 points of one state, as (N, 3) rows and as a
+    (3, N) structure of arrays, against ``points.copy()`` (target 2x), likewise.
+
+Each case first checks its candidate against the reference (the flow against
+:func:`gimbalpin.motion.optics.image_from_optical` of the points behind a sample of pixels, the
+points against numpy's own products) and reports the accelerator and the BLAS threads it ran
+with (the machine's default: the BLAS is not told otherwise).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+from typing import Any
+
+import numpy as np
+
+from ..model.camera import DEFAULT_INTRINSICS
+from ..model.rig import Rig
+from ..motion import kernels
+from ..motion.kinematics import camera_motion
+from ..motion.optics import image_from_optical
+from ..motion.points import point_position, point_velocity
+from ..routes.sampling import sample_scenarios
+from ..sensor.flow import flow_field
+from ..sensor.ground import ground_depth
+from .timing import check_equal, pair
+
+__all__ = ["blas_threads", "case_flow"]
+
+
+def blas_threads() -> str:
+    """The BLAS numpy runs on and its thread count, as far as this machine says."""
+    env = {k: os.environ[k] for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+           if k in os.environ}
+    where = os.path.join(os.path.dirname(np.__file__), "..", "numpy.libs", "*openblas*")
+    for path in glob.glob(where):
+        try:
+            lib = ctypes.CDLL(path)
+            for name in ("scipy_openblas_get_num_threads64_", "openblas_get_num_threads64_",
+                         "openblas_get_num_threads"):
+                fn = getattr(lib, name, None)
+                if fn is not None:
+                    return f"OpenBLAS, {int(fn())} threads" + (f" ({env})" if env else
+                                                               " (the default)")
+        except OSError:  # pragma: no cover - another BLAS build
+            continue
+    return f"threads unknown ({env or 'no thread variable set'})"  # pragma: no cover
+
+
+def _with(accel: str, fn: Any) -> Any:
+    """Run ``fn()`` with an accelerator chosen, then restore the choice."""
+    before = kernels._state["choice"]
+    kernels.set_accelerator(accel)
+    try:
+        return fn()
+    finally:
+        kernels._state["choice"] = before
+
+
+def _check_flow(motion: Any, k: Any, depth: np.ndarray, flow: np.ndarray, tol: float) -> None:
+    i = np.arange(0, k.height, 37)
+    j = np.arange(0, k.width, 41)
+    ii, jj = (a.reshape(-1) for a in np.meshgrid(i, j, indexing="ij"))
+    Z = depth[ii, jj].astype(float)
+    P = np.column_stack([(jj - k.cx) / k.fx * Z, (ii - k.cy) / k.fy * Z, Z])
+    o = motion.optical
+    p_w = o.p_f_w + P @ o.R_wf.T
+    ref = image_from_optical(point_position(motion, p_w, "optical"),
+                             point_velocity(motion, p_w, None, "optical"), k).uv_dot
+    check_equal("(f) flow field against the points behind its pixels", flow[ii, jj], ref, tol)
+
+
+def case_flow(rig: Rig, repeats: int) -> list[dict[str, Any]]:
+    """(f) the flow field of a 1920x1080 float32 depth image; (g) 10^6 points, both layouts."""
+    motion = camera_motion(rig, sample_scenarios(rig, 50, seed=3)[0].state)
+    k = DEFAULT_INTRINSICS  # 1920x1080
+    depth = ground_depth(motion, float(motion.optical.p_f_w[2]) - 30.0, k).astype(np.float32)
+    depth[~np.isfinite(depth)] = 200.0  # a far wall above the horizon: every pixel valid
+    threads = blas_threads()
+    accels = ["auto", "numpy"] if kernels.accelerator() == "numba" else ["numpy"]
+    out: list[dict[str, Any]] = []
+    image = np.zeros((k.height, k.width, 3), np.float32)
+    for accel in accels:
+        used = _with(accel, kernels.accelerator)
+        f32 = _with(accel, lambda: flow_field(motion, depth, k))
+        f64 = _with(accel, lambda: flow_field(motion, depth.astype(np.float64), k))
+        _check_flow(motion, k, depth, f64, 1e-9)
+        check_equal(f"(f) float32 flow against float64 ({used})", f32, f64, 1e-6)
+        c, b = pair(lambda accel=accel: _with(accel, lambda: flow_field(motion, depth, k)),
+                    image.copy, 3, repeats)
+        row = {"case": "f", "key": f"f-flow-{used}",
+               "what": f"flow field, 1920x1080 f32 depth ({used}) vs copying (H, W, 3) f32",
+               "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b,
+               "accelerator": used, "blas": threads}
+        if accel == accels[0]:
+            row["target"] = 4.0
+        out.append(row)
+    n = 1_000_000
+    rng = np.random.default_rng(0)
+    rows = rng.uniform(-50, 50, (n, 3)) + motion.camera.p_f_w
+    cols = np.ascontiguousarray(rows.T)
+    f = motion.camera
+    ref = -np.cross(f.twist_local[3:], (rows - f.p_f_w) @ f.R_wf) - f.twist_local[:3]
+    for accel in accels:
+        used = _with(accel, kernels.accelerator)
+        for layout, pts in (("rows", rows), ("columns", cols)):
+            def run(pts: np.ndarray = pts, layout: str = layout, accel: str = accel) -> Any:
+                return _with(accel, lambda: point_velocity(motion, pts, layout=layout))
+
+            got = run()
+            check_equal(f"(g) {n} points, {layout} ({used})",
+                        got if layout == "rows" else got.T, ref)
+            c, b = pair(run, pts.copy, 3, repeats)
+            row = {"case": "g", "key": f"g-points-{layout}-{used}", "n": n,
+                   "what": f"one state, 10^6 points as {layout} ({used}) vs copying them",
+                   "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b,
+                   "accelerator": used, "blas": threads}
+            if accel == accels[0]:
+                row["target"] = 2.0
+            out.append(row)
+    return out
