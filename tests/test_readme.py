@@ -41,6 +41,7 @@ EXAMPLES = {
     "view_rig.py": "legend: point #ff00ff",
     "dask_batch.py": "equal to the in-memory batch path: True",
     "replay_log.py": "samples over",
+    "flow_field.py": "flow of the ground pixels: max",
 }
 
 

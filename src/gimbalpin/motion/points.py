@@ -100,7 +100,7 @@ def _affine(pts: np.ndarray, p: np.ndarray, M: np.ndarray, v: np.ndarray | None)
     """
     K = kernels(pts.size)
     vv = np.zeros(3) if v is None else np.ascontiguousarray(v, dtype=float)
-    Mc = np.ascontiguousarray(M)
+    Mc, p = np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(p, dtype=float)
     if K is not None and pts.flags.c_contiguous:
         out = np.empty_like(pts)
         K.affine_rows(pts, p, Mc, vv, out)
