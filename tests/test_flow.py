@@ -395,3 +395,18 @@ def test_hypothesis_random_states_rigs_modes(which, rpy, vel, omega, gimbal, f, 
     g = gp.flow_field(m, ground, k)
     assert_pixels(g, reference_flow(m, ground, k), 1e-9, f"{key} ground",
                   np.isfinite(ground))
+
+
+def test_no_temporary_of_the_image_size_beside_the_result(rig, generic_state, accel):
+    """Peak memory of flow_field (tracemalloc sees numpy's allocations): the result and blocks."""
+    import tracemalloc
+
+    m = gp.camera_motion(rig, generic_state)
+    k = gp.Intrinsics.from_mapping(None)
+    depth = np.full((k.height, k.width), 12.0, np.float32)
+    gp.flow_field(m, depth, k)  # compiled or loaded before measuring
+    tracemalloc.start()
+    out = gp.flow_field(m, depth, k)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak <= out.nbytes + (2 << 20), f"peak {peak / 1e6:.1f} MB, out {out.nbytes / 1e6:.1f}"
