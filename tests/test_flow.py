@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import gimbalpin as gp
@@ -32,10 +32,8 @@ def accel(request):
     """Run a test with each accelerator (numba where installed), restoring the choice."""
     if request.param == "numba" and kernels._load() is None:
         pytest.skip("numba is not installed")
-    before = kernels._state["choice"]
-    kernels.set_accelerator(request.param)
-    yield request.param
-    kernels._state["choice"] = before
+    with kernels.using(request.param):
+        yield request.param
 
 
 def pixels(k):
@@ -102,16 +100,12 @@ def test_the_full_frame_in_both_dtypes_and_accelerators_agree(rig, scenarios):
     m = gp.camera_motion(rig, scenarios[3].state)
     k = gp.Intrinsics.from_mapping(None)  # 1920x1080
     depth = random_depth(np.random.default_rng(2), k, np.float32)
-    before = kernels._state["choice"]
-    try:
-        out = {}
-        for name in ("numpy",) + (("numba",) if kernels._load() is not None else ()):
-            kernels.set_accelerator(name)
+    out = {}
+    for name in ("numpy",) + (("numba",) if kernels._load() is not None else ()):
+        with kernels.using(name):
             out[name] = gp.flow_field(m, depth, k)
-        if "numba" in out:  # the same operations in the same order: equal to the bit
-            assert np.array_equal(out["numba"], out["numpy"], equal_nan=True)
-    finally:
-        kernels._state["choice"] = before
+    if "numba" in out:  # the same operations in the same order: equal to the bit
+        assert np.array_equal(out["numba"], out["numpy"], equal_nan=True)
     ref = reference_flow(m, depth, k)
     valid = np.isfinite(depth) & (depth > 0)
     assert_pixels(out["numpy"], ref, EPS32, "1920x1080 float32", valid)
@@ -339,12 +333,8 @@ def test_import_gimbalpin_does_not_import_numba_or_pillow():
 def test_the_accelerator_is_chosen_by_name():
     with pytest.raises(gp.InvalidInputError, match="accelerator"):
         kernels.set_accelerator("cuda")
-    before = kernels._state["choice"]
-    try:
-        kernels.set_accelerator("numpy")
+    with kernels.using("numpy"):
         assert kernels.accelerator() == "numpy" and kernels.kernels(10**6) is None
-    finally:
-        kernels._state["choice"] = before
     code = ("import gimbalpin.motion.kernels as k; print(k.accelerator())")
     env = {**os.environ, "GIMBALPIN_ACCELERATOR": "numpy"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -369,7 +359,7 @@ angle = st.floats(-3.0, 3.0)
 rate = st.floats(-2.0, 2.0)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(which=st.integers(0, 10**6), rpy=st.tuples(angle, st.floats(-1.3, 1.3), angle),
        vel=st.tuples(*[st.floats(-15, 15)] * 3), omega=st.tuples(rate, rate, rate),
        gimbal=st.tuples(st.floats(-1.5, 1.5), st.floats(-0.5, 1.5), rate, rate),
@@ -381,7 +371,10 @@ def test_hypothesis_random_states_rigs_modes(which, rpy, vel, omega, gimbal, f, 
     st0 = gp.State.from_rpy([1.0, -2.0, 35.0], rpy, linear_velocity=vel, angular_velocity=omega,
                             gimbal_yaw=gimbal[0], gimbal_pitch=gimbal[1],
                             gimbal_yaw_rate=gimbal[2], gimbal_pitch_rate=gimbal[3])
-    m = gp.camera_motion(r, st0)
+    try:
+        m = gp.camera_motion(r, st0)
+    except gp.SingularityError:  # attitudes the rig's stabilizer cannot level: refused by design
+        assume(False)
     k = Intrinsics(fx=f, fy=f * aspect, cx=15.3, cy=11.7, width=32, height=24)
     rng = np.random.default_rng(seed)
     depth = random_depth(rng, k)

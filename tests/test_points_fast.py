@@ -22,10 +22,8 @@ N = 5000  # above kernels.MIN_KERNEL_SIZE: the kernel runs where numba is instal
 def accel(request):
     if request.param == "numba" and kernels._load() is None:
         pytest.skip("numba is not installed")
-    before = kernels._state["choice"]
-    kernels.set_accelerator(request.param)
-    yield request.param
-    kernels._state["choice"] = before
+    with kernels.using(request.param):
+        yield request.param
 
 
 def reference(f, p_i_w, v_i_w=None):
@@ -107,15 +105,11 @@ def test_the_accelerators_agree(rig, scenarios):
     m = gp.camera_motion(rig, scenarios[7].state)
     pts = rng.uniform(-100, 100, (20_000, 3))
     cols = np.ascontiguousarray(pts.T)
-    before = kernels._state["choice"]
-    try:
-        out = {}
-        for name in ("numba", "numpy"):
-            kernels.set_accelerator(name)
+    out = {}
+    for name in ("numba", "numpy"):
+        with kernels.using(name):
             out[name] = (gp.point_velocity(m, pts), gp.point_velocity(m, cols, layout="columns"),
                          gp.point_position(m, pts, "optical"))
-    finally:
-        kernels._state["choice"] = before
     for a, b in zip(out["numba"], out["numpy"], strict=True):
         assert_close(a, b, 1e-14, "numba vs numpy")
 

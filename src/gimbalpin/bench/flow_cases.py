@@ -55,13 +55,9 @@ def blas_threads() -> str:
 
 
 def _with(accel: str, fn: Any) -> Any:
-    """Run ``fn()`` with an accelerator chosen, then restore the choice."""
-    before = kernels._state["choice"]
-    kernels.set_accelerator(accel)
-    try:
+    """``fn()`` with an accelerator chosen (:func:`gimbalpin.motion.kernels.using`)."""
+    with kernels.using(accel):
         return fn()
-    finally:
-        kernels._state["choice"] = before
 
 
 def _check_flow(motion: Any, k: Any, depth: np.ndarray, flow: np.ndarray, tol: float) -> None:

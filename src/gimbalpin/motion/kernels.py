@@ -14,13 +14,15 @@ disk (``cache=True``), so later processes load them in milliseconds.
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 from types import ModuleType
 
 from ..errors import InvalidInputError, MissingDependencyError
 
 __all__ = ["ACCELERATORS", "ENV_VAR", "MIN_KERNEL_SIZE", "accelerator", "kernels",
-           "set_accelerator"]
+           "set_accelerator", "using"]
 
 #: The accelerator names: ``"auto"`` (numba where installed), ``"numba"``, ``"numpy"``.
 ACCELERATORS = ("auto", "numba", "numpy")
@@ -69,6 +71,17 @@ def set_accelerator(name: str | None) -> None:
     if name == "numba" and _load() is None:
         raise MissingDependencyError("the numba accelerator", "numba", "fast")
     _state["choice"] = name
+
+
+@contextlib.contextmanager
+def using(name: str | None) -> Iterator[None]:
+    """Within the block, the accelerator ``name`` (:func:`set_accelerator`), then the last."""
+    before = _state["choice"]
+    set_accelerator(name)
+    try:
+        yield
+    finally:
+        _state["choice"] = before
 
 
 def accelerator() -> str:
