@@ -45,6 +45,10 @@ from .routes import derivation
 from .routes.check import CheckReport, run_check, sample_scenarios
 from .scenario import Scenario, demo_scenario, load_scenario
 from .sensor.aim import AIM_SINGULARITY_TOL, AimResult, aim
+from .sensor.blur import MotionBlur, blur_length, motion_blur
+from .sensor.depth_files import load_depth
+from .sensor.flow import FlowParts, flow_field, flow_parts
+from .sensor.ground import ground_depth
 from .sensor.locate import LocateResult, locate
 from .state import State, StateBatch
 
@@ -80,6 +84,7 @@ __all__ = [
     "CameraMotion",
     "CheckReport",
     "Configuration",
+    "FlowParts",
     "FrameMotion",
     "GimbalpinError",
     "GimbalpinWarning",
@@ -91,6 +96,7 @@ __all__ = [
     "MissingDependencyError",
     "MissingMeshWarning",
     "MissingNameError",
+    "MotionBlur",
     "Pipeline",
     "Rig",
     "RigConfig",
@@ -105,6 +111,7 @@ __all__ = [
     "__version__",
     "aim",
     "batch_motion",
+    "blur_length",
     "camera_motion",
     "config_template",
     "configure",
@@ -113,11 +120,16 @@ __all__ = [
     "demo_scenario",
     "derivation",
     "euler",
+    "flow_field",
+    "flow_parts",
     "frame_pose",
     "frame_twist",
+    "ground_depth",
     "load_config",
+    "load_depth",
     "load_scenario",
     "locate",
+    "motion_blur",
     "point_position",
     "point_velocity",
     "run_check",

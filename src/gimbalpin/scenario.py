@@ -41,25 +41,33 @@ __all__ = ["Scenario", "demo_scenario", "load_scenario"]
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """A state, one world point p_i_w (3,) [m] and its velocity v_i_w (3,) [m/s], both in W."""
+    """A state, one world point p_i_w (3,) [m] and its velocity v_i_w (3,) [m/s], both in W.
+
+    p_i_w and v_i_w are None for a file without a point read with ``require_point=False``.
+    """
 
     state: State
     p_i_w: np.ndarray
     v_i_w: np.ndarray
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], *, require_gimbal: bool = False) -> Scenario:
+    def from_dict(cls, data: Mapping[str, Any], *, require_gimbal: bool = False,
+                  require_point: bool = True) -> Scenario:
         """Scenario from a parsed state file (module docstring); errors name the field.
 
         Args:
             data: the parsed file.
             require_gimbal: the gimbal's yaw and pitch must be given (a file that gives the
                 gimbal's actual state); otherwise they default to 0.
+            require_point: the point must be given; otherwise it may be absent (commands that
+                need only the state), and p_i_w, v_i_w are then None.
         """
         if not isinstance(data, Mapping):
             raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
         no_unknown_keys(data, "", {"body", "gimbal", "point"})
         state = State.from_dict(data, require_gimbal=require_gimbal)
+        if not require_point and "point" not in data:
+            return cls(state, None, None)  # type: ignore[arg-type]
         point = as_mapping(data, "point", what="a JSON object with a 'position' [m]")
         no_unknown_keys(point, "point", {"position", "velocity"})
         if "position" not in point:
@@ -89,13 +97,19 @@ class Scenario:
         return d
 
 
-def load_scenario(path: str | os.PathLike[str], *, require_gimbal: bool = False) -> Scenario:
+def load_scenario(path: str | os.PathLike[str], *, require_gimbal: bool = False,
+                  require_point: bool = True, ignore: tuple[str, ...] = ()) -> Scenario:
     """Read a state file (JSON, module docstring).
 
     Args:
         path: the file.
         require_gimbal: ``gimbal.yaw`` and ``gimbal.pitch`` must be given (a command that
-            takes the gimbal's actual state from the file: ``velocity``, ``view``).
+            takes the gimbal's actual state from the file: ``velocity``, ``view``, ``flow``,
+            ``locate``).
+        require_point: the ``point`` must be given (``flow`` and ``locate`` need none).
+        ignore: fields a command does not use, dropped before anything is checked (a
+            section, ``"point"``, or a key in one, ``"gimbal.yaw"``): ``aim`` computes the
+            gimbal's angles, so the file's are ignored; ``locate`` ignores the point.
 
     Raises:
         InputFileError: missing or unreadable file, invalid JSON, nested too deeply.
@@ -104,7 +118,19 @@ def load_scenario(path: str | os.PathLike[str], *, require_gimbal: bool = False)
     """
     text = read_input_text(path, "a state JSON file", MAX_JSON_BYTES)  # regular, UTF-8, limit
     data = parse_json(text, path, "a state file")  # NaN/Infinity parse: refused by field below
-    return Scenario.from_dict(data, require_gimbal=require_gimbal)
+    if ignore and isinstance(data, dict):
+        data = _without(data, ignore)
+    return Scenario.from_dict(data, require_gimbal=require_gimbal, require_point=require_point)
+
+
+def _without(data: dict[str, Any], ignore: tuple[str, ...]) -> dict[str, Any]:
+    """``data`` without the ignored sections and keys (``"point"``, ``"gimbal.yaw"``)."""
+    out = {k: v for k, v in data.items() if k not in ignore}
+    for field in ignore:
+        section, _, key = field.partition(".")
+        if key and isinstance(out.get(section), dict):
+            out[section] = {k: v for k, v in out[section].items() if k != key}
+    return out
 
 
 def demo_scenario() -> Scenario:

@@ -15,7 +15,9 @@ runs them and reports. Each case times the candidate and its baseline alternatel
     Pinocchio per state, in every mode, and each mode against follow;
 (d) peers, where installed (Drake, MuJoCo): their twist of the same chain; skipped otherwise;
 (e) peak memory (tracemalloc) of (b) and (c), against the size of their inputs;
-(f) the camera as a sensor (:mod:`.track_cases`): one aim vs one camera_motion, and ``track``
+(f), (g) image motion (:mod:`.flow_cases`): the flow field of a 1920x1080 float32 depth image
+    vs copying (H, W, 3) float32, and 10^6 points of one state vs copying them, per layout;
+(h) the camera as a sensor (:mod:`.track_cases`): one aim vs one camera_motion, and ``track``
     per sample vs the batch path per sample.
 
 Every case also checks that the candidate agrees with the reference path; a disagreement or an
@@ -32,6 +34,7 @@ from typing import Any
 from ..model.rig import Rig
 from ..routes.sampling import sample_scenarios
 from .cases import case_batch, case_points, case_single
+from .flow_cases import case_flow
 from .peers import case_peers
 from .timing import machine
 from .track_cases import case_track
@@ -59,7 +62,8 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     batch_us = next(r["candidate_us_per_state"] for r in results
                     if r.get("key") == "c-raw-follow")
     results += case_peers(rig, repeats, batch_us)
-    results += case_track(repeats, quick)  # (f) the camera as a sensor: aim, track
+    results += case_track(repeats, quick)  # (h) the camera as a sensor: aim, track
+    results += case_flow(rig, repeats)  # (f), (g): issue 13's flow field and points
     return {"machine": machine(), "quick": quick, "repeats": repeats, "results": results}
 
 

@@ -1,4 +1,4 @@
-"""Case (f): the camera as a sensor. ``track`` per sample against the batch path per sample.
+"""Case (h): the camera as a sensor. ``track`` per sample against the batch path per sample.
 
 * ``f-aim``: one :func:`gimbalpin.aim` (angles by Newton, feed-forward rates, verification)
   against one :func:`gimbalpin.camera_motion` of the same state (the reference path it calls).
@@ -50,7 +50,7 @@ def orbit_flight(n: int, rate: float = 50.0) -> FlightSeries:
 
 
 def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
-    """(f) the aim and the track (module docstring)."""
+    """(h) the aim and the track (module docstring)."""
     rig = Rig.default()
     n = 1000 if quick else 5000
     series = orbit_flight(n)
@@ -58,7 +58,7 @@ def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
     for name in ("angles_only", "feedforward"):
         err = getattr(result, name).pixel_error[result.commands.index]
         if not np.all(err < 1e-6):
-            raise BenchError(f"(f) {name}: the target is {err.max():.3g} px off the principal "
+            raise BenchError(f"(h) {name}: the target is {err.max():.3g} px off the principal "
                              "point at a command")
     sim = result.feedforward
     for j in range(3, n, max(1, n // 20)):
@@ -67,7 +67,7 @@ def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
                                       gimbal_yaw_rate=float(sim.gimbal_yaw_rate[j]),
                                       gimbal_pitch_rate=float(sim.gimbal_pitch_rate[j]))
         ref = image_motion(camera_motion(rig, st), result.target_w[j]).uv[0]
-        check_equal("(f) track pixel vs the reference path", sim.pixel[j], ref, tol=1e-12)
+        check_equal("(h) track pixel vs the reference path", sim.pixel[j], ref, tol=1e-12)
     states = series.states
     c, b = pair(lambda: track_flight(rig, series, TARGET),
                 lambda: batch_motion(rig, states, frames=("camera", "optical")), 1, repeats)
@@ -76,9 +76,9 @@ def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
                   20 if quick else 100, repeats)
     k = len(result.commands)
     return [
-        {"case": "f", "key": "f-aim", "what": "one aim (angles, rates, verified) vs one "
+        {"case": "h", "key": "h-aim", "what": "one aim (angles, rates, verified) vs one "
          "camera_motion", "candidate_us": ca * 1e6, "baseline_us": cb * 1e6, "ratio": ca / cb},
-        {"case": "f", "key": "f-track", "n": n, "commands": k,
+        {"case": "h", "key": "h-track", "n": n, "commands": k,
          "what": f"track, {n} samples ({k} commands) vs the batch path, per sample",
          "candidate_us_per_state": c / n * 1e6, "baseline_us_per_state": b / n * 1e6,
          "ratio": c / b},

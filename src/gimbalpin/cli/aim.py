@@ -73,7 +73,9 @@ def run(args: argparse.Namespace) -> int:
     """Run ``aim``."""
     from ..scenario import load_scenario
 
-    sc = load_scenario(args.state)
+    # aim computes the gimbal's angles and rates: the file's are ignored (its lock heading is not)
+    sc = load_scenario(args.state, ignore=("gimbal.yaw", "gimbal.pitch", "gimbal.yaw_rate",
+                                           "gimbal.pitch_rate"))
     rig = load_rig(args)
     res = evaluate(rig, sc, args.earth_frame)
     print(json.dumps(res, indent=2) if args.json else _format(res))

@@ -47,23 +47,10 @@ def load_state(path: str | os.PathLike[str]) -> Any:
         InputFileError: missing or unreadable file, invalid JSON.
         InvalidInputError: a malformed body or gimbal section (the message names the field).
     """
-    from ..errors import InputFileError, InvalidInputError
-    from ..files import MAX_JSON_BYTES, read_input_text
-    from ..inputs import no_unknown_keys
-    from ..state import State
+    from ..scenario import load_scenario
 
-    text = read_input_text(path, "a state JSON file", MAX_JSON_BYTES)
-    try:
-        data = json.loads(text)
-    except RecursionError:
-        raise InputFileError(str(path), "nested too deeply to be a state file") from None
-    except json.JSONDecodeError as exc:
-        raise InputFileError(str(path), f"invalid JSON at line {exc.lineno}, column "
-                                        f"{exc.colno}: {exc.msg}") from None
-    if not isinstance(data, dict):
-        raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
-    no_unknown_keys(data, "", {"body", "gimbal", "point"})
-    return State.from_dict(data)
+    # the gimbal's actual state is used; a point, if the file has one, is not
+    return load_scenario(path, require_gimbal=True, require_point=False, ignore=("point",)).state
 
 
 def evaluate(rig: Any, state: Any, pixel: Any, pixel_rate: Any = None,
