@@ -10,13 +10,19 @@ Run:  python examples/dask_batch.py [N]
 
 import sys
 
-import dask.array as da
 import numpy as np
-from distributed import Client, LocalCluster
 
 import gimbalpin as gp
 from gimbalpin.motion.distributed import dask_camera_motion
+from gimbalpin.optional import require
 from gimbalpin.state import StateBatch
+
+try:  # an optional part: say which extra to install, not a traceback
+    da = require("dask.array", "this example")
+    distributed = require("distributed", "this example")
+except gp.MissingDependencyError as exc:
+    sys.exit(f"dask_batch.py: {exc}")
+Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
 FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate",
           "gimbal_pitch_rate")

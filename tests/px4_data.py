@@ -16,4 +16,5 @@ DATA = Path(os.environ.get("GIMBALPIN_PX4_DATA")
 LOGS = sorted(DATA.glob("*.ulg")) if DATA.is_dir() else []
 if os.environ.get("GIMBALPIN_REQUIRE_PX4_DATA") and not LOGS:
     raise RuntimeError(f"GIMBALPIN_REQUIRE_PX4_DATA is set but {DATA} has no .ulg logs")
-needs_logs = pytest.mark.skipif(not LOGS, reason="shared/data/px4 is not on this machine")
+needs_logs = pytest.mark.skipif(
+    not LOGS, reason=f"no PX4 logs in {DATA} (set GIMBALPIN_PX4_DATA to their folder)")

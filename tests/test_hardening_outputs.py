@@ -189,7 +189,7 @@ def _cells_defined(path):
     table = list(csv.DictReader(path.open()))
     pixel = ("image_pixel_u", "image_pixel_v", "image_pixel_velocity_u", "image_pixel_velocity_v")
     for row in table:
-        behind = row["image_behind_camera"] == "1.0"
+        behind = row["image_behind_camera"] == "1"  # flags are written 0 / 1
         for c, v in row.items():
             if v == "":
                 assert behind and c in pixel, (c, row)

@@ -37,8 +37,14 @@ from .model.config import RigConfig, config_template, load_config
 from .model.rig import Rig
 from .model.settings import RigSettings, default_config_path, default_urdf_path
 from .model.urdf_io import GimbalpinWarning, MissingMeshWarning
-from .motion.batch import BatchFrame, BatchKinematics, BatchMotion, batch_motion
-from .motion.kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose, frame_twist
+from .motion.batch import BatchFrame, BatchKinematics, BatchMotion, batch_motion  # noqa: F401
+from .motion.kinematics import (  # frame_twist, BatchKinematics: 0.1's, warn when used
+    CameraMotion,
+    FrameMotion,
+    camera_motion,
+    frame_pose,
+    frame_twist,  # noqa: F401
+)
 from .motion.pipeline import Pipeline
 from .motion.points import point_position, point_velocity
 from .routes import derivation
@@ -79,7 +85,6 @@ __all__ = [
     "AIM_SINGULARITY_TOL",
     "AimResult",
     "BatchFrame",
-    "BatchKinematics",
     "BatchMotion",
     "CameraMotion",
     "CheckReport",
@@ -123,7 +128,6 @@ __all__ = [
     "flow_field",
     "flow_parts",
     "frame_pose",
-    "frame_twist",
     "ground_depth",
     "load_config",
     "load_depth",

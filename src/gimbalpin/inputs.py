@@ -44,6 +44,8 @@ _MAX_DEPTH = 8
 
 def describe(value: Any) -> str:
     """A short description of a given value, for error messages."""
+    if isinstance(value, np.generic):  # np.float64(nan) -> nan
+        value = value.item()
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 

@@ -27,6 +27,10 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "lxml.etree": ("lxml", "urdf"),
     "dask": ("dask", "dask"),
     "dask.array": ("dask", "dask"),
+    "distributed": ("distributed", "dask"),
+    "pymavlink": ("pymavlink", "mavlink"),
+    "numba": ("numba", "fast"),
+    "mujoco": ("mujoco", "bench"),
 }
 
 

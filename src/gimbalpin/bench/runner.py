@@ -28,7 +28,6 @@ report shows it beside the measured one.
 from __future__ import annotations
 
 import json
-import os
 from typing import Any
 
 from ..model.rig import Rig
@@ -151,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--compare", metavar="RECORDED.json")
     a = p.parse_args(argv)
     recorded = None
-    if a.compare and os.path.exists(a.compare):  # read first: a bad file fails before the runs
+    if a.compare:  # read first: a missing or bad file fails before the runs
         from ..errors import InputFileError
         from ..files import MAX_JSON_BYTES, read_input_text
 
@@ -179,6 +178,9 @@ def main(argv: list[str] | None = None) -> int:
             out.write_text(a.json, json.dumps(report, indent=2), "the report (--json)")
         if a.plot:
             plot(report, str(out.temp_path(a.plot, "the plot (--plot)")))
+    for path in (a.json, a.plot):
+        if path:
+            print(f"wrote {path}")
     return 0
 
 

@@ -13,7 +13,8 @@ __all__ = ["register", "run"]
 def register(sub: Any) -> None:
     """Add the ``config`` command."""
     p = sub.add_parser(
-        "config", help="print the bundled rig's config as a template",
+        "config", help="the bundled rig's config as a template (--template), or check a config "
+                       "(--check)",
         description="Print a rig config (TOML): the bundled default rig's, as a template to "
         "edit (its [rig] urdf is the bundled URDF's absolute path, so it loads from anywhere). "
         "With --out DIR: write DIR/uav_gimbal.urdf and DIR/uav_gimbal.toml (naming the URDF "

@@ -51,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
 
     require("pyulog", "reading a PX4 log (replay)")
     rig = load_rig(args)
+    if not args.gimbal_from_log:
+        _check_gimbal(rig, args.gimbal)
     if args.gimbal_from_log:
         series = gimbal_from_log(args.log, read_px4_log(args.log, rate=args.rate,
                                                         allow_invalid=args.allow_invalid))
@@ -59,3 +61,21 @@ def run(args: argparse.Namespace) -> int:
                               allow_invalid=args.allow_invalid)
     out = plan_outputs(args)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)
+
+
+def _check_gimbal(rig: Any, gimbal: tuple[float, float]) -> None:
+    """``--gimbal`` within the joints' limits, named as the user gave it (before any work).
+
+    In lock mode the yaw joint's angle depends on the heading: it is checked per sample.
+    """
+    from ..errors import JointLimitError
+
+    if not rig.settings.enforce_limits:
+        return
+    checks = [("gimbal_pitch", gimbal[1], "--gimbal (pitch)")]
+    if rig.settings.stabilizer_mode != "lock":
+        checks.insert(0, ("gimbal_yaw", gimbal[0], "--gimbal (yaw)"))
+    for role, value, name in checks:
+        slot = rig.joints[role]
+        if not slot.lower <= value <= slot.upper:
+            raise JointLimitError(name, slot.name, value, slot.lower, slot.upper)

@@ -80,7 +80,7 @@ def _read(args: argparse.Namespace) -> Any:
     if suffix == ".ulg":
         return read_px4_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid)
     if suffix == ".csv":
-        return read_states_csv(args.flight)
+        return read_states_csv(args.flight, require_gimbal=False)  # the gimbal is computed
     raise InputFileError(args.flight, "expected a PX4 log (.ulg) or a states CSV (.csv)")
 
 

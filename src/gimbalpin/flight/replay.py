@@ -37,7 +37,12 @@ import numpy as np
 import pinocchio as pin
 
 from ..conventions import R_ENU_NED, R_FLU_FRD
-from ..errors import GimbalpinDeprecationWarning, InputFileError, InvalidInputError
+from ..errors import (
+    GimbalpinDeprecationWarning,
+    GimbalpinError,
+    InputFileError,
+    InvalidInputError,
+)
 from ..files import shown_path
 from ..inputs import as_scalar
 from ..state import StateBatch
@@ -45,6 +50,7 @@ from .series import (
     RESULT_COLUMNS,
     STATE_COLUMNS,
     FlightSeries,
+    name_the_row,
     read_states_csv,
     write_results_csv,
 )
@@ -259,7 +265,10 @@ def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
     parts = []
     for start in range(0, n, block):
         sl = slice(start, min(start + block, n))
-        res = batch_motion(rig, series.states[sl], point)
+        try:
+            res = batch_motion(rig, series.states[sl], point)
+        except GimbalpinError as exc:  # name the CSV line or the log's sample, not the index
+            raise name_the_row(series, exc, start) from None
         P = point_position(res, point, "optical")
         Pd = point_velocity(res, point, None, "optical")
         im = image_from_optical(P, Pd, intrinsics)

@@ -3,8 +3,10 @@
 The time series CSV (input of ``gimbalpin series``, and what ``replay`` writes beside its
 results) has the columns of :data:`STATE_COLUMNS`: ``t`` [s]; ``x, y, z`` (W_p_B [m]);
 ``qx, qy, qz, qw`` (R_wb, B to W); ``vx, vy, vz`` (W_v_B [m/s]); ``wx, wy, wz`` (B_omega_B
-[rad/s]); ``gimbal_yaw, gimbal_pitch`` [rad]; ``gimbal_yaw_rate, gimbal_pitch_rate`` [rad/s].
-Other columns are ignored. Refused, each naming its line (lines counted from 1, as an editor
+[rad/s]); ``gimbal_yaw, gimbal_pitch`` [rad]; ``gimbal_yaw_rate, gimbal_pitch_rate`` [rad/s];
+optionally ``lock_yaw`` [rad] (lock mode's held heading per sample, else the rig config's).
+Other columns are ignored (a results CSV reads back; an exported log may carry its own).
+Refused, each naming its line (lines counted from 1, as an editor
 shows them, the header being line 1): a column named twice, a row with more or fewer fields
 than the header, a value that is not a finite number, a quaternion that is not of unit norm,
 and a time that does not increase (a repeated or earlier ``t``). A UTF-8 byte order mark is
@@ -24,6 +26,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..conventions import QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
-from ..errors import InputFileError, InvalidInputError
+from ..errors import GimbalpinError, InputFileError, InvalidInputError
 from ..files import MAX_CSV_BYTES, read_input_text, shown_path
 from ..inputs import rotation_from_quaternion
 from ..output_files import OutputFiles
@@ -40,10 +43,12 @@ from ..outputs import ensure_finite_rows
 from ..state import StateBatch
 
 __all__ = [
+    "FLAG_COLUMNS",
     "LOG_INVALID_COLUMN",
     "RESULT_COLUMNS",
     "STATE_COLUMNS",
     "FlightSeries",
+    "name_the_row",
     "read_states_csv",
     "results_csv_text",
     "state_columns",
@@ -59,6 +64,11 @@ STATE_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "
 RESULT_COLUMNS = tuple(c for cols in RESULT_FIELDS.values() for c in cols)
 #: The column a replay adds: 1 where the log's validity flags mark the sample, else 0.
 LOG_INVALID_COLUMN = "log_invalid"
+_GIMBAL_COLUMNS = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
+_ALL = (*STATE_COLUMNS, "lock_yaw")
+_COLUMN_INDEX = {c: i for i, c in enumerate(_ALL)}
+#: Flag columns: written as 0 / 1.
+FLAG_COLUMNS = ("image_behind_camera", "image_outside_image", LOG_INVALID_COLUMN)
 #: Result columns undefined by design (NaN, an empty cell) where the point is behind the camera.
 _BEHIND_UNDEFINED = ("image_pixel_u", "image_pixel_v", "image_pixel_velocity_u",
                      "image_pixel_velocity_v")
@@ -93,8 +103,68 @@ class FlightSeries:
         return f"{where}sample {k} (t = {float(self.t[k]):.3f} s)"
 
 
-def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
+def _copy(exc: GimbalpinError) -> GimbalpinError:
+    """A copy of an error with its attributes, without calling its ``__init__`` again."""
+    new = type(exc).__new__(type(exc), *exc.args)
+    new.__dict__.update(exc.__dict__)
+    return new
+
+
+_INDEXED = re.compile(r"^([a-z_]+)\.([a-z_]+)\[(\d+)\]$")
+_STATE_OF = re.compile(r"\(state (\d+)\)")
+
+
+def name_the_row(series: FlightSeries, exc: GimbalpinError, offset: int = 0,
+                 sample: int | None = None) -> GimbalpinError:
+    """The same error, naming the sample as the user finds it (a CSV line, a log's time).
+
+    The batch path names a state by its index in the batch it was given (``gimbal.pitch[1]``,
+    ``(state 49)``); for a series that index plus ``offset`` is one of the series' samples.
+    An error for one state (no index) is about ``sample``, if given.
+
+    Args:
+        series: the series the states came from.
+        exc: the error raised for them.
+        offset: the index in the series of the batch's first state.
+        sample: the index of the one state the error is about, for a single-state error.
+
+    Returns:
+        A copy of the error (same class) whose field or message names the row, or ``exc``.
+    """
+    new = _copy(exc)
+    if isinstance(exc, InvalidInputError):
+        m = _INDEXED.match(exc.field)
+        if m:
+            section, key, i = m.group(1), m.group(2), int(m.group(3))
+            column = key if section == "body" else f"{section}_{key}"  # the CSV's column name
+            new.field = f"{series.row_label(offset + i)}, column {column!r}"
+            text = f"{new.field}: expected {exc.expected}"
+            new.args = (text if exc.got is None else f"{text}, got {exc.got}",)
+            return new
+    message = str(exc.args[0]) if exc.args else str(exc)
+    m = _STATE_OF.search(message)
+    if m:
+        where = series.row_label(offset + int(m.group(1)))
+        new.args = (message.replace(m.group(0), f"(at {where})"), *exc.args[1:])
+        return new
+    if sample is not None:
+        where = series.row_label(sample)
+        if isinstance(exc, InvalidInputError):
+            new.field = f"{where}, {exc.field}"
+        new.args = (f"{where}: {message}", *exc.args[1:])
+        return new
+    return exc
+
+
+def read_states_csv(path: str | os.PathLike[str], *, require_gimbal: bool = True
+                    ) -> FlightSeries:
     """Read a time series CSV (columns :data:`STATE_COLUMNS`, module docstring).
+
+    Args:
+        path: the CSV file.
+        require_gimbal: the gimbal's columns must be there (they give its actual state);
+            otherwise (a command that computes the gimbal's angles, e.g. ``track``) they may be
+            absent and default to 0.
 
     Raises:
         InputFileError: missing file, a missing or repeated column, a row of the wrong length,
@@ -112,20 +182,22 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
             raise InputFileError(shown, f"line 1: the column {name!r} is named twice (fields "
                                         f"{seen[name] + 1} and {j + 1}); name each column once")
         seen.setdefault(name, j)
-    missing = [c for c in STATE_COLUMNS if c not in seen]
+    optional = set(_GIMBAL_COLUMNS) if not require_gimbal else set()
+    missing = [c for c in STATE_COLUMNS if c not in seen and c not in optional]
     if missing:
         raise InputFileError(shown, f"line 1: missing column(s) {missing}; the columns are "
                                     f"{list(STATE_COLUMNS)}")
-    idx = [seen[c] for c in STATE_COLUMNS]
-    table = np.empty((len(rows), len(STATE_COLUMNS)))
+    wanted = [c for c in (*STATE_COLUMNS, "lock_yaw") if c in seen]
+    table = np.zeros((len(rows), len(STATE_COLUMNS) + 1))  # absent gimbal columns: 0
     for k, (row, line) in enumerate(zip(rows, lines, strict=True)):
         if len(row) != len(header):
             more = "an extra field" if len(row) > len(header) else "a missing field"
             raise InputFileError(shown, f"line {line}: {len(row)} fields where the header has "
                                         f"{len(header)} ({more}?)")
-        for j, c in zip(idx, STATE_COLUMNS, strict=True):
+        for c in wanted:
+            j = seen[c]
             try:
-                table[k, STATE_COLUMNS.index(c)] = float(row[j])
+                table[k, _COLUMN_INDEX[c]] = float(row[j])
             except ValueError:
                 raise InputFileError(shown, f"line {line}, column {c!r}: not a number "
                                             f"({row[j]!r})") from None
@@ -133,7 +205,7 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
         raise InputFileError(shown, "no data rows (a header line, then one line per sample)")
     if not np.all(np.isfinite(table)):
         k, j = np.argwhere(~np.isfinite(table))[0]
-        raise InputFileError(shown, f"line {lines[k]}, column {STATE_COLUMNS[j]!r}: NaN or "
+        raise InputFileError(shown, f"line {lines[k]}, column {_ALL[j]!r}: NaN or "
                                     "infinity; give a finite number")
     t = table[:, 0]
     back = np.flatnonzero(np.diff(t) <= 0)
@@ -154,7 +226,8 @@ def read_states_csv(path: str | os.PathLike[str]) -> FlightSeries:
                                         f"{exc.expected}, got {exc.got}") from None
     R = rotation_from_quaternion(q, "qx, qy, qz, qw")
     states = StateBatch(table[:, 1:4], R, table[:, 8:11], table[:, 11:14], table[:, 14],
-                        table[:, 15], table[:, 16], table[:, 17])
+                        table[:, 15], table[:, 16], table[:, 17],
+                        table[:, 18] if "lock_yaw" in seen else None)
     return FlightSeries(t, states, source=shown, lines=np.asarray(lines))
 
 
@@ -214,6 +287,9 @@ def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray],
                        undefined={c: behind for c in _BEHIND_UNDEFINED}, constants=constants)
     cols = {**inputs, **results}
     names = list(STATE_COLUMNS) + list(RESULT_COLUMNS)
+    if series.states.lock_yaw is not None:  # the held heading per sample reads back
+        cols["lock_yaw"] = series.states.lock_yaw
+        names.insert(len(STATE_COLUMNS), "lock_yaw")
     if series.invalid is not None:
         cols[LOG_INVALID_COLUMN] = np.asarray(series.invalid, dtype=float)
         names.append(LOG_INVALID_COLUMN)
@@ -221,8 +297,10 @@ def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray],
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names)
     table = np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
+    flags = [c in FLAG_COLUMNS for c in names]
     for row in table:
-        w.writerow([repr(float(x)) if np.isfinite(x) else "" for x in row])
+        w.writerow([("1" if x else "0") if flag else (repr(float(x)) if np.isfinite(x) else "")
+                    for x, flag in zip(row.tolist(), flags, strict=True)])
     return buf.getvalue()
 
 

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..configuration import LIMIT_TOL, solver_for
-from ..errors import InvalidInputError, SingularityError
+from ..errors import GimbalpinError, InvalidInputError, SingularityError
 from ..inputs import as_scalar, as_vector
 from ..motion.batch import batch_motion
 from ..motion.kinematics import CameraMotion, camera_motion
@@ -46,6 +46,7 @@ from ..motion.points import point_position
 from ..sensor.aim import aim
 from ..sensor.aim_solve import gimbal_chain
 from ..state import StateBatch
+from .series import name_the_row
 
 if TYPE_CHECKING:
     from ..model.camera import Intrinsics
@@ -232,7 +233,7 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
                         cmd["gimbal_yaw_rate"], cmd["gimbal_pitch_rate"]),
     }
     k = rig.intrinsics
-    sims = {name: _simulate(rig, series.states, f, targets, commands.out_of_reach[of],
+    sims = {name: _simulate(rig, series, f, targets, commands.out_of_reach[of],
                             commands.singular[of], k) for name, f in fields.items()}
     return TrackResult(series=series, target_w=targets, target_velocity_w=v, command_rate=rate,
                        commands=commands, command_of_sample=of, intrinsics=k, **sims)
@@ -251,7 +252,7 @@ def _commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray
             a = aim(rig, state, targets[j], v, previous=previous, clamp=True)
         except (SingularityError, InvalidInputError) as exc:
             if isinstance(exc, SingularityError) and "stabilizer" in exc.quantity:
-                raise
+                raise name_the_row(series, exc, sample=int(j)) from None
             yaw = chain.state_yaw(state, held[0]) if previous is None else cols["gimbal_yaw"][-1]
             pitch = held[1] if previous is None else cols["gimbal_pitch"][-1]
             st = state.replace(gimbal_yaw=yaw, gimbal_pitch=pitch, gimbal_yaw_rate=0.0,
@@ -272,9 +273,11 @@ def _commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray
                     singular=np.array(singular, dtype=bool), motions=motions)
 
 
-def _simulate(rig: Rig, states: StateBatch, fields: tuple[np.ndarray, ...], targets: np.ndarray,
-              out_of_reach: np.ndarray, singular: np.ndarray, k: Intrinsics) -> Simulation:
+def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
+              targets: np.ndarray, out_of_reach: np.ndarray, singular: np.ndarray,
+              k: Intrinsics) -> Simulation:
     """One strategy's gimbal at every sample, clamped to the limits, and its pixel error."""
+    states = series.states
     yaw, pitch, yaw_rate, pitch_rate = fields
     free = _free(rig)
     batch = StateBatch(states.p_b_w, states.R_wb, states.v_b_w, states.omega_b_b, yaw, pitch,
@@ -294,7 +297,10 @@ def _simulate(rig: Rig, states: StateBatch, fields: tuple[np.ndarray, ...], targ
             pitch = np.where(clamped, joints[1], pitch)
             batch = StateBatch(states.p_b_w, states.R_wb, states.v_b_w, states.omega_b_b, yaw,
                                pitch, yaw_rate, pitch_rate, states.lock_yaw)
-    motion = batch_motion(free, batch, frames=("camera", "optical"))
+    try:
+        motion = batch_motion(free, batch, frames=("camera", "optical"))
+    except GimbalpinError as exc:  # name the CSV line or the log's sample, not the index
+        raise name_the_row(series, exc) from None
     P = point_position(motion, targets, "optical")
     uv, _ = project(k, P)
     err = np.hypot(uv[:, 0] - k.cx, uv[:, 1] - k.cy)

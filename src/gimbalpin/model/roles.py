@@ -39,7 +39,8 @@ def joint_slot(model: pin.Model, role: str, name: str, source: str) -> JointSlot
         if name in fixed:
             raise RigError(f"joint {name!r} (role {role}) is a fixed joint in the URDF; the role "
                            "needs a revolute joint")
-        raise MissingNameError("joint", name, [str(n) for n in model.names[1:]], source)
+        raise MissingNameError("joint", name, [str(n) for n in model.names[1:]],
+                               f"{source} (roles.{role})" if source else f"roles.{role}")
     jid = model.getJointId(name)
     jmodel = model.joints[jid]
     kind = jmodel.shortname()
