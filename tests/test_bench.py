@@ -52,13 +52,13 @@ def test_a_disagreeing_path_fails_the_suite(monkeypatch, target):
 
         monkeypatch.setattr(pipeline.Pipeline, "__call__", wrong)
     else:
-        real_run = batch.BatchKinematics.run
+        real_run = batch.BatchChain.run
 
         def wrong_run(self, *args, **kwargs):
             res = real_run(self, *args, **kwargs)
             res.pdot_i_c[::7] += 1e-6  # a few states wrong
             return res
 
-        monkeypatch.setattr(batch.BatchKinematics, "run", wrong_run)
+        monkeypatch.setattr(batch.BatchChain, "run", wrong_run)
     with pytest.raises(bench.BenchError, match="disagrees"):
         bench.run_suite(quick=True)

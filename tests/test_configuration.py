@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 
 import gimbalpin as gp
 from gimbalpin.backend import ARRAY, SCALAR
-from gimbalpin.configuration import ConfigurationSolver, solver_for
-from gimbalpin.configuration.levelling import SOLUTION_FIELDS, Levelling
+from gimbalpin.configuration import ConfigurationSolver
+from gimbalpin.configuration.levelling import Levelling, LevelSolution
 from gimbalpin.state import StateBatch
 from rigs import general_rigs, mode_rig
 
@@ -37,13 +37,13 @@ def in_mode(name, mode):
 @pytest.mark.parametrize(("name", "mode"), CASES)
 def test_scalar_form_equals_the_vectorised_form(name, mode):
     rig = in_mode(name, mode)
-    solver = solver_for(rig)
+    solver = rig.engine.solver
     sc = gp.sample_scenarios(rig, 300, seed=31)
     batch = StateBatch.from_states([s.state for s in sc])
     conf = solver.solve(batch)
     Q, V = conf.q(), conf.v()
     for i, s in enumerate(sc):
-        angles, rates = solver.solve_state(s.state)
+        angles, rates = solver.solve_state(s.state)[:2]
         for k, role in enumerate(ROLES):
             assert_close(angles[k], conf.angles[role][i], 1e-13, f"{name} {mode} {i} {role}")
             assert_close(rates[k], conf.rates[role][i], 1e-13, f"{name} {mode} {i} {role} rate")
@@ -61,7 +61,7 @@ def test_rates_satisfy_pinocchio_levelling_constraint_and_s_is_level(name, mode)
     data = rig.model.createData()
     fid = rig.frame_ids["stabilizer_frame"]
     for s in gp.sample_scenarios(rig, 200, seed=7):
-        q, v = gp.configuration.configuration_qv(rig, s.state)
+        q, v = rig.engine.solver.qv(s.state)
         J = pin.computeFrameJacobian(rig.model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
         assert_close((J @ v)[3:5], np.zeros(2), 1e-12, f"{name} {mode} omega_S horizontal")
         R_ws = data.oMf[fid].rotation  # computeFrameJacobian ran the placements
@@ -76,9 +76,9 @@ def test_note_order_specialisation_equals_the_general_two_cone_solve(rig, scenar
     W = np.array([s.state.R_wb @ s.state.omega_b_b for s in scenarios])
     Rt = R.transpose(1, 2, 0)
     rows = tuple(tuple(Rt[i, j] for j in range(3)) for i in range(3))
-    a = dict(zip(SOLUTION_FIELDS, fast.solve(rows, tuple(W.T), ARRAY), strict=True))
-    b = dict(zip(SOLUTION_FIELDS, general.solve(rows, tuple(W.T), ARRAY), strict=True))
-    for f in SOLUTION_FIELDS:
+    a = fast.solve(rows, tuple(W.T), ARRAY)._asdict()
+    b = general.solve(rows, tuple(W.T), ARRAY)._asdict()
+    for f in LevelSolution._fields:
         assert_close(a[f], b[f], 1e-12, f)
     # and eq. (3): -roll, -pitch
     rpy = np.array([s.state.rpy for s in scenarios])
@@ -91,13 +91,13 @@ def test_note_order_specialisation_equals_the_general_two_cone_solve(rig, scenar
        w=st.lists(st.floats(-5, 5), min_size=3, max_size=3))
 def test_property_scalar_equals_vector_on_the_pitch_roll_rig(roll, pitch, yaw, w):
     rig = RIGS["pitch-roll"]
-    solver = solver_for(rig)
+    solver = rig.engine.solver
     R = pin.rpy.rpyToMatrix(roll, pitch, yaw)
     margin = solver.flip_margin(R[None])[0]
     if margin < 1e-3:
         return  # too near the mechanism's flip for the solve to be well conditioned
     s = gp.State(np.zeros(3), R, np.zeros(3), w)
-    angles, rates = solver.solve_state(s)
+    angles, rates = solver.solve_state(s)[:2]
     conf = solver.solve(StateBatch.from_states([s]))
     for k, role in enumerate(ROLES):
         assert abs(angles[k] - conf.angles[role][0]) <= 1e-12 * max(1.0, abs(angles[k]))
@@ -111,7 +111,7 @@ def test_lock_holds_the_heading_and_its_rate():
     data = rig.model.createData()
     jid = rig.joints["gimbal_yaw"].joint_id
     for s in gp.sample_scenarios(rig, 100, seed=3):
-        q, v = gp.configuration.configuration_qv(rig, s.state)
+        q, v = rig.engine.solver.qv(s.state)
         pin.forwardKinematics(rig.model, data, q, v)
         R = data.oMi[jid].rotation
         heading = math.atan2(R[1, 0], R[0, 0])
@@ -123,7 +123,7 @@ def test_lock_holds_the_heading_and_its_rate():
 
 def test_yaw_for_joint_inverts_the_lock_map():
     rig = mode_rig("lock", lock_yaw=1.1, enforce=False)
-    solver = solver_for(rig)
+    solver = rig.engine.solver
     sc = gp.sample_scenarios(rig, 50, seed=8)
     batch = StateBatch.from_states([s.state for s in sc])
     joint = np.linspace(-2.5, 2.5, len(sc))
@@ -166,14 +166,16 @@ def test_lock_mode_needs_the_yaw_joint_on_s_about_its_z():
         ConfigurationSolver(rig)
 
 
-def test_the_solver_is_kept_by_the_rig_s_lifetime_not_on_the_rig():
+def test_the_solver_is_held_by_the_rig_s_engine_and_dies_with_the_rig():
     import gc
     import weakref
 
     rig = mode_rig("follow")
-    ref = weakref.ref(solver_for(rig))
-    assert solver_for(rig) is ref()
-    assert not any(isinstance(v, ConfigurationSolver) for v in vars(rig).values())
+    ref = weakref.ref(rig.engine.solver)
+    assert rig.engine.solver is ref() and rig.engine is rig.engine
+    copy = rig.copy()
+    assert copy.model is rig.model and copy.engine is not rig.engine
+    assert copy.engine.data is not rig.engine.data
     del rig
     gc.collect()
     assert ref() is None
@@ -187,7 +189,7 @@ def test_scalar_and_array_backends_agree_on_wrapping():
 
 
 def test_scalar_quaternion_equals_the_vectorised_one_and_pinocchio():
-    from gimbalpin.configuration.result import quaternion_xyzw, quaternions_xyzw
+    from gimbalpin.rotations import quaternion_xyzw, quaternions_xyzw
 
     rng = np.random.default_rng(3)
     R = np.array([pin.exp3(rng.normal(size=3) * s) for s in np.linspace(0, 3.2, 400)])

@@ -66,11 +66,15 @@ def test_jacobian_route_equals_frame_velocity(rig, scenarios):
                 assert_close(J @ m.v, m.frame(name).twist(ref), 1e-12, f"{name} {ref}")
 
 
-def test_frame_twist_of_version_0_1_warns_and_agrees(rig, generic_state):
+def test_frame_jacobian_times_v_equals_the_frame_velocity(rig, generic_state):
+    """Pinocchio's computeFrameJacobian(q, frame, ref) @ v against getFrameVelocity."""
     m = gp.camera_motion(rig, generic_state)
-    with pytest.warns(GimbalpinDeprecationWarning, match="camera_motion"):
-        t = gp.frame_twist(rig, generic_state, "optical", "spatial")
-    assert_close(t, m.optical.twist_spatial, 1e-12, "frame_twist")
+    data = rig.model.createData()
+    fid = rig.frame_ids["optical_frame"]
+    for ref, want in ((pin.WORLD, m.optical.twist_spatial), (pin.LOCAL, m.optical.twist_local),
+                      (pin.LOCAL_WORLD_ALIGNED, m.optical.twist_world_aligned)):
+        J = pin.computeFrameJacobian(rig.model, data, m.q, fid, ref)
+        assert_close(J @ m.v, want, 1e-12, f"J v in {ref}")
 
 
 def test_pose_only_route_equals_motion_pose(rig, scenarios):

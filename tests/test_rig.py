@@ -83,9 +83,9 @@ def test_masses_inertias_and_visuals_are_plausible(rig):
     assert visuals["camera_link"] >= 2 and visuals["gimbal_yaw_link"] >= 1
 
 
-def test_rig_copy_has_its_own_data(rig):
+def test_rig_copy_has_its_own_engine_and_data(rig):
     other = rig.copy()
-    assert other.model is rig.model and other.data is not rig.data
+    assert other.model is rig.model and other.engine.data is not rig.engine.data
 
 
 def test_missing_file(tmp_path):

@@ -182,7 +182,7 @@ def test_state_batch_is_state_s_exact_counterpart():
     ("angular_velocity", [0, np.inf, 0], "body.angular_velocity"),
     ("gimbal_yaw", np.nan, "gimbal.yaw"),
     ("gimbal_pitch_rate", np.inf, "gimbal.pitch_rate"),
-    ("lock_yaw", np.nan, "gimbal.lock_yaw"),
+    ("lock_yaw", np.inf, "gimbal.lock_yaw"),  # NaN: the config's, in a batch
     ("gimbal_yaw", True, "gimbal.yaw"),
     ("gimbal_pitch", "0.5", "gimbal.pitch"),
     ("linear_velocity", [1, True, 0], "body.linear_velocity"),

@@ -19,14 +19,16 @@ import importlib as _importlib
 import warnings as _warnings
 
 from . import _legacy, euler
-from .configuration import STABILIZER_SINGULARITY_TOL, Configuration, configure
+from .configuration import STABILIZER_SINGULARITY_TOL, JointSolution
 from .errors import (
     GimbalpinDeprecationWarning,
     GimbalpinError,
+    GimbalpinWarning,
     InputFileError,
     InvalidInputError,
     JointLimitError,
     MissingDependencyError,
+    MissingMeshWarning,
     MissingNameError,
     RigError,
     SingularityError,
@@ -34,17 +36,10 @@ from .errors import (
 from .flight.track import TrackResult, track_flight
 from .model.camera import Intrinsics
 from .model.config import RigConfig, config_template, load_config
-from .model.rig import Rig
 from .model.settings import RigSettings, default_config_path, default_urdf_path
-from .model.urdf_io import GimbalpinWarning, MissingMeshWarning
-from .motion.batch import BatchFrame, BatchKinematics, BatchMotion, batch_motion  # noqa: F401
-from .motion.kinematics import (  # frame_twist, BatchKinematics: 0.1's, warn when used
-    CameraMotion,
-    FrameMotion,
-    camera_motion,
-    frame_pose,
-    frame_twist,  # noqa: F401
-)
+from .motion.batch import BatchFrame, BatchMotion, batch_motion
+from .motion.engine import Engine, Rig, configure
+from .motion.kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose
 from .motion.pipeline import Pipeline
 from .motion.points import point_position, point_velocity
 from .routes import derivation
@@ -88,7 +83,7 @@ __all__ = [
     "BatchMotion",
     "CameraMotion",
     "CheckReport",
-    "Configuration",
+    "Engine",
     "FlowParts",
     "FrameMotion",
     "GimbalpinError",
@@ -97,6 +92,7 @@ __all__ = [
     "Intrinsics",
     "InvalidInputError",
     "JointLimitError",
+    "JointSolution",
     "LocateResult",
     "MissingDependencyError",
     "MissingMeshWarning",

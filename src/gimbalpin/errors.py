@@ -2,7 +2,10 @@
 
 Every error raised on purpose by gimbalpin derives from :class:`GimbalpinError`, so that a caller
 (and the command line) can catch one class. Each error carries the offending field or name and a
-message that says what was expected and how to fix it.
+message that says what was expected and how to fix it. An error about one element of a series
+(a state of a batch, a point of many) carries its position as a field, ``error.index``, which
+callers read instead of the message's text. Every exception and warning class of gimbalpin is
+defined here.
 """
 
 from __future__ import annotations
@@ -11,20 +14,37 @@ import math
 from collections.abc import Iterable
 
 __all__ = [
+    "AimError",
+    "BenchError",
+    "BrowserError",
     "GimbalpinDeprecationWarning",
     "GimbalpinError",
+    "GimbalpinWarning",
     "InputFileError",
     "InvalidInputError",
     "JointLimitError",
     "MissingDependencyError",
+    "MissingMeshWarning",
     "MissingNameError",
     "RigError",
+    "ServerError",
     "SingularityError",
 ]
 
 
 class GimbalpinError(Exception):
-    """Root of all errors raised on purpose by gimbalpin."""
+    """Root of all errors raised on purpose by gimbalpin.
+
+    Attributes:
+        index: the position of the element of a series (a batch's state, one of many points)
+            that the error is about, or None when it is not about one element.
+    """
+
+    index: int | None = None
+
+
+class GimbalpinWarning(UserWarning):
+    """Root of the warnings gimbalpin gives (a value surely in the wrong convention, ...)."""
 
 
 class GimbalpinDeprecationWarning(DeprecationWarning):
@@ -38,13 +58,20 @@ class InvalidInputError(GimbalpinError, ValueError):
     """A value given by the user is malformed.
 
     Attributes:
-        field: dotted name of the offending field, e.g. ``"body.quaternion"``.
+        field: dotted name of the offending field, e.g. ``"body.quaternion"``, with the
+            element's index where there is one (``"gimbal.pitch[3]"``).
+        base_field: the field without the index.
         expected: what a valid value looks like.
         got: a short description of what was given (optional).
+        index: the element's index (``GimbalpinError.index``), or None.
     """
 
-    def __init__(self, field: str, expected: str, got: str | None = None) -> None:
-        self.field = field
+    def __init__(self, field: str, expected: str, got: str | None = None, *,
+                 index: int | None = None) -> None:
+        self.base_field = field
+        self.index = None if index is None else int(index)
+        self.field = field if index is None else f"{field}[{self.index}]"
+        field = self.field
         self.expected = expected
         self.got = got
         message = f"{field}: expected {expected}"
@@ -62,7 +89,7 @@ class JointLimitError(InvalidInputError):
     """
 
     def __init__(self, field: str, joint: str, value: float, lower: float, upper: float,
-                 note: str = "") -> None:
+                 note: str = "", *, index: int | None = None) -> None:
         self.joint = joint
         self.value = value
         self.lower = lower
@@ -72,7 +99,7 @@ class JointLimitError(InvalidInputError):
             f"an angle within the limits of joint {joint!r}, [{lower:.6g}, {upper:.6g}] rad "
             f"([{math.degrees(lower):.1f}, {math.degrees(upper):.1f}] deg); to allow it, load the "
             "rig with enforce_limits=False ([limits] enforce = false in the config)",
-            f"{value:.6g} rad ({math.degrees(value):.1f} deg){note}",
+            f"{value:.6g} rad ({math.degrees(value):.1f} deg){note}", index=index,
         )
 
 
@@ -143,12 +170,44 @@ class SingularityError(GimbalpinError, ArithmeticError):
         quantity: what could not be computed.
         measure: the value of the conditioning measure at this state.
         threshold: the documented threshold below which the state is refused.
+        hint: what to do about it.
+        kind: which singularity: ``"stabilizer"`` (the levelling), ``"aim"`` (a target along
+            the gimbal's yaw axis), or ``""``.
+        index: the state's index in its batch, or None (``GimbalpinError.index``).
+        where: how the message names the state (``"state 49"``, a CSV line), or ``""``.
     """
 
-    def __init__(self, quantity: str, measure: float, threshold: float, hint: str) -> None:
+    def __init__(self, quantity: str, measure: float, threshold: float, hint: str, *,
+                 kind: str = "", index: int | None = None, where: str = "") -> None:
         self.quantity = quantity
         self.measure = float(measure)
         self.threshold = float(threshold)
+        self.hint = hint
+        self.kind = kind
+        self.index = None if index is None else int(index)
+        self.where = where or ("" if index is None else f"state {index}")
+        at = f" ({self.where})" if self.where else ""
         super().__init__(
-            f"{quantity} is singular here (conditioning {measure:.3g} < {threshold:.3g}): {hint}"
+            f"{quantity}{at} is singular here (conditioning {measure:.3g} < {threshold:.3g}): "
+            f"{hint}"
         )
+
+
+class MissingMeshWarning(GimbalpinWarning):
+    """A visual mesh named by the URDF cannot be found (drawing uses a placeholder)."""
+
+
+class BrowserError(GimbalpinError):
+    """Chromium is missing or failed."""
+
+
+class ServerError(GimbalpinError):
+    """The viewer server could not start (port taken, bad address, ...)."""
+
+
+class AimError(GimbalpinError, ArithmeticError):
+    """An aim failed its own verification through the reference path (a bug: please report)."""
+
+
+class BenchError(GimbalpinError):
+    """A benchmark's paths disagree, or its inputs are unusable."""

@@ -89,19 +89,13 @@ def _floats(value: Any, field: str, expected: str) -> np.ndarray:
         raise InvalidInputError(field, expected, describe(value)) from None
 
 
-def _indexed(field: str, shape: tuple[int, ...], flat_index: int, per_item: int) -> str:
-    """``field[i]`` for the state holding element ``flat_index`` of a batch array."""
-    if per_item <= 0 or len(shape) == 0:
-        return field
-    return f"{field}[{flat_index // per_item}]"
-
-
 def _finite(arr: np.ndarray, field: str, batched: bool, per_item: int) -> None:
+    """Refuse a NaN or infinity, naming the field and (batched) the element's index."""
     if arr.size and not np.isfinite(arr).all():
         bad = int(np.flatnonzero(~np.isfinite(arr.reshape(-1)))[0])
-        name = _indexed(field, arr.shape, bad, per_item) if batched else field
-        raise InvalidInputError(name, "finite numbers (no NaN or infinity)",
-                                describe(arr.reshape(-1)[bad]))
+        index = bad // per_item if batched and per_item > 0 and arr.ndim else None
+        raise InvalidInputError(field, "finite numbers (no NaN or infinity)",
+                                describe(arr.reshape(-1)[bad]), index=index)
 
 
 def as_scalar(value: Any, field: str) -> float:
@@ -163,9 +157,9 @@ def as_rotation(value: Any, field: str) -> np.ndarray:
         i = int(bad[0])
         e, d = np.atleast_1d(err)[i], np.atleast_1d(det)[i]
         raise InvalidInputError(
-            f"{field}[{i}]" if batched else field,
+            field,
             f"a rotation matrix (orthonormal within {ROTATION_TOLERANCE:g}, determinant +1)",
-            f"max|R^T R - I| = {e:.3g}, det = {d:.6g}")
+            f"max|R^T R - I| = {e:.3g}, det = {d:.6g}", index=i if batched else None)
     off = np.atleast_1d(err > 1e-13)
     if not off.any():
         return R
@@ -196,9 +190,10 @@ def rotation_from_quaternion(quaternion_xyzw: Any, field: str = "quaternion") ->
         i = int(bad[0])
         nv = float(np.atleast_1d(norm)[i])
         raise InvalidInputError(
-            f"{field}[{i}]" if batched else field,
+            field,
             f"a unit quaternion [x, y, z, w] (norm within {QUATERNION_NORM_TOLERANCE:g} of 1; "
-            "normalise it first)", "the zero quaternion" if nv == 0.0 else f"norm {nv:.9g}")
+            "normalise it first)", "the zero quaternion" if nv == 0.0 else f"norm {nv:.9g}",
+            index=i if batched else None)
     if not batched:
         x, y, z, w = q / norm
         return np.array(pin.Quaternion(w, x, y, z).toRotationMatrix())  # w-first constructor

@@ -12,6 +12,7 @@ names are :data:`gimbalpin.conventions.STATE_FIELDS`.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
@@ -260,7 +261,8 @@ class StateBatch(_Common):
         omega_b_b: (N, 3) body angular velocities in B [rad/s].
         gimbal_yaw, gimbal_pitch: (N,) gimbal angles [rad]; gimbal_yaw_rate,
             gimbal_pitch_rate: (N,) their rates [rad/s].
-        lock_yaw: (N,) lock-mode headings [rad], or None for the rig config's (all states).
+        lock_yaw: (N,) lock-mode headings [rad], NaN where a state takes the rig config's, or
+            None for the rig config's (all states).
 
     The constructor and :meth:`from_rpy`, :meth:`from_quaternion`, :meth:`from_matrix` take
     arrays with a leading axis N, or a per-state value (a vector, a matrix, a number) that is
@@ -292,8 +294,7 @@ class StateBatch(_Common):
         for name, value in zip(_GIMBAL, (gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
                                          gimbal_pitch_rate), strict=True):
             set_(self, name, _frozen(as_array(value, STATE_FIELDS[name], (), n)))
-        set_(self, "lock_yaw", None if lock_yaw is None else
-             _frozen(as_array(lock_yaw, STATE_FIELDS["lock_yaw"], (), n)))
+        set_(self, "lock_yaw", None if lock_yaw is None else _lock_array(lock_yaw, n))
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"StateBatch is immutable; build a new one (cannot set {name!r})")
@@ -325,7 +326,8 @@ class StateBatch(_Common):
         return State(self.p_b_w[i], self.R_wb[i], self.v_b_w[i], self.omega_b_b[i],
                      float(self.gimbal_yaw[i]), float(self.gimbal_pitch[i]),
                      float(self.gimbal_yaw_rate[i]), float(self.gimbal_pitch_rate[i]),
-                     None if self.lock_yaw is None else float(self.lock_yaw[i]))
+                     None if self.lock_yaw is None or np.isnan(self.lock_yaw[i])
+                     else float(self.lock_yaw[i]))
 
     def __iter__(self) -> Iterator[State]:
         for i in range(len(self)):
@@ -336,16 +338,11 @@ class StateBatch(_Common):
     def from_states(cls, states: Sequence[State]) -> StateBatch:
         """Stack single states into a batch (every field, the lock heading included).
 
-        Raises:
-            InvalidInputError: some states give a lock heading and others do not.
+        States that give no lock heading take the rig config's (NaN in ``lock_yaw`` where
+        others give one), as each would alone.
         """
-        locks = [s.lock_yaw for s in states]
-        given = [x is not None for x in locks]
-        if any(given) and not all(given):
-            i = given.index(False) if given[0] else given.index(True)
-            raise InvalidInputError(f"{STATE_FIELDS['lock_yaw']}[{i}]", "a lock heading for "
-                                    "every state or for none (then the rig config's)",
-                                    "some states give one and others do not")
+        locks = [math.nan if s.lock_yaw is None else s.lock_yaw for s in states]
+        given = [s.lock_yaw is not None for s in states]
         return cls(
             p_b_w=np.array([s.p_b_w for s in states]).reshape(-1, 3),
             R_wb=np.array([s.R_wb for s in states]).reshape(-1, 3, 3),
@@ -354,6 +351,20 @@ class StateBatch(_Common):
             **{k: np.array([getattr(s, k) for s in states], dtype=float) for k in _GIMBAL},
             lock_yaw=np.array(locks, dtype=float) if any(given) else None,
         )
+
+
+def _lock_array(lock_yaw: Any, n: int) -> np.ndarray:
+    """(N,) lock headings: finite numbers, or NaN for "the rig config's"."""
+    field = STATE_FIELDS["lock_yaw"]
+    try:
+        raw = np.asarray(lock_yaw, dtype=float)
+    except (TypeError, ValueError):
+        raw = None
+    if raw is None or raw.dtype.kind != "f":
+        return _frozen(as_array(lock_yaw, field, (), n))  # the validator's own message
+    nan = np.isnan(raw)
+    checked = as_array(np.where(nan, 0.0, raw) if nan.any() else lock_yaw, field, (), n)
+    return _frozen(np.where(np.broadcast_to(nan, checked.shape), np.nan, checked))
 
 
 def _batch_size(p: Any, R: np.ndarray | None, *rest: Any) -> int:

@@ -4,7 +4,7 @@
 :mod:`.timing` the timing and agreement helpers.
 """
 
+from ..errors import BenchError
 from .runner import main, run_suite
-from .timing import BenchError
 
 __all__ = ["BenchError", "main", "run_suite"]

@@ -15,9 +15,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..configuration import configuration_qv
-from ..model.rig import Rig
 from ..motion.batch import batch_motion
+from ..motion.engine import Rig
 from ..motion.kinematics import camera_motion
 from ..motion.pipeline import Pipeline
 from ..motion.points import point_velocity
@@ -44,7 +43,7 @@ def _args(scen: list[Any]) -> list[tuple[Any, ...]]:
 
 def _raw(rig: Rig, scen: list[Any]) -> Callable[[], None]:
     """One raw Pinocchio twist call per call, cycling through the scenarios' (q, v)."""
-    qv = [configuration_qv(rig, s.state) for s in scen]
+    qv = [rig.engine.solver.qv(s.state) for s in scen]
     model, data, fid = rig.model, rig.model.createData(), rig.frame_ids["camera_frame"]
     it = {"k": 0}
 

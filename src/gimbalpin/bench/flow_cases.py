@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 
 from ..model.camera import DEFAULT_INTRINSICS
-from ..model.rig import Rig
 from ..motion import kernels
+from ..motion.engine import Rig
 from ..motion.kinematics import camera_motion
 from ..motion.optics import image_from_optical
 from ..motion.points import point_position, point_velocity

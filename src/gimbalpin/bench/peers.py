@@ -8,7 +8,7 @@ import statistics
 import numpy as np
 import pinocchio as pin
 
-from ..model.rig import Rig
+from ..motion.engine import Rig
 from ..motion.kinematics import camera_motion
 from ..routes.sampling import sample_scenarios
 from .timing import check_equal, time_per_call

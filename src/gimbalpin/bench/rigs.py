@@ -11,8 +11,8 @@ No optional package is needed (the yourdfpy builder makes such rigs too; the tes
 
 from __future__ import annotations
 
-from ..model.rig import Rig
 from ..model.settings import RigSettings, default_urdf_path
+from ..motion.engine import Rig
 
 __all__ = ["VARIANTS", "variant_rig"]
 

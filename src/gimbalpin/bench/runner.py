@@ -30,7 +30,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from ..model.rig import Rig
+from ..motion.engine import Rig
 from ..routes.sampling import sample_scenarios
 from .cases import case_batch, case_points, case_single
 from .flow_cases import case_flow

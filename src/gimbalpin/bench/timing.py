@@ -12,13 +12,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..errors import GimbalpinError
+from ..errors import BenchError
 
 __all__ = ["BenchError", "check_equal", "machine", "pair", "time_per_call"]
-
-
-class BenchError(GimbalpinError):
-    """A benchmark path disagreed with its reference (a bug, not a slow machine)."""
 
 
 def machine() -> dict[str, Any]:

@@ -18,16 +18,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..errors import BenchError
 from ..euler import body_rates_from_rpy_rates
 from ..flight.replay import FlightSeries
 from ..flight.track import track_flight
-from ..model.rig import Rig
 from ..motion.batch import batch_motion
+from ..motion.engine import Rig
 from ..motion.kinematics import camera_motion
 from ..motion.optics import image_motion
 from ..sensor.aim import aim
 from ..state import StateBatch
-from .timing import BenchError, check_equal, pair
+from .timing import check_equal, pair
 
 __all__ = ["TARGET", "case_track", "orbit_flight"]
 

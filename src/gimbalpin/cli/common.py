@@ -158,7 +158,7 @@ def add_rig_options(p: argparse.ArgumentParser) -> None:
 
 def load_rig(args: argparse.Namespace) -> Any:
     """The rig the options name."""
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
     if getattr(args, "config", None):
         return Rig.from_config(args.config)

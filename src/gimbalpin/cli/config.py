@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
             print(config_template(urdf.resolve()), end="")
             return 0
         return _write_template(args, urdf, config_template())
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
     print(Rig.from_config(args.check).describe())
     return 0

@@ -85,7 +85,7 @@ def _gimbal_params(args: argparse.Namespace) -> Any:
 
 def _check_written(urdf_path: Any, cfg_path: Any) -> str:
     """Load what was written, as a user would, and describe it (a broken build fails here)."""
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
     rig = Rig.from_config(cfg_path)
     return f"wrote {urdf_path} and {cfg_path}\n{rig.describe()}"

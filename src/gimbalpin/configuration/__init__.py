@@ -1,27 +1,27 @@
 """The configuration core: states in, the rig's joint angles and rates (Pinocchio q, v) out.
 
 The only home of the state -> (q, v) map and of the stabilizer's levelling solve; every path
-(the Pinocchio reference path, the batch path, the single-state hot path) consumes it.
+(the Pinocchio reference path, the batch path, the single-state hot path, the aim) consumes it
+through the rig's engine (``rig.engine.solver``; :func:`gimbalpin.configure` for N states).
 :mod:`.levelling` solves the stabilizer; :mod:`.solver` adds the modes, the lock heading, the
-limits and the q/v packing.
+limits policy and the q/v packing; :mod:`.result` holds the :class:`JointSolution`.
 """
 
+from .result import ROLES, JointSolution
 from .solver import (
+    LIMIT_POLICIES,
     LIMIT_TOL,
     STABILIZER_SINGULARITY_TOL,
-    Configuration,
     ConfigurationSolver,
-    configuration_qv,
-    configure,
-    solver_for,
+    RoleJoints,
 )
 
 __all__ = [
+    "LIMIT_POLICIES",
     "LIMIT_TOL",
+    "ROLES",
     "STABILIZER_SINGULARITY_TOL",
-    "Configuration",
     "ConfigurationSolver",
-    "configuration_qv",
-    "configure",
-    "solver_for",
+    "JointSolution",
+    "RoleJoints",
 ]

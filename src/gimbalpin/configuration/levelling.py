@@ -23,26 +23,49 @@ floats for one state (:data:`~gimbalpin.backend.SCALAR`) and on (N,) arrays for 
 * **Singularity.** A margin or a determinant below ``STABILIZER_SINGULARITY_TOL`` = 1e-6 is
   refused by the caller.
 
-:meth:`Levelling.solve` returns the tuple (q_outer, q_inner, cos_outer, sin_outer, cos_inner,
-sin_inner, rate_outer, rate_inner, margin, det, x_s_x, x_s_y, omega_s_z): the two joints'
-angles [rad], their cosines and sines, their rates [rad/s], the two conditioning measures,
-S's (horizontal) x axis in W and S's world-z angular velocity [rad/s] (its only component).
+:meth:`Levelling.solve` returns a :class:`LevelSolution` (named fields, floats for one state or
+(N,) arrays for N).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..backend import Backend
 from ..model.chain import StabilizerGeometry
+from .subproblems import angle_about, dot, two_cones
 
-__all__ = ["SOLUTION_FIELDS", "Levelling"]
+__all__ = ["LevelSolution", "Levelling"]
 
-#: The order of the fields of a solution (module docstring).
-SOLUTION_FIELDS = ("q_outer", "q_inner", "cos_outer", "sin_outer", "cos_inner", "sin_inner",
-                   "rate_outer", "rate_inner", "margin", "det", "x_s_x", "x_s_y", "omega_s_z")
+
+class LevelSolution(NamedTuple):
+    """The levelling solution of one state (floats) or N states ((N,) arrays).
+
+    Attributes:
+        q_outer, q_inner: the outer (nearer B) and inner stabilizer joints' angles [rad].
+        cos_outer, sin_outer, cos_inner, sin_inner: their cosines and sines.
+        rate_outer, rate_inner: their rates [rad/s] (zero for a zero body rate).
+        margin: the levelling margin (distance from the mechanism's flip).
+        det: the determinant of the rates' 2x2 system (cos(pitch) on the note's rig).
+        x_s_x, x_s_y: S's (horizontal) x axis in W.
+        omega_s_z: S's angular velocity about W's z [rad/s] (its only component).
+    """
+
+    q_outer: Any
+    q_inner: Any
+    cos_outer: Any
+    sin_outer: Any
+    cos_inner: Any
+    sin_inner: Any
+    rate_outer: Any
+    rate_inner: Any
+    margin: Any
+    det: Any
+    x_s_x: Any
+    x_s_y: Any
+    omega_s_z: Any
 
 
 def _f(v: Any) -> tuple[float, ...]:
@@ -61,11 +84,8 @@ class Levelling:
         self.note_order = g.note_order
         a, b, u = g.a1, g.b, g.u
         self.a, self.b, self.u = _f(a), _f(b), _f(u)
-        self.ab, self.bu = float(a @ b), float(b @ u)
-        self.den = 1.0 - self.ab * self.ab
-        n = np.cross(a, b)
-        self.n, self.nn = _f(n), float(n @ n)
-        self.bxu = _f(np.cross(b, u))
+        self.bu = float(b @ u)
+        self.n = _f(np.cross(a, b))
         self.A1, self.A1T, self.A2 = _f(g.A1), _f(g.A1.T), _f(g.A2)
         self.x_s_b = _f(g.x_s_b)
         # Rot(a2, q) A3 e_x = P cos q + K sin q + Q (Rodrigues with a constant vector)
@@ -79,7 +99,7 @@ class Levelling:
                                      _f(g.A1 @ par_b))
         self.a1_b = _f(g.A1 @ a)
 
-    def solve(self, R: Any, omega_w: Any, xp: Backend) -> tuple[Any, ...]:
+    def solve(self, R: Any, omega_w: Any, xp: Backend) -> LevelSolution:
         """The levelling solution (module docstring).
 
         Args:
@@ -92,7 +112,7 @@ class Levelling:
         return self._general(R, omega_w, xp)
 
     @staticmethod
-    def _note_order(R: Any, omega_w: Any, xp: Backend) -> tuple[Any, ...]:
+    def _note_order(R: Any, omega_w: Any, xp: Backend) -> LevelSolution:
         """Eq. (3) on the note's chain (the specialisation)."""
         (r00, _, _), (r10, _, _), (r20, r21, r22) = R
         cp = xp.sqrt(r21 * r21 + r22 * r22)  # cos(pitch) >= 0
@@ -105,32 +125,18 @@ class Levelling:
         bx, by = -omega_w[0], -omega_w[1]
         rate_roll = (c_y * bx + s_y * by) / h_safe
         rate_pitch = (r00 * by - r10 * bx) / h_safe
-        return (-xp.atan2(r21, r22), -xp.atan2(-r20, cp), cr, -sr, cp, r20,
-                rate_roll, rate_pitch, h, h, c_y, s_y, omega_w[2] + r20 * rate_roll)
+        return LevelSolution(-xp.atan2(r21, r22), -xp.atan2(-r20, cp), cr, -sr, cp, r20,
+                             rate_roll, rate_pitch, h, h, c_y, s_y, omega_w[2] + r20 * rate_roll)
 
-    def _branch(self, gam: Any, c00: Any, c01: Any, c02: Any, w0: Any, w1: Any, w2: Any,
-                aw: Any, R: Any, f0: Any, f1: Any, xp: Backend) -> tuple[Any, ...]:
+    def _branch(self, gam: Any, c0: Any, w: Any, R: Any, f0: Any, f1: Any, xp: Backend
+                ) -> tuple[Any, ...]:
         """One of the two cone intersections c = c0 + gam n: its angles and S's heading score."""
         n0, n1, n2 = self.n
-        c0, c1, c2 = c00 + gam * n0, c01 + gam * n1, c02 + gam * n2
-        b0, b1, b2 = self.b
-        u0, u1, u2 = self.u
-        e0, e1, e2 = self.bxu
+        c = (c0[0] + gam * n0, c0[1] + gam * n1, c0[2] + gam * n2)
+        q2, cq2, sq2 = angle_about(self.b, self.u, c, xp)  # q2: about b, taking u to c
+        q1, cq1, sq1 = angle_about(self.a, w, c, xp)  # q1: minus the angle about a, w to c
+        q1, sq1 = -q1, -sq1
         a0, a1, a2 = self.a
-        # q2: the angle about b taking u to c
-        y = e0 * c0 + e1 * c1 + e2 * c2
-        x = u0 * c0 + u1 * c1 + u2 * c2 - self.bu * (b0 * c0 + b1 * c1 + b2 * c2)
-        r = xp.sqrt(x * x + y * y)
-        zero = r == 0.0
-        r = xp.where(zero, 1.0, r)
-        q2, cq2, sq2 = xp.atan2(y, x), xp.where(zero, 1.0, x / r), y / r
-        # q1: minus the angle about a taking w to c
-        y = a0 * (w1 * c2 - w2 * c1) + a1 * (w2 * c0 - w0 * c2) + a2 * (w0 * c1 - w1 * c0)
-        x = w0 * c0 + w1 * c1 + w2 * c2 - aw * (a0 * c0 + a1 * c1 + a2 * c2)
-        r = xp.sqrt(x * x + y * y)
-        zero = r == 0.0
-        r = xp.where(zero, 1.0, r)
-        q1, cq1, sq1 = -xp.atan2(y, x), xp.where(zero, 1.0, x / r), -y / r
         # S's x axis: R A1 Rot(a, q1) A2 Rot(a2, q2) A3 e_x
         (p0, p1, p2), (k0, k1, k2), (s0, s1, s2) = self.P, self.K, self.Q
         v0, v1, v2 = p0 * cq2 + k0 * sq2 + s0, p1 * cq2 + k1 * sq2 + s1, p2 * cq2 + k2 * sq2 + s2
@@ -148,26 +154,22 @@ class Levelling:
         X, Y = r00 * v0 + r01 * v1 + r02 * v2, r10 * v0 + r11 * v1 + r12 * v2
         return X * f0 + Y * f1, q1, q2, cq1, sq1, cq2, sq2, X, Y
 
-    def _general(self, R: Any, omega_w: Any, xp: Backend) -> tuple[Any, ...]:
+    def _general(self, R: Any, omega_w: Any, xp: Backend) -> LevelSolution:
         """The two-cone solve on any chain that can level S."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
         m = self.A1T
         w0 = m[0] * r20 + m[1] * r21 + m[2] * r22  # world up in the outer joint's frame
         w1 = m[3] * r20 + m[4] * r21 + m[5] * r22
         w2 = m[6] * r20 + m[7] * r21 + m[8] * r22
-        a0, a1, a2 = self.a
-        b0, b1, b2 = self.b
-        aw = a0 * w0 + a1 * w1 + a2 * w2
-        alpha = (aw - self.ab * self.bu) / self.den
-        beta = (self.bu - self.ab * aw) / self.den
-        c00, c01, c02 = alpha * a0 + beta * b0, alpha * a1 + beta * b1, alpha * a2 + beta * b2
-        gamma2 = (1.0 - (c00 * c00 + c01 * c01 + c02 * c02)) / self.nn
+        w = (w0, w1, w2)
+        # levelling: c on the cone about a (a . c = a . w) and about b (b . c = b . u)
+        c0, _, gamma2 = two_cones(self.a, self.b, dot(self.a, w), self.bu)
         reach = gamma2 >= -1e-9
         gamma = xp.sqrt(xp.where(gamma2 > 0.0, gamma2, 0.0))
         x0, x1, x2 = self.x_s_b
         f0, f1 = r00 * x0 + r01 * x1 + r02 * x2, r10 * x0 + r11 * x1 + r12 * x2
-        p = self._branch(gamma, c00, c01, c02, w0, w1, w2, aw, R, f0, f1, xp)
-        q = self._branch(-gamma, c00, c01, c02, w0, w1, w2, aw, R, f0, f1, xp)
+        p = self._branch(gamma, c0, w, R, f0, f1, xp)
+        q = self._branch(-gamma, c0, w, R, f0, f1, xp)
         first = p[0] >= q[0]
         q1, q2, cq1, sq1, cq2, sq2, X, Y = (xp.where(first, u, v) for u, v in zip(p[1:], q[1:],
                                                                                   strict=True))
@@ -185,9 +187,9 @@ class Levelling:
         bx, by = -omega_w[0], -omega_w[1]
         rate1 = (B1 * bx - B0 * by) / det_safe
         rate2 = (A0 * by - A1_ * bx) / det_safe
-        return (q1, q2, cq1, sq1, cq2, sq2, rate1, rate2, margin, det, X, Y,
-                omega_w[2] + A2_ * rate1 + B2 * rate2)
+        return LevelSolution(q1, q2, cq1, sq1, cq2, sq2, rate1, rate2, margin, det, X, Y,
+                             omega_w[2] + A2_ * rate1 + B2 * rate2)
 
     def flip_margin(self, R: Any, xp: Backend) -> Any:
         """The margin alone (module docstring), for samplers that keep away from the flip."""
-        return self.solve(R, (0.0, 0.0, 0.0), xp)[8]
+        return self.solve(R, (0.0, 0.0, 0.0), xp).margin

@@ -57,7 +57,7 @@ from .series import (
 from .ulog_guard import read_ulog
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
     from ..motion.optics import Intrinsics
 
 __all__ = [

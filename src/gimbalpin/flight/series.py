@@ -26,7 +26,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..conventions import QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
-from ..errors import GimbalpinError, InputFileError, InvalidInputError
+from ..errors import GimbalpinError, InputFileError, InvalidInputError, SingularityError
 from ..files import MAX_CSV_BYTES, read_input_text, shown_path
 from ..inputs import rotation_from_quaternion
 from ..output_files import OutputFiles
@@ -110,17 +109,13 @@ def _copy(exc: GimbalpinError) -> GimbalpinError:
     return new
 
 
-_INDEXED = re.compile(r"^([a-z_]+)\.([a-z_]+)\[(\d+)\]$")
-_STATE_OF = re.compile(r"\(state (\d+)\)")
-
-
 def name_the_row(series: FlightSeries, exc: GimbalpinError, offset: int = 0,
                  sample: int | None = None) -> GimbalpinError:
     """The same error, naming the sample as the user finds it (a CSV line, a log's time).
 
-    The batch path names a state by its index in the batch it was given (``gimbal.pitch[1]``,
-    ``(state 49)``); for a series that index plus ``offset`` is one of the series' samples.
-    An error for one state (no index) is about ``sample``, if given.
+    An error about one state of a batch carries its index in that batch (``error.index``);
+    for a series that index plus ``offset`` is one of the series' samples. An error for one
+    state (no index) is about ``sample``, if given.
 
     Args:
         series: the series the states came from.
@@ -129,31 +124,31 @@ def name_the_row(series: FlightSeries, exc: GimbalpinError, offset: int = 0,
         sample: the index of the one state the error is about, for a single-state error.
 
     Returns:
-        A copy of the error (same class) whose field or message names the row, or ``exc``.
+        A copy of the error (same class, ``index`` the series' sample) whose field or message
+        names the row, or ``exc``.
     """
+    k = None if exc.index is None else offset + exc.index
+    if k is None and sample is None:
+        return exc
+    where = series.row_label(sample if k is None else k)
     new = _copy(exc)
+    new.index = sample if k is None else k
     if isinstance(exc, InvalidInputError):
-        m = _INDEXED.match(exc.field)
-        if m:
-            section, key, i = m.group(1), m.group(2), int(m.group(3))
+        if exc.index is not None:
+            section, _, key = exc.base_field.partition(".")
             column = key if section == "body" else f"{section}_{key}"  # the CSV's column name
-            new.field = f"{series.row_label(offset + i)}, column {column!r}"
-            text = f"{new.field}: expected {exc.expected}"
-            new.args = (text if exc.got is None else f"{text}, got {exc.got}",)
-            return new
+            new.field = new.base_field = f"{where}, column {column!r}"
+        else:
+            new.field = new.base_field = f"{where}, {exc.field}"
+        text = f"{new.field}: expected {exc.expected}"
+        new.args = (text if exc.got is None else f"{text}, got {exc.got}",)
+        return new
+    if isinstance(exc, SingularityError):
+        return SingularityError(exc.quantity, exc.measure, exc.threshold, exc.hint,
+                                kind=exc.kind, index=new.index, where=f"at {where}")
     message = str(exc.args[0]) if exc.args else str(exc)
-    m = _STATE_OF.search(message)
-    if m:
-        where = series.row_label(offset + int(m.group(1)))
-        new.args = (message.replace(m.group(0), f"(at {where})"), *exc.args[1:])
-        return new
-    if sample is not None:
-        where = series.row_label(sample)
-        if isinstance(exc, InvalidInputError):
-            new.field = f"{where}, {exc.field}"
-        new.args = (f"{where}: {message}", *exc.args[1:])
-        return new
-    return exc
+    new.args = (f"{where}: {message}", *exc.args[1:])
+    return new
 
 
 def read_states_csv(path: str | os.PathLike[str], *, require_gimbal: bool = True

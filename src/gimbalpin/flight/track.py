@@ -29,14 +29,12 @@ import csv
 import io
 import math
 import os
-import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..configuration import LIMIT_TOL, solver_for
 from ..errors import GimbalpinError, InvalidInputError, SingularityError
 from ..inputs import as_scalar, as_vector
 from ..motion.batch import batch_motion
@@ -44,13 +42,12 @@ from ..motion.kinematics import CameraMotion, camera_motion
 from ..motion.optics import project
 from ..motion.points import point_position
 from ..sensor.aim import aim
-from ..sensor.aim_solve import gimbal_chain
 from ..state import StateBatch
 from .series import name_the_row
 
 if TYPE_CHECKING:
     from ..model.camera import Intrinsics
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
     from .mavlink_command import GimbalCommand
     from .replay import FlightSeries
 
@@ -170,24 +167,15 @@ class TrackResult:
                      "command_rate [Hz]; target in W [m, m/s] at the series' start",
         }
 
+    def __repr__(self) -> str:
+        return (f"TrackResult(samples={len(self.series.t)}, commands={len(self.commands)}, "
+                f"command_rate={self.command_rate:g} Hz)")
+
     def mavlink_commands(self, frame: str = "vehicle") -> list[GimbalCommand]:
         """Each command as a ``GIMBAL_MANAGER_SET_ATTITUDE`` (NaN rates where singular)."""
         from .mavlink_command import gimbal_command
 
         return [gimbal_command(m, frame, at_singularity="nan") for m in self.commands.motions]
-
-
-_FREE: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
-
-
-def _free(rig: Rig) -> Rig:
-    """The rig with its limits not enforced (the simulation clamps them itself)."""
-    if not rig.settings.enforce_limits:
-        return rig
-    free = _FREE.get(rig)
-    if free is None:
-        free = _FREE[rig] = rig.with_settings(enforce_limits=False)
-    return free
 
 
 def _command_samples(t: np.ndarray, rate: float) -> np.ndarray:
@@ -241,7 +229,8 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
 
 def _commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray,
               index: np.ndarray) -> Commands:
-    chain = gimbal_chain(rig)
+    chain = rig.engine.gimbal
+    solver = rig.engine.solver
     cols: dict[str, list[float]] = {k: [] for k in _GIMBAL}
     reach, singular, motions = [], [], []
     previous = None
@@ -251,9 +240,11 @@ def _commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray
         try:
             a = aim(rig, state, targets[j], v, previous=previous, clamp=True)
         except (SingularityError, InvalidInputError) as exc:
-            if isinstance(exc, SingularityError) and "stabilizer" in exc.quantity:
+            if isinstance(exc, SingularityError) and exc.kind == "stabilizer":
                 raise name_the_row(series, exc, sample=int(j)) from None
-            yaw = chain.state_yaw(state, held[0]) if previous is None else cols["gimbal_yaw"][-1]
+            yaw = (float(solver.yaw_for_joint(series.states[int(j):int(j) + 1],
+                                              [held[0]])[0])
+                   if previous is None else cols["gimbal_yaw"][-1])
             pitch = held[1] if previous is None else cols["gimbal_pitch"][-1]
             st = state.replace(gimbal_yaw=yaw, gimbal_pitch=pitch, gimbal_yaw_rate=0.0,
                                gimbal_pitch_rate=0.0)
@@ -276,31 +267,26 @@ def _commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray
 def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
               targets: np.ndarray, out_of_reach: np.ndarray, singular: np.ndarray,
               k: Intrinsics) -> Simulation:
-    """One strategy's gimbal at every sample, clamped to the limits, and its pixel error."""
+    """One strategy's gimbal at every sample, clamped to the limits, and its pixel error.
+
+    The limits are the configuration core's ``"clamp"`` policy where the rig enforces them
+    (the joints' angles clipped, which ones reported), else ignored.
+    """
     states = series.states
     yaw, pitch, yaw_rate, pitch_rate = fields
-    free = _free(rig)
     batch = StateBatch(states.p_b_w, states.R_wb, states.v_b_w, states.omega_b_b, yaw, pitch,
                        yaw_rate, pitch_rate, states.lock_yaw)
-    clamped = np.zeros(len(yaw), dtype=bool)
-    if rig.settings.enforce_limits:
-        conf = solver_for(free).solve(batch)
-        joints = []
-        for role in ("gimbal_yaw", "gimbal_pitch"):
-            slot = rig.joints[role]
-            q = conf.angles[role]
-            c = np.clip(q, slot.lower, slot.upper)
-            clamped |= np.abs(c - q) > LIMIT_TOL
-            joints.append(c)
-        if clamped.any():
-            yaw = np.where(clamped, solver_for(free).yaw_for_joint(batch, joints[0]), yaw)
-            pitch = np.where(clamped, joints[1], pitch)
-            batch = StateBatch(states.p_b_w, states.R_wb, states.v_b_w, states.omega_b_b, yaw,
-                               pitch, yaw_rate, pitch_rate, states.lock_yaw)
+    policy = "clamp" if rig.settings.enforce_limits else "ignore"
     try:
-        motion = batch_motion(free, batch, frames=("camera", "optical"))
+        motion = batch_motion(rig, batch, frames=("camera", "optical"), limits=policy)
     except GimbalpinError as exc:  # name the CSV line or the log's sample, not the index
         raise name_the_row(series, exc) from None
+    conf = motion.configuration
+    clamped = conf.any_clamped
+    if clamped.any():  # the state-file angles of the clipped joints
+        solver = rig.engine.solver
+        yaw = np.where(clamped, solver.yaw_for_joint(batch, conf.angles["gimbal_yaw"]), yaw)
+        pitch = np.where(clamped, conf.angles["gimbal_pitch"], pitch)
     P = point_position(motion, targets, "optical")
     uv, _ = project(k, P)
     err = np.hypot(uv[:, 0] - k.cx, uv[:, 1] - k.cy)

@@ -3,7 +3,7 @@
 Modules: :mod:`.urdf_io` (safe reading of URDF files, mesh references), :mod:`.settings`
 (what a config says), :mod:`.roles` (roles resolved and checked on the model), :mod:`.chain`
 (the stabilizer chain's constants), :mod:`.note` (the note's geometry), :mod:`.camera` (the
-camera's intrinsics), :mod:`.rig` (the :class:`~gimbalpin.model.rig.Rig`), :mod:`.config`
+camera's intrinsics), :mod:`.rig` (the :class:`~gimbalpin.model.rig.RigModel`), :mod:`.config`
 (TOML rig configs), :mod:`.build` (the yourdfpy rig builder and gimbal attach). Nothing here
 solves a state: that is :mod:`gimbalpin.configuration`.
 """
@@ -13,7 +13,7 @@ from ..errors import JointLimitError
 from .camera import DEFAULT_INTRINSICS, Intrinsics
 from .config import RigConfig, config_template, dump_config, load_config, parse_config
 from .note import NoteGeometry
-from .rig import Rig
+from .rig import RigModel
 from .settings import JointSlot, RigSettings, default_config_path, default_urdf_path
 
 __all__ = [
@@ -23,7 +23,7 @@ __all__ = [
     "JointLimitError",
     "JointSlot",
     "NoteGeometry",
-    "Rig",
+    "RigModel",
     "RigConfig",
     "RigSettings",
     "config_template",

@@ -42,7 +42,7 @@ from ..optional import require
 from ..output_files import OutputFiles
 from .build_parts import body_parts, gimbal_parts
 from .config import dump_config, parse_config
-from .rig import Rig, RigSettings
+from .rig import RigModel, RigSettings
 from .urdf_io import mesh_references, parse_untrusted_xml, read_urdf_text, resolve_mesh
 from .urdf_tree import check_tree
 
@@ -313,7 +313,7 @@ def write_rig(
         parsed = parse_config(tomllib.loads(cfg_text), out.absolute())  # it reads back as is
     except tomllib.TOMLDecodeError as exc:  # pragma: no cover - dump_config escapes everything
         raise RigError(f"the config for {cfg_path} would not read back ({exc})") from None
-    Rig.from_urdf_string(urdf_text, settings=replace(parsed.settings, package_dirs=()),
+    RigModel.from_urdf_string(urdf_text, settings=replace(parsed.settings, package_dirs=()),
                          source=str(urdf_path))  # it loads as a rig (meshes aside)
     with files:
         files.write_text(urdf_path, urdf_text, "the rig URDF")

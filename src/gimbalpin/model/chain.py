@@ -19,7 +19,7 @@ import pinocchio as pin
 from ..errors import RigError
 
 if TYPE_CHECKING:
-    from .rig import Rig
+    from .rig import RigModel as Rig
 
 __all__ = ["AXES_TOL", "StabilizerGeometry", "stabilizer_geometry"]
 

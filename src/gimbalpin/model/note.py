@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import RigError
 
 if TYPE_CHECKING:
-    from .rig import Rig
+    from .rig import RigModel as Rig
 
 __all__ = ["NoteGeometry", "note_geometry"]
 

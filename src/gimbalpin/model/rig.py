@@ -1,10 +1,11 @@
-"""The rig: a URDF loaded once into a Pinocchio model, with its roles resolved to ids.
+"""The rig's model: a URDF loaded once into a Pinocchio model, with its roles resolved to ids.
 
-A :class:`Rig` is built once (parsing, name look-ups, index tables, a Pinocchio ``Data``
-buffer) and then reused for any number of states. It is not thread-safe: each thread should
-use its own rig (``Rig.copy()``). Roles and their checks: :mod:`gimbalpin.model.roles`; the
-stabilizer chain's constants: :mod:`gimbalpin.model.chain`; solving a state on the rig:
-:mod:`gimbalpin.configuration`.
+A :class:`RigModel` is what the URDF and the rig file say, read once (parsing, name look-ups,
+index tables, the stabilizer chain's constants) and never changed after. The rig users hold,
+:class:`gimbalpin.Rig`, is a RigModel with its engine (the derived state: the configuration
+solver, the chains, a Pinocchio ``Data``; :mod:`gimbalpin.motion.engine`). Roles and their
+checks: :mod:`gimbalpin.model.roles`; the stabilizer chain's constants:
+:mod:`gimbalpin.model.chain`; solving a state on the rig: :mod:`gimbalpin.configuration`.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Mapping
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -33,13 +34,9 @@ from .settings import JointSlot, RigSettings, default_config_path
 from .urdf_io import check_untrusted_xml, read_urdf_text, warn_missing_meshes
 from .urdf_tree import check_tree
 
-__all__ = ["Rig"]
+__all__ = ["RigModel"]
 
-#: Rig methods of gimbalpin 0.1 that moved: name -> what to call now.
-_MOVED = {
-    "configuration": "gimbalpin.configuration.configuration_qv(rig, state)",
-    "check_limits": "gimbalpin.configuration.configure(rig, state) (it checks the limits)",
-}
+_R = TypeVar("_R", bound="RigModel")
 
 
 @contextlib.contextmanager
@@ -64,7 +61,7 @@ def _captured_stderr() -> Iterator[list[str]]:
 
 
 
-class Rig:
+class RigModel:
     """A UAV + stabilizer + gimbal + camera, as a Pinocchio model with named roles.
 
     The model's root is a free-flyer: configuration q = [p_b_w (3), quaternion of R_wb
@@ -72,8 +69,7 @@ class Rig:
     (Pinocchio's free-flyer velocity is expressed in the body).
 
     Attributes:
-        model: the ``pinocchio.Model``.
-        data: a ``pinocchio.Data`` buffer reused by the single-state computations on this rig.
+        model: the ``pinocchio.Model`` (read-only: nothing changes it after loading).
         settings: the :class:`~gimbalpin.model.settings.RigSettings` it was built with.
         names: role -> URDF (or added) name.
         joints: role -> :class:`~gimbalpin.model.settings.JointSlot` for the four joint roles.
@@ -109,7 +105,6 @@ class Rig:
         self.frame_ids = resolve_frames(model, names, self.joints, source)
         self.names: dict[str, str] = {k: str(v) for k, v in names.items()}
         check_structure(model, self.names, self.joints, self.frame_ids)
-        self.data = model.createData()
         self._q0 = held_configuration(model, self.joints, settings.held, source)
         self.stabilizer_v = np.array(
             [self.joints["stabilizer_roll"].idx_v, self.joints["stabilizer_pitch"].idx_v])
@@ -117,22 +112,17 @@ class Rig:
         self.intrinsics: Intrinsics = Intrinsics.from_mapping(settings.camera)
         self._note: NoteGeometry | RigError | None = None
 
-    def __getattr__(self, name: str) -> Any:
-        if name in _MOVED:
-            raise AttributeError(f"Rig.{name} was removed in gimbalpin 0.2; use {_MOVED[name]}")
-        raise AttributeError(f"'Rig' object has no attribute {name!r}")
-
     # ------------------------------------------------------------------ constructors
     @classmethod
     def from_urdf(
-        cls,
+        cls: type[_R],
         path: str | os.PathLike[str],
         names: Mapping[str, str | None] | None = None,
         *,
         held: Mapping[str, float] | None = None,
         enforce_limits: bool = True,
         settings: RigSettings | None = None,
-    ) -> Rig:
+    ) -> _R:
         """Load a rig from a URDF file, adding a free-flyer root.
 
         Args:
@@ -160,13 +150,13 @@ class Rig:
 
     @classmethod
     def from_urdf_string(
-        cls,
+        cls: type[_R],
         xml: str,
         names: Mapping[str, str | None] | None = None,
         source: str = "<string>",
         *,
         settings: RigSettings | None = None,
-    ) -> Rig:
+    ) -> _R:
         """Load a rig from URDF text (see :meth:`from_urdf`)."""
         xml = check_untrusted_xml(xml, source)  # decoded as a parser would, DTDs refused
         try:
@@ -194,20 +184,20 @@ class Rig:
 
 
     @classmethod
-    def from_config(cls, config: str | os.PathLike[str] | RigConfig) -> Rig:
+    def from_config(cls: type[_R], config: str | os.PathLike[str] | RigConfig) -> _R:
         """Load a rig from a TOML config (format: README, "Rig configs"), or a parsed one."""
         cfg = config if isinstance(config, RigConfig) else load_config(config)
         return cls.from_urdf(cfg.urdf, settings=cfg.settings)
 
     @classmethod
-    def default(cls, *, enforce_limits: bool = True) -> Rig:
+    def default(cls: type[_R], *, enforce_limits: bool = True) -> _R:
         """The bundled default rig, ``urdf/uav_gimbal.urdf`` with its config."""
         cfg = load_config(default_config_path())
         if not enforce_limits:
             cfg = cfg.replace(enforce_limits=False)
         return cls.from_config(cfg)
 
-    def with_settings(self, **changes: Any) -> Rig:
+    def with_settings(self: _R, **changes: Any) -> _R:
         """The same URDF as a rig with some settings changed (e.g. ``stabilizer_mode="lock"``).
 
         Args:
@@ -215,17 +205,11 @@ class Rig:
         """
         if self.urdf_text is None:  # pragma: no cover - every loader keeps the text
             raise RigError("this rig was not loaded from URDF text; build it again instead")
-        rig = Rig.from_urdf_string(self.urdf_text, settings=replace(self.settings, **changes),
-                                   source=self.source)
+        rig = type(self).from_urdf_string(self.urdf_text,
+                                          settings=replace(self.settings, **changes),
+                                          source=self.source)
         rig.urdf_path = self.urdf_path
         return rig
-
-    def copy(self) -> Rig:
-        """A rig sharing the (read-only) model, with its own Data buffer."""
-        new = object.__new__(Rig)
-        new.__dict__.update(self.__dict__)
-        new.data = self.model.createData()
-        return new
 
     # ------------------------------------------------------------------ geometry
     @property

@@ -21,15 +21,13 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputFileError, RigError
+from ..errors import InputFileError, MissingMeshWarning, RigError
 from ..files import read_input_bytes, shown_path
 from ..output_files import atomic_write  # it lived here in gimbalpin 0.1; kept importable
 
 __all__ = [
     "MAX_URDF_BYTES",
     "atomic_write",
-    "GimbalpinWarning",
-    "MissingMeshWarning",
     "check_untrusted_xml",
     "decode_untrusted_xml",
     "mesh_references",
@@ -58,14 +56,6 @@ _DECL_ENCODING = re.compile(rb"encoding[ \t\r\n]*=[ \t\r\n]*[\"']?([^\"' \t\r\n?
 #: ``<!`` that opens neither a comment nor a CDATA section: a DTD or one of its declarations.
 _MARKUP_DECL = re.compile(r"<!(?!--|\[CDATA\[)")
 _DECL_WORD = re.compile(r"\s*([A-Za-z]*)")
-
-
-class GimbalpinWarning(UserWarning):
-    """Base class of gimbalpin's warnings."""
-
-
-class MissingMeshWarning(GimbalpinWarning):
-    """A visual mesh named by the URDF cannot be found (drawing uses a placeholder)."""
 
 
 def _encoding_from_bytes(raw: bytes) -> tuple[str | None, int]:

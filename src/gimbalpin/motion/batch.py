@@ -19,25 +19,25 @@ How (world axes; a rotation kept as its three columns, each a (3, N) array):
 
 from __future__ import annotations
 
-import warnings
-import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
-from ..configuration import Configuration, solver_for
-from ..errors import GimbalpinDeprecationWarning, InvalidInputError
+from ..configuration import ConfigurationSolver, JointSolution
+from ..errors import InvalidInputError
+from ..inputs import as_points
 from ..model.camera import Intrinsics
 from ..state import StateBatch
 from .frames import TwistViews
 from .soa import Cols, apply_const, cross, dot, rotate, vec_const
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..model.rig import RigModel
+    from .engine import Rig
 
-__all__ = ["BLOCK", "BatchFrame", "BatchKinematics", "BatchMotion", "batch_motion"]
+__all__ = ["BLOCK", "BatchChain", "BatchFrame", "BatchMotion", "batch_motion"]
 
 _ROLES = ("stabilizer_roll", "stabilizer_pitch", "gimbal_yaw", "gimbal_pitch")
 _FRAMES = {"stabilizer": "stabilizer_frame", "camera": "camera_frame", "optical": "optical_frame"}
@@ -115,7 +115,8 @@ class BatchMotion:
     each a :class:`BatchFrame`.
 
     Attributes:
-        configuration: the role joints' angles and rates (:mod:`gimbalpin.configuration`).
+        configuration: the role joints' angles and rates (:mod:`gimbalpin.configuration`;
+            its ``clamped`` says which were clipped with the ``"clamp"`` limit policy).
         camera, optical, stabilizer: :class:`BatchFrame` of C, O, S (optical and stabilizer
             None unless asked for).
         p_i_c: (N, 3) the points given to :func:`batch_motion`, in C [m], else None.
@@ -125,7 +126,7 @@ class BatchMotion:
     Points are also reached as for one state: ``gimbalpin.point_velocity(motion, p_i_w)``.
     """
 
-    configuration: Configuration
+    configuration: JointSolution
     camera: BatchFrame
     optical: BatchFrame | None = None
     stabilizer: BatchFrame | None = None
@@ -156,25 +157,20 @@ class BatchMotion:
         return self.configuration.stabilizer_rates
 
 
-#: gimbalpin 0.1's name of the result type.
-BatchResult = BatchMotion
-
-
-class BatchKinematics:
+class BatchChain:
     """The rig's kinematic chain as vectorised numpy operations (module docstring).
 
-    Prefer :func:`batch_motion`, which keeps one per rig. Args: ``rig`` (only its model and
-    roles are read; its Data buffer is not used).
+    The rig's engine holds one (``rig.engine.chain``); :func:`batch_motion` runs it.
+
+    Args:
+        rig: the rig's model (its model and roles are read).
+        solver: its configuration solver.
     """
 
-    BLOCK = BLOCK
-
-    def __init__(self, rig: Rig) -> None:
-        warnings.warn("BatchKinematics is deprecated; use gimbalpin.batch_motion(rig, batch)",
-                      GimbalpinDeprecationWarning, stacklevel=2)
+    def __init__(self, rig: RigModel, solver: ConfigurationSolver) -> None:
         model = rig.model
-        self.solver = solver_for(rig)
-        data = model.createData()
+        self.solver = solver
+        data = model.createData()  # only to read the held joints' placements, once
         pin.forwardKinematics(model, data, rig.neutral)
         role_of = {rig.joints[r].joint_id: r for r in _ROLES}
         needed: set[int] = set()
@@ -201,7 +197,8 @@ class BatchKinematics:
         self.intrinsics = rig.intrinsics
 
     def run(self, batch: StateBatch, p_i_w: Any = None, v_i_w: Any = None,
-            frames: tuple[str, ...] = ("stabilizer", "camera", "optical")) -> BatchMotion:
+            frames: tuple[str, ...] = ("stabilizer", "camera", "optical"),
+            limits: str | None = None) -> BatchMotion:
         """Frames S, C, O and (optionally) point velocities for N states.
 
         Args:
@@ -209,12 +206,12 @@ class BatchKinematics:
             p_i_w: None, one point (3,) for every state, or one per state (N, 3) [m], in W.
             v_i_w: None, (3,) or (N, 3) point velocity in W [m/s].
             frames: which of "stabilizer", "camera", "optical" to compute (the camera always).
+            limits: the limit policy (None: the rig's; :mod:`gimbalpin.configuration.solver`).
 
         Raises:
-            SingularityError: a state at the stabilizer's singularity (the message gives its
-                index).
-            JointLimitError: a gimbal angle outside its limits, when the rig enforces them
-                (the field names the state: ``gimbal.pitch[6]``).
+            SingularityError: a state at the stabilizer's singularity (``error.index``: which).
+            JointLimitError: a gimbal angle outside its limits with the ``"raise"`` policy
+                (``error.index``: which; the field names it too: ``gimbal.pitch[6]``).
         """
         n = len(batch)
         if p_i_w is not None:
@@ -226,6 +223,7 @@ class BatchKinematics:
                              np.empty((3, n))) for f in names}
         angles = {r: np.empty(n) for r in _ROLES}
         rates = {r: np.empty(n) for r in _ROLES}
+        clamped = {r: np.zeros(n, dtype=bool) for r in ("gimbal_yaw", "gimbal_pitch")}
         pc = pv = None
         if p_i_w is not None:
             pc, pv = np.empty((3, n)), np.empty((3, n))
@@ -236,8 +234,8 @@ class BatchKinematics:
                 return x[sl] if x is not None and np.ndim(x) == 2 else x
 
             self._run_block(batch[sl], part(p_i_w), part(v_i_w), names, start, sl, out,
-                            angles, rates, pc, pv)
-        conf = Configuration(batch, angles, rates, self.solver)
+                            (angles, rates, clamped), pc, pv, limits)
+        conf = JointSolution(batch, angles, rates, self.solver, clamped)
         return BatchMotion(configuration=conf, camera=out["camera"], optical=out.get("optical"),
                            stabilizer=out.get("stabilizer"),
                            p_i_c=None if pc is None else pc.T,
@@ -245,9 +243,12 @@ class BatchKinematics:
 
     def _run_block(self, batch: StateBatch, p_i_w: Any, v_i_w: Any, names: list[str],
                    offset: int, sl: slice, out: dict[str, BatchFrame],
-                   angles_out: dict[str, np.ndarray], rates_out: dict[str, np.ndarray],
-                   pc: np.ndarray | None, pv: np.ndarray | None) -> None:
-        angle_t, rate_t, trig_t = self.solver.block(batch, offset)
+                   joints_out: tuple[dict[str, np.ndarray], ...], pc: np.ndarray | None,
+                   pv: np.ndarray | None, limits: str | None) -> None:
+        angles_out, rates_out, clamped_out = joints_out
+        angle_t, rate_t, trig_t, clamp_t = self.solver.block(batch, offset, limits)
+        for role, c in zip(("gimbal_yaw", "gimbal_pitch"), clamp_t, strict=True):
+            clamped_out[role][sl] = c
         angle = dict(zip(_ROLES, angle_t, strict=True))
         rate = dict(zip(_ROLES, rate_t, strict=True))
         trig = {"stabilizer_roll": trig_t[0], "stabilizer_pitch": trig_t[1]}
@@ -304,8 +305,6 @@ class BatchKinematics:
 
 
 def _points(value: Any, n: int, field: str) -> np.ndarray:
-    from ..inputs import as_points
-
     arr, single = as_points(value, field)
     if single:
         return arr[0]
@@ -315,20 +314,9 @@ def _points(value: Any, n: int, field: str) -> np.ndarray:
     return arr
 
 
-_ENGINES: weakref.WeakKeyDictionary[Any, BatchKinematics] = weakref.WeakKeyDictionary()
-
-
-def _engine(rig: Rig) -> BatchKinematics:
-    engine = _ENGINES.get(rig)
-    if engine is None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", GimbalpinDeprecationWarning)
-            engine = _ENGINES[rig] = BatchKinematics(rig)
-    return engine
-
-
 def batch_motion(rig: Rig, batch: StateBatch, p_i_w: Any = None, v_i_w: Any = None,
-                 frames: tuple[str, ...] = ("stabilizer", "camera", "optical")) -> BatchMotion:
+                 frames: tuple[str, ...] = ("stabilizer", "camera", "optical"), *,
+                 limits: str | None = None) -> BatchMotion:
     """Poses and twists of S, C and O for N states (the batch path, module docstring).
 
     Args:
@@ -339,8 +327,19 @@ def batch_motion(rig: Rig, batch: StateBatch, p_i_w: Any = None, v_i_w: Any = No
             ``pdot_i_c``), computed in the same pass.
         v_i_w: their velocity in W [m/s], (3,) or (N, 3); None for static points.
         frames: the frames to compute besides the camera.
+        limits: the limit policy: ``"raise"``, ``"clamp"`` (the clipped joints reported in
+            ``motion.configuration.clamped``) or ``"ignore"``; None: the rig's.
 
     Returns:
         A :class:`BatchMotion`.
+
+    Raises:
+        InvalidInputError: ``batch`` is not a StateBatch, or malformed points.
+        SingularityError, JointLimitError: as :meth:`BatchChain.run`.
     """
-    return _engine(rig).run(batch, p_i_w, v_i_w, frames)
+    if not isinstance(batch, StateBatch):
+        raise InvalidInputError("batch", "a gimbalpin.StateBatch (StateBatch.from_states, "
+                                "StateBatch.from_rpy, ...)", type(batch).__name__)
+    if not hasattr(rig, "engine"):
+        raise InvalidInputError("rig", "a gimbalpin.Rig", type(rig).__name__)
+    return rig.engine.chain.run(batch, p_i_w, v_i_w, frames, limits)

@@ -10,21 +10,19 @@ path and the hot path (same core, other kinematics) and the independent routes
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
-from ..configuration import solver_for
-from ..errors import GimbalpinDeprecationWarning, InvalidInputError
+from ..errors import InvalidInputError
 from ..model.camera import Intrinsics
+from ..state import State
 from .frames import REFERENCE_FRAMES, TwistViews, reference_frame
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
-    from ..state import State
+    from .engine import Rig
 
 __all__ = [
     "FRAME_ROLES_OF",
@@ -33,8 +31,8 @@ __all__ = [
     "FrameMotion",
     "camera_motion",
     "frame_pose",
-    "frame_twist",
     "reference_frame",
+    "reference_motion",
 ]
 
 #: The frames a motion reports: name -> the rig role it is.
@@ -96,9 +94,20 @@ class CameraMotion:
         return getattr(self, which)
 
 
+def _checked(rig: Any, state: Any, what: str = "state") -> None:
+    """Refuse what is not a rig and a State, naming the argument (not an AttributeError)."""
+    if not hasattr(rig, "engine"):
+        raise InvalidInputError("rig", "a gimbalpin.Rig (Rig.default(), Rig.from_config(...))",
+                                type(rig).__name__)
+    if not isinstance(state, State):
+        raise InvalidInputError(what, "a gimbalpin.State (State.from_rpy(...), "
+                                "State.from_dict(...)); for N states a StateBatch with "
+                                "batch_motion", type(state).__name__)
+
+
 def _frame_motion(rig: Rig, role: str) -> FrameMotion:
-    """Read one frame's pose and twists from ``rig.data`` (after forwardKinematics(q, v))."""
-    model, data = rig.model, rig.data
+    """Read one frame's pose and twists from the engine's Data (after forwardKinematics(q, v))."""
+    model, data = rig.model, rig.engine.data
     fid = rig.frame_ids[role]
     oMf = pin.updateFramePlacement(model, data, fid)
     return FrameMotion(
@@ -121,18 +130,31 @@ def camera_motion(rig: Rig, state: State) -> CameraMotion:
     WORLD.
 
     Args:
-        rig: the rig (its ``data`` buffer is overwritten).
+        rig: the rig.
         state: the state.
 
     Returns:
-        A :class:`CameraMotion` snapshot (arrays are copies, independent of ``rig.data``).
+        A :class:`CameraMotion` snapshot (arrays are copies, independent of any buffer).
 
     Raises:
+        InvalidInputError: ``rig`` is not a Rig or ``state`` not a State.
         SingularityError: the stabilizer's singularity (body pitch at +-90 deg on the note's rig).
         JointLimitError: a gimbal angle outside its limits, when the rig enforces them.
     """
-    q, v = solver_for(rig).qv(state)
-    pin.forwardKinematics(rig.model, rig.data, q, v)
+    _checked(rig, state)
+    q, v = rig.engine.solver.qv(state)
+    return reference_motion(rig, q, v)
+
+
+def reference_motion(rig: Rig, q: np.ndarray, v: np.ndarray) -> CameraMotion:
+    """The reference path's kinematics at a configuration the core packed (q (nq,), v (nv,)).
+
+    ``pin.forwardKinematics(model, data, q, v)`` on the rig engine's Data, then per frame
+    ``updateFramePlacement`` and ``getFrameVelocity`` in the three reference frames. For
+    callers that already hold the core's (q, v) (the aim's verification); else
+    :func:`camera_motion`.
+    """
+    pin.forwardKinematics(rig.model, rig.engine.data, q, v)
     return CameraMotion(
         q=q, v=v,
         camera=_frame_motion(rig, "camera_frame"),
@@ -154,26 +176,12 @@ def frame_pose(rig: Rig, state: State, frame: str = "camera") -> pin.SE3:
     Returns:
         ``pin.SE3`` W_M_F (a copy): rotation R_wf (F to W) and the origin p_f_w [m].
     """
-    if frame not in FRAME_ROLES_OF:
+    _checked(rig, state)
+    if not isinstance(frame, str) or frame not in FRAME_ROLES_OF:
         raise InvalidInputError("frame", f"one of {sorted(FRAME_ROLES_OF)}", repr(frame))
-    q = solver_for(rig).q_of(state)
+    q = rig.engine.solver.q_of(state)
     fid = rig.frame_ids[FRAME_ROLES_OF[frame]]
-    pin.forwardKinematics(rig.model, rig.data, q)
-    return pin.updateFramePlacement(rig.model, rig.data, fid).copy()
+    data = rig.engine.data
+    pin.forwardKinematics(rig.model, data, q)
+    return pin.updateFramePlacement(rig.model, data, fid).copy()
 
-
-def frame_twist(rig: Rig, state: State, frame: str = "camera",
-                reference: str | pin.ReferenceFrame = "local") -> np.ndarray:
-    """Deprecated (gimbalpin 0.1): the twist by ``computeFrameJacobian(q, frame, ref) @ v``.
-
-    Use ``camera_motion(rig, state).frame(frame).twist(reference)``; the Jacobian route is
-    compared with it in ``tests/test_kinematics.py``.
-    """
-    warnings.warn("gimbalpin.frame_twist is deprecated; use camera_motion(rig, state)"
-                  ".frame(frame).twist(reference)", GimbalpinDeprecationWarning, stacklevel=2)
-    if frame not in FRAME_ROLES_OF:
-        raise InvalidInputError("frame", f"one of {sorted(FRAME_ROLES_OF)}", repr(frame))
-    ref = reference_frame(reference)
-    q, v = solver_for(rig).qv(state)
-    J = pin.computeFrameJacobian(rig.model, rig.data, q, rig.frame_ids[FRAME_ROLES_OF[frame]], ref)
-    return J @ v

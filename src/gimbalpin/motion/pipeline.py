@@ -2,11 +2,11 @@
 
 For control loops (one state at a time, hundreds of times a second): everything that does not
 depend on the state (model, Data buffer, frame id, index tables, q and v buffers, the
-configuration solver) is made once in :class:`Pipeline`; per call the configuration core runs
-on Python floats (its scalar form, :mod:`gimbalpin.configuration`: the same code as the batch
-path's, no numpy call per operation), fills q and v in place, and one Pinocchio
-``forwardKinematics`` + ``updateFramePlacement`` + ``getFrameVelocity`` gives the twist; the
-point's velocity is eq. (18) written out on floats. It equals the reference path
+configuration solver, the rig engine's) is made once in :class:`Pipeline`; per call the
+configuration core runs on Python floats (its scalar form, :mod:`gimbalpin.configuration`: the
+same code as the batch path's, no numpy call per operation), fills q and v in place, and one
+Pinocchio ``forwardKinematics`` + ``updateFramePlacement`` + ``getFrameVelocity`` gives the twist;
+the point's velocity is eq. (18) written out on floats. It equals the reference path
 (:func:`gimbalpin.motion.kinematics.camera_motion` then :func:`gimbalpin.motion.points.
 point_velocity`) to round-off, in every mode and on every rig (``tests/test_pipeline.py``,
 ``gimbalpin check``).
@@ -14,17 +14,23 @@ point_velocity`) to round-off, in every mode and on every rig (``tests/test_pipe
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..backend import SCALAR
-from ..configuration import solver_for
+from ..errors import GimbalpinError, InvalidInputError
+from ..inputs import as_vector
+from ..outputs import ensure_finite
 from ..state import State
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from .engine import Rig
+
+_ARGS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate",
+         "gimbal_pitch_rate", "p_i_w", "v_i_w", "lock_yaw")
 
 __all__ = ["Pipeline"]
 
@@ -33,11 +39,14 @@ class Pipeline:
     """Camera twist and point velocity for one state at a time, with no per-call set-up.
 
     Args:
-        rig: the rig (the pipeline keeps its own Pinocchio Data buffer).
+        rig: the rig (the pipeline keeps its own Pinocchio Data buffer, so that its
+            :meth:`camera_pose` is its last call's whatever else runs on the rig).
     """
 
     def __init__(self, rig: Rig) -> None:
-        self.solver = solver_for(rig)
+        if not hasattr(rig, "engine"):
+            raise InvalidInputError("rig", "a gimbalpin.Rig", type(rig).__name__)
+        self.solver = rig.engine.solver
         self.model = rig.model
         self.data = rig.model.createData()
         self._fid = rig.frame_ids["camera_frame"]
@@ -69,13 +78,22 @@ class Pipeline:
         Raises:
             SingularityError: the stabilizer's singularity (body pitch at +-90 deg).
             JointLimitError: a gimbal angle outside the URDF limits (when enforced).
+            InvalidInputError: an argument that is not a numpy array of the shape above, or a
+                number (naming it; the values themselves are not checked here).
         """
-        R = R_wb.tolist()
-        w = omega_b_b.tolist()
-        solver = self.solver
-        angles, rates, _ = solver.joints(R, w, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
-                                         gimbal_pitch_rate, lock_yaw, SCALAR, None)
-        q, v = solver.pack(p_b_w.tolist(), R, v_b_w.tolist(), w, angles, rates)
+        try:
+            R = R_wb.tolist()
+            w = omega_b_b.tolist()
+            solver = self.solver
+            j = solver.joints(R, w, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
+                              gimbal_pitch_rate, lock_yaw, SCALAR, None)
+            q, v = solver.pack(p_b_w.tolist(), R, v_b_w.tolist(), w, j.angles, j.rates)
+            px, py, pz = p_i_w.tolist()
+            vel = None if v_i_w is None else v_i_w.tolist()
+        except GimbalpinError:
+            raise
+        except (AttributeError, TypeError, ValueError):
+            raise _which(locals()) from None
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, np.array(q), np.array(v))
         M = pin.updateFramePlacement(model, data, self._fid)
@@ -83,7 +101,6 @@ class Pipeline:
         vx, vy, vz, wx, wy, wz = twist.tolist()
         (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = M.rotation.tolist()
         tx, ty, tz = M.translation.tolist()
-        px, py, pz = p_i_w.tolist()
         dx, dy, dz = px - tx, py - ty, pz - tz
         x = c00 * dx + c10 * dy + c20 * dz  # p_i_c = R_wc^T (p_i_w - p_c_w)
         y = c01 * dx + c11 * dy + c21 * dz
@@ -91,8 +108,8 @@ class Pipeline:
         ux = -vx - (wy * z - wz * y)  # pdot = -v - omega x p_i_c (eq. (18) in C)
         uy = -vy - (wz * x - wx * z)
         uz = -vz - (wx * y - wy * x)
-        if v_i_w is not None:
-            ax, ay, az = v_i_w.tolist()
+        if vel is not None:
+            ax, ay, az = vel
             ux += c00 * ax + c10 * ay + c20 * az
             uy += c01 * ax + c11 * ay + c21 * az
             uz += c02 * ax + c12 * ay + c22 * az
@@ -104,8 +121,50 @@ class Pipeline:
         return M.rotation.copy(), M.translation.copy()
 
     def state(self, state: State, p_i_w: Any, v_i_w: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """The same, for a :class:`~gimbalpin.state.State` (its lock heading included)."""
-        return self(state.p_b_w, state.R_wb, state.v_b_w, state.omega_b_b, state.gimbal_yaw,
-                    state.gimbal_pitch, state.gimbal_yaw_rate, state.gimbal_pitch_rate,
-                    np.asarray(p_i_w, dtype=float),
-                    None if v_i_w is None else np.asarray(v_i_w, dtype=float), state.lock_yaw)
+        """The same, for a :class:`~gimbalpin.state.State` (its lock heading included).
+
+        Validated: the point and its velocity are checked (finite, (3,)), and a result that
+        overflowed (finite inputs near the float range's end) is refused naming the input of
+        largest magnitude.
+
+        Raises:
+            InvalidInputError: ``state`` is not a State, a malformed point, or an overflow.
+        """
+        if not isinstance(state, State):
+            raise InvalidInputError("state", "a gimbalpin.State", type(state).__name__)
+        p = as_vector(p_i_w, "point.position")
+        v = None if v_i_w is None else as_vector(v_i_w, "point.velocity")
+        twist, pdot = self(state.p_b_w, state.R_wb, state.v_b_w, state.omega_b_b,
+                           state.gimbal_yaw, state.gimbal_pitch, state.gimbal_yaw_rate,
+                           state.gimbal_pitch_rate, p, v, state.lock_yaw)
+        if not all(math.isfinite(x) for x in (*twist.tolist(), *pdot.tolist())):
+            inputs = {"body.position": state.p_b_w, "body.linear_velocity": state.v_b_w,
+                      "body.angular_velocity": state.omega_b_b, "point.position": p,
+                      "gimbal.yaw_rate": state.gimbal_yaw_rate,
+                      "gimbal.pitch_rate": state.gimbal_pitch_rate}
+            if v is not None:
+                inputs["point.velocity"] = v
+            ensure_finite({"twist": twist, "point_velocity": pdot}, inputs, "Pipeline.state")
+        return twist, pdot
+
+
+def _which(args: dict[str, Any]) -> InvalidInputError:
+    """The error naming the first argument of :meth:`Pipeline.__call__` of the wrong kind."""
+    shapes = {"p_b_w": (3,), "R_wb": (3, 3), "v_b_w": (3,), "omega_b_b": (3,), "p_i_w": (3,),
+              "v_i_w": (3,)}
+    for name in _ARGS:
+        value = args.get(name)
+        if name in shapes:
+            if value is None and name == "v_i_w":
+                continue
+            if not isinstance(value, np.ndarray) or value.shape != shapes[name]:
+                got = (f"shape {value.shape}" if isinstance(value, np.ndarray)
+                       else type(value).__name__)
+                return InvalidInputError(name, f"a numpy array of shape {shapes[name]} (the "
+                                         "hot path takes arrays; Pipeline.state takes a State)",
+                                         got)
+        elif not (value is None and name == "lock_yaw") and not isinstance(
+                value, int | float | np.floating | np.integer):
+            return InvalidInputError(name, "a number", type(value).__name__)
+    return InvalidInputError("(arguments)", "numpy arrays and numbers as documented",
+                             "something else")

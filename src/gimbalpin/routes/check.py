@@ -48,7 +48,7 @@ from .result import QUANTITIES, RouteResult
 from .sampling import sample_scenarios
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
 __all__ = [
     "FD_STEP",

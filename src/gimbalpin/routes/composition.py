@@ -32,12 +32,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from ..configuration import STABILIZER_SINGULARITY_TOL, solver_for
+from ..configuration import STABILIZER_SINGULARITY_TOL
 from ..errors import SingularityError
 from ..motion.kinematics import FrameMotion
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
     from ..state import State
 
 __all__ = ["ComposedMotion", "composed_motion"]
@@ -69,7 +69,8 @@ class ComposedMotion:
         ]
 
 
-def _unit_twists(rig: Rig, oMf: pin.SE3, support: set[int]) -> dict[str, np.ndarray]:
+def _unit_twists(rig: Rig, data: pin.Data, oMf: pin.SE3, support: set[int]
+                 ) -> dict[str, np.ndarray]:
     """Role -> Ad(F_M_J) [0; a_j] (6,) for each role joint that carries frame F."""
     out = {}
     fMo = oMf.inverse()
@@ -77,7 +78,7 @@ def _unit_twists(rig: Rig, oMf: pin.SE3, support: set[int]) -> dict[str, np.ndar
         slot = rig.joints[role]
         if slot.joint_id in support:
             axis_twist = np.concatenate([np.zeros(3), slot.axis])
-            out[role] = (fMo * rig.data.oMi[slot.joint_id]).action @ axis_twist
+            out[role] = (fMo * data.oMi[slot.joint_id]).action @ axis_twist
     return out
 
 
@@ -85,7 +86,7 @@ def composed_motion(rig: Rig, state: State) -> ComposedMotion:
     """Twists of S, C and O by the adjoint composition (module docstring).
 
     Args:
-        rig: the rig (its ``data`` buffer is overwritten).
+        rig: the rig (this route runs on a Pinocchio Data of its own).
         state: the state.
 
     Returns:
@@ -95,8 +96,9 @@ def composed_motion(rig: Rig, state: State) -> ComposedMotion:
     Raises:
         SingularityError: the levelling constraint is singular (body pitch at +-90 deg).
     """
-    model, data = rig.model, rig.data
-    q = solver_for(rig).q_of(state)  # the core's angles (and limits); the rates are ours
+    model = rig.model
+    data = model.createData()  # its own: this route shares no buffer with the core's paths
+    q = rig.engine.solver.q_of(state)  # the core's angles (and limits); the rates are ours
     pin.framesForwardKinematics(model, data, q)
     oMb = data.oMf[rig.frame_ids["base_link"]]
     V_b = np.concatenate([state.R_wb.T @ state.v_b_w, state.omega_b_b])  # body twist, in B
@@ -108,7 +110,7 @@ def composed_motion(rig: Rig, state: State) -> ComposedMotion:
         oMf = data.oMf[fid].copy()
         support = set(model.supports[model.frames[fid].parentJoint])
         base = (oMf.inverse() * oMb).action @ V_b
-        return oMf, base, _unit_twists(rig, oMf, support)
+        return oMf, base, _unit_twists(rig, data, oMf, support)
 
     roles = ("stabilizer_frame", "camera_frame", "optical_frame")
     cache = {role: parts(role) for role in roles}

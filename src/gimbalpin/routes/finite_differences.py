@@ -20,7 +20,7 @@ from . import derivation
 from .result import RouteResult
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
 __all__ = ["FD_STEP", "advance", "finite_difference_route"]
 

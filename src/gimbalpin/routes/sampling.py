@@ -7,14 +7,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..configuration import solver_for
 from ..errors import InvalidInputError, RigError
 from ..inputs import rotation_from_rpy
 from ..scenario import Scenario
 from ..state import StateBatch
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
 __all__ = ["sample_scenarios"]
 
@@ -53,7 +52,7 @@ def sample_scenarios(rig: Rig, n: int, seed: int = 0) -> list[Scenario]:
     """
     if n < 1:
         raise InvalidInputError("samples", "a positive number of samples", str(n))
-    solver = solver_for(rig)
+    solver = rig.engine.solver
     lock = solver.mode == "lock"
     rng = np.random.default_rng(seed)
     yaw_j, pitch_j = rig.joints["gimbal_yaw"], rig.joints["gimbal_pitch"]

@@ -6,22 +6,25 @@ into a state file (or ``state.replace(...)``) reproduces the aim through every p
 
 * **Angles**: :mod:`.aim_solve` (exact: a closed-form seed polished by Newton on Pinocchio's
   frame Jacobian of O), then lock mode's yaw from the joint angle by the core's inverse
-  (:meth:`~gimbalpin.configuration.ConfigurationSolver.yaw_for_joint`).
+  (:meth:`~gimbalpin.configuration.ConfigurationSolver.state_yaw`). The stabilizer is solved
+  once per aim (:func:`~gimbalpin.sensor.aim_solve.base_of`); every later step reuses it.
 * **Rates**: the target's velocity relative to O, in O (``point_velocity(motion, target,
   target_velocity, frame="optical")``), is affine in the two state rates: Pdot = Pdot_0 + A s,
   where Pdot_0 is its value at the aimed angles with zero gimbal rates (O's twist there is
   Pinocchio's LOCAL frame Jacobian of O times the core's v), and A = -[v_k + w_k x P]_k D: the
   Jacobian's columns [v_k; w_k] for the two joints times D, the joint rates per unit state
-  rate (the core: the identity, except lock mode's yaw joint). Zeroing Pdot's two components
-  across the axis (X, Y) is two linear equations in s; the target's image is then still
-  (xdot = Xdot / Z = 0 on the axis). Their conditioning |det A| / Z^2 is the sine of the angle
-  between the yaw axis and the line of sight on an ideal gimbal; below
+  rate (the core's ``rate_gain``: the identity, except lock mode's yaw joint). Zeroing Pdot's
+  two components across the axis (X, Y) is two linear equations in s; the target's image is
+  then still (xdot = Xdot / Z = 0 on the axis). Their conditioning |det A| / Z^2 is the sine of the
+  angle between the yaw axis and the line of sight on an ideal gimbal; below
   :data:`AIM_SINGULARITY_TOL` the aim is refused.
-* **Verification**: the aimed state goes through :func:`gimbalpin.camera_motion` (the
-  reference path); the target's off-axis distance and cross-axis velocity are reported
-  (``axis_error``, ``cross_axis_velocity``, each scaled by max(1, |.|)) and an aim beyond
-  :data:`AIM_TOL` = 1e-9 raises :class:`AimError` (a bug, never expected).
-
+* **Verification**: the aimed state's (q, v), packed by the core from the same solve, goes
+  through the reference path's kinematics
+  (:func:`gimbalpin.motion.kinematics.reference_motion`: ``forwardKinematics`` and
+  ``getFrameVelocity``, sharing neither the Jacobian nor Newton); the target's off-axis
+  distance and cross-axis velocity are reported (``axis_error``, ``cross_axis_velocity``,
+  each scaled by max(1, |.|)) and an aim beyond :data:`AIM_TOL` = 1e-9 raises :class:`AimError` (a
+bug, never expected).
 Frames: the target's position and velocity are in W [m, m/s]; the angles [rad] and rates
 [rad/s] are the gimbal's (state file's ``gimbal`` block).
 """
@@ -34,24 +37,22 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import GimbalpinError, SingularityError
+from ..backend import SCALAR
+from ..errors import AimError, InvalidInputError, SingularityError
 from ..inputs import as_vector
-from ..motion.kinematics import CameraMotion, camera_motion
+from ..motion.kinematics import CameraMotion, _checked, reference_motion
 from ..motion.points import point_position, point_velocity
+from ..motion.soa import cross
 from ..state import State
-from .aim_solve import AIM_SINGULARITY_TOL, cross_columns, gimbal_chain, solve_pointing
+from .aim_solve import AIM_SINGULARITY_TOL, Base, base_of, solve_pointing
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
 __all__ = ["AIM_SINGULARITY_TOL", "AIM_TOL", "AimError", "AimResult", "aim"]
 
 #: The aimed target must be on the axis, and its velocity along it, to this (scaled).
 AIM_TOL = 1e-9
-
-
-class AimError(GimbalpinError, ArithmeticError):
-    """An aim failed its own verification through the reference path (a bug: please report)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,26 +141,31 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
 
     Raises:
         SingularityError: the target straight along the yaw axis (threshold
-            :data:`AIM_SINGULARITY_TOL`), or the stabilizer's singularity.
+            :data:`AIM_SINGULARITY_TOL`, ``kind="aim"``), or the stabilizer's singularity
+            (``kind="stabilizer"``).
         JointLimitError: the target out of the joints' reach (without ``clamp``).
-        InvalidInputError: a malformed target, or one the gimbal cannot turn its axis onto.
+        InvalidInputError: a malformed target, previous aim or state, or a target the gimbal
+            cannot turn its axis onto.
     """
+    _checked(rig, state)
     t = as_vector(target_w, "target.position")
     v = np.zeros(3) if target_velocity_w is None else as_vector(target_velocity_w,
                                                                 "target.velocity")
-    prev = ((previous.joint_yaw, previous.joint_pitch) if isinstance(previous, AimResult)
-            else None if previous is None else (float(previous[0]), float(previous[1])))
-    chain = gimbal_chain(rig)
-    base = chain.base(state)
+    prev = _previous(previous)
+    solver = rig.engine.solver
+    base = base_of(rig, state)  # the one levelling solve of this aim
     pointing = solve_pointing(rig, state, t, prev, clamp, base)
-    yaw = chain.state_yaw(state, pointing.joint_yaw)
+    yaw = float(solver.state_yaw(base.level, pointing.joint_yaw, base.lock_yaw, SCALAR))
     rates, cond = ((0.0, 0.0), math.nan)
     if pointing.reachable:
-        rates, cond = _rates(chain, base, state, (pointing.joint_yaw, pointing.joint_pitch),
-                             (yaw, pointing.joint_pitch), t, v)
+        rates, cond = _rates(rig, base, state, (pointing.joint_yaw, pointing.joint_pitch), t, v)
     final = state.replace(gimbal_yaw=yaw, gimbal_pitch=pointing.joint_pitch,
                           gimbal_yaw_rate=rates[0], gimbal_pitch_rate=rates[1])
-    m = camera_motion(rig, final)  # the reference path: the verification
+    joints = solver.gimbal(base.level, yaw, pointing.joint_pitch, rates[0], rates[1],
+                           base.lock_yaw, SCALAR, limits="ignore" if clamp else None)
+    q, qd = solver.pack(base.p_b_w, base.R_wb, final.v_b_w.tolist(),
+                        final.omega_b_b.tolist(), joints.angles, joints.rates)
+    m = reference_motion(rig, np.array(q), np.array(qd))  # the verification
     P = point_position(m, t, "optical")
     Pd = point_velocity(m, t, v, "optical")
     axis_error = math.hypot(P[0], P[1]) / max(1.0, float(np.linalg.norm(P)))
@@ -168,8 +174,7 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
         raise AimError(f"the aim at {t.tolist()} failed its verification through "
                        f"camera_motion: off-axis {axis_error:.3g}, cross-axis velocity "
                        f"{cross:.3g} (tolerance {AIM_TOL:g}); please report it")
-    _, joint_rates = chain.joints(final, final.R_wb.tolist(), final.gimbal_yaw,
-                                  final.gimbal_pitch, rates[0], rates[1])
+    joint_rates = joints.rates
     return AimResult(
         state=final, motion=m, target_w=t, target_velocity_w=v,
         joint_yaw=pointing.joint_yaw, joint_pitch=pointing.joint_pitch,
@@ -179,35 +184,46 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
         iterations=pointing.iterations)
 
 
-def _rates(chain: Any, base: tuple[Any, ...], state: State, joints: tuple[float, float],
-           gimbal: tuple[float, float], t: np.ndarray, v: np.ndarray
-           ) -> tuple[tuple[float, float], float]:
+def _previous(previous: Any) -> tuple[float, float] | None:
+    """The previous command's (yaw, pitch) joint angles, or None; refusing what is neither."""
+    if previous is None:
+        return None
+    if isinstance(previous, AimResult):
+        return previous.joint_yaw, previous.joint_pitch
+    try:
+        a = as_vector(previous, "previous", 2)
+    except InvalidInputError:
+        raise InvalidInputError("previous", "an AimResult or the (yaw, pitch) joint angles "
+                                "[rad] of the previous command", repr(previous)) from None
+    return float(a[0]), float(a[1])
+
+
+def _rates(rig: Rig, base: Base, state: State, joints: tuple[float, float], t: np.ndarray,
+           v: np.ndarray) -> tuple[tuple[float, float], float]:
     """The state rates zeroing the target's cross-axis velocity in O (module docstring).
 
     O's twist at zero gimbal rates is Pinocchio's LOCAL frame Jacobian times the core's v
     (the body's motion and the stabilizer's rates, lock mode's yaw joint rate included); the
-    result is then verified by :func:`aim` through the reference path, which shares neither.
+    joint rates per unit state rate are the core's ``rate_gain``. The result is then verified
+    by :func:`aim` through the reference path, which shares neither.
     """
-    R_wo, p_o, J = chain.frame_jacobian(base, joints)
+    solver, chain = rig.engine.solver, rig.engine.gimbal
+    R_wo, p_o, J = chain.frame_jacobian(base.p_b_w, base.R_wb, base.stabilizer, joints)
     P = R_wo.T @ (t - p_o)
-    R = state.R_wb.tolist()
-    yaw, pitch = gimbal
-    angles, r0 = chain.joints(state, R, yaw, pitch, 0.0, 0.0)
-    _, v0 = chain.solver.pack(base[0], R, state.v_b_w.tolist(), state.omega_b_b.tolist(),
-                              angles, r0)
+    yaw = solver.state_yaw(base.level, joints[0], base.lock_yaw, SCALAR)
+    j0 = solver.gimbal(base.level, yaw, joints[1], 0.0, 0.0, base.lock_yaw, SCALAR,
+                       limits="ignore")
+    _, v0 = solver.pack(base.p_b_w, base.R_wb, state.v_b_w.tolist(), state.omega_b_b.tolist(),
+                        j0.angles, j0.rates)
     twist = J @ np.array(v0)  # [v; omega] of O in O, gimbal rates zero
-    Pd0 = R_wo.T @ v - twist[:3] - cross_columns(twist[3:, None], P)[:, 0]
-    A_joint = -(J[:3, chain.iv] + cross_columns(J[3:, chain.iv], P))  # dPdot / d(joint rates)
-    r_yaw = chain.joints(state, R, yaw, pitch, 1.0, 0.0)[1]
-    r_pitch = chain.joints(state, R, yaw, pitch, 0.0, 1.0)[1]
-    D = np.array([[r_yaw[2] - r0[2], r_pitch[2] - r0[2]],
-                  [r_yaw[3] - r0[3], r_pitch[3] - r0[3]]])  # joint rates per state rate
-    A = A_joint[:2] @ D
+    Pd0 = R_wo.T @ v - twist[:3] - cross(twist[3:], P)
+    Jg = J[:, chain.iv]
+    A = -(Jg[:3] + cross(Jg[3:], P))[:2] * np.array(solver.rate_gain)  # dPdot_xy / d(state rates)
     cond = abs(A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) / float(P[2] * P[2])
     if cond < AIM_SINGULARITY_TOL:
         raise SingularityError(
             "the aim's rates", cond, AIM_SINGULARITY_TOL,
             "the target lies (almost) straight along the gimbal's yaw axis, where the yaw is "
-            "undefined; move the target or the vehicle")
+            "undefined; move the target or the vehicle", kind="aim")
     s = np.linalg.solve(A, -Pd0[:2])
     return (float(s[0]), float(s[1])), cond

@@ -11,10 +11,11 @@ M_12 and M_2O the model's fixed placements, with mount offsets and rotations and
 The target p_t_w is on the optical axis when its O coordinates P = R_wo^T (p_t_w - p_o_w) have
 X = Y = 0 and Z > 0: two equations in the two angles, solved in two steps.
 
-1. **Seed, closed form** (Paden and Kahan's subproblem 2). Ignoring the offsets between the
-   joint axes and the optical centre, turning the optical axis z_O onto the target's direction
-   u (both in W, at a reference configuration) is exp(w_1 d_1) exp(w_2 d_2) z_O = u, with w_1,
-   w_2 the joints' world axes there and d the angle changes: c = exp(w_2 d_2) z_O =
+1. **Seed, closed form** (Paden and Kahan's subproblem 2,
+   :mod:`gimbalpin.configuration.subproblems`, the stabilizer's too). Ignoring the offsets
+   between the joint axes and the optical centre, turning the optical axis z_O onto the target's
+   direction u (both in W, at a reference configuration) is exp(w_1 d_1) exp(w_2 d_2) z_O = u, with
+   w_1, w_2 the joints' world axes there and d the angle changes: c = exp(w_2 d_2) z_O =
    exp(-w_1 d_1) u lies on a cone about each axis, c = alpha w_1 + beta w_2 + gamma (w_1 x w_2)
    with gamma = +-sqrt(...): the gimbal's two ways to a target, (alpha, beta) and
    (alpha +- pi, pi - beta) on a yaw-pitch gimbal.
@@ -45,24 +46,26 @@ is raised. Near it the angles are exact and the rates large but finite.
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..backend import SCALAR
-from ..configuration import LIMIT_TOL, solver_for
+from ..configuration import LIMIT_TOL
+from ..configuration.levelling import LevelSolution
+from ..configuration.subproblems import angle_about, two_cones
 from ..conventions import STATE_FIELDS
 from ..errors import InvalidInputError, JointLimitError, SingularityError
-from ..state import State, StateBatch
+from ..motion.gimbal import GimbalChain
+from ..motion.soa import cross
+from ..state import State
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
-__all__ = ["AIM_SINGULARITY_TOL", "NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "GimbalChain",
-           "Pointing", "cross_columns", "gimbal_chain", "solve_pointing"]
+__all__ = ["AIM_SINGULARITY_TOL", "NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "Base", "Pointing",
+           "base_of", "placement", "solve_pointing"]
 
 #: Smallest accepted sin(angle between the outer (yaw) axis and the target's direction).
 AIM_SINGULARITY_TOL = 1e-6
@@ -76,88 +79,43 @@ _TWO_PI = 2.0 * math.pi
 _UPRIGHT = 0.5 * math.pi + 1e-12
 
 
-class GimbalChain:
-    """What the pointing solve reads from a rig once (module docstring).
+@dataclass(frozen=True)
+class Base:
+    """What the aim needs of the body at one state, solved once (one levelling per attitude).
 
     Attributes:
-        joint_names: URDF names of (gimbal_yaw, gimbal_pitch).
-        limits: ((lower, upper) of the yaw joint, of the pitch joint) [rad], infinite when the
-            rig does not enforce them.
-        yaw_outer: the yaw joint is the outer one (nearer S).
-        lock: lock mode (the yaw joint angle is the core's wrapped one, in [-pi, pi]).
-        iv: (idx_v of the yaw joint, of the pitch joint).
+        p_b_w: (x, y, z) the body's position in W [m].
+        R_wb: R_WB as rows of floats.
+        level: the stabilizer's levelling solution (None in ``none`` mode).
+        stabilizer: the stabilizer joints' (roll, pitch) angles [rad].
+        lock_yaw: the state's held heading (None: the config's).
     """
 
-    def __init__(self, rig: Rig) -> None:
-        model = rig.model
-        self.model, self.data = model, model.createData()
-        self.fid = rig.frame_ids["optical_frame"]
-        self.solver = solver_for(rig)
-        yaw, pitch = rig.joints["gimbal_yaw"], rig.joints["gimbal_pitch"]
-        self.joint_names = (yaw.name, pitch.name)
-        self.iv = (yaw.idx_v, pitch.idx_v)
-        self.yaw_outer = yaw.joint_id in list(model.supports[pitch.joint_id])
-        self.outer_jid = yaw.joint_id if self.yaw_outer else pitch.joint_id
-        urdf = ((yaw.lower, yaw.upper), (pitch.lower, pitch.upper))
-        self.mid = tuple(0.5 * (lo + hi) for lo, hi in urdf)  # a seed inside the limits
-        self.limits = urdf if rig.settings.enforce_limits else ((-math.inf, math.inf),) * 2
-        self.lock = self.solver.mode == "lock"
-
-    def placement(self, base: tuple[Any, ...], theta: Any) -> tuple[np.ndarray, ...]:
-        """(R_wo (3, 3), p_o_w (3,), J (6, 2)) at the gimbal joint angles ``theta``.
-
-        ``base`` = (p_b_w, R_wb rows, stabilizer angles) from :meth:`base`; J holds the LOCAL
-        frame Jacobian columns of O for the (yaw, pitch) joints ([v; omega] in O per rad/s).
-        """
-        R, p, J = self.frame_jacobian(base, theta)
-        return R, p, J[:, self.iv]
-
-    def frame_jacobian(self, base: tuple[Any, ...], theta: Any) -> tuple[np.ndarray, ...]:
-        """(R_wo, p_o_w, J (6, nv)): O's pose and its whole LOCAL frame Jacobian (Pinocchio)."""
-        p, R, s0, s1 = base
-        q, _ = self.solver.pack(p, R, None, None, (s0, s1, float(theta[0]), float(theta[1])),
-                                None)
-        q_arr = np.array(q)
-        pin.computeJointJacobians(self.model, self.data, q_arr)
-        M = pin.updateFramePlacement(self.model, self.data, self.fid)
-        J = pin.getFrameJacobian(self.model, self.data, self.fid, pin.LOCAL)
-        return M.rotation.copy(), M.translation.copy(), J
-
-    def base(self, state: State) -> tuple[Any, ...]:
-        """The state's body pose and the core's stabilizer angles (gimbal angles ignored).
-
-        Raises:
-            SingularityError: at the stabilizer's singularity.
-        """
-        R = state.R_wb.tolist()
-        angles = self.joints(state, R, self.state_yaw(state, self.mid[0]), self.mid[1], 0.0,
-                             0.0)[0]
-        return state.p_b_w.tolist(), R, angles[0], angles[1]
-
-    def state_yaw(self, state: State, joint_yaw: float) -> float:
-        """The state's gimbal_yaw putting the yaw joint at ``joint_yaw`` (the core's inverse)."""
-        if not self.lock:
-            return float(joint_yaw)
-        batch = StateBatch.from_states([state])
-        return float(self.solver.yaw_for_joint(batch, np.array([joint_yaw]))[0])
-
-    def joints(self, state: State, R: Any, yaw: float, pitch: float, yaw_rate: float,
-               pitch_rate: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """The core's role-joint (angles, rates) for the state's body with these gimbal fields."""
-        angles, rates, _ = self.solver.joints(R, state.omega_b_b.tolist(), yaw, pitch, yaw_rate,
-                                              pitch_rate, state.lock_yaw, SCALAR, None)
-        return angles, rates
+    p_b_w: tuple[float, float, float]
+    R_wb: Any
+    level: LevelSolution | None
+    stabilizer: tuple[float, float]
+    lock_yaw: float | None
 
 
-_CHAINS: weakref.WeakKeyDictionary[Any, GimbalChain] = weakref.WeakKeyDictionary()
+def base_of(rig: Rig, state: State) -> Base:
+    """The state's :class:`Base`: the body pose and the core's stabilizer (gimbal ignored).
+
+    Raises:
+        SingularityError: at the stabilizer's singularity (``kind="stabilizer"``).
+    """
+    solver = rig.engine.solver
+    R = state.R_wb.tolist()
+    lev = solver.level(R, state.omega_b_b.tolist(), SCALAR)
+    j = solver.gimbal(lev, 0.0, 0.0, 0.0, 0.0, state.lock_yaw, SCALAR, limits="ignore")
+    return Base(tuple(state.p_b_w.tolist()), R, lev, (j.angles[0], j.angles[1]),
+                state.lock_yaw)
 
 
-def gimbal_chain(rig: Rig) -> GimbalChain:
-    """The rig's :class:`GimbalChain` (made on first use, kept while the rig lives)."""
-    chain = _CHAINS.get(rig)
-    if chain is None:
-        chain = _CHAINS[rig] = GimbalChain(rig)
-    return chain
+def placement(chain: GimbalChain, base: Base, theta: Any) -> tuple[np.ndarray, ...]:
+    """(R_wo, p_o_w, J (6, 2)): O at the gimbal joint angles ``theta``, the gimbal's columns."""
+    R, p, J = chain.frame_jacobian(base.p_b_w, base.R_wb, base.stabilizer, theta)
+    return R, p, J[:, chain.iv]
 
 
 @dataclass(frozen=True)
@@ -178,48 +136,32 @@ class Pointing:
     iterations: int
 
 
-def cross_columns(W: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """(3, k): each column of W (3, k) crossed with P (3,) (numpy's cross is slow on these)."""
-    return np.array([W[1] * P[2] - W[2] * P[1], W[2] * P[0] - W[0] * P[2],
-                     W[0] * P[1] - W[1] * P[0]])
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-def _angle(w: np.ndarray, u: np.ndarray, v: np.ndarray) -> float:
-    """Subproblem 1: the angle about the unit axis w turning u onto v (their projections)."""
-    up, vp = u - w * (w @ u), v - w * (w @ v)
-    return math.atan2(float(w @ _cross(up, vp)), float(up @ vp))
-
-
 def _seeds(w1: np.ndarray, w2: np.ndarray, p: np.ndarray, q: np.ndarray
            ) -> list[tuple[float, float]]:
-    """Subproblem 2: (d1, d2) with exp(w1 d1) exp(w2 d2) p = q (unit vectors, module docstring)."""
-    c12 = float(w1 @ w2)
-    den = c12 * c12 - 1.0
-    alpha = (c12 * float(w2 @ p) - float(w1 @ q)) / den
-    beta = (c12 * float(w1 @ q) - float(w2 @ p)) / den
-    n = _cross(w1, w2)
-    g2 = (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * c12) / float(n @ n)
+    """Subproblem 2: (d1, d2) with exp(w1 d1) exp(w2 d2) p = q (unit vectors, module docstring).
+
+    c = exp(w2 d2) p = exp(-w1 d1) q lies on the cone about w1 through q and about w2 through
+    p; each c gives d1 (subproblem 1 about w1, c onto q) and d2 (about w2, p onto c).
+    """
+    a, b = tuple(w1.tolist()), tuple(w2.tolist())
+    pp, qq = tuple(p.tolist()), tuple(q.tolist())
+    c0, n, g2 = two_cones(a, b, float(w1 @ q), float(w2 @ p))
     out = []
     for gamma in {math.sqrt(max(g2, 0.0)), -math.sqrt(max(g2, 0.0))}:
-        c = alpha * w1 + beta * w2 + gamma * n
-        out.append((_angle(w1, c, q), _angle(w2, p, c)))
+        c = (c0[0] + gamma * n[0], c0[1] + gamma * n[1], c0[2] + gamma * n[2])
+        out.append((angle_about(a, c, qq, SCALAR)[0], angle_about(b, pp, c, SCALAR)[0]))
     return out
 
 
-def _newton(chain: GimbalChain, base: tuple[Any, ...], t: np.ndarray, theta: np.ndarray
+def _newton(chain: GimbalChain, base: Base, t: np.ndarray, theta: np.ndarray
             ) -> tuple[np.ndarray, float, int] | None:
     """Newton from ``theta``: (joint angles, Z of the target in O, iterations), or None."""
     theta = np.array(theta, dtype=float)
     last = math.inf
     for it in range(1, _MAX_ITER + 1):
-        R, p, J = chain.placement(base, theta)
+        R, p, J = placement(chain, base, theta)
         P = R.T @ (t - p)
-        A = -(J[:3] + cross_columns(J[3:], P))[:2]
+        A = -(J[:3] + cross(J[3:], P))[:2]
         det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
         if det == 0.0 or not math.isfinite(det):
             return None
@@ -273,7 +215,7 @@ def _preference(c: tuple[float, float], previous: tuple[float, float] | None) ->
 
 def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
                    previous: tuple[float, float] | None = None, clamp: bool = False,
-                   base: tuple[Any, ...] | None = None) -> Pointing:
+                   base: Base | None = None) -> Pointing:
     """The gimbal joint angles that put ``target_w`` on the optical axis (module docstring).
 
     Args:
@@ -284,7 +226,7 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
             nearest candidate is taken; None: the upright image, then the smallest angles.
         clamp: a target out of the joints' reach gives the least-violating solution clamped to
             the limits (``reachable`` False) instead of an error.
-        base: the state's :meth:`GimbalChain.base`, if the caller has it.
+        base: the state's :func:`base_of`, if the caller has it.
 
     Raises:
         SingularityError: the target straight along the outer (yaw) axis, or the stabilizer's
@@ -294,25 +236,25 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
             (no angles put it on the axis, e.g. a mount tilting the axis out of the pitch
             plane).
     """
-    chain = gimbal_chain(rig)
-    base = chain.base(state) if base is None else base
+    chain = rig.engine.gimbal
+    base = base_of(rig, state) if base is None else base
     t = np.asarray(target_w, dtype=float)
     ref = np.array(chain.mid if previous is None else previous, dtype=float)
-    R, p, J = chain.placement(base, ref)
-    oMi = chain.data.oMi[chain.outer_jid]
-    line = t - oMi.translation
+    R, p, J = placement(chain, base, ref)
+    line = t - chain.outer_origin()
     dist = float(np.linalg.norm(t - p))
     if dist < 1e-9 or np.linalg.norm(line) < 1e-9:
         raise InvalidInputError("target.position", "a point away from the camera's optical "
                                 "centre and the gimbal's axes", f"{t.tolist()}")
     w_yaw, w_pitch = R @ J[3:, 0], R @ J[3:, 1]  # the joints' world axes (unit)
     w1, w2 = (w_yaw, w_pitch) if chain.yaw_outer else (w_pitch, w_yaw)
-    sin_axis = float(np.linalg.norm(_cross(w1, line / np.linalg.norm(line))))
+    sin_axis = float(np.linalg.norm(cross(w1, line / np.linalg.norm(line))))
     if sin_axis < AIM_SINGULARITY_TOL:
         raise SingularityError(
             "the aim", sin_axis, AIM_SINGULARITY_TOL,
             "the target lies straight along the gimbal's yaw axis (e.g. straight below a level "
-            "gimbal), where the yaw angle is undefined; move the target or the vehicle")
+            "gimbal), where the yaw angle is undefined; move the target or the vehicle",
+            kind="aim")
     starts = [ref] if previous is not None else []
     for d1, d2 in _seeds(w1, w2, R[:, 2], (t - p) / dist):
         d = (d1, d2) if chain.yaw_outer else (d2, d1)

@@ -33,7 +33,7 @@ from ..motion.kinematics import CameraMotion, camera_motion
 from ..motion.optics import image_motion
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
     from ..state import State
 
 __all__ = ["MIN_GRAZING_ANGLE", "LocateResult", "locate"]

@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from ..errors import GimbalpinError
+from ..errors import BrowserError
 
 __all__ = ["BrowserError", "HeadlessBrowser", "find_chromium", "screenshot"]
 
@@ -24,10 +24,6 @@ _FLAGS = [
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
     "--disable-dev-shm-usage", "--hide-scrollbars", "--mute-audio",
 ]
-
-
-class BrowserError(GimbalpinError):
-    """Chromium is missing or failed."""
 
 
 def find_chromium() -> str | None:

@@ -25,7 +25,7 @@ from .meshes import MeshProbe
 from .scene import LEGEND, TRIAD_LENGTHS, SceneFrame, ViewOptions
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
 __all__ = ["RecordingWindow", "RigView", "new_visualizer"]
 

@@ -29,7 +29,7 @@ from ..state import State
 from .geometry import ArrowShape, arrow_shape
 
 if TYPE_CHECKING:
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
 __all__ = [
     "LEGEND",

@@ -24,16 +24,12 @@ import sys
 import time
 from typing import Any
 
-from ..errors import GimbalpinError
+from ..errors import ServerError
 
 __all__ = ["DEFAULT_HOST", "ServerError", "ViewerServer"]
 
 DEFAULT_HOST = "127.0.0.1"
 _START_TIMEOUT = 30.0
-
-
-class ServerError(GimbalpinError):
-    """The viewer server could not start (port taken, bad address, ...)."""
 
 
 class ViewerServer:

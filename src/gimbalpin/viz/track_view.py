@@ -21,7 +21,7 @@ from .scene import ViewOptions, default_view, scene_frame
 
 if TYPE_CHECKING:
     from ..flight.track import TrackResult
-    from ..model.rig import Rig
+    from ..motion.engine import Rig
 
 __all__ = ["MAX_FRAMES", "track_frames", "write_track_html"]
 
