@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["Cols", "apply_const", "cross", "dot", "rotate", "vec_const"]
+__all__ = ["Cols", "apply_const", "cross", "dot", "rotate", "solve2", "vec_const"]
 
 Cols = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -64,11 +64,23 @@ def rotate(cols: Cols, axis: np.ndarray, c: Any, s: Any) -> Cols:
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (3, N) arrays (or a (3,) constant with a (3, N) array)."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    """Row-wise cross product a x b of (3, N) arrays, a (3,) with a (3, N), or two (3,).
+
+    The one hand-written cross product of the package (numpy's ``cross`` costs microseconds of
+    set-up on these small shapes).
+    """
+    return np.array((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]))
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise dot product of (3, N) arrays (or a (3,) constant), shape (N,)."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def solve2(A: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """x with A x = b for a (2, 2) A (Cramer's rule; the caller has checked det A != 0)."""
+    (a00, a01), (a10, a11) = A.tolist()
+    b0, b1 = b.tolist()
+    det = a00 * a11 - a01 * a10
+    return (b0 * a11 - a01 * b1) / det, (a00 * b1 - b0 * a10) / det

@@ -42,7 +42,7 @@ from ..errors import AimError, InvalidInputError, SingularityError
 from ..inputs import as_vector
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
 from ..motion.points import point_position, point_velocity
-from ..motion.soa import cross
+from ..motion.soa import cross, solve2
 from ..state import State
 from .aim_solve import AIM_SINGULARITY_TOL, Base, base_of, solve_pointing
 
@@ -225,5 +225,4 @@ def _rates(rig: Rig, base: Base, state: State, joints: tuple[float, float], t: n
             "the aim's rates", cond, AIM_SINGULARITY_TOL,
             "the target lies (almost) straight along the gimbal's yaw axis, where the yaw is "
             "undefined; move the target or the vehicle", kind="aim")
-    s = np.linalg.solve(A, -Pd0[:2])
-    return (float(s[0]), float(s[1])), cond
+    return solve2(A, -Pd0[:2]), cond

@@ -58,7 +58,7 @@ from ..configuration.subproblems import angle_about, two_cones
 from ..conventions import STATE_FIELDS
 from ..errors import InvalidInputError, JointLimitError, SingularityError
 from ..motion.gimbal import GimbalChain
-from ..motion.soa import cross
+from ..motion.soa import cross, solve2
 from ..state import State
 
 if TYPE_CHECKING:
@@ -165,7 +165,7 @@ def _newton(chain: GimbalChain, base: Base, t: np.ndarray, theta: np.ndarray
         det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
         if det == 0.0 or not math.isfinite(det):
             return None
-        step = -np.linalg.solve(A, P[:2])
+        step = -np.array(solve2(A, P[:2]))
         size = float(np.max(np.abs(step)))
         if size > NEWTON_MAX_STEP:
             step *= NEWTON_MAX_STEP / size
