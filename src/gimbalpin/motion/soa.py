@@ -79,7 +79,7 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def solve2(A: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-    """x with A x = b for a (2, 2) A (Cramer's rule; the caller has checked det A != 0)."""
+    """X with A x = b for a (2, 2) A (Cramer's rule; the caller has checked det A != 0)."""
     (a00, a01), (a10, a11) = A.tolist()
     b0, b1 = b.tolist()
     det = a00 * a11 - a01 * a10
