@@ -18,10 +18,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from .conventions import QUATERNION_NORM_TOLERANCE, ROTATION_TOLERANCE
 from .errors import InvalidInputError
+from .rotations import matrices_from_quaternions, matrices_from_rpy, matrix_from_quaternion
 
 __all__ = [
     "as_array",
@@ -194,21 +194,7 @@ def rotation_from_quaternion(quaternion_xyzw: Any, field: str = "quaternion") ->
             f"a unit quaternion [x, y, z, w] (norm within {QUATERNION_NORM_TOLERANCE:g} of 1; "
             "normalise it first)", "the zero quaternion" if nv == 0.0 else f"norm {nv:.9g}",
             index=i if batched else None)
-    if not batched:
-        x, y, z, w = q / norm
-        return np.array(pin.Quaternion(w, x, y, z).toRotationMatrix())  # w-first constructor
-    x, y, z, w = (q / norm[:, None]).T
-    R = np.empty((len(q), 3, 3))
-    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    R[:, 0, 1] = 2 * (x * y - z * w)
-    R[:, 0, 2] = 2 * (x * z + y * w)
-    R[:, 1, 0] = 2 * (x * y + z * w)
-    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    R[:, 1, 2] = 2 * (y * z - x * w)
-    R[:, 2, 0] = 2 * (x * z - y * w)
-    R[:, 2, 1] = 2 * (y * z + x * w)
-    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    return matrices_from_quaternions(q) if batched else matrix_from_quaternion(q)
 
 
 def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
@@ -220,16 +206,7 @@ def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
     if a.shape[-1:] != (3,) or a.ndim not in (1, 2):
         raise InvalidInputError(field, "[roll, pitch, yaw] [rad] (or (N, 3))", f"shape {a.shape}")
     _finite(a, field, a.ndim == 2, 3)
-    if a.ndim == 1:
-        return np.array(pin.rpy.rpyToMatrix(float(a[0]), float(a[1]), float(a[2])))
-    cr, sr = np.cos(a[:, 0]), np.sin(a[:, 0])
-    cp, sp = np.cos(a[:, 1]), np.sin(a[:, 1])
-    cy, sy = np.cos(a[:, 2]), np.sin(a[:, 2])
-    R = np.empty((len(a), 3, 3))
-    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = -sp, cp * sr, cp * cr
-    return R
+    return matrices_from_rpy(a) if a.ndim == 2 else matrices_from_rpy(a[None])[0]
 
 
 def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:

@@ -7,14 +7,9 @@ through the rig's engine (``rig.engine.solver``; :func:`gimbalpin.configure` for
 limits policy and the q/v packing; :mod:`.result` holds the :class:`JointSolution`.
 """
 
+from .limits import LIMIT_POLICIES, LIMIT_TOL
 from .result import ROLES, JointSolution
-from .solver import (
-    LIMIT_POLICIES,
-    LIMIT_TOL,
-    STABILIZER_SINGULARITY_TOL,
-    ConfigurationSolver,
-    RoleJoints,
-)
+from .solver import STABILIZER_SINGULARITY_TOL, ConfigurationSolver, RoleJoints
 
 __all__ = [
     "LIMIT_POLICIES",

@@ -45,21 +45,13 @@ from ..errors import InvalidInputError, RigError, SingularityError
 from ..rotations import quaternion_xyzw, quaternions_xyzw
 from ..state import State, StateBatch
 from .levelling import Levelling, LevelSolution
-from .limits import LIMIT_POLICIES, LIMIT_TOL, check_limits, clamp, pick
+from .limits import LIMIT_POLICIES, check_limits, clamp, pick
 from .result import ROLES, JointSolution
 
 if TYPE_CHECKING:
     from ..model.rig import RigModel
 
-__all__ = [
-    "LIMIT_POLICIES",
-    "LIMIT_TOL",
-    "ROLES",
-    "STABILIZER_SINGULARITY_TOL",
-    "ConfigurationSolver",
-    "JointSolution",
-    "RoleJoints",
-]
+__all__ = ["ConfigurationSolver", "RoleJoints", "STABILIZER_SINGULARITY_TOL"]
 
 #: Smallest accepted levelling margin and |det| of the rates' 2x2 system (both equal
 #: |cos(pitch)| on the default rig): pitch within 5.7e-5 deg of +-90 deg is refused.
