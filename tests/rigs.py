@@ -1,9 +1,12 @@
-"""Rigs the core did not ship, built for the tests (by the builder, by attach, by hand edits)."""
+"""Rigs the core did not ship, built for the tests (by the builder, by attach, by hand edits),
+and reachable aims on them (shared by the sensor and flight tests)."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
+
+import numpy as np
 
 import gimbalpin as gp
 from gimbalpin.model.settings import RigSettings
@@ -79,3 +82,15 @@ def mode_rig(mode: str, lock_yaw: float = 0.7, enforce: bool = True) -> gp.Rig:
     """The default rig in a stabilizer mode."""
     return gp.Rig.from_urdf_string(default_text(), settings=RigSettings(
         stabilizer_mode=mode, lock_yaw=lock_yaw, enforce_limits=enforce), source=f"{mode} rig")
+
+
+def reachable_cases(rig, n, seed):
+    """States from the sampler (gimbal within the limits) and targets on their optical axes."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for sc in gp.sample_scenarios(rig, n, seed):
+        pose = gp.frame_pose(rig, sc.state, "optical")
+        target = pose.translation + rng.uniform(1.0, 100.0) * pose.rotation[:, 2]
+        out.append((sc.state.replace(gimbal_yaw=0.0, gimbal_pitch=0.0, gimbal_yaw_rate=0.0,
+                                     gimbal_pitch_rate=0.0), target, rng.uniform(-5, 5, 3)))
+    return out

@@ -22,7 +22,7 @@ from gimbalpin.routes.check import (
     finite_difference_route,
     pinocchio_route,
 )
-from rigs import general_rigs, mode_rig
+from rigs import general_rigs, mode_rig, reachable_cases
 
 from conftest import assert_close
 
@@ -37,18 +37,6 @@ def rigs_by_mode():
     return {(name, mode): rig if mode == "follow" else rig.with_settings(stabilizer_mode=mode,
                                                                           lock_yaw=0.7)
             for name, rig in base.items() for mode in MODES}
-
-
-def reachable_cases(rig, n, seed):
-    """States from the sampler (gimbal within the limits) and targets on their optical axes."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for sc in gp.sample_scenarios(rig, n, seed):
-        pose = gp.frame_pose(rig, sc.state, "optical")
-        target = pose.translation + rng.uniform(1.0, 100.0) * pose.rotation[:, 2]
-        out.append((sc.state.replace(gimbal_yaw=0.0, gimbal_pitch=0.0, gimbal_yaw_rate=0.0,
-                                     gimbal_pitch_rate=0.0), target, rng.uniform(-5, 5, 3)))
-    return out
 
 
 def fd_route(rig, state, target, vel):

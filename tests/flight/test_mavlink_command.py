@@ -21,8 +21,7 @@ from gimbalpin.flight.mavlink_command import (
     write_tlog,
 )
 from gimbalpin.routes.finite_differences import advance
-from rigs import general_rigs
-from test_aim import reachable_cases
+from rigs import general_rigs, reachable_cases
 
 MODES = ("follow", "lock", "none")
 
