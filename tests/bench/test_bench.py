@@ -1,4 +1,6 @@
-"""The benchmark suite: every case reported, its ratios consistent, and a wrong path fails it."""
+"""The benchmark suite: every case reported, its ratios consistent, and a wrong path fails it;
+its outputs checked first and written together; a missing or foreign --compare file is an
+error."""
 
 from __future__ import annotations
 
@@ -6,6 +8,7 @@ import json
 
 import pytest
 
+import gimbalpin as gp
 from gimbalpin import bench
 from gimbalpin.bench.cases import BATCH_MODES, HOT_CASES
 from gimbalpin.cli import main
@@ -62,3 +65,37 @@ def test_a_disagreeing_path_fails_the_suite(monkeypatch, target):
         monkeypatch.setattr(batch.BatchKinematics, "run", wrong_run)
     with pytest.raises(bench.BenchError, match="disagrees"):
         bench.run_suite(quick=True)
+
+
+def _fake_report(**kwargs):
+    return {"machine": {"processor": "x", "cpus": 2, "python": "3", "numpy": "2",
+                        "pinocchio": "3"}, "quick": True, "repeats": 1, "results": []}
+
+
+def test_bench_outputs_are_checked_first_and_written_together(tmp_path, capsys, monkeypatch):
+    from gimbalpin.bench import runner
+
+    monkeypatch.setattr(runner, "run_suite", lambda **k: pytest.fail("ran before the check"))
+    assert main(["bench", "--quick", "--json", str(tmp_path / "no" / "b.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["bench", "--quick", "--plot", str(tmp_path / "b.xyz")]) == 2
+    assert "--plot: expected a file name ending in one of" in capsys.readouterr().err
+    monkeypatch.setattr(runner, "run_suite", _fake_report)
+    monkeypatch.setattr(runner, "plot", lambda report, path: (_ for _ in ()).throw(
+        gp.InputFileError(path, "cannot be written (disk full)")))
+    assert main(["bench", "--quick", "--json", str(tmp_path / "b.json"), "--plot",
+                 str(tmp_path / "b.png")]) == 2
+    assert "disk full" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # the JSON waits for the plot: neither is written
+    monkeypatch.undo()
+    monkeypatch.setattr(runner, "run_suite", _fake_report)
+    assert main(["bench", "--quick", "--json", str(tmp_path / "b.json"), "--plot",
+                 str(tmp_path / "b.png")]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.json", "b.png"]
+
+
+def test_bench_compare_with_a_missing_or_foreign_file_is_an_error(tmp_path, capsys):
+    assert main(["bench", "--quick", "--compare", str(tmp_path / "nothere.json")]) == 2
+    assert "nothere.json" in capsys.readouterr().err
+    (tmp_path / "x.json").write_text("[1, 2]")
+    assert main(["bench", "--quick", "--compare", str(tmp_path / "x.json")]) == 2

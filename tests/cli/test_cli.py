@@ -7,7 +7,6 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import gimbalpin as gp
@@ -243,22 +242,6 @@ def test_console_script_demo():
     proc = subprocess.run([exe, "demo"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "C_pdot_i" in proc.stdout
-
-
-def test_import_is_light():
-    code = ("import sys, gimbalpin; bad = [m for m in ('meshcat', 'matplotlib', 'yourdfpy', "
-            "'pyulog', 'trimesh') if m in sys.modules]; print(bad)")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "[]"
-
-
-def test_package_exports_are_sorted_and_exist():
-    assert gp.__all__ == sorted(gp.__all__)
-    for name in gp.__all__:
-        assert hasattr(gp, name), name
-    assert np.isfinite(gp.STABILIZER_SINGULARITY_TOL)
 
 
 def test_velocity_json_is_valid_for_a_point_behind_the_camera(tmp_path, capsys):

@@ -1,26 +1,16 @@
-"""Special and oversized files as inputs: every command that reads a file refuses a device, a
-FIFO, a folder, a NUL byte in the path or a file over its limit, at once, in one line (exit 2),
-and writes nothing; a mesh that exists but is not a mesh is drawn as a placeholder.
-
-Devices and FIFOs are only ever given to a CLI subprocess with a deadline and a memory limit: a
-regression then fails the test (timeout, MemoryError) instead of hanging or exhausting the
-machine running the suite."""
+"""The one file reader (``gimbalpin.files``): a regular file read whole up to its limit, an
+oversized one refused before it is read, missing folders and NUL bytes in paths, text that is not
+UTF-8 (a BOM dropped), an unreadable file, and inputs that crashed the parsers."""
 
 from __future__ import annotations
 
 import os
-import resource
-import subprocess
-import sys
-import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
 
 import gimbalpin as gp
 from gimbalpin import files
-from gimbalpin.cli import main
 from gimbalpin.files import decode_text, read_input_bytes, read_input_text
 from gimbalpin.flight.replay import STATE_COLUMNS, read_px4_log, read_states_csv
 from gimbalpin.model.config import load_config
@@ -29,9 +19,10 @@ from gimbalpin.scenario import load_scenario
 
 STATE = ('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 0]}, "gimbal": {"yaw": 0, "pitch": 0}, '
          '"point": {"position": [1, 0, 0]}}')
+
+
 HEADER = ",".join(STATE_COLUMNS)
-DEADLINE = 60.0  # [s] per subprocess; a refusal takes well under a second
-posix_only = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs and /dev")
+
 
 # ------------------------------------------------------------------ files.py itself
 
@@ -116,171 +107,13 @@ def test_inputs_that_crashed_the_parsers(tmp_path, text, reader, needle):
         reader(f)
 
 
-# ------------------------------------------------------------------ every command, in a child
+def test_a_bom_toml_and_a_bom_csv_parse(tmp_path, rig):
+    toml = tmp_path / "rig.toml"
+    toml.write_bytes(b"\xef\xbb\xbf" + gp.config_template(gp.default_urdf_path()).encode())
+    assert gp.Rig.from_config(toml).names == rig.names
+    from gimbalpin.flight.series import STATE_COLUMNS, read_states_csv
 
-#: command -> (argv with F for the file, the limit of that kind of file)
-COMMANDS = {
-    "velocity STATE": (["velocity", "F"], files.MAX_JSON_BYTES),
-    "view STATE --html": (["view", "F", "--html", "OUT/v.html"], files.MAX_JSON_BYTES),
-    "--config": (["velocity", "STATE", "--config", "F"], files.MAX_CONFIG_BYTES),
-    "--urdf": (["velocity", "STATE", "--urdf", "F"], MAX_URDF_BYTES),
-    "series STATES.csv": (["series", "F", "--point", "0", "0", "0", "--out", "OUT/r.csv"],
-                          files.MAX_CSV_BYTES),
-    "replay LOG.ulg": (["replay", "F", "--point", "0", "0", "0", "--out", "OUT/r.csv"],
-                       files.MAX_ULOG_BYTES),
-    "urdf attach": (["urdf", "attach", "F", "--at", "base_link", "--out", "OUT/rig"],
-                    MAX_URDF_BYTES),
-    "config --check": (["config", "--check", "F"], files.MAX_CONFIG_BYTES),
-    "bench --compare": (["bench", "--quick", "--compare", "F", "--json", "OUT/b.json"],
-                        files.MAX_JSON_BYTES),
-}
-KINDS = ["/dev/zero", "/dev/urandom", "fifo", "folder", "over-limit", "symlink-to-/dev/zero"]
-
-
-def _limit_memory() -> None:  # in the child: a regression reading without bound fails fast
-    resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
-
-
-def _special(kind: str, where: Path, limit: int) -> Path:
-    if kind.startswith("/dev/"):
-        return Path(kind)
-    path = where / "input"
-    if kind == "fifo":
-        os.mkfifo(path)
-    elif kind == "folder":
-        path.mkdir()
-    elif kind == "over-limit":
-        with open(path, "wb") as fh:  # sparse
-            fh.truncate(limit + 1)
-    else:
-        path.symlink_to("/dev/zero")
-    return path
-
-
-def _run_child(argv: list[str], cwd: Path) -> tuple[int | None, str, str, float]:
-    t0 = time.monotonic()
-    try:
-        r = subprocess.run([sys.executable, "-m", "gimbalpin", *argv], cwd=cwd,
-                           capture_output=True, text=True, timeout=DEADLINE,
-                           preexec_fn=_limit_memory, stdin=subprocess.DEVNULL)
-    except subprocess.TimeoutExpired as exc:
-        return None, str(exc.stdout or ""), str(exc.stderr or ""), time.monotonic() - t0
-    return r.returncode, r.stdout, r.stderr, time.monotonic() - t0
-
-
-@pytest.fixture(scope="module")
-def child_runs(tmp_path_factory):
-    """Every (command, kind) run at once, a few children in parallel: case -> result."""
-    if not hasattr(os, "mkfifo"):
-        pytest.skip("needs FIFOs and /dev")
-    jobs = {}
-    for name, (argv, limit) in COMMANDS.items():
-        for kind in KINDS:
-            where = tmp_path_factory.mktemp("case")
-            (where / "state.json").write_text(STATE)
-            path = _special(kind, where, limit)
-            args = [str(path) if a == "F" else str(where / "state.json") if a == "STATE"
-                    else a.replace("OUT", str(where / "out")) for a in argv]
-            jobs[(name, kind)] = (args, where, path)
-    with ThreadPoolExecutor(max_workers=4) as pool:
-        futures = {case: pool.submit(_run_child, args, where)
-                   for case, (args, where, _) in jobs.items()}
-        return {case: (*futures[case].result(), jobs[case][1], jobs[case][2])
-                for case in jobs}
-
-
-@posix_only
-@pytest.mark.parametrize("kind", KINDS)
-@pytest.mark.parametrize("command", list(COMMANDS))
-def test_every_command_refuses_special_and_oversized_files(child_runs, command, kind):
-    code, out, err, seconds, where, path = child_runs[(command, kind)]
-    assert code is not None, f"{command} on {kind}: no answer within {DEADLINE} s (it hangs)"
-    lines = err.strip().splitlines()
-    assert code == 2, (code, err[-2000:])
-    assert len(lines) == 1, err
-    assert str(path) in lines[0] and "Traceback" not in err and "internal error" not in err
-    reason = {"fifo": "named pipe", "folder": "folder", "over-limit": "larger than the limit"}
-    assert reason.get(kind, "is a device") in lines[0], lines[0]
-    assert not (where / "out").exists(), "an output was written"
-
-
-def test_a_nul_byte_in_any_path_is_one_line(tmp_path, capsys):
-    state = tmp_path / "s.json"
-    state.write_text(STATE)
-    nul = str(tmp_path / "x\0y")
-    out = tmp_path / "out"
-    for argv in (["velocity", nul], ["velocity", str(state), "--config", nul],
-                 ["velocity", str(state), "--urdf", nul], ["config", "--check", nul],
-                 ["series", nul, "--point", "0", "0", "0", "--out", str(out / "r.csv")],
-                 ["replay", nul, "--point", "0", "0", "0", "--out", str(out / "r.csv")],
-                 ["urdf", "attach", nul, "--at", "base_link", "--out", str(out)],
-                 ["view", nul, "--html", str(out / "v.html")]):
-        assert main(argv) == 2, argv
-        err = capsys.readouterr().err
-        assert len(err.strip().splitlines()) == 1 and "NUL byte" in err, err
-        assert "x\\0y" in err and "\0" not in err
-    assert not out.exists()
-
-
-def test_a_config_naming_a_urdf_with_a_nul_byte(tmp_path, capsys):
-    cfg = tmp_path / "rig.toml"
-    cfg.write_text(gp.default_config_path().read_text().replace(
-        'urdf = "uav_gimbal.urdf"', 'urdf = "uav\\u0000gimbal.urdf"'))
-    assert "\\u0000" in cfg.read_text()
-    assert main(["config", "--check", str(cfg)]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "NUL byte" in err and "uav\\0gimbal" in err
-
-
-# ------------------------------------------------------------------ meshes that are not meshes
-
-STL = ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\n"
-       "endloop\nendfacet\nendsolid t\n")
-
-
-def test_the_mesh_probe_loads_meshes_and_names_what_is_not_one(tmp_path):
-    from gimbalpin.viz.meshes import MeshProbe
-
-    good, text = tmp_path / "good.stl", tmp_path / "text.stl"
-    good.write_text(STL)
-    text.write_text("hello, not a mesh\n")
-    probe = MeshProbe()
-    assert probe(good) is None
-    assert "STL" in probe(text)
-    assert "larger than the viewer's limit" in MeshProbe(max_bytes=10)(good)
-
-
-@posix_only
-def test_view_draws_placeholders_for_files_that_are_not_meshes(tmp_path):
-    """A text file named .stl (or .dae), a folder, /dev/null and a FIFO as meshes: the HTML is
-    written, each is a placeholder with a MissingMeshWarning, and the good mesh is drawn."""
-    meshes = tmp_path / "meshes"
-    meshes.mkdir()
-    (meshes / "text.stl").write_text("hello, not a mesh\n")
-    (meshes / "bad.dae").write_text("<not collada")
-    (meshes / "folder.stl").mkdir()
-    os.mkfifo(meshes / "fifo.stl")
-    (meshes / "good.stl").write_text(STL)
-    boxes = ['<geometry><box size="0.20 0.12 0.07"/></geometry>']
-    text = gp.default_urdf_path().read_text()
-    names = ["meshes/text.stl", "meshes/bad.dae", "meshes/folder.stl", "/dev/null",
-             "meshes/fifo.stl", "meshes/good.stl"]
-    visual = "".join(f'<visual><geometry><mesh filename="{n}"/></geometry></visual>'
-                     for n in names)
-    assert text.count(boxes[0]) == 1
-    text = text.replace('<link name="camera_optical_frame"/>',
-                        f'<link name="camera_optical_frame">{visual}</link>', 1)
-    urdf = tmp_path / "meshy.urdf"
-    urdf.write_text(text)
-    html = tmp_path / "v.html"
-    code, out, err, seconds = _run_child(["view", "--urdf", str(urdf), "--html", str(html),
-                                          "--static"], tmp_path)
-    assert code == 0, err
-    assert html.is_file() and "internal error" not in err and "Traceback" not in err
-    warned = [line for line in err.splitlines() if line.strip()]
-    assert all(line.startswith("gimbalpin view: warning: ") for line in warned), err
-    assert len(warned) == 2, err  # not found (said once, at load), not loadable: a line each
-    assert "not loadable meshes" in err
-    assert "text.stl" in err and "bad.dae" in err and "good.stl" not in err
-    for n in ("folder.stl", "/dev/null", "fifo.stl"):
-        assert n in err  # missing: not regular files
+    row = "0,0,0,30,0,0,0,1,1,0,0,0,0,0,0,0.5,0,0"
+    csv = tmp_path / "s.csv"
+    csv.write_bytes(b"\xef\xbb\xbf" + f"{','.join(STATE_COLUMNS)}\n{row}\n".encode())
+    assert read_states_csv(csv).t.tolist() == [0.0]

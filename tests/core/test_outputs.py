@@ -1,17 +1,15 @@
-"""Non-finite output: finite but huge inputs overflow inside the computation; no writer may then
-print Infinity/NaN (velocity --json, text), write NaNs into a page (view --html) or empty cells
-(series): the result is an error naming the input, nothing is written. Values undefined by
-design (the pixel of a point behind the camera: a JSON null, an empty CSV cell) stay.
+"""Non-finite output (``gimbalpin.outputs``): finite but huge inputs overflow inside the
+computation; no writer may then print Infinity/NaN (velocity --json, text) or write NaNs into a
+page (view --html): the result is an error naming the input, nothing is written. Values undefined
+by design (the pixel of a point behind the camera: a JSON null) stay. The guards themselves, on
+generated results and rows. (The states CSV's side of this: tests/flight/test_series.py.)
 
-The inputs are generated (seeded): random fields of a state file or a states CSV set to random
-magnitudes up to the float range's end, the others ordinary."""
+The inputs are generated (seeded): random fields of a state file set to random magnitudes up to
+the float range's end, the others ordinary."""
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import math
 import re
 
 import numpy as np
@@ -19,13 +17,6 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.cli import main
-from gimbalpin.flight.replay import evaluate_series
-from gimbalpin.flight.series import (
-    STATE_COLUMNS,
-    FlightSeries,
-    read_states_csv,
-    write_results_csv,
-)
 from gimbalpin.outputs import (
     ensure_finite,
     ensure_finite_rows,
@@ -35,7 +26,11 @@ from gimbalpin.outputs import (
 
 VECTORS = ("body.position", "body.linear_velocity", "body.angular_velocity", "point.position",
            "point.velocity")
+
+
 SCALARS = ("gimbal.yaw_rate", "gimbal.pitch_rate")
+
+
 NAN_TOKEN = re.compile(r"\b(nan|inf|infinity)\b", re.IGNORECASE)
 
 
@@ -137,78 +132,6 @@ def test_view_writes_no_nan_into_the_page(tmp_path, capsys):
         assert len(err.strip().splitlines()) == 1 and fields[0] in err, err
 
 
-def _csv(rng, n, huge=()):
-    """A states CSV text of ``n`` rows, and the (row, column) of each huge value."""
-    cols = list(STATE_COLUMNS)
-    rows = []
-    for k in range(n):
-        row = {c: 0.0 for c in cols}
-        row.update(t=0.1 * k, z=30.0, qw=1.0, vx=2.0, gimbal_pitch=0.5)
-        rows.append(row)
-    placed = []
-    for _ in range(len(huge)):
-        k, c = int(rng.integers(0, n)), str(rng.choice(huge))
-        rows[k][c] = float(rng.choice([-1, 1]) * rng.uniform(1, 1.7) * 1e308)
-        placed.append((k, c))
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, cols, lineterminator="\n")
-    w.writeheader()
-    w.writerows({c: repr(v) for c, v in r.items()} for r in rows)
-    return buf.getvalue(), rows, placed
-
-
-def test_series_never_writes_an_empty_cell_for_an_overflow(tmp_path, capsys):
-    rng = np.random.default_rng(5)
-    columns = ["x", "y", "vx", "vy", "vz", "wx", "wy", "wz", "gimbal_yaw_rate",
-               "gimbal_pitch_rate"]
-    refused = 0
-    for case in range(25):
-        text, rows, placed = _csv(rng, int(rng.integers(2, 12)),
-                                  tuple(rng.choice(columns, size=rng.integers(1, 3))))
-        src, out = tmp_path / f"in{case}.csv", tmp_path / f"out{case}.csv"
-        src.write_text(text)
-        code, stdout, err = _run(["series", str(src), "--point", "20", "5", "0", "--out",
-                                  str(out)], capsys)
-        if code == 0:
-            assert _cells_defined(out)
-            continue
-        refused += 1
-        assert code == 2 and not out.exists() and stdout == "", err
-        assert len(err.strip().splitlines()) == 1, err
-        m = re.search(r"line (\d+), column '(\w+)'", err)
-        assert m, err
-        k = int(m.group(1)) - 2  # the header is line 1
-        row = rows[k]
-        largest = max(row, key=lambda c: abs(row[c]))
-        assert m.group(2) == largest, (err, row)
-        assert (k, largest) in placed
-    assert refused > 5
-
-
-def _cells_defined(path):
-    table = list(csv.DictReader(path.open()))
-    pixel = ("image_pixel_u", "image_pixel_v", "image_pixel_velocity_u", "image_pixel_velocity_v")
-    for row in table:
-        behind = row["image_behind_camera"] == "1"  # flags are written 0 / 1
-        for c, v in row.items():
-            if v == "":
-                assert behind and c in pixel, (c, row)
-            else:
-                assert math.isfinite(float(v)), (c, v)
-    return True
-
-
-def test_results_csv_cells_are_empty_only_where_the_pixel_is_undefined(tmp_path, rig):
-    sc = gp.sample_scenarios(rig, 200, seed=9)
-    series = FlightSeries(np.arange(200) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
-    res = evaluate_series(rig, series, [3.0, 1.0, 0.0])
-    behind = res["image_behind_camera"] == 1.0
-    assert 0 < behind.sum() < 200  # both kinds present
-    path = write_results_csv(tmp_path / "r.csv", series, res)
-    assert _cells_defined(path)
-    assert len(read_states_csv(path).t) == 200
-
-
 def test_the_guard_itself_on_generated_results():
     rng = np.random.default_rng(8)
     for _ in range(200):
@@ -249,16 +172,3 @@ def test_the_row_guard_skips_what_is_undefined_by_design():
     with pytest.raises(gp.InvalidInputError, match=r"^f.csv line 4, column 'vx'.*got 1e\+300"):
         ensure_finite_rows(cols, inputs, lambda k: label(k + 2),
                            undefined={"u": np.array([False, True, False])})
-
-
-def test_a_point_that_overflows_a_series_is_named(tmp_path, capsys):
-    rng = np.random.default_rng(12)
-    text, _, _ = _csv(rng, 4)
-    src, out = tmp_path / "in.csv", tmp_path / "o.csv"
-    src.write_text(text)
-    for point in (["-1.7e308", "0", "1e308"], ["1.6e308", "1.6e308", "-1.6e308"]):
-        code, stdout, err = _run(["series", str(src), "--point", *point, "--out", str(out)],
-                                 capsys)
-        assert code == 2 and not out.exists(), err
-        assert err.startswith("gimbalpin series: error: --point: expected values small enough")
-        assert re.search(r"at .*in\.csv line \d overflowed", err), err

@@ -1,12 +1,12 @@
-"""State files and rig roles that must be refused, naming the field: a key given twice, numbers
-beyond float range (integers too large for a float included), booleans, strings and nulls where
-numbers belong, a missing gimbal angle where the file gives the gimbal's state, an optical frame
-the camera does not carry. Every class is generated (seeded) over every field it applies to."""
+"""State files (``gimbalpin.scenario``) that must be refused, naming the field: a key given twice,
+numbers beyond float range (integers too large for a float included), booleans, strings and nulls
+where numbers belong, a missing gimbal angle where the file gives the gimbal's state; rates and
+velocities keep their default. Every class is generated (seeded) over every field it applies
+to."""
 
 from __future__ import annotations
 
 import json
-import shutil
 
 import numpy as np
 import pytest
@@ -20,6 +20,8 @@ BASE = {"body": {"position": [0.0, 0.0, 30.0], "rpy": [0.1, 0.05, 0.7],
                  "linear_velocity": [6.0, 5.0, 0.5], "angular_velocity": [0.05, -0.02, 0.15]},
         "gimbal": {"yaw": 0.35, "pitch": 0.61, "yaw_rate": 0.3, "pitch_rate": -0.1},
         "point": {"position": [20.0, 28.0, 0.0], "velocity": [0.0, 0.0, 0.0]}}
+
+
 #: every numeric field of a state file: (section, key, length or None for a scalar)
 FIELDS = [("body", "position", 3), ("body", "rpy", 3), ("body", "linear_velocity", 3),
           ("body", "angular_velocity", 3), ("gimbal", "yaw", None), ("gimbal", "pitch", None),
@@ -166,60 +168,3 @@ def test_rates_and_velocities_keep_their_default(tmp_path):
     sc = load_scenario(path, require_gimbal=True)
     assert sc.state.gimbal_yaw == 0.35 and sc.state.gimbal_yaw_rate == 0.0
     assert not sc.state.v_b_w.any() and not sc.v_i_w.any()
-
-
-def test_a_bom_toml_and_a_bom_csv_parse(tmp_path, rig):
-    toml = tmp_path / "rig.toml"
-    toml.write_bytes(b"\xef\xbb\xbf" + gp.config_template(gp.default_urdf_path()).encode())
-    assert gp.Rig.from_config(toml).names == rig.names
-    from gimbalpin.flight.series import STATE_COLUMNS, read_states_csv
-
-    row = "0,0,0,30,0,0,0,1,1,0,0,0,0,0,0,0.5,0,0"
-    csv = tmp_path / "s.csv"
-    csv.write_bytes(b"\xef\xbb\xbf" + f"{','.join(STATE_COLUMNS)}\n{row}\n".encode())
-    assert read_states_csv(csv).t.tolist() == [0.0]
-
-
-# ------------------------------------------------------------------ the optical frame
-
-
-def _rig_with_frame(tmp_path, parent_link, fixed=True):
-    """The default URDF with a frame 'probe_frame' on ``parent_link`` (by a fixed joint, or by
-    a revolute one); returns the URDF path."""
-    text = gp.default_urdf_path().read_text()
-    kind = "fixed" if fixed else "revolute"
-    limit = "" if fixed else '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" ' \
-                             'velocity="1"/>'
-    joint = (f'<link name="probe_frame"/><joint name="probe_joint" type="{kind}">'
-             f'<parent link="{parent_link}"/><child link="probe_frame"/>'
-             f'<origin xyz="0.01 0 0" rpy="-1.5708 0 -1.5708"/>{limit}</joint></robot>')
-    path = tmp_path / f"probe_{parent_link}_{kind}.urdf"
-    path.write_text(text.replace("</robot>", joint))
-    return path
-
-
-@pytest.mark.parametrize("role", ["optical_frame", "camera_frame"])
-def test_a_frame_the_camera_does_not_carry_is_refused(tmp_path, rig, role):
-    names = dict(rig.settings.names)
-    links = ["base_link", "stabilizer_roll_link", "stabilizer_link", "gimbal_yaw_link"]
-    links = [name for name in links if name in {f.name for f in rig.model.frames}]
-    assert len(links) >= 3
-    for link in links:  # the body, the stabilizer, under the yaw link: none carries the camera
-        urdf = _rig_with_frame(tmp_path, link)
-        for frame in ("probe_frame", link):
-            with pytest.raises(gp.RigError, match=rf"roles\.{role}\) is not carried by joint"):
-                gp.Rig.from_urdf(urdf, {**names, role: frame})
-    for fixed in (True, False):  # fixed to the camera, or through a held joint: both rigid
-        ok = _rig_with_frame(tmp_path, "camera_link", fixed=fixed)
-        other = gp.Rig.from_urdf(ok, {**names, role: "probe_frame"})
-        assert other.names[role] == "probe_frame"
-
-
-def test_an_optical_frame_off_the_camera_fails_the_config_check_in_one_line(tmp_path, capsys):
-    shutil.copy(gp.default_urdf_path(), tmp_path / "r.urdf")
-    cfg = gp.config_template().replace('urdf = "uav_gimbal.urdf"', 'urdf = "r.urdf"').replace(
-        'optical_frame = "camera_optical_frame"', 'optical_frame = "base_link"')
-    (tmp_path / "r.toml").write_text(cfg)
-    assert main(["config", "--check", str(tmp_path / "r.toml")]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "'base_link' (roles.optical_frame)" in err

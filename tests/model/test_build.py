@@ -1,8 +1,12 @@
-"""The rig builder and gimbal attach: round trips through Pinocchio and yourdfpy."""
+"""The rig builder and gimbal attach (``gimbalpin.model.build``): round trips through Pinocchio
+and yourdfpy; a rig name must be a plain file name (generated, seeded); attach writes where the
+meshes are found, and missing meshes are one line."""
 
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -11,7 +15,7 @@ import yourdfpy
 
 import gimbalpin as gp
 from gimbalpin.cli import main
-from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig, write_rig
+from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig, rig_name, write_rig
 from rigs import iris_urdf
 
 from conftest import assert_close
@@ -176,3 +180,92 @@ def test_cli_build_and_attach(tmp_path, capsys):
     assert main(["urdf", "attach", str(uav), "--at", "wing", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "no link named 'wing'" in err and "body" in err and len(err.strip().splitlines()) == 1
+
+
+# ------------------------------------------------------------------ rig names
+
+
+def _bad_names(rng):
+    names = ["", ".hidden", "-x", "a/b", "../up", "a\\b", "a b", "a\nb", "a\rb", "a\tb",
+             "x" * 101, "rig\x00", "r\x7fg", "r\u200bg", "ok;rm", "a:b", "a*b"]
+    for _ in range(20):
+        c = chr(int(rng.choice([rng.integers(0, 32), rng.integers(127, 160), 0x2028,
+                                ord(str(rng.choice(list(" /\\:*?\"<>|'`$;&"))))])))
+        k = int(rng.integers(0, 5))
+        names.append("rig"[:k] + c + "rig"[k:])
+    return names
+
+
+def test_a_rig_name_must_be_a_plain_file_name(tmp_path, capsys):
+    rng = np.random.default_rng(9)
+    for name in ("rig", "my_rig-2", "Rig.v2", "drone7"):
+        assert rig_name(name) == name
+    out = tmp_path / "out"
+    for name in _bad_names(rng):
+        with pytest.raises(gp.InvalidInputError, match="^name: expected a plain file name"):
+            rig_name(name)
+        if "\0" in name:
+            continue  # argv cannot carry a NUL byte
+        assert main(["urdf", "build", "--out", str(out), "--name", name]) == 2, repr(name)
+        o, err = capsys.readouterr()
+        assert o == "" and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+        assert not out.exists(), repr(name)  # not even the folder
+
+
+# ------------------------------------------------------------------ attach and its meshes
+
+
+def test_attach_writes_where_the_meshes_are(tmp_path):
+    uav = tmp_path / "uav"
+    (uav / "meshes").mkdir(parents=True)
+    stl = ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+           "endloop\nendfacet\nendsolid t\n")
+    (uav / "meshes" / "hull.stl").write_text(stl)
+    (uav / "pkg" / "meshes").mkdir(parents=True)
+    (uav / "pkg" / "meshes" / "arm.stl").write_text(stl)
+    text = gp.default_urdf_path().read_text().replace(
+        '<geometry><box size="0.20 0.12 0.07"/></geometry>',
+        '<geometry><mesh filename="meshes/hull.stl"/></geometry></visual><visual><geometry>'
+        '<mesh filename="package://pkg/meshes/arm.stl"/></geometry>', 1)
+    urdf = uav / "uav.urdf"
+    urdf.write_text(text)
+    out = tmp_path / "elsewhere" / "rigs"
+    text2, settings = attach_gimbal(urdf, "base_link", GimbalParams(prefix="g_"))
+    assert set(settings.package_dirs) == {str(uav.resolve()), str((uav / "pkg").resolve())}
+    _, cfg = write_rig(text2, settings, out, "rig")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", gp.MissingMeshWarning)
+        gp.Rig.from_config(cfg)  # found from the rig's own folder, through package_dirs
+    r = subprocess.run([sys.executable, "-m", "gimbalpin", "config", "--check", str(cfg)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+
+
+def test_missing_meshes_are_one_line_and_yourdfpy_says_nothing(tmp_path):
+    text = gp.default_urdf_path().read_text().replace(
+        '<geometry><box size="0.20 0.12 0.07"/></geometry>',
+        '<geometry><mesh filename="package://nowhere/a.stl"/></geometry></visual><visual>'
+        '<geometry><mesh filename="meshes/b.dae"/></geometry>', 1)
+    urdf = tmp_path / "uav.urdf"
+    urdf.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "gimbalpin", "urdf", "attach", str(urdf), "--at",
+                        "base_link", "--prefix", "g_", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr  # the load back says it once; no source line, no logging
+    assert lines[0].startswith("gimbalpin urdf: warning: ") and "2 visual mesh file(s)" in lines[0]
+    assert "Unable to resolve" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "gimbalpin", "view", "--config",
+                        str(tmp_path / "o" / "rig.toml"), "--html", str(tmp_path / "v.html")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+@pytest.mark.skipif(IRIS is None, reason="example-robot-data is not installed")
+def test_the_iris_attached_finds_its_meshes(tmp_path):
+    text, settings = attach_gimbal(IRIS, "iris__base_link")
+    _, cfg = write_rig(text, settings, tmp_path, "iris_rig")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", gp.MissingMeshWarning)
+        gp.Rig.from_config(cfg)

@@ -1,4 +1,5 @@
-"""Rig configs (TOML): loading, defaults, and every bad input naming its key."""
+"""Rig configs (TOML): loading, defaults, every bad input naming its key, and the printed
+template loading from any folder."""
 
 from __future__ import annotations
 
@@ -209,3 +210,32 @@ def test_limits_are_enforced_unless_disabled(rig_dir, rig):
     st_yaw = gp.State.from_rpy([0, 0, 0], [0, 0, 0], gimbal_yaw=-3.0)
     with pytest.raises(gp.InvalidInputError, match="gimbal.yaw.*gimbal_yaw"):
         gp.camera_motion(rig, st_yaw)
+
+
+# ------------------------------------------------------------------ the transaction
+
+
+def _tree(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+# ------------------------------------------------------------------ the template
+
+
+def test_the_printed_template_loads_from_any_folder(tmp_path, capsys):
+    assert main(["config", "--template"]) == 0
+    cfg = tmp_path / "elsewhere" / "rig.toml"
+    cfg.parent.mkdir()
+    cfg.write_text(capsys.readouterr().out)
+    assert main(["config", "--check", str(cfg)]) == 0
+    assert str(gp.default_urdf_path().resolve()) in capsys.readouterr().out
+    out = tmp_path / "new" / "dir"
+    assert main(["config", "--template", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["uav_gimbal.toml", "uav_gimbal.urdf"]
+    capsys.readouterr()
+    assert main(["config", "--check", str(out / "uav_gimbal.toml")]) == 0
+    assert str(out / "uav_gimbal.urdf") in capsys.readouterr().out
+    before = _tree(out)
+    assert main(["config", "--template", "--out", str(out)]) == 2  # exists: --force
+    assert "exists already" in capsys.readouterr().err and _tree(out) == before
+    assert main(["config", "--template", "--out", str(out), "--force"]) == 0
