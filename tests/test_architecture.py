@@ -1,4 +1,5 @@
-"""The house's rules, checked on the source: no import cycle, small modules, no patched Rig.
+"""The house's rules, checked on the source: no import cycle, the floors, small modules, no
+patched Rig, and a test tree laid out like the package.
 
 Imports made inside functions count (they hide a cycle, they do not remove it); imports under
 ``if TYPE_CHECKING:`` do not (they never run).
@@ -43,26 +44,51 @@ def _runtime_nodes(tree: ast.AST):
             stack.append(child)
 
 
+def _root_exports() -> dict[str, str]:
+    """name -> the module ``gimbalpin/__init__.py`` takes it from (``gp.camera_motion`` ->
+    ``gimbalpin.motion.kinematics``); names it defines itself (``__version__``) are not here."""
+    out = {}
+    for node in ast.parse(MODULES["gimbalpin"].read_text()).body:
+        if isinstance(node, ast.ImportFrom) and node.level == 1:
+            module = ".".join(["gimbalpin"] + ([node.module] if node.module else []))
+            for a in node.names:
+                sub = f"{module}.{a.name}"
+                out[a.asname or a.name] = sub if sub in MODULES else module
+    return out
+
+
+ROOT_EXPORTS = _root_exports()
+
+
+def _imports(name: str, tree: ast.AST, is_package: bool):
+    """(gimbalpin module, line) of each import in ``tree`` that runs, at any depth. A name taken
+    from the package itself (``from gimbalpin import camera_motion``, ``from .. import x``) counts
+    as the module the package takes it from; the package's own constants count as nothing."""
+    package = name.split(".") if is_package else name.split(".")[:-1]
+    for node in _runtime_nodes(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[: len(package) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            cands = [target] + [f"{target}.{a.name}" for a in node.names]
+            if target == "gimbalpin":
+                cands += [ROOT_EXPORTS[a.name] for a in node.names if a.name in ROOT_EXPORTS]
+        elif isinstance(node, ast.Import):
+            cands = [a.name for a in node.names]
+        else:
+            continue
+        for c in cands:
+            if c in MODULES and c != name and not name.startswith(c + ".") and "." in c:
+                yield c, node.lineno
+
+
 def import_graph() -> dict[str, set[str]]:
     """module -> the gimbalpin modules it imports (at any depth of its code, at run time)."""
-    edges: dict[str, set[str]] = {m: set() for m in MODULES}
-    for name, path in MODULES.items():
-        package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
-        for node in _runtime_nodes(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom):
-                if node.level:
-                    base = package[: len(package) - (node.level - 1)]
-                    target = ".".join(base + ([node.module] if node.module else []))
-                else:
-                    target = node.module or ""
-                cands = [target] + [f"{target}.{a.name}" for a in node.names]
-            elif isinstance(node, ast.Import):
-                cands = [a.name for a in node.names]
-            else:
-                continue
-            edges[name] |= {c for c in cands if c in MODULES and c != name
-                            and not name.startswith(c + ".") and "." in c}
-    return edges
+    return {name: {c for c, _ in _imports(name, ast.parse(path.read_text()),
+                                           path.name == "__init__.py")}
+            for name, path in MODULES.items()}
 
 
 def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
@@ -157,3 +183,132 @@ def test_import_gimbalpin_is_light_and_every_module_imports():
         if name.endswith("__main__"):
             continue
         importlib.import_module(name)
+
+
+# ------------------------------------------------------------------ the floors
+
+#: The floors, bottom to top: a module imports modules of its own package and of lower floors,
+#: never a higher floor nor another package of its own floor. Floor 0 (the top-level modules) is
+#: in the order of their own imports (0.0 imports nothing of gimbalpin, 0.1 only 0.0, ...); each
+#: subpackage is one package, whole. Where two packages share a floor, neither imports the other
+#: (today: routes and sensor; viz and bench). cli, the top, imports bench and viz.
+FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("0.0", ("conventions", "errors", "backend")),
+    ("0.1", ("optional", "inputs", "files")),
+    ("0.2", ("outputs", "output_files", "euler", "state")),
+    ("0.3", ("scenario",)),
+    ("1", ("model",)),
+    ("2", ("configuration",)),
+    ("3", ("motion",)),
+    ("4", ("routes", "sensor")),
+    ("5", ("flight",)),
+    ("6.0", ("viz", "bench")),
+    ("6.1", ("cli",)),
+)
+#: Outside the floors: the package (it imports every floor to export it), ``python -m``, and the
+#: 0.1 module aliases (they reach every floor by name). A module on a floor imports none of them.
+OUTSIDE_FLOORS = ("gimbalpin", "gimbalpin.__main__", "gimbalpin._legacy")
+#: Imports that break the floors and stay for now, each with its reason: (importer, imported).
+#: Empty: today's code keeps every floor. An entry here is a debt, not a rule.
+ALLOWED_ACROSS_FLOORS: frozenset[tuple[str, str]] = frozenset()
+
+FLOOR_OF = {pkg: (rank, label) for rank, (label, pkgs) in enumerate(FLOORS) for pkg in pkgs}
+
+
+def _package(module: str) -> str:
+    """``gimbalpin.model.rig`` -> ``model``; ``gimbalpin.state`` -> ``state``."""
+    return module.split(".")[1]
+
+
+def floor_violations(edges: dict[str, dict[str, int]]) -> list[str]:
+    """Each import (importer -> {imported: line}) that reaches up, across or outside the floors."""
+    out = []
+    for a in sorted(edges):
+        if a in OUTSIDE_FLOORS:
+            continue
+        for b, line in sorted(edges[a].items()):
+            where = f"{a} (line {line}) imports {b}"
+            if (a, b) in ALLOWED_ACROSS_FLOORS:
+                continue
+            if b in OUTSIDE_FLOORS:
+                out.append(f"{where}, which is outside the floors (it reaches every floor)")
+                continue
+            if _package(a) == _package(b):
+                continue
+            (ra, la), (rb, lb) = FLOOR_OF[_package(a)], FLOOR_OF[_package(b)]
+            if rb > ra:
+                out.append(f"{where}: floor {la} ({_package(a)}) imports the higher floor "
+                           f"{lb} ({_package(b)})")
+            elif rb == ra:
+                out.append(f"{where}: {_package(a)} imports {_package(b)}, another package of "
+                           f"its own floor {la}")
+    return out
+
+
+def floor_edges() -> dict[str, dict[str, int]]:
+    """module -> {imported gimbalpin module: the first line importing it} (as import_graph)."""
+    out: dict[str, dict[str, int]] = {}
+    for name, path in MODULES.items():
+        out[name] = {}
+        for c, line in _imports(name, ast.parse(path.read_text()), path.name == "__init__.py"):
+            out[name].setdefault(c, line)
+    return out
+
+
+def test_every_package_is_on_one_floor():
+    packages = {_package(m) for m in MODULES if m not in OUTSIDE_FLOORS}
+    listed = [pkg for _, pkgs in FLOORS for pkg in pkgs]
+    assert len(listed) == len(set(listed)), f"a package on two floors: {sorted(listed)}"
+    unplaced = sorted(packages - set(listed))
+    assert not unplaced, f"put {unplaced} on a floor in FLOORS (tests/test_architecture.py)"
+    gone = sorted(set(listed) - packages)
+    assert not gone, f"FLOORS names a package that is gone: {gone}"
+
+
+def test_no_module_imports_a_higher_floor():
+    found = floor_violations(floor_edges())
+    assert not found, "imports against the floors (function-level imports count):\n" + \
+        "\n".join(found)
+
+
+def test_the_allowed_imports_across_floors_still_exist():
+    edges = floor_edges()
+    stale = sorted((a, b) for a, b in ALLOWED_ACROSS_FLOORS if b not in edges.get(a, {}))
+    assert not stale, f"remove from ALLOWED_ACROSS_FLOORS (no longer imported): {stale}"
+
+
+def test_the_floor_check_finds_an_import_up_across_and_through_the_package():
+    """The check can fail: an import of a higher floor (in a function), between two packages of
+    one floor, of a name the package re-exports from a higher floor, and of the 0.1 aliases."""
+    edges = {"gimbalpin.motion.kinematics": {"gimbalpin.model.rig": 3},  # down: fine
+             "gimbalpin.model.rig": {"gimbalpin.motion.points": 7},
+             "gimbalpin.routes.check": {"gimbalpin.sensor.aim": 9},
+             "gimbalpin.state": {"gimbalpin.errors": 1, "gimbalpin._legacy": 2}}
+    found = floor_violations(edges)
+    assert len(found) == 3, found
+    assert found[0].startswith("gimbalpin.model.rig (line 7) imports gimbalpin.motion.points: "
+                               "floor 1 (model) imports the higher floor 3 (motion)"), found
+    assert "routes imports sensor, another package of its own floor 4" in found[1], found
+    assert "outside the floors" in found[2], found
+    tree = ast.parse("def f():\n    from .. import camera_motion, __version__\n")
+    assert list(_imports("gimbalpin.model.rig", tree, False)) == [
+        ("gimbalpin.motion.kinematics", 2)]
+
+
+# ------------------------------------------------------------------ the test tree
+
+TESTS = Path(__file__).resolve().parent
+
+
+def test_the_test_tree_is_laid_out_like_the_package():
+    """tests/<subpackage>/ (tests/core/ for the top-level modules), shared helpers at the top;
+    pytest imports test files by their name from folders without ``__init__.py`` (so that
+    ``from conftest import`` works everywhere), so no two test files share a name."""
+    subpackages = {p.name for p in ROOT.iterdir() if (p / "__init__.py").is_file()}
+    folders = {p.name for p in TESTS.iterdir() if p.is_dir() and p.name[0] not in "._"}
+    assert folders <= subpackages | {"core"}, \
+        f"test folders that are no subpackage of gimbalpin: {sorted(folders - subpackages)}"
+    names = [p.name for p in TESTS.rglob("test_*.py")]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    assert not twice, f"test files named alike in two folders (rename one): {twice}"
+    assert not list(TESTS.rglob("__init__.py")), "an __init__.py in tests/ breaks 'from conftest'"
