@@ -3,7 +3,10 @@ before anything runs, and every hint names an extra pyproject.toml defines."""
 
 from __future__ import annotations
 
+import re
 import sys
+import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -43,6 +46,52 @@ def test_a_missing_package_names_its_extra_before_anything_runs(tmp_path, capsys
     assert list(out.iterdir()) == []
 
 
-def test_every_optional_package_names_its_own_extra():
-    assert EXTRAS["pymavlink"][1] == "mavlink" and EXTRAS["numba"][1] == "fast"
-    assert EXTRAS["mujoco"][1] == "bench" and EXTRAS["distributed"][1] == "dask"
+PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"
+#: Hints that name an extra pyproject.toml leaves empty: meshcat, yourdfpy and lxml are core
+#: dependencies since 0.2 and viz = [], urdf = [] stay only so that old commands still work, so
+#: ``pip install "gimbalpin[viz]"`` installs nothing new. Known and reported; the hint's text is
+#: not a one-line fix (errors.MissingDependencyError always names an extra). strict: the day the
+#: hints are fixed these cases pass, and this list must go.
+EMPTY_EXTRA_HINTS = {"meshcat", "meshcat.geometry", "yourdfpy", "lxml", "lxml.etree"}
+#: require()'s hint for a module EXTRAS does not list.
+FALLBACK = "(any other module)"
+
+
+def _name(requirement: str) -> str:
+    """The distribution a requirement names, normalised (PEP 503): ``dask[array]>=1`` -> dask."""
+    name = re.split(r"[\s\[<>=!~;(]", requirement.strip(), maxsplit=1)[0]
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def _extras() -> dict[str, set[str]]:
+    """extra -> the distributions ``pip install "gimbalpin[extra]"`` brings beyond the core
+    (``gimbalpin[a,b]`` in an extra expanded), read from pyproject.toml."""
+    table = tomllib.loads(PYPROJECT.read_text())["project"]["optional-dependencies"]
+
+    def brings(extra: str) -> set[str]:
+        out = set()
+        for req in table[extra]:
+            inner = re.fullmatch(r"gimbalpin\[([^\]]*)\]", req.strip())
+            for sub in inner.group(1).split(",") if inner else ():
+                out |= brings(sub.strip())
+            if not inner:
+                out.add(_name(req))
+        return out
+
+    return {extra: brings(extra) for extra in table}
+
+
+@pytest.mark.parametrize("module", [
+    pytest.param(m, marks=pytest.mark.xfail(strict=True, reason="names an empty extra"))
+    if m in EMPTY_EXTRA_HINTS else m for m in [*sorted(EXTRAS), FALLBACK]])
+def test_every_install_hint_names_an_extra_that_brings_its_package(module):
+    if not PYPROJECT.is_file():
+        pytest.skip("not run from a checkout")
+    package, extra = EXTRAS.get(module, (None, "all"))
+    extras = _extras()
+    assert extra in extras, f"{module}: the hint names gimbalpin[{extra}], which pyproject.toml " \
+                            f"does not define (it has {sorted(extras)})"
+    assert extras[extra], f"{module}: the hint names gimbalpin[{extra}], empty in pyproject.toml"
+    if package is not None:
+        assert _name(package) in extras[extra], \
+            f"{module}: gimbalpin[{extra}] brings {sorted(extras[extra])}, not {package}"

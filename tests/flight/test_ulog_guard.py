@@ -7,6 +7,8 @@ The crafted logs are made here, by :func:`crafted_hanging_ulog` and :func:`ulog`
 
 from __future__ import annotations
 
+import importlib.metadata
+import io
 import json
 import random
 import struct
@@ -25,7 +27,6 @@ from px4_data import LOGS, needs_logs
 
 pyulog = pytest.importorskip("pyulog")
 SYNC = b"\x2f\x73\x13\x20\x25\x0c\xbb\x12"
-RAW_PYULOG = "import sys; from pyulog import ULog; ULog(sys.argv[1]); print('finished')"
 
 
 # ------------------------------------------------------------------ writing ULogs by hand
@@ -98,36 +99,46 @@ def _scan(raw: bytes, tmp_path, name: str = "x.ulg"):
 BOMB = ulog(fmt("c:uint8_t x;"), fmt("b:c[65535] y;"), fmt("a:b[65535] z;"), add("a"))
 
 
-@pytest.fixture(scope="module")
-def raw_pyulog(tmp_path_factory):
-    """pyulog without the guard, started at once on the crafted log and on the format bomb
-    (in parallel, so the suite waits 5 s once): name -> 'hangs' or 'finished'."""
-    where = tmp_path_factory.mktemp("raw")
-    procs = {}
-    for name, raw in (("crafted", crafted_hanging_ulog()[0]), ("bomb", BOMB)):
-        (where / f"{name}.ulg").write_bytes(raw)
-        procs[name] = subprocess.Popen([sys.executable, "-c", RAW_PYULOG,
-                                        str(where / f"{name}.ulg")],
-                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 5.0
-    result = {}
-    for name, proc in procs.items():
-        try:
-            proc.wait(timeout=max(0.0, deadline - time.monotonic()))
-            result[name] = "finished"
-        except subprocess.TimeoutExpired:
-            result[name] = "hangs"
-            proc.kill()
-            proc.wait()
-    return result
+class _GoesRound(BaseException):
+    """Raised inside pyulog to stop a walk seen going round (a BaseException: pyulog catches
+    IndexError, ValueError and the like while it walks)."""
+
+
+class _Watched(io.BytesIO):
+    """A log in memory that stops pyulog the ``visits``-th time it reads the message header at
+    byte ``at``: a walk that comes back to one header again and again goes round for ever."""
+
+    def __init__(self, raw: bytes, at: int, visits: int = 5):
+        super().__init__(raw)
+        self.at, self.visits, self.seen = at, visits, 0
+
+    def read(self, size: int | None = -1) -> bytes:
+        if size == 3 and self.tell() == self.at:
+            self.seen += 1
+            if self.seen >= self.visits:
+                raise _GoesRound(self.seen)
+        return super().read(size)
+
+
+def _pyulog_version() -> str:
+    return importlib.metadata.version("pyulog")
 
 
 # ------------------------------------------------------------------ the crafted log
-def test_pyulog_itself_hangs_on_the_crafted_log(raw_pyulog):
-    """Documents the bug the guard is for (skipped where pyulog no longer has it)."""
-    assert len(crafted_hanging_ulog()[0]) < 11_000
-    if raw_pyulog["crafted"] != "hangs":
-        pytest.skip("this pyulog does not loop on the crafted log")
+def test_pyulog_itself_goes_round_on_the_crafted_log():
+    """The bug the guard is for, seen in pyulog itself (not waited for): its walk reads the
+    crafted header at byte ``last`` again and again (stopped at the 5th time), on a log of
+    under 11 KB. If this fails, pyulog no longer loops there: the guard's refusal is then a
+    defence only, and this test and the docstring above should say so."""
+    raw, last = crafted_hanging_ulog()
+    assert len(raw) < 11_000
+    log = _Watched(raw, last)
+    try:
+        pyulog.ULog(log)
+    except _GoesRound:
+        return
+    pytest.fail(f"pyulog {_pyulog_version()} read the crafted log through (header at byte "
+                f"{last} read {log.seen} times)")
 
 
 def test_the_guard_refuses_the_crafted_log_at_once(tmp_path):
@@ -217,9 +228,27 @@ def test_a_format_bomb_and_a_format_cycle_are_refused(tmp_path):
     _scan(ulog(fmt("a:b[65535] z;"), fmt("b:c[65535] y;"), add("q")), tmp_path)  # not used
 
 
-def test_pyulog_itself_takes_forever_on_the_format_bomb(raw_pyulog):
-    if raw_pyulog["bomb"] != "hangs":
-        pytest.skip("this pyulog does not expand nested formats without bound")
+def test_pyulog_itself_flattens_the_format_bomb_without_bound(monkeypatch):
+    """The other bug, seen in pyulog itself: the bomb's formats flatten to 65535 * 65535 fields
+    (4.3e9, for four messages), and pyulog makes them one by one; it is stopped once it has made
+    twice the guard's limit. If this fails, pyulog bounds the expansion itself."""
+    assert len(BOMB) < 100
+    made = [0]
+    field = pyulog.core.ULog._FieldData
+    limit = 2 * ulog_guard._MAX_FORMAT_STEPS
+
+    def counted(*args):
+        made[0] += 1
+        if made[0] > limit:
+            raise _GoesRound(made[0])
+        return field(*args)
+
+    monkeypatch.setattr(pyulog.core.ULog, "_FieldData", counted)
+    try:
+        pyulog.ULog(io.BytesIO(BOMB))
+    except _GoesRound:
+        return
+    pytest.fail(f"pyulog {_pyulog_version()} flattened the format bomb in {made[0]} fields")
 
 
 @pytest.mark.parametrize("raw, needle", [

@@ -65,10 +65,15 @@ def test_minimal_config_with_relative_path_and_defaults(rig_dir, rig, generic_st
                  gp.point_velocity(ref, p, frame="optical"), 1e-14, "optical velocity")
 
 
-def test_config_from_another_folder_and_absolute_path(rig_dir, tmp_path_factory):
+def test_config_from_another_folder_and_absolute_path(rig_dir, tmp_path_factory, rig,
+                                                    generic_state):
     elsewhere = tmp_path_factory.mktemp("cfg")
     text = CONFIG.replace('urdf = "robot.urdf"', f'urdf = "{rig_dir / "robot.urdf"}"')
-    gp.Rig.from_config(write(elsewhere, text))
+    path = write(elsewhere, text)
+    assert load_config(path).urdf == rig_dir / "robot.urdf"  # not under the config's folder
+    other = gp.Rig.from_config(path)
+    assert_close(gp.camera_motion(other, generic_state).camera.twist_local,
+                 gp.camera_motion(rig, generic_state).camera.twist_local, 1e-15, "same rig")
 
 
 def test_template_round_trips_and_is_printed(capsys):

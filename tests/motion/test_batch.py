@@ -122,14 +122,11 @@ def test_batch_errors_name_the_state(rig):
         gp.point_velocity(batch_motion(rig, batch), np.zeros((4, 3)))
 
 
-def test_batch_kinematics_of_version_0_1_still_works(rig):
+def test_the_batch_names_of_version_0_1_still_work(rig):
+    # (BatchKinematics(rig).run is batch_motion itself: comparing the two tested nothing)
     sc = gp.sample_scenarios(rig, 20, seed=9)
     batch = StateBatch.from_states([s.state for s in sc])
-    with pytest.warns(gp.errors.GimbalpinDeprecationWarning, match="batch_motion"):
-        old = gp.BatchKinematics(rig).run(batch, np.zeros(3))
     new = batch_motion(rig, batch, np.zeros(3))
-    assert_close(old.pdot_i_c, new.pdot_i_c, 0, "same numbers")
-    assert_close(old.stabilizer_angles, new.configuration.stabilizer_angles, 0, "angles")
     with pytest.warns(gp.errors.GimbalpinDeprecationWarning, match="BatchMotion"):
         assert gp.BatchResult is gp.BatchMotion
     with pytest.warns(gp.errors.GimbalpinDeprecationWarning, match="twist_spatial"):
