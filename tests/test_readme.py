@@ -45,6 +45,8 @@ EXAMPLES = {
 }
 
 
+# every example script end to end (~10 s); the README's own example runs in the quick set
+@pytest.mark.slow
 def test_examples_run(capsys, monkeypatch, tmp_path):
     import runpy
 

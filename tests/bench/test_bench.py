@@ -14,6 +14,8 @@ from gimbalpin.bench.cases import BATCH_MODES, HOT_CASES
 from gimbalpin.cli import main
 
 
+# the whole quick suite (11-17 s); test_a_disagreeing_path_fails_the_suite runs part of it
+@pytest.mark.slow
 def test_quick_suite_reports_every_case_consistently(tmp_path, capsys):
     out = tmp_path / "b.json"
     assert main(["bench", "--quick", "--json", str(out)]) == 0

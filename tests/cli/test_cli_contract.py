@@ -197,6 +197,9 @@ def runs(tmp_path_factory):
 
 
 
+# ~25 children (5-12 s); the quick set has the in-process cases and
+# tests/cli/test_cli.py::test_subprocess_velocity_and_errors
+@pytest.mark.slow
 def test_the_contract_holds_for_every_command(runs):
     cases, before, results = runs
     commands = {name.split(" (")[0] for name in cases}

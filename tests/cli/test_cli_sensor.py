@@ -161,6 +161,8 @@ def test_track_errors_write_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+# a real log with every output (~4 s); test_track_a_states_csv is the quick case
+@pytest.mark.slow
 @needs_logs
 def test_track_the_shared_log_with_every_output(tmp_path, capsys, monkeypatch):
     out, tlog, png, html = (tmp_path / n for n in ("t.csv", "c.tlog", "t.png", "t.html"))

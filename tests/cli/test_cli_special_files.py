@@ -87,20 +87,26 @@ def _run_child(argv: list[str], cwd: Path) -> tuple[int | None, str, str, float]
     return r.returncode, r.stdout, r.stderr, time.monotonic() - t0
 
 
-@pytest.fixture(scope="module")
-def child_runs(tmp_path_factory):
-    """Every (command, kind) run at once, a few children in parallel: case -> result."""
-    if not hasattr(os, "mkfifo"):
-        pytest.skip("needs FIFOs and /dev")
+#: The quick set (``-m "not slow"``) runs each command once and each kind at least once, a
+#: diagonal of the table; the other cases are marked slow.
+QUICK = {(command, KINDS[i % len(KINDS)]) for i, command in enumerate(COMMANDS)}
+CASES = [pytest.param(command, kind, id=f"{command}-{kind}",
+                      marks=() if (command, kind) in QUICK else pytest.mark.slow)
+         for kind in KINDS for command in COMMANDS]
+TEST = "test_every_command_refuses_special_and_oversized_files"
+
+
+def _run_cases(cases, tmp_path_factory) -> dict:
+    """(command, kind) -> result, the children run at once, a few in parallel."""
     jobs = {}
-    for name, (argv, limit) in COMMANDS.items():
-        for kind in KINDS:
-            where = tmp_path_factory.mktemp("case")
-            (where / "state.json").write_text(STATE)
-            path = _special(kind, where, limit)
-            args = [str(path) if a == "F" else str(where / "state.json") if a == "STATE"
-                    else a.replace("OUT", str(where / "out")) for a in argv]
-            jobs[(name, kind)] = (args, where, path)
+    for name, kind in cases:
+        argv, limit = COMMANDS[name]
+        where = tmp_path_factory.mktemp("case")
+        (where / "state.json").write_text(STATE)
+        path = _special(kind, where, limit)
+        args = [str(path) if a == "F" else str(where / "state.json") if a == "STATE"
+                else a.replace("OUT", str(where / "out")) for a in argv]
+        jobs[(name, kind)] = (args, where, path)
     with ThreadPoolExecutor(max_workers=4) as pool:
         futures = {case: pool.submit(_run_child, args, where)
                    for case, (args, where, _) in jobs.items()}
@@ -108,9 +114,26 @@ def child_runs(tmp_path_factory):
                 for case in jobs}
 
 
+@pytest.fixture(scope="module")
+def child_runs(request, tmp_path_factory):
+    """Every (command, kind) case this session runs (after -m and -k), run at once: case ->
+    result. A case asked for but not foreseen is run on its own."""
+    if not hasattr(os, "mkfifo"):
+        pytest.skip("needs FIFOs and /dev")
+    selected = sorted({(item.callspec.params["command"], item.callspec.params["kind"])
+                       for item in request.session.items
+                       if getattr(item, "originalname", None) == TEST})
+
+    class Runs(dict):
+        def __missing__(self, case):
+            self.update(_run_cases([case], tmp_path_factory))
+            return self[case]
+
+    return Runs(_run_cases(selected, tmp_path_factory))
+
+
 @posix_only
-@pytest.mark.parametrize("kind", KINDS)
-@pytest.mark.parametrize("command", list(COMMANDS))
+@pytest.mark.parametrize(("command", "kind"), CASES)
 def test_every_command_refuses_special_and_oversized_files(child_runs, command, kind):
     code, out, err, seconds, where, path = child_runs[(command, kind)]
     assert code is not None, f"{command} on {kind}: no answer within {DEADLINE} s (it hangs)"

@@ -25,6 +25,9 @@ from rigs import general_rigs
 from conftest import TOL_EXACT, TOL_FD, assert_close
 
 
+# 1000 states (2-3 s); test_every_path_in_every_mode_on_every_rig and the property
+# tests compare the same routes on fewer states
+@pytest.mark.slow
 def test_three_routes_and_finite_differences_agree_on_1000_states(rig, scenarios):
     """The core claim, written out without the report machinery."""
     assert len(scenarios) >= 1000
