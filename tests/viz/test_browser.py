@@ -58,6 +58,9 @@ def export(rig, tmp_path, name, show_point=True, animate=False):
     return view.write_html(tmp_path / f"{name}.html"), sc
 
 
+# two screenshots (~6 s); the quick set renders the live page in a browser and checks the
+# exported HTML without one (test_meshcat_layer.py)
+@pytest.mark.slow
 def test_exported_html_renders_and_the_point_is_where_it_should_be(rig, tmp_path):
     with_point, sc = export(rig, tmp_path, "with")
     without, _ = export(rig, tmp_path, "without", show_point=False)
@@ -81,6 +84,8 @@ def test_exported_html_renders_and_the_point_is_where_it_should_be(rig, tmp_path
     assert magenta[py - 8:py + 9, px - 8:px + 9].sum() > 10  # and was drawn magenta
 
 
+# two screenshots (~7 s)
+@pytest.mark.slow
 def test_two_frames_of_the_animation_differ(rig, tmp_path):
     html, _ = export(rig, tmp_path, "anim", animate=True)
     early = pixels(screenshot(html, tmp_path / "early.png", (W, H), virtual_time_ms=400))
