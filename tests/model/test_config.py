@@ -1,4 +1,5 @@
-"""Rig configs (TOML): loading, defaults, and every bad input naming its key."""
+"""Rig configs (TOML): loading, defaults, every bad input naming its key, and the printed
+template loading from any folder."""
 
 from __future__ import annotations
 
@@ -64,10 +65,15 @@ def test_minimal_config_with_relative_path_and_defaults(rig_dir, rig, generic_st
                  gp.point_velocity(ref, p, frame="optical"), 1e-14, "optical velocity")
 
 
-def test_config_from_another_folder_and_absolute_path(rig_dir, tmp_path_factory):
+def test_config_from_another_folder_and_absolute_path(rig_dir, tmp_path_factory, rig,
+                                                    generic_state):
     elsewhere = tmp_path_factory.mktemp("cfg")
     text = CONFIG.replace('urdf = "robot.urdf"', f'urdf = "{rig_dir / "robot.urdf"}"')
-    gp.Rig.from_config(write(elsewhere, text))
+    path = write(elsewhere, text)
+    assert load_config(path).urdf == rig_dir / "robot.urdf"  # not under the config's folder
+    other = gp.Rig.from_config(path)
+    assert_close(gp.camera_motion(other, generic_state).camera.twist_local,
+                 gp.camera_motion(rig, generic_state).camera.twist_local, 1e-15, "same rig")
 
 
 def test_template_round_trips_and_is_printed(capsys):
@@ -209,3 +215,32 @@ def test_limits_are_enforced_unless_disabled(rig_dir, rig):
     st_yaw = gp.State.from_rpy([0, 0, 0], [0, 0, 0], gimbal_yaw=-3.0)
     with pytest.raises(gp.InvalidInputError, match="gimbal.yaw.*gimbal_yaw"):
         gp.camera_motion(rig, st_yaw)
+
+
+# ------------------------------------------------------------------ the transaction
+
+
+def _tree(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+# ------------------------------------------------------------------ the template
+
+
+def test_the_printed_template_loads_from_any_folder(tmp_path, capsys):
+    assert main(["config", "--template"]) == 0
+    cfg = tmp_path / "elsewhere" / "rig.toml"
+    cfg.parent.mkdir()
+    cfg.write_text(capsys.readouterr().out)
+    assert main(["config", "--check", str(cfg)]) == 0
+    assert str(gp.default_urdf_path().resolve()) in capsys.readouterr().out
+    out = tmp_path / "new" / "dir"
+    assert main(["config", "--template", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["uav_gimbal.toml", "uav_gimbal.urdf"]
+    capsys.readouterr()
+    assert main(["config", "--check", str(out / "uav_gimbal.toml")]) == 0
+    assert str(out / "uav_gimbal.urdf") in capsys.readouterr().out
+    before = _tree(out)
+    assert main(["config", "--template", "--out", str(out)]) == 2  # exists: --force
+    assert "exists already" in capsys.readouterr().err and _tree(out) == before
+    assert main(["config", "--template", "--out", str(out), "--force"]) == 0
