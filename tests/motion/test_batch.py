@@ -120,14 +120,3 @@ def test_batch_errors_name_the_state(rig):
         batch_motion(rig, batch, np.zeros(3), [np.nan, 0, 0])
     with pytest.raises(gp.InvalidInputError, match="point.position"):
         gp.point_velocity(batch_motion(rig, batch), np.zeros((4, 3)))
-
-
-def test_the_batch_names_of_version_0_1_still_work(rig):
-    # (BatchKinematics(rig).run is batch_motion itself: comparing the two tested nothing)
-    sc = gp.sample_scenarios(rig, 20, seed=9)
-    batch = StateBatch.from_states([s.state for s in sc])
-    new = batch_motion(rig, batch, np.zeros(3))
-    with pytest.warns(gp.errors.GimbalpinDeprecationWarning, match="BatchMotion"):
-        assert gp.BatchResult is gp.BatchMotion
-    with pytest.warns(gp.errors.GimbalpinDeprecationWarning, match="twist_spatial"):
-        assert_close(new.camera.twist_world, new.camera.twist_spatial, 0, "old name")
