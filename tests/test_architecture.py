@@ -193,7 +193,7 @@ def test_import_gimbalpin_is_light_and_every_module_imports():
 #: subpackage is one package, whole. Where two packages share a floor, neither imports the other
 #: (today: routes and sensor; viz and bench). cli, the top, imports bench and viz.
 FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("0.0", ("conventions", "errors", "backend")),
+    ("0.0", ("conventions", "errors", "backend", "rotations")),
     ("0.1", ("optional", "inputs", "files")),
     ("0.2", ("outputs", "output_files", "euler", "state")),
     ("0.3", ("scenario",)),
@@ -233,8 +233,8 @@ def floor_violations(edges: dict[str, dict[str, int]]) -> list[str]:
             if b in OUTSIDE_FLOORS:
                 out.append(f"{where}, which is outside the floors (it reaches every floor)")
                 continue
-            if _package(a) == _package(b):
-                continue
+            if _package(a) == _package(b) or not {_package(a), _package(b)} <= FLOOR_OF.keys():
+                continue  # (a package on no floor: test_every_package_is_on_one_floor says so)
             (ra, la), (rb, lb) = FLOOR_OF[_package(a)], FLOOR_OF[_package(b)]
             if rb > ra:
                 out.append(f"{where}: floor {la} ({_package(a)}) imports the higher floor "
