@@ -13,7 +13,7 @@ import pytest
 from gimbalpin.cli import main
 from gimbalpin.optional import EXTRAS
 
-# ------------------------------------------------------------------ missing packages, bench
+# ------------------------------------------------------- a missing package, in the commands
 
 
 @pytest.mark.parametrize("module, argv, extra", [
@@ -45,6 +45,8 @@ def test_a_missing_package_names_its_extra_before_anything_runs(tmp_path, capsys
            f"\"gimbalpin[{extra}]\"" in err, err
     assert list(out.iterdir()) == []
 
+
+# -------------------------------------------------------- the hints, against pyproject.toml
 
 PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"
 #: Hints that name an extra pyproject.toml leaves empty: meshcat, yourdfpy and lxml are core

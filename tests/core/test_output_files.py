@@ -15,8 +15,6 @@ from gimbalpin.cli import main
 from gimbalpin.model.build import GimbalParams, build_rig, write_rig
 from gimbalpin.output_files import OutputFiles, check_output_path
 
-# ------------------------------------------------------------------ the transaction
-
 
 def _tree(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}

@@ -217,9 +217,6 @@ def test_limits_are_enforced_unless_disabled(rig_dir, rig):
         gp.camera_motion(rig, st_yaw)
 
 
-# ------------------------------------------------------------------ the transaction
-
-
 def _tree(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 

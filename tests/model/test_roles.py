@@ -10,8 +10,6 @@ import pytest
 import gimbalpin as gp
 from gimbalpin.cli import main
 
-# ------------------------------------------------------------------ the optical frame
-
 
 def _rig_with_frame(tmp_path, parent_link, fixed=True):
     """The default URDF with a frame 'probe_frame' on ``parent_link`` (by a fixed joint, or by

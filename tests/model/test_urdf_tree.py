@@ -10,8 +10,6 @@ import pytest
 import gimbalpin as gp
 from gimbalpin.model.build import GimbalParams, attach_gimbal
 
-# ------------------------------------------------------------------ one tree of links
-
 
 def _links_and_joints():
     import xml.etree.ElementTree as ET
