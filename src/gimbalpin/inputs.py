@@ -30,8 +30,10 @@ __all__ = [
     "as_rotation",
     "as_scalar",
     "as_vector",
+    "check_finite_points",
     "describe",
     "no_unknown_keys",
+    "raise_non_finite_points",
     "rotation_from_quaternion",
     "rotation_from_rpy",
 ]
@@ -237,15 +239,27 @@ def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
     return R
 
 
-def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
+def as_points(value: Any, field: str, *, check_finite: bool = True) -> tuple[np.ndarray, bool]:
     """Points (3,) or (N, 3) of finite floats.
+
+    Args:
+        value: one point [x, y, z] or N points (N, 3): a float64 array is taken as it is (no
+            copy), anything else converted by the one rule of this module.
+        field: the name in an error (``point.position``).
+        check_finite: False where the caller checks finiteness in its own pass over the
+            points (the compiled kernels of :mod:`gimbalpin.motion.points`); it must then call
+            :func:`raise_non_finite_points` when that pass finds a NaN or infinity.
 
     Returns:
         (the points as an (N, 3) array, True if the input was a single (3,) point).
+
+    Raises:
+        InvalidInputError: not numbers, not (3,) or (N, 3), or (with ``check_finite``) a NaN or
+            an infinity: :func:`check_finite_points`.
     """
     expected = "a point [x, y, z] or an (N, 3) array of points"
     if isinstance(value, np.ndarray) and value.dtype == np.float64:
-        arr = value  # the fast path for large arrays: no copy, one pass to check
+        arr = value  # the fast path for large arrays: no copy
     else:
         arr = _floats(value, field, expected)
     single = arr.ndim == 1
@@ -253,14 +267,58 @@ def as_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
         arr = arr.reshape(1, -1)
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise InvalidInputError(field, expected, f"shape {np.shape(value)}")
-    # One BLAS pass and no temporary: a NaN or infinity anywhere makes the sum of squares
-    # non-finite; only then (or on overflow, |x| > 1e154) is each element looked at.
-    flat = arr.reshape(-1) if arr.flags.c_contiguous else None
-    with np.errstate(over="ignore", invalid="ignore"):  # overflow of the sum is expected
-        square = None if flat is None else flat @ flat
-    if (square is None or not np.isfinite(square)) and not np.all(np.isfinite(arr)):
-        raise InvalidInputError(field, "finite numbers (no NaN or infinity)")
+    if check_finite:
+        check_finite_points(arr, field, single)
     return arr, single
+
+
+#: Elements from which a sum is the finiteness check of points (below it, np.isfinite).
+_SUM_CHECK_SIZE = 4096
+
+
+def _all_finite(arr: np.ndarray) -> bool:
+    """True if every element of a float array is finite: no BLAS, no thread, one pass.
+
+    A sum of finite numbers is finite unless it overflows, and any NaN or infinity makes it
+    NaN or infinite: one vectorized reduction without a temporary (0.3 ns an element here,
+    against 0.36 for ``np.isfinite(x).all()``, which allocates a boolean array); only a sum
+    that is not finite (a bad element, or |x| near 1e308) looks at every element.
+    """
+    if arr.size <= 12:  # one to four points: Python floats are faster than any numpy call
+        flat = arr.ravel().tolist()
+        return math.isfinite(sum(flat)) or all(map(math.isfinite, flat))
+    if arr.size < _SUM_CHECK_SIZE:
+        return bool(np.isfinite(arr).all())
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow of the sum is expected
+        total = np.add.reduce(arr, axis=None)
+    return math.isfinite(total) or bool(np.isfinite(arr).all())
+
+
+def check_finite_points(points: np.ndarray, field: str, single: bool = False) -> None:
+    """Raise unless every coordinate of (N, 3) float points is finite (no BLAS call).
+
+    Raises:
+        InvalidInputError: ``field[i]`` for the first point i with a NaN or an infinity
+            (``field`` alone where the input was one point, ``single``).
+    """
+    if not _all_finite(points):
+        raise_non_finite_points(points, field, single)
+
+
+def raise_non_finite_points(points: np.ndarray, field: str, single: bool = False) -> None:
+    """Raise the error of :func:`check_finite_points` if a point is not finite, else return.
+
+    What a caller that checked finiteness in its own pass calls when that pass said no.
+    """
+    good = np.isfinite(points).all(axis=-1)
+    bad = np.flatnonzero(~good.reshape(-1))
+    if not bad.size:
+        return
+    i = int(bad[0])
+    point = points.reshape(-1, 3)[i].tolist()
+    value = next(x for x in point if not math.isfinite(x))
+    raise InvalidInputError(field if single else f"{field}[{i}]",
+                            "finite numbers (no NaN or infinity)", describe(value))
 
 
 def as_mapping(data: Any, key: str, *, required: bool = True, where: str = "",

@@ -1,41 +1,97 @@
 """The compiled kernels of the accelerator (numba; imported only by :mod:`.kernels`).
 
 Each kernel is one pass over its arrays, with the arithmetic of the numpy code it replaces
-written in the same order; it writes into arrays the caller allocated (and checked: every
-input is validated before a kernel sees it). No ``fastmath`` reordering: the points' kernels
-only let the compiler contract a product and a sum into one fused multiply-add
+written in the same order; it writes into arrays the caller allocated (and checked for shape
+and type). The points' kernels also check, in the same pass, that every coordinate they read is
+finite (``abs(x) < inf``, false for NaN and both infinities: an AND over the pass, which the
+compiler vectorizes with the rest) and return the verdict; the caller then names the first bad
+point (:func:`gimbalpin.inputs.raise_non_finite_points`). No ``fastmath`` reordering: the
+points' kernels only let the compiler contract a product and a sum into one fused multiply-add
 (``fastmath={"contract"}``: one rounding instead of two, as OpenBLAS does in numpy's product),
 and the flow's kernel not even that, so that it equals the numpy code to the last bit.
+
+Rows, (N, 3), are passed as their flat (3N,) view: indexed ``x[3k + i]`` the compiler sees the
+stride of 3 and vectorizes the loop (interleaved loads and stores), which it does not for a 2-D
+``pts[k, i]`` (whose strides it only knows at run time): 0.9 against 1.5 ns a point in cache.
+
+Compiled code is cached on disk (``cache=True``: numba's ``NUMBA_CACHE_DIR``, else
+``__pycache__`` beside this file, else the user's cache directory). Where no cache directory is
+usable, or a cached file cannot be read or written, the kernels are compiled in memory instead
+(:class:`_Kernel`): slower first calls, never an error.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numba import njit
 
-__all__ = ["affine_columns", "affine_rows", "flow_total"]
+__all__ = ["affine_columns", "affine_rows", "flow_total", "moving_columns", "moving_rows"]
+
+_POINTS = {"nogil": True, "fastmath": {"contract"}}
 
 
-@njit(cache=True, nogil=True, fastmath={"contract"})
-def affine_rows(pts, p, M, v, out):  # noqa: D417 - the arrays are the caller's
-    """out[k] = M (pts[k] - p) - v for (N, 3) rows (the origin subtracted first)."""
+class _Kernel:
+    """A compiled kernel that falls back from the on-disk cache to compiling in memory.
+
+    numba raises where no cache directory is usable (a RuntimeError when the kernel is
+    defined) and where a cached file cannot be read or saved (on the first call); either way
+    the kernel is then compiled without the cache, once per process.
+    """
+
+    def __init__(self, fn: Callable[..., Any], options: dict[str, Any]) -> None:
+        self.py_func, self._options = fn, options
+        try:
+            self._compiled = njit(cache=True, **options)(fn)
+            self.cached = True
+        except RuntimeError:  # "cannot cache function ...: no locator available"
+            self._compiled = njit(**options)(fn)
+            self.cached = False
+
+    def __call__(self, *args: Any) -> Any:
+        try:
+            return self._compiled(*args)
+        except Exception:
+            if not self.cached:
+                raise
+            self._compiled, self.cached = njit(**self._options)(self.py_func), False
+            return self._compiled(*args)
+
+
+def _kernel(**options: Any) -> Callable[[Callable[..., Any]], _Kernel]:
+    def wrap(fn: Callable[..., Any]) -> _Kernel:
+        return _Kernel(fn, options)
+
+    return wrap
+
+
+@_kernel(**_POINTS)
+def affine_rows(x, p, M, v, out):  # noqa: D417 - the arrays are the caller's
+    """out[3k + i] = (M (x[3k:3k+3] - p) - v)[i] for rows given flat, (3N,); True if finite."""
+    inf = np.inf
     p0, p1, p2 = p[0], p[1], p[2]
     m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
     m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
     m20, m21, m22 = M[2, 0], M[2, 1], M[2, 2]
     v0, v1, v2 = v[0], v[1], v[2]
-    for k in range(pts.shape[0]):
-        d0 = pts[k, 0] - p0
-        d1 = pts[k, 1] - p1
-        d2 = pts[k, 2] - p2
-        out[k, 0] = (m00 * d0 + m01 * d1 + m02 * d2) - v0
-        out[k, 1] = (m10 * d0 + m11 * d1 + m12 * d2) - v1
-        out[k, 2] = (m20 * d0 + m21 * d1 + m22 * d2) - v2
+    finite = True
+    for k in range(x.shape[0] // 3):
+        i = 3 * k
+        a, b, c = x[i], x[i + 1], x[i + 2]
+        finite &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
+        d0, d1, d2 = a - p0, b - p1, c - p2
+        out[i] = (m00 * d0 + m01 * d1 + m02 * d2) - v0
+        out[i + 1] = (m10 * d0 + m11 * d1 + m12 * d2) - v1
+        out[i + 2] = (m20 * d0 + m21 * d1 + m22 * d2) - v2
+    return finite
 
 
-@njit(cache=True, nogil=True, fastmath={"contract"})
+@_kernel(**_POINTS)
 def affine_columns(pts, p, M, v, out):  # noqa: D417
-    """out[:, k] = M (pts[:, k] - p) - v for a (3, N) structure of arrays."""
+    """out[:, k] = M (pts[:, k] - p) - v for a (3, N) structure of arrays; True if finite."""
+    inf = np.inf
     p0, p1, p2 = p[0], p[1], p[2]
     m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
     m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
@@ -43,16 +99,72 @@ def affine_columns(pts, p, M, v, out):  # noqa: D417
     v0, v1, v2 = v[0], v[1], v[2]
     x, y, z = pts[0], pts[1], pts[2]
     ox, oy, oz = out[0], out[1], out[2]
+    finite = True
     for k in range(x.shape[0]):
-        d0 = x[k] - p0
-        d1 = y[k] - p1
-        d2 = z[k] - p2
+        a, b, c = x[k], y[k], z[k]
+        finite &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
+        d0, d1, d2 = a - p0, b - p1, c - p2
         ox[k] = (m00 * d0 + m01 * d1 + m02 * d2) - v0
         oy[k] = (m10 * d0 + m11 * d1 + m12 * d2) - v1
         oz[k] = (m20 * d0 + m21 * d1 + m22 * d2) - v2
+    return finite
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@_kernel(**_POINTS)
+def moving_rows(x, u, p, M, R, v, out):  # noqa: D417
+    """affine_rows plus R^T u[3k:3k+3] (moving points); 0, or 1 | 2: a bad position | velocity."""
+    inf = np.inf
+    p0, p1, p2 = p[0], p[1], p[2]
+    m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
+    m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
+    m20, m21, m22 = M[2, 0], M[2, 1], M[2, 2]
+    r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
+    r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
+    r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
+    v0, v1, v2 = v[0], v[1], v[2]
+    finite_p = finite_u = True
+    for k in range(x.shape[0] // 3):
+        i = 3 * k
+        a, b, c = x[i], x[i + 1], x[i + 2]
+        e, f, g = u[i], u[i + 1], u[i + 2]
+        finite_p &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
+        finite_u &= (abs(e) < inf) & (abs(f) < inf) & (abs(g) < inf)
+        d0, d1, d2 = a - p0, b - p1, c - p2
+        out[i] = ((m00 * d0 + m01 * d1 + m02 * d2) - v0) + (r00 * e + r10 * f + r20 * g)
+        out[i + 1] = ((m10 * d0 + m11 * d1 + m12 * d2) - v1) + (r01 * e + r11 * f + r21 * g)
+        out[i + 2] = ((m20 * d0 + m21 * d1 + m22 * d2) - v2) + (r02 * e + r12 * f + r22 * g)
+    return (0 if finite_p else 1) | (0 if finite_u else 2)
+
+
+@_kernel(**_POINTS)
+def moving_columns(pts, vel, p, M, R, v, out):  # noqa: D417
+    """affine_columns plus R^T vel[:, k] (moving points); the verdict of moving_rows."""
+    inf = np.inf
+    p0, p1, p2 = p[0], p[1], p[2]
+    m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
+    m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
+    m20, m21, m22 = M[2, 0], M[2, 1], M[2, 2]
+    r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
+    r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
+    r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
+    v0, v1, v2 = v[0], v[1], v[2]
+    x, y, z = pts[0], pts[1], pts[2]
+    ux, uy, uz = vel[0], vel[1], vel[2]
+    ox, oy, oz = out[0], out[1], out[2]
+    finite_p = finite_u = True
+    for k in range(x.shape[0]):
+        a, b, c = x[k], y[k], z[k]
+        e, f, g = ux[k], uy[k], uz[k]
+        finite_p &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
+        finite_u &= (abs(e) < inf) & (abs(f) < inf) & (abs(g) < inf)
+        d0, d1, d2 = a - p0, b - p1, c - p2
+        ox[k] = ((m00 * d0 + m01 * d1 + m02 * d2) - v0) + (r00 * e + r10 * f + r20 * g)
+        oy[k] = ((m10 * d0 + m11 * d1 + m12 * d2) - v1) + (r01 * e + r11 * f + r21 * g)
+        oz[k] = ((m20 * d0 + m21 * d1 + m22 * d2) - v2) + (r02 * e + r12 * f + r22 * g)
+    return (0 if finite_p else 1) | (0 if finite_u else 2)
+
+
+@_kernel(nogil=True, error_model="numpy")
 def flow_total(depth, col_x, col_a, col_b, col_c, row_y, row_c, row_d, row_e, out):  # noqa: D417
     """The flow of every pixel (:mod:`gimbalpin.sensor.flow`), one pass; out (H, W, 2).
 

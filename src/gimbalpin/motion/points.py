@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidInputError
-from ..inputs import as_points
+from ..inputs import as_points, check_finite_points, raise_non_finite_points
 from .batch import BatchFrame, BatchMotion
 from .kernels import kernels
 from .kinematics import CameraMotion, FrameMotion
@@ -46,16 +46,19 @@ Motion = CameraMotion | FrameMotion | BatchMotion | BatchFrame
 #: The layouts of many points: ``"rows"`` (N, 3) and ``"columns"`` (3, N).
 LAYOUTS = ("rows", "columns")
 _TILE = 1024  # points per row of the flat subtraction in _minus_origin
+_ZERO = np.zeros(3)
+_ZERO.flags.writeable = False
 
 
 def _points(value: Any, field: str, layout: str) -> tuple[np.ndarray, bool]:
     """The points as an (N, 3) array (a transposed view for columns), and the one-point flag.
 
-    Every number goes through the one validator (:func:`gimbalpin.inputs.as_points`); a
-    C-contiguous (3, N) array is checked as the (N, 3) view of its memory (the same numbers).
+    Every number goes through the one validator (:func:`gimbalpin.inputs.as_points`), but for
+    finiteness, which the caller checks in its own pass over the points (:func:`_affine`). A
+    C-contiguous float (3, N) array is taken as the (N, 3) view of its memory.
     """
     if layout == "rows":
-        return as_points(value, field)
+        return as_points(value, field, check_finite=False)
     if layout != "columns":
         raise InvalidInputError("layout", f"one of {list(LAYOUTS)}", repr(layout))
     expected = "a (3, N) structure of arrays: rows x, y, z (layout='columns')"
@@ -64,13 +67,12 @@ def _points(value: Any, field: str, layout: str) -> tuple[np.ndarray, bool]:
     except (TypeError, ValueError):
         raise InvalidInputError(field, expected, "rows of unequal lengths") from None
     if arr.ndim != 2:  # one point (3,): the same in both layouts (or the validator's error)
-        return as_points(value, field)
+        return as_points(value, field, check_finite=False)
     if arr.shape[0] != 3:
         raise InvalidInputError(field, expected, f"shape {arr.shape}")
     if arr.dtype == np.float64 and arr.flags.c_contiguous:
-        as_points(arr.reshape(-1, 3), field)
         return arr.T, False
-    return as_points(arr.T, field)
+    return as_points(arr.T, field, check_finite=False)
 
 
 def _minus_origin(pts: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -91,28 +93,74 @@ def _minus_origin(pts: np.ndarray, p: np.ndarray) -> np.ndarray:
     return d.T
 
 
-def _affine(pts: np.ndarray, p: np.ndarray, M: np.ndarray, v: np.ndarray | None) -> np.ndarray:
-    """(N, 3) rows M (pts - p) - v for (N, 3) points (a transposed view where columns came in).
+def _compiled(K: Any, pts: np.ndarray, p: np.ndarray, M: np.ndarray, v: np.ndarray,
+              vel: np.ndarray | None, R: np.ndarray | None, fields: tuple[str, str]
+              ) -> np.ndarray:
+    """The kernels' pass (:mod:`.kernels`): (N, 3) rows M (pts - p) - v [+ R^T vel], checked.
 
-    One compiled pass where the accelerator runs (:mod:`.kernels`), its result in the input's
-    layout; else numpy: the subtraction, one BLAS product into a (3, N) array, the in-place
-    subtraction of v along its contiguous rows.
+    Columns (pts.T C-contiguous) run the columns kernel and come back as the transposed view
+    of a (3, N) array; anything else runs the rows kernel on C-contiguous rows (a copy for a
+    strided view: still faster than numpy's passes).
     """
+    columns = not pts.flags.c_contiguous and pts.T.flags.c_contiguous
+    src = pts.T if columns else np.ascontiguousarray(pts)
+    p, M, v = np.ascontiguousarray(p), np.ascontiguousarray(M), np.ascontiguousarray(v)
+    R = M if R is None else np.ascontiguousarray(R)  # one signature: C-contiguous float64
+    out = np.empty(src.shape)
+    if vel is None:
+        ok = (K.affine_columns(src, p, M, v, out) if columns else
+              K.affine_rows(src.reshape(-1), p, M, v, out.reshape(-1)))
+        bad = 0 if ok else 1
+    elif columns:
+        bad = K.moving_columns(src, np.ascontiguousarray(vel.T), p, M, R, v, out)
+    else:
+        bad = K.moving_rows(src.reshape(-1), np.ascontiguousarray(vel).reshape(-1), p, M, R,
+                            v, out.reshape(-1))
+    if bad & 1:
+        raise_non_finite_points(pts, fields[0])
+    if bad & 2 and vel is not None:
+        raise_non_finite_points(vel, fields[1])
+    return out.T if columns else out
+
+
+def _affine(pts: np.ndarray, p: Any, M: np.ndarray, v: Any, field: str,
+            vel: np.ndarray | None = None, R: Any = None) -> np.ndarray:
+    """(N, 3) rows M (pts - p) - v [+ R^T vel_k] for (N, 3) points, finiteness checked.
+
+    One compiled pass where the accelerator runs (:func:`_compiled`: the finiteness check in
+    the same pass), its result in the input's layout; else numpy: the check (one reduction,
+    no BLAS: :func:`gimbalpin.inputs.check_finite_points`), the subtraction, one BLAS product
+    into a (3, N) array, the in-place subtraction of v along its contiguous rows (and the
+    moving points' R^T vel, a second product).
+
+    Args:
+        pts: (N, 3) points [m] in W (a transposed view where columns came in).
+        p: (3,) the frame's origin in W [m].
+        M: (3, 3) the map of the frame's offsets to the result.
+        v: (3,) subtracted from every result.
+        field: the points' name in an error.
+        vel: None, or (N, 3) velocities of the points (``point.velocity`` in an error).
+        R: (3, 3) R_wf, with ``vel``.
+    """
+    fields = (field, "point.velocity")
+    M, p, v = _floats(M), _floats(p), _floats(v)
+    R = None if vel is None else _floats(R)
     K = kernels(pts.size)
-    vv = np.zeros(3) if v is None else np.ascontiguousarray(v, dtype=float)
-    Mc, p = np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(p, dtype=float)
-    if K is not None and pts.flags.c_contiguous:
-        out = np.empty_like(pts)
-        K.affine_rows(pts, p, Mc, vv, out)
-        return out
-    if K is not None and pts.T.flags.c_contiguous:
-        out = np.empty((3, len(pts)))
-        K.affine_columns(pts.T, p, Mc, vv, out)
-        return out.T
-    out = Mc @ _minus_origin(pts, p)
-    if v is not None:
-        out -= vv[:, None]
+    if K is not None:
+        return _compiled(K, pts, p, M, v, vel, R, fields)
+    check_finite_points(pts, field)
+    if vel is not None:
+        check_finite_points(vel, fields[1])
+    out = np.dot(M, _minus_origin(pts, p))  # np.dot: the same BLAS call as @, 0.2 us less
+    out -= v[:, None]
+    if vel is not None:
+        out += np.dot(R.T, vel.T)
     return out.T
+
+
+def _floats(a: Any) -> np.ndarray:
+    """A float64 array as it is, anything else converted (a FrameMotion built by hand)."""
+    return a if isinstance(a, np.ndarray) and a.dtype == np.float64 else np.asarray(a, float)
 
 
 def _frame(motion: Any, frame: str) -> FrameMotion | BatchFrame:
@@ -169,9 +217,10 @@ def point_position(motion: Motion, p_i_w: Any, frame: str = "camera", *,
     f = _frame(motion, frame)
     pts, single = _points(p_i_w, "point.position", layout)
     if isinstance(f, BatchFrame):
+        check_finite_points(pts, "point.position", single)
         p_i_f = _batch_position(f, _per_state(pts, single, len(f), "point.position"))
         return p_i_f.T if layout == "columns" else p_i_f
-    p_i_f = _affine(pts, f.p_f_w, f.R_wf.T, None)  # row-wise R_wf^T (p - p_f)
+    p_i_f = _affine(pts, f.p_f_w, f.R_wf.T, _ZERO, "point.position")  # R_wf^T (p - p_f)
     if single:
         return p_i_f[0].copy()
     return p_i_f.T if layout == "columns" else p_i_f
@@ -199,28 +248,30 @@ def point_velocity(motion: Motion, p_i_w: Any, v_i_w: Any = None,
     """
     f = _frame(motion, frame)
     pts, single = _points(p_i_w, "point.position", layout)
+    vel, v_single = (None, False) if v_i_w is None else _points(v_i_w, "point.velocity", layout)
     if isinstance(f, BatchFrame):
         n = len(f)
-        vel = None
-        if v_i_w is not None:
-            v_arr, v_single = _points(v_i_w, "point.velocity", layout)
-            vel = _per_state(v_arr, v_single, n, "point.velocity")
+        check_finite_points(pts, "point.position", single)
+        if vel is not None:
+            check_finite_points(vel, "point.velocity", v_single)
+            vel = _per_state(vel, v_single, n, "point.velocity")
         pdot = _batch_velocity(f, _per_state(pts, single, n, "point.position"), vel)
         return pdot.T if layout == "columns" else pdot
-    # pdot = -v - omega x (R^T d), d = p - p_f: with S = [omega]x, omega x x = S x, so
-    # pdot = -(S R^T) d - v, one pass over the points (_affine: the origin subtracted first,
-    # accurate far from W's origin).
-    M = -(pin.skew(f.twist_local[3:]) @ f.R_wf.T)
-    pdot = _affine(pts, f.p_f_w, M, f.twist_local[:3])
-    if v_i_w is not None:
-        vel, _ = _points(v_i_w, "point.velocity", layout)
-        if vel.shape[0] not in (1, pts.shape[0]):
-            raise InvalidInputError(
-                "point.velocity", f"one velocity (3,) or one per point ({pts.shape[0]}, 3)",
-                f"{vel.shape[0]} velocities",
-            )
-        pdot += vel @ f.R_wf
+    # pdot = -v - omega x (R^T d) + R^T u, d = p - p_f: with S = [omega]x, omega x x = S x,
+    # so pdot = -(S R^T) d - v + R^T u, one pass over the points (_affine: the origin
+    # subtracted first, accurate far from W's origin). One velocity u for every point is
+    # folded into v (v - R^T u).
+    M = np.dot(f.R_wf, pin.skew(f.twist_local[3:])).T  # -(S R^T) = (R S)^T, S^T = -S
+    v = f.twist_local[:3]
+    if vel is not None and vel.shape[0] not in (1, pts.shape[0]):
+        raise InvalidInputError(
+            "point.velocity", f"one velocity (3,) or one per point ({pts.shape[0]}, 3)",
+            f"{vel.shape[0]} velocities",
+        )
+    if vel is not None and vel.shape[0] == 1:
+        check_finite_points(vel, "point.velocity", v_single)
+        v, vel = v - vel[0] @ f.R_wf, None
+    pdot = _affine(pts, f.p_f_w, M, v, "point.position", vel, f.R_wf)
     if single:
         return pdot[0].copy()
     return pdot.T if layout == "columns" else pdot
-
