@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-__all__ = ["affine_columns", "affine_rows", "flow_total", "moving_columns", "moving_rows"]
+__all__ = ["affine_columns", "affine_rows", "batch_points", "flow_total", "moving_columns",
+           "moving_rows"]
 
 _POINTS = {"nogil": True, "fastmath": {"contract"}}
 
@@ -161,6 +162,44 @@ def moving_columns(pts, vel, p, M, R, v, out):  # noqa: D417
         ox[k] = ((m00 * d0 + m01 * d1 + m02 * d2) - v0) + (r00 * e + r10 * f + r20 * g)
         oy[k] = ((m10 * d0 + m11 * d1 + m12 * d2) - v1) + (r01 * e + r11 * f + r21 * g)
         oz[k] = ((m20 * d0 + m21 * d1 + m22 * d2) - v2) + (r02 * e + r12 * f + r22 * g)
+    return (0 if finite_p else 1) | (0 if finite_u else 2)
+
+
+@_kernel(nogil=True)
+def batch_points(RT, p, w, v, x, u, velocity, out):  # noqa: D417
+    """Each state's point in its own frame F (:func:`gimbalpin.point_position`, N states).
+
+    State k's point is x[3j:3j+3], j = k (one point per state) or 0 (one for all, x (3,));
+    d = x_j - p[:, k]; ``out[3k + i]`` = (R_k^T d)_i, or for ``velocity``
+    (R_k^T (d x omega_k - v_k [+ u_j]))_i, u the points' velocities (flat like x; empty for
+    static points). RT (3, 3, N) with RT[i, l, k] = R_k[l, i]; p, w = omega_f_w, v = v_f_w
+    (3, N): :class:`~gimbalpin.motion.batch.BatchFrame`'s arrays. The numpy code's operations
+    in its order, not even contracted: the same bits. Returns 0, or 1 | 2 as moving_rows.
+    """
+    inf = np.inf
+    n = p.shape[1]
+    sx = 3 if x.shape[0] > 3 else 0
+    su = 3 if u.shape[0] > 3 else 0
+    moving = u.shape[0] > 0
+    finite_p = finite_u = True
+    for k in range(n):
+        i = sx * k
+        a, b, c = x[i], x[i + 1], x[i + 2]
+        finite_p &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
+        r0, r1, r2 = a - p[0, k], b - p[1, k], c - p[2, k]
+        if velocity:
+            w0, w1, w2 = w[0, k], w[1, k], w[2, k]
+            r0, r1, r2 = r1 * w2 - r2 * w1, r2 * w0 - r0 * w2, r0 * w1 - r1 * w0
+            r0, r1, r2 = r0 - v[0, k], r1 - v[1, k], r2 - v[2, k]
+            if moving:
+                j = su * k
+                e, f, g = u[j], u[j + 1], u[j + 2]
+                finite_u &= (abs(e) < inf) & (abs(f) < inf) & (abs(g) < inf)
+                r0, r1, r2 = r0 + e, r1 + f, r2 + g
+        o = 3 * k
+        out[o] = RT[0, 0, k] * r0 + RT[0, 1, k] * r1 + RT[0, 2, k] * r2
+        out[o + 1] = RT[1, 0, k] * r0 + RT[1, 1, k] * r1 + RT[1, 2, k] * r2
+        out[o + 2] = RT[2, 0, k] * r0 + RT[2, 1, k] * r1 + RT[2, 2, k] * r2
     return (0 if finite_p else 1) | (0 if finite_u else 2)
 
 

@@ -46,8 +46,8 @@ Motion = CameraMotion | FrameMotion | BatchMotion | BatchFrame
 #: The layouts of many points: ``"rows"`` (N, 3) and ``"columns"`` (3, N).
 LAYOUTS = ("rows", "columns")
 _TILE = 1024  # points per row of the flat subtraction in _minus_origin
-_ZERO = np.zeros(3)
-_ZERO.flags.writeable = False
+_ZERO = np.zeros(3)  # never written (writeable: numba compiles read-only arrays apart)
+_NONE = np.zeros(0)  # no velocities (static points) for the batch kernel
 
 
 def _points(value: Any, field: str, layout: str) -> tuple[np.ndarray, bool]:
@@ -178,6 +178,34 @@ def _per_state(pts: np.ndarray, single: bool, n: int, field: str) -> np.ndarray:
     return pts.T
 
 
+def _batch(f: BatchFrame, pts: np.ndarray, single: bool, vel: np.ndarray | None,
+           v_single: bool, velocity: bool) -> np.ndarray:
+    """(N, 3) each state's point in its frame F (``velocity``: its velocity), checked finite.
+
+    One compiled pass where the accelerator runs (``batch_points``: the numpy code's
+    operations, the same bits), else the numpy code.
+    """
+    n = len(f)
+    P = _per_state(pts, single, n, "point.position")
+    U = None if vel is None else _per_state(vel, v_single, n, "point.velocity")
+    K = kernels(3 * n)
+    if K is None:
+        check_finite_points(pts, "point.position", single)
+        if vel is not None:
+            check_finite_points(vel, "point.velocity", v_single)
+        return _batch_velocity(f, P, U) if velocity else _batch_position(f, P)
+    out = np.empty((n, 3))
+    arrays = [np.ascontiguousarray(a) for a in (f.RT, f.p, f.omega, f.v)]
+    u = _NONE if U is None else np.ascontiguousarray(U.T).reshape(-1)
+    bad = K.batch_points(*arrays, np.ascontiguousarray(P.T).reshape(-1), u, velocity,
+                         out.reshape(-1))
+    if bad & 1:
+        raise_non_finite_points(pts, "point.position", single)
+    if bad & 2 and vel is not None:
+        raise_non_finite_points(vel, "point.velocity", v_single)
+    return out
+
+
 def _batch_position(f: BatchFrame, p: np.ndarray) -> np.ndarray:
     d = p - f.p
     return np.stack([f.RT[k][0] * d[0] + f.RT[k][1] * d[1] + f.RT[k][2] * d[2]
@@ -217,8 +245,7 @@ def point_position(motion: Motion, p_i_w: Any, frame: str = "camera", *,
     f = _frame(motion, frame)
     pts, single = _points(p_i_w, "point.position", layout)
     if isinstance(f, BatchFrame):
-        check_finite_points(pts, "point.position", single)
-        p_i_f = _batch_position(f, _per_state(pts, single, len(f), "point.position"))
+        p_i_f = _batch(f, pts, single, None, False, velocity=False)
         return p_i_f.T if layout == "columns" else p_i_f
     p_i_f = _affine(pts, f.p_f_w, f.R_wf.T, _ZERO, "point.position")  # R_wf^T (p - p_f)
     if single:
@@ -250,12 +277,7 @@ def point_velocity(motion: Motion, p_i_w: Any, v_i_w: Any = None,
     pts, single = _points(p_i_w, "point.position", layout)
     vel, v_single = (None, False) if v_i_w is None else _points(v_i_w, "point.velocity", layout)
     if isinstance(f, BatchFrame):
-        n = len(f)
-        check_finite_points(pts, "point.position", single)
-        if vel is not None:
-            check_finite_points(vel, "point.velocity", v_single)
-            vel = _per_state(vel, v_single, n, "point.velocity")
-        pdot = _batch_velocity(f, _per_state(pts, single, n, "point.position"), vel)
+        pdot = _batch(f, pts, single, vel, v_single, velocity=True)
         return pdot.T if layout == "columns" else pdot
     # pdot = -v - omega x (R^T d) + R^T u, d = p - p_f: with S = [omega]x, omega x x = S x,
     # so pdot = -(S R^T) d - v + R^T u, one pass over the points (_affine: the origin
