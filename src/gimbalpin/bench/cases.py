@@ -18,15 +18,17 @@ import pinocchio as pin
 from ..configuration import configuration_qv
 from ..model.rig import Rig
 from ..motion.batch import batch_motion
+from ..motion.kernels import accelerator
 from ..motion.kinematics import camera_motion
 from ..motion.pipeline import Pipeline
-from ..motion.points import point_velocity
+from ..motion.points import point_position, point_velocity
 from ..routes.sampling import sample_scenarios
 from ..state import StateBatch
 from .rigs import variant_rig
 from .timing import check_equal, pair
 
-__all__ = ["BATCH_MODES", "HOT_CASES", "case_batch", "case_points", "case_single"]
+__all__ = ["BATCH_MODES", "HOT_CASES", "SMALL_SIZES", "case_batch", "case_points",
+           "case_single"]
 
 #: (rig variant, mode, target ratio to raw Pinocchio) of the hot path (issue 10's targets).
 HOT_CASES = (("default", "follow", 10.0), ("default", "lock", 30.0), ("default", "none", 30.0),
@@ -34,6 +36,8 @@ HOT_CASES = (("default", "follow", 10.0), ("default", "lock", 30.0), ("default",
              ("mounted", "follow", 30.0), ("held-joint", "follow", 30.0))
 #: The modes of the batch case on the bundled rig.
 BATCH_MODES = ("follow", "lock", "none")
+#: The point counts of case (b) besides the suite's sizes: the fixed cost of a call.
+SMALL_SIZES = (1, 100)
 
 
 def _args(scen: list[Any]) -> list[tuple[Any, ...]]:
@@ -86,27 +90,53 @@ def case_single(repeats: int, inner: int) -> list[dict[str, Any]]:
 
 
 def case_points(rig: Rig, scen: list[Any], sizes: list[int], repeats: int) -> list[dict]:
-    """(b) one state, N points vs copying them; (e) its peak memory."""
+    """(b) one state, N points vs copying them (also N = 1 and 100: the fixed cost); (e) memory.
+
+    With the accelerator in use. Besides the rows' velocity at every N: at 10^4 the columns
+    and the positions (issue 16's target there: within 10x where numba runs), and 10^6 moving
+    points (one velocity each) where 10^6 is among the sizes.
+    """
     m = camera_motion(rig, scen[0].state)
+    f = m.camera
     rng = np.random.default_rng(0)
+    compiled = accelerator() == "numba"
     out = []
-    for n in sizes:
+    for n in sorted({*SMALL_SIZES, 10_000, *sizes}):
         pts = rng.uniform(-50, 50, (n, 3))
-        ref = (pts - m.camera.p_f_w) @ m.camera.R_wf
-        ref = -np.cross(m.camera.twist_local[3:], ref) - m.camera.twist_local[:3]
-        check_equal(f"(b) {n} points", point_velocity(m, pts), ref)
-        inner = max(1, 200_000 // n)
-        c, b = pair(lambda pts=pts: point_velocity(m, pts), lambda pts=pts: pts.copy(),
-                    inner, repeats)
-        tracemalloc.start()
-        point_velocity(m, pts)
-        _, peak = tracemalloc.get_traced_memory()
-        tracemalloc.stop()
-        out.append({"case": "b", "key": f"b-{n}", "what": f"one state, {n} points vs copying them",
-                    "n": n,
-                    "candidate_ns_per_point": c / n * 1e9, "baseline_ns_per_point": b / n * 1e9,
-                    "ratio": c / b, "throughput_vs_copy": b / c,
-                    "peak_bytes": peak, "peak_over_input": peak / pts.nbytes})
+        vel = rng.uniform(-3, 3, (n, 3))
+        local = (pts - f.p_f_w) @ f.R_wf
+        ref = -np.cross(f.twist_local[3:], local) - f.twist_local[:3]
+        cols = np.ascontiguousarray(pts.T)
+        runs = [("", lambda pts=pts: point_velocity(m, pts), ref, pts)]
+        if n == 10_000:
+            runs += [("-velocity-columns",
+                      lambda c=cols: point_velocity(m, c, layout="columns"), ref, cols),
+                     ("-position-rows", lambda pts=pts: point_position(m, pts), local, pts),
+                     ("-position-columns",
+                      lambda c=cols: point_position(m, c, layout="columns"), local, cols)]
+        if n == 1_000_000:
+            runs.append(("-moving-rows", lambda pts=pts, vel=vel: point_velocity(m, pts, vel),
+                         ref + vel @ f.R_wf, pts))
+        inner = max(1, min(5_000, 200_000 // n))
+        for tail, fn, want, arr in runs:
+            got = fn()
+            check_equal(f"(b) {n} points{tail}", got if got.shape == want.shape else got.T,
+                        want)
+            c, b = pair(fn, arr.copy, inner, repeats)
+            row = {"case": "b", "key": f"b-{n}{tail}",
+                   "what": f"one state, {n} points{tail.replace('-', ' ')} vs copying them",
+                   "n": n, "candidate_ns_per_call": c * 1e9,
+                   "candidate_ns_per_point": c / n * 1e9, "baseline_ns_per_point": b / n * 1e9,
+                   "ratio": c / b, "throughput_vs_copy": b / c}
+            if n == 10_000 and compiled and "moving" not in tail:
+                row["target"] = 10.0
+            if not tail:
+                tracemalloc.start()
+                fn()
+                _, peak = tracemalloc.get_traced_memory()
+                tracemalloc.stop()
+                row.update(peak_bytes=peak, peak_over_input=peak / pts.nbytes)
+            out.append(row)
     return out
 
 

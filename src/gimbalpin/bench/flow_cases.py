@@ -3,8 +3,9 @@
 (f) :func:`gimbalpin.flow_field` of a 1920x1080 float32 depth image against an allocating copy
     of an (H, W, 3) float32 array (as many bytes as the depth in and the flow out; target 4x),
     with the accelerator in use, and the numpy code alone (no target: the fallback);
-(g) :func:`gimbalpin.point_velocity` of 10^6 points of one state, as (N, 3) rows and as a
-    (3, N) structure of arrays, against ``points.copy()`` (target 2x), likewise.
+(g) :func:`gimbalpin.point_velocity` (and :func:`gimbalpin.point_position`) of 10^6 points
+    of one state, as (N, 3) rows and as a (3, N) structure of arrays, against
+    ``points.copy()`` (target 2x), likewise.
 
 Each case first checks its candidate against the reference (the flow against
 :func:`gimbalpin.motion.optics.image_from_optical` of the points behind a sample of pixels, the
@@ -103,19 +104,27 @@ def case_flow(rig: Rig, repeats: int) -> list[dict[str, Any]]:
     rows = rng.uniform(-50, 50, (n, 3)) + motion.camera.p_f_w
     cols = np.ascontiguousarray(rows.T)
     f = motion.camera
-    ref = -np.cross(f.twist_local[3:], (rows - f.p_f_w) @ f.R_wf) - f.twist_local[:3]
+    local = (rows - f.p_f_w) @ f.R_wf
+    refs = {point_velocity: -np.cross(f.twist_local[3:], local) - f.twist_local[:3],
+            point_position: local}
     for accel in accels:
         used = _with(accel, kernels.accelerator)
-        for layout, pts in (("rows", rows), ("columns", cols)):
-            def run(pts: np.ndarray = pts, layout: str = layout, accel: str = accel) -> Any:
-                return _with(accel, lambda: point_velocity(motion, pts, layout=layout))
+        for fn, layout in ((point_velocity, "rows"), (point_velocity, "columns"),
+                           (point_position, "rows"), (point_position, "columns")):
+            pts = rows if layout == "rows" else cols
+
+            def run(pts: np.ndarray = pts, layout: str = layout, accel: str = accel,
+                    fn: Any = fn) -> Any:
+                return _with(accel, lambda: fn(motion, pts, layout=layout))
 
             got = run()
-            check_equal(f"(g) {n} points, {layout} ({used})",
-                        got if layout == "rows" else got.T, ref)
+            what = "" if fn is point_velocity else ", position"
+            check_equal(f"(g) {n} points{what}, {layout} ({used})",
+                        got if layout == "rows" else got.T, refs[fn])
             c, b = pair(run, pts.copy, 3, repeats)
-            row = {"case": "g", "key": f"g-points-{layout}-{used}", "n": n,
-                   "what": f"one state, 10^6 points as {layout} ({used}) vs copying them",
+            key = "points" if fn is point_velocity else "position"
+            row = {"case": "g", "key": f"g-{key}-{layout}-{used}", "n": n,
+                   "what": f"one state, 10^6 points{what} as {layout} ({used}) vs copying them",
                    "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b,
                    "accelerator": used, "blas": threads}
             if accel == accels[0]:

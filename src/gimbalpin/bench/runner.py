@@ -116,7 +116,7 @@ def plot(report: dict[str, Any], path: str) -> str:
     require("matplotlib", "the benchmark plot").use("Agg")
     import matplotlib.pyplot as plt
 
-    pts = [r for r in report["results"] if r["case"] == "b"]
+    pts = [r for r in report["results"] if r["case"] == "b" and r["key"] == f"b-{r['n']}"]
     fig, ax = plt.subplots(figsize=(7, 4.5))
     n = [r["n"] for r in pts]
     ax.loglog(n, [r["candidate_ns_per_point"] * r["n"] * 1e-3 for r in pts], "o-",
