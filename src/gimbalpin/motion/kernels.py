@@ -1,21 +1,27 @@
-"""The optional accelerator: compiled kernels (numba) for the loops that should run at memory speed.
+"""The accelerator: compiled kernels (numba) for the loops that should run at memory speed.
 
-Two computations of gimbalpin are one pass over a large array whose numpy form takes several
-passes, each a full read and write of memory: the velocity of many world points for one state
-(:func:`gimbalpin.point_velocity`: subtract the frame's origin, rotate, subtract the twist) and
-the image velocity of every pixel of a depth image (:func:`gimbalpin.flow_field`). Where numba
-is installed (``pip install "gimbalpin[fast]"``) each runs as one compiled loop
-(:mod:`gimbalpin.motion._numba`), with exactly the arithmetic of the numpy code, operation by
-operation, so the two agree to the last bits (the tests compare them); without numba, or with
-``GIMBALPIN_ACCELERATOR=numpy`` in the environment, the numpy code runs. numba is imported on
-the first large call, never by ``import gimbalpin``; its kernels are compiled once and cached on
-disk (``cache=True``), so later processes load them in milliseconds.
+Three computations of gimbalpin are one pass over a large array whose numpy form takes several
+passes, each a full read and write of memory: the position and velocity of many world points
+for one state (:func:`gimbalpin.point_velocity`: subtract the frame's origin, rotate, subtract
+the twist; and check every coordinate is finite), the same for N states' points, and the
+image velocity of every pixel of a depth image (:func:`gimbalpin.flow_field`). numba is part
+of the default install where it ships wheels (CPython on Linux x86_64 and aarch64, Windows
+x86_64, macOS arm64; ``pip install "gimbalpin[fast]"`` asks for it elsewhere), and each then
+runs as one compiled loop (:mod:`gimbalpin.motion._numba`) with the arithmetic of the numpy
+code, operation by operation, so the two agree to the last bits or within 1e-14 where the
+points' kernels fuse a multiply-add (the tests compare them). Without numba, with a numba that
+does not import (a warning says why), or with ``GIMBALPIN_ACCELERATOR=numpy`` in the
+environment, the numpy code runs: the reference and the fallback. numba is imported on the
+first large call (:data:`MIN_KERNEL_SIZE`), never by ``import gimbalpin``; its kernels are
+compiled once and cached on disk (``cache=True``), so later processes load them in a few
+tenths of a second; without a usable cache directory they are compiled in memory.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import warnings
 from collections.abc import Iterator
 from types import ModuleType
 
@@ -28,8 +34,8 @@ __all__ = ["ACCELERATORS", "ENV_VAR", "MIN_KERNEL_SIZE", "accelerator", "kernels
 ACCELERATORS = ("auto", "numba", "numpy")
 #: The environment variable that chooses the accelerator (one of :data:`ACCELERATORS`).
 ENV_VAR = "GIMBALPIN_ACCELERATOR"
-#: Smallest array (points or pixels) given to a kernel: below it the call's fixed costs
-#: dominate and numpy is as fast.
+#: Smallest array (elements: 3 per point, 1 per pixel) given to a kernel: below it numpy is
+#: nearly as fast, and a small call never pays numba's import (0.2-0.4 s, once).
 MIN_KERNEL_SIZE = 2048
 
 _state: dict[str, object] = {"choice": None, "module": None, "tried": False}
@@ -49,7 +55,11 @@ def _load() -> ModuleType | None:
         _state["tried"] = True
         try:
             from . import _numba
-        except ImportError:
+        except ImportError:  # numba not installed (a platform without its wheels)
+            _state["module"] = None
+        except Exception as exc:  # installed but broken: the numpy code, said once
+            warnings.warn(f"numba did not import ({type(exc).__name__}: {exc}); gimbalpin "
+                          "runs its numpy code instead", RuntimeWarning, stacklevel=3)
             _state["module"] = None
         else:
             _state["module"] = _numba

@@ -19,9 +19,13 @@ Eq. (18) of the note is the static case (v_i_w = 0) written with world-axes quan
 Points come as rows, (N, 3) (``layout="rows"``, the default), or as a structure of arrays,
 (3, N) (``layout="columns"``: rows x, y, z, each contiguous over the points; a (3, 3) array is
 read either way, so the layout is always named); the result has the layout of the input. For
-one state both are one pass over the points: a compiled kernel where numba is installed
-(:mod:`gimbalpin.motion.kernels`), else numpy's passes. The frame's origin is always subtracted
-from the points *before* rotating (the fused ``M p - M p_f`` would lose eps |p| / |p - p_f| of
+one state, and for the points of N states, each is one pass over the points: a compiled kernel
+where numba runs (the default install; :mod:`gimbalpin.motion.kernels`), which also checks
+that every coordinate is finite in the same pass, else numpy's passes after a check without
+BLAS (:func:`gimbalpin.inputs.check_finite_points`). Either way a NaN or infinity is an
+:class:`~gimbalpin.errors.InvalidInputError` naming the first bad point,
+``point.position[i]`` (``point.velocity[i]``). The frame's origin is always subtracted from
+the points *before* rotating (the fused ``M p - M p_f`` would lose eps |p| / |p - p_f| of
 relative precision far from W's origin: 1e-12 at 5 km). Columns are the faster layout
 (docs/benchmarks.md): every pass reads and writes contiguous rows.
 """
@@ -94,8 +98,7 @@ def _minus_origin(pts: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def _compiled(K: Any, pts: np.ndarray, p: np.ndarray, M: np.ndarray, v: np.ndarray,
-              vel: np.ndarray | None, R: np.ndarray | None, fields: tuple[str, str]
-              ) -> np.ndarray:
+              vel: np.ndarray | None, R: np.ndarray | None, single: bool) -> np.ndarray:
     """The kernels' pass (:mod:`.kernels`): (N, 3) rows M (pts - p) - v [+ R^T vel], checked.
 
     Columns (pts.T C-contiguous) run the columns kernel and come back as the transposed view
@@ -117,13 +120,13 @@ def _compiled(K: Any, pts: np.ndarray, p: np.ndarray, M: np.ndarray, v: np.ndarr
         bad = K.moving_rows(src.reshape(-1), np.ascontiguousarray(vel).reshape(-1), p, M, R,
                             v, out.reshape(-1))
     if bad & 1:
-        raise_non_finite_points(pts, fields[0])
+        raise_non_finite_points(pts, "point.position", single)
     if bad & 2 and vel is not None:
-        raise_non_finite_points(vel, fields[1])
+        raise_non_finite_points(vel, "point.velocity")
     return out.T if columns else out
 
 
-def _affine(pts: np.ndarray, p: Any, M: np.ndarray, v: Any, field: str,
+def _affine(pts: np.ndarray, p: Any, M: np.ndarray, v: Any, single: bool,
             vel: np.ndarray | None = None, R: Any = None) -> np.ndarray:
     """(N, 3) rows M (pts - p) - v [+ R^T vel_k] for (N, 3) points, finiteness checked.
 
@@ -138,19 +141,19 @@ def _affine(pts: np.ndarray, p: Any, M: np.ndarray, v: Any, field: str,
         p: (3,) the frame's origin in W [m].
         M: (3, 3) the map of the frame's offsets to the result.
         v: (3,) subtracted from every result.
-        field: the points' name in an error.
-        vel: None, or (N, 3) velocities of the points (``point.velocity`` in an error).
+        single: the points were one (3,) point (``point.position`` in an error, not
+            ``point.position[0]``).
+        vel: None, or (N, 3) velocities of the points (``point.velocity[i]`` in an error).
         R: (3, 3) R_wf, with ``vel``.
     """
-    fields = (field, "point.velocity")
     M, p, v = _floats(M), _floats(p), _floats(v)
     R = None if vel is None else _floats(R)
     K = kernels(pts.size)
     if K is not None:
-        return _compiled(K, pts, p, M, v, vel, R, fields)
-    check_finite_points(pts, field)
+        return _compiled(K, pts, p, M, v, vel, R, single)
+    check_finite_points(pts, "point.position", single)
     if vel is not None:
-        check_finite_points(vel, fields[1])
+        check_finite_points(vel, "point.velocity")
     out = np.dot(M, _minus_origin(pts, p))  # np.dot: the same BLAS call as @, 0.2 us less
     out -= v[:, None]
     if vel is not None:
@@ -247,7 +250,7 @@ def point_position(motion: Motion, p_i_w: Any, frame: str = "camera", *,
     if isinstance(f, BatchFrame):
         p_i_f = _batch(f, pts, single, None, False, velocity=False)
         return p_i_f.T if layout == "columns" else p_i_f
-    p_i_f = _affine(pts, f.p_f_w, f.R_wf.T, _ZERO, "point.position")  # R_wf^T (p - p_f)
+    p_i_f = _affine(pts, f.p_f_w, f.R_wf.T, _ZERO, single)  # R_wf^T (p - p_f)
     if single:
         return p_i_f[0].copy()
     return p_i_f.T if layout == "columns" else p_i_f
@@ -293,7 +296,7 @@ def point_velocity(motion: Motion, p_i_w: Any, v_i_w: Any = None,
     if vel is not None and vel.shape[0] == 1:
         check_finite_points(vel, "point.velocity", v_single)
         v, vel = v - vel[0] @ f.R_wf, None
-    pdot = _affine(pts, f.p_f_w, M, v, "point.position", vel, f.R_wf)
+    pdot = _affine(pts, f.p_f_w, M, v, single, vel, f.R_wf)
     if single:
         return pdot[0].copy()
     return pdot.T if layout == "columns" else pdot
