@@ -23,7 +23,7 @@ import pytest
 from packaging.requirements import Requirement
 
 import gimbalpin as gp
-from gimbalpin.inputs import as_points, check_finite_points
+from gimbalpin.inputs import as_points, check_finite_points, raise_non_finite_points
 from gimbalpin.motion import kernels, points
 from gimbalpin.motion.kinematics import FrameMotion
 
@@ -167,6 +167,7 @@ def test_huge_finite_numbers_are_not_refused(rig, generic_state, accel):
         assert gp.point_position(m, pts).shape == (N, 3)
     assert as_points(pts, "x")[0] is pts  # the validator: no copy, no refusal
     check_finite_points(np.full((3, 3), 1e308), "x")
+    assert raise_non_finite_points(pts, "x") is None  # a pass that said no by mistake: no error
 
 
 @needs_numba
