@@ -14,6 +14,7 @@ import numpy as np
 
 import gimbalpin as gp
 from gimbalpin.model.build import GimbalParams, build_rig, write_rig
+from gimbalpin.routes.check import run_check, sample_scenarios
 
 
 def main(out_dir: str) -> None:
@@ -36,7 +37,7 @@ def main(out_dir: str) -> None:
     motion = gp.camera_motion(rig, state)
     point = [5.0, 30.0, 0.0]
     print("C_pdot_i =", np.round(gp.point_velocity(motion, point), 4), "m/s")
-    report = gp.run_check(rig, gp.sample_scenarios(rig, 200, seed=0))
+    report = run_check(rig, sample_scenarios(rig, 200, seed=0))
     print(f"check on 200 random states: {'passed' if report.passed else 'FAILED'}; "
           f"routes {report.routes}")
 

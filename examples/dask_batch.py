@@ -15,6 +15,7 @@ import numpy as np
 import gimbalpin as gp
 from gimbalpin.motion.distributed import dask_camera_motion
 from gimbalpin.optional import require
+from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.state import StateBatch
 
 try:  # an optional part: say which extra to install, not a traceback
@@ -30,7 +31,7 @@ FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch", "
 
 def main(n: int) -> None:
     rig = gp.Rig.default()
-    scenarios = gp.sample_scenarios(rig, n, seed=0)        # in real use: arrays from logs
+    scenarios = sample_scenarios(rig, n, seed=0)        # in real use: arrays from logs
     batch = StateBatch.from_states([s.state for s in scenarios])
     points = np.array([s.p_i_w for s in scenarios])
     chunk = max(1, n // 8)

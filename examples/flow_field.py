@@ -11,6 +11,9 @@ import sys
 import numpy as np
 
 import gimbalpin as gp
+from gimbalpin.sensor.blur import motion_blur
+from gimbalpin.sensor.flow import flow_field, flow_parts
+from gimbalpin.sensor.ground import ground_depth
 
 rig = gp.Rig.default()
 state = gp.State.from_rpy(position=[0, 0, 30], rpy=np.radians([10, 5, 40]),
@@ -18,10 +21,10 @@ state = gp.State.from_rpy(position=[0, 0, 30], rpy=np.radians([10, 5, 40]),
                           gimbal_yaw=np.radians(20), gimbal_pitch=np.radians(12),
                           gimbal_yaw_rate=0.3, gimbal_pitch_rate=-0.1)
 motion = gp.camera_motion(rig, state)
-depth = gp.ground_depth(motion, height=0.0)   # (1080, 1920) z-depth [m]; NaN above the horizon
-flow = gp.flow_field(motion, depth)           # (1080, 1920, 2) [udot, vdot] px/s
-parts = gp.flow_parts(motion, depth)          # rotational (gyro) + translational (1/Z) parts
-blur = gp.motion_blur(parts, exposure=1 / 2000)
+depth = ground_depth(motion, height=0.0)   # (1080, 1920) z-depth [m]; NaN above the horizon
+flow = flow_field(motion, depth)           # (1080, 1920, 2) [udot, vdot] px/s
+parts = flow_parts(motion, depth)          # rotational (gyro) + translational (1/Z) parts
+blur = motion_blur(parts, exposure=1 / 2000)
 
 valid = np.isfinite(flow).all(axis=-1)
 speed = np.linalg.norm(flow[valid], axis=-1)

@@ -6,6 +6,7 @@ Run:  python examples/point_velocity.py
 import numpy as np
 
 import gimbalpin as gp
+from gimbalpin.routes import derivation
 
 
 def main() -> None:
@@ -23,7 +24,7 @@ def main() -> None:
     v_c = gp.point_velocity(motion, marks)          # (3, 3): C_pdot_i [m/s], camera_link axes
     v_o = gp.point_velocity(motion, marks, frame="optical")  # same, optical axes (z forward)
 
-    hand = gp.derivation.derive(state, rig.note_geometry(), marks)  # the note, eq. (1)-(18)
+    hand = derivation.derive(state, rig.note_geometry(), marks)  # the note, eq. (1)-(18)
     print("camera twist in C [v; omega]:", np.round(motion.camera.twist_local, 4))
     for p, vc, vo in zip(marks, v_c, v_o, strict=True):
         print(f"mark {p}: C_pdot_i = {np.round(vc, 4)} m/s, O_pdot_i = {np.round(vo, 4)} m/s")

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
+from gimbalpin.routes.check import sample_scenarios
+from gimbalpin.scenario import Scenario
 
 #: Two exact routes (Pinocchio, closed form) agree to this, scaled by max(1, |x|).
 TOL_EXACT = 1e-12
@@ -23,14 +25,6 @@ def assert_close(actual, expected, tol, what=""):
     assert diff <= tol * scale, f"{what}: |diff| = {diff:.3e} > {tol:g} * {scale:.3g}"
 
 
-def pytest_configure(config):
-    # The suite uses the current API; gimbalpin 0.1's names are tested on purpose (pytest.warns).
-    # Set here, not in pyproject.toml, where naming the class would import gimbalpin before
-    # coverage starts measuring.
-    config.addinivalue_line("filterwarnings",
-                            "error::gimbalpin.errors.GimbalpinDeprecationWarning")
-
-
 @pytest.fixture(scope="session")
 def rig() -> gp.Rig:
     return gp.Rig.default()
@@ -43,8 +37,8 @@ def free_rig() -> gp.Rig:
 
 
 @pytest.fixture(scope="session")
-def scenarios(rig) -> list[gp.Scenario]:
-    return gp.sample_scenarios(rig, 1000, seed=12345)
+def scenarios(rig) -> list[Scenario]:
+    return sample_scenarios(rig, 1000, seed=12345)
 
 
 @pytest.fixture

@@ -10,6 +10,7 @@ import numpy as np
 
 import gimbalpin as gp
 from gimbalpin.model.settings import RigSettings
+from gimbalpin.routes.check import sample_scenarios
 
 IRIS_REL = Path("cmeel.prefix/share/example-robot-data/robots/iris_description/robots/iris.urdf")
 
@@ -88,7 +89,7 @@ def reachable_cases(rig, n, seed):
     """States from the sampler (gimbal within the limits) and targets on their optical axes."""
     rng = np.random.default_rng(seed)
     out = []
-    for sc in gp.sample_scenarios(rig, n, seed):
+    for sc in sample_scenarios(rig, n, seed):
         pose = gp.frame_pose(rig, sc.state, "optical")
         target = pose.translation + rng.uniform(1.0, 100.0) * pose.rotation[:, 2]
         out.append((sc.state.replace(gimbal_yaw=0.0, gimbal_pitch=0.0, gimbal_yaw_rate=0.0,

@@ -205,9 +205,9 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("6.0", ("viz", "bench")),
     ("6.1", ("cli",)),
 )
-#: Outside the floors: the package (it imports every floor to export it), ``python -m``, and the
-#: 0.1 module aliases (they reach every floor by name). A module on a floor imports none of them.
-OUTSIDE_FLOORS = ("gimbalpin", "gimbalpin.__main__", "gimbalpin._legacy")
+#: Outside the floors: the package (it imports the floors it exports) and ``python -m``. A module
+#: on a floor imports neither.
+OUTSIDE_FLOORS = ("gimbalpin", "gimbalpin.__main__")
 #: Imports that break the floors and stay for now, each with its reason: (importer, imported).
 #: Empty: today's code keeps every floor. An entry here is a debt, not a rule.
 ALLOWED_ACROSS_FLOORS: frozenset[tuple[str, str]] = frozenset()
@@ -279,11 +279,11 @@ def test_the_allowed_imports_across_floors_still_exist():
 
 def test_the_floor_check_finds_an_import_up_across_and_through_the_package():
     """The check can fail: an import of a higher floor (in a function), between two packages of
-    one floor, of a name the package re-exports from a higher floor, and of the 0.1 aliases."""
+    one floor, of a name the package re-exports from a higher floor, and of ``python -m``."""
     edges = {"gimbalpin.motion.kinematics": {"gimbalpin.model.rig": 3},  # down: fine
              "gimbalpin.model.rig": {"gimbalpin.motion.points": 7},
              "gimbalpin.routes.check": {"gimbalpin.sensor.aim": 9},
-             "gimbalpin.state": {"gimbalpin.errors": 1, "gimbalpin._legacy": 2}}
+             "gimbalpin.state": {"gimbalpin.errors": 1, "gimbalpin.__main__": 2}}
     found = floor_violations(edges)
     assert len(found) == 3, found
     assert found[0].startswith("gimbalpin.model.rig (line 7) imports gimbalpin.motion.points: "

@@ -15,7 +15,6 @@ import numpy as np
 __all__ = [
     "DEFAULT_RIG_NAMES",
     "FRAME_ROLES",
-    "GIMBAL_ALIASES",
     "JOINT_ROLES",
     "RESULT_FIELDS",
     "STABILIZER_MODES",
@@ -92,10 +91,6 @@ STATE_FIELDS = {
     "gimbal_pitch_rate": "gimbal.pitch_rate", # [rad/s]
     "lock_yaw": "gimbal.lock_yaw",        # lock mode's held world heading [rad]
 }
-
-#: gimbalpin 0.1's names of the gimbal fields (the note's symbols), accepted with a warning.
-GIMBAL_ALIASES = {"alpha": "gimbal_yaw", "beta": "gimbal_pitch",
-                  "alpha_dot": "gimbal_yaw_rate", "beta_dot": "gimbal_pitch_rate"}
 
 #: The three reference frames of a twist: name -> (Pinocchio's enum name, meaning). The bare
 #: word "world" is refused: Pinocchio's WORLD is ``spatial`` here, not the frame origin's

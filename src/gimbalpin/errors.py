@@ -17,7 +17,6 @@ __all__ = [
     "AimError",
     "BenchError",
     "BrowserError",
-    "GimbalpinDeprecationWarning",
     "GimbalpinError",
     "GimbalpinWarning",
     "InputFileError",
@@ -45,13 +44,6 @@ class GimbalpinError(Exception):
 
 class GimbalpinWarning(UserWarning):
     """Root of the warnings gimbalpin gives (a value surely in the wrong convention, ...)."""
-
-
-class GimbalpinDeprecationWarning(DeprecationWarning):
-    """A name of gimbalpin 0.1 that still works in this version.
-
-    The message names its replacement.
-    """
 
 
 class InvalidInputError(GimbalpinError, ValueError):
@@ -107,14 +99,17 @@ class MissingDependencyError(GimbalpinError, ImportError):
     """An optional part of gimbalpin needs a package that is not installed.
 
     Attributes:
-        package: the missing package; extra: the gimbalpin extra that brings it.
+        package: the missing package; extra: the gimbalpin extra that brings it, or None for a
+            package of the default install (a broken environment: the hint installs it).
     """
 
-    def __init__(self, what: str, package: str, extra: str) -> None:
+    def __init__(self, what: str, package: str, extra: str | None) -> None:
         self.package = package
         self.extra = extra
+        hint = (f"pip install \"gimbalpin[{extra}]\"" if extra is not None else
+                f"pip install \"{package}\" (part of gimbalpin's default install)")
         super().__init__(f"{what} needs the package {package!r}, which is not installed: "
-                         f"pip install \"gimbalpin[{extra}]\"")
+                         f"{hint}")
 
 
 class InputFileError(GimbalpinError, OSError):

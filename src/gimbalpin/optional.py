@@ -16,15 +16,16 @@ from .errors import MissingDependencyError
 
 __all__ = ["EXTRAS", "require"]
 
-#: module -> (the package to install, the gimbalpin extra that brings it).
-EXTRAS: dict[str, tuple[str, str]] = {
+#: module -> (the package to install, the gimbalpin extra that brings it, or None for a package
+#: of the default install, which only a broken environment lacks).
+EXTRAS: dict[str, tuple[str, str | None]] = {
     "matplotlib": ("matplotlib", "plot"),
     "pyulog": ("pyulog", "replay"),
-    "meshcat": ("meshcat", "viz"),
-    "meshcat.geometry": ("meshcat", "viz"),
-    "yourdfpy": ("yourdfpy", "urdf"),
-    "lxml": ("lxml", "urdf"),
-    "lxml.etree": ("lxml", "urdf"),
+    "meshcat": ("meshcat", None),
+    "meshcat.geometry": ("meshcat", None),
+    "yourdfpy": ("yourdfpy", None),
+    "lxml": ("lxml", None),
+    "lxml.etree": ("lxml", None),
     "dask": ("dask", "dask"),
     "dask.array": ("dask", "dask"),
     "distributed": ("distributed", "dask"),

@@ -13,15 +13,14 @@ names are :data:`gimbalpin.conventions.STATE_FIELDS`.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from .conventions import GIMBAL_ALIASES, STATE_FIELDS
-from .errors import GimbalpinDeprecationWarning, InvalidInputError
+from .conventions import STATE_FIELDS
+from .errors import InvalidInputError
 from .inputs import (
     as_array,
     as_mapping,
@@ -46,29 +45,8 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def _renamed(where: str, old: dict[str, Any], *given: Any) -> tuple[Any, ...]:
-    """The four gimbal fields, taking gimbalpin 0.1's keywords (alpha, beta, ...) with a warning."""
-    unknown = sorted(set(old) - set(GIMBAL_ALIASES))
-    if unknown:
-        raise TypeError(f"{where}() got an unexpected keyword argument {unknown[0]!r}")
-    fields = dict(zip(_GIMBAL, given, strict=True))
-    for name, value in old.items():
-        new = GIMBAL_ALIASES[name]
-        warnings.warn(f"{where}({name}=...) is deprecated; use {new}=...",
-                      GimbalpinDeprecationWarning, stacklevel=3)
-        fields[new] = value
-    return tuple(fields[k] for k in _GIMBAL)
-
-
 class _Common:
-    """What State and StateBatch share: the 0.1 gimbal names, the attitude constructors."""
-
-    def __getattr__(self, name: str) -> Any:
-        if name in GIMBAL_ALIASES:
-            warnings.warn(f"{type(self).__name__}.{name} is deprecated; use "
-                          f".{GIMBAL_ALIASES[name]}", GimbalpinDeprecationWarning, stacklevel=2)
-            return getattr(self, GIMBAL_ALIASES[name])
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+    """What State and StateBatch share: the attitude constructors."""
 
     @classmethod
     def from_matrix(cls, position: Any, rotation: Any, linear_velocity: Any = _ZERO3,
@@ -137,11 +115,7 @@ class State(_Common):
 
     def __init__(self, p_b_w: Any, R_wb: Any, v_b_w: Any = _ZERO3, omega_b_b: Any = _ZERO3,
                  gimbal_yaw: Any = 0.0, gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
-                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None, **old: Any) -> None:
-        if old:
-            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate = _renamed(
-                type(self).__name__, old, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
-                gimbal_pitch_rate)
+                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None) -> None:
         set_ = object.__setattr__
         set_(self, "p_b_w", _frozen(as_vector(p_b_w, STATE_FIELDS["p_b_w"])))
         set_(self, "R_wb", _frozen(as_rotation(R_wb, STATE_FIELDS["R_wb"])))
@@ -274,11 +248,7 @@ class StateBatch(_Common):
 
     def __init__(self, p_b_w: Any, R_wb: Any, v_b_w: Any = _ZERO3, omega_b_b: Any = _ZERO3,
                  gimbal_yaw: Any = 0.0, gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
-                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None, **old: Any) -> None:
-        if old:
-            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate = _renamed(
-                type(self).__name__, old, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
-                gimbal_pitch_rate)
+                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None) -> None:
         set_ = object.__setattr__
         R = as_rotation(R_wb, STATE_FIELDS["R_wb"]) if np.ndim(R_wb) == 3 else None
         n = _batch_size(p_b_w, R, v_b_w, omega_b_b, gimbal_yaw, gimbal_pitch,

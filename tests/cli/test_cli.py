@@ -7,10 +7,12 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import gimbalpin as gp
 from gimbalpin.cli import main
+from gimbalpin.scenario import Scenario
 
 from conftest import assert_close
 
@@ -39,8 +41,9 @@ def test_velocity_json_has_the_documented_keys_and_numbers(tmp_path, capsys, rig
     assert code == 0, err
     res = json.loads(out)
     cam = res["camera"]
-    assert set(cam) >= {"position", "rotation", "twist_local", "twist_world"}
-    for key in ("twist_local", "twist_world"):
+    assert set(cam) == {"frame", "position", "rotation", "twist_local", "twist_world_aligned",
+                        "twist_spatial"}  # no twist_world (0.1's key, retired in 0.3.0)
+    for key in ("twist_local", "twist_world_aligned", "twist_spatial"):
         assert set(cam[key]) == {"linear", "angular"}
     assert set(res["point"]) >= {"position_camera", "velocity_camera", "position_optical",
                                  "velocity_optical"}
@@ -49,13 +52,16 @@ def test_velocity_json_has_the_documented_keys_and_numbers(tmp_path, capsys, rig
     assert set(res["image"]) >= {"pixel", "pixel_velocity", "depth", "interaction_matrix"}
     assert res["max_abs_difference"] < 1e-12
     # the numbers are the library's
-    sc = gp.Scenario.from_dict(STATE)
+    sc = Scenario.from_dict(STATE)
     m = gp.camera_motion(rig, sc.state)
     assert_close(cam["position"], m.camera.p_f_w, 1e-15, "position")
     assert_close(cam["rotation"], m.camera.R_wf, 1e-15, "rotation rows")
     assert_close(cam["twist_local"]["linear"], m.camera.v_f_f, 1e-15, "v in C")
-    assert_close(cam["twist_world"]["linear"], m.camera.v_f_w, 1e-15, "v of C's origin in W")
-    assert_close(cam["twist_world"]["angular"], m.camera.omega_f_w, 1e-15, "omega in W")
+    assert_close(cam["twist_world_aligned"]["linear"], m.camera.v_f_w, 1e-15,
+                 "v of C's origin in W")
+    assert_close(cam["twist_world_aligned"]["angular"], m.camera.omega_f_w, 1e-15, "omega in W")
+    assert_close(cam["twist_spatial"]["linear"], m.camera.v_f_w + np.cross(m.camera.p_f_w,
+                 m.camera.omega_f_w), 1e-13, "spatial: the point at W's origin")
     assert_close(res["point"]["velocity_camera"], gp.point_velocity(m, sc.p_i_w, sc.v_i_w),
                  1e-15, "point velocity")
     assert_close(res["hand_derivation"]["velocity_camera"], res["point"]["velocity_camera"],

@@ -12,6 +12,7 @@ import pytest
 import gimbalpin as gp
 from gimbalpin.cli import main
 from gimbalpin.flight import replay
+from gimbalpin.routes.check import sample_scenarios
 
 
 def test_replay_names_the_gimbal_option_it_was_given(tmp_path, capsys):
@@ -33,7 +34,7 @@ def _no_compute(monkeypatch):
 def _states_csv(tmp_path, rig):
     from gimbalpin.flight.series import FlightSeries, write_results_csv
 
-    sc = gp.sample_scenarios(rig, 5, seed=1)
+    sc = sample_scenarios(rig, 5, seed=1)
     series = FlightSeries(np.arange(5) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
     return write_results_csv(tmp_path / "in.csv", series,
                              replay.evaluate_series(rig, series, [1, 0, 0]))

@@ -12,6 +12,10 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.cli import main
+from gimbalpin.sensor.blur import motion_blur
+from gimbalpin.sensor.depth_files import load_depth
+from gimbalpin.sensor.flow import flow_field, flow_parts
+from gimbalpin.sensor.ground import ground_depth
 
 STATE = {
     "body": {"position": [1.0, -2.0, 30.0], "rpy": [0.1, -0.2, 0.7],
@@ -50,15 +54,15 @@ def test_ground_json_is_the_library_and_valid_json(state, capsys, motion, tmp_pa
                           "--json", "--out", str(out_npz)], capsys)
     assert code == 0, err
     res = json.loads(out, parse_constant=no_constants)  # no NaN or Infinity tokens
-    depth = gp.ground_depth(m, 0.0)
-    flow = gp.flow_field(m, depth)
+    depth = ground_depth(m, 0.0)
+    flow = flow_field(m, depth)
     valid = np.isfinite(flow).all(axis=-1)
     assert 0 < res["image"]["valid_pixels"] == int(valid.sum()) < valid.size  # horizon in view
     speed = np.linalg.norm(flow[valid], axis=-1)
     assert res["speed"]["flow"]["max"] == pytest.approx(float(speed.max()), rel=1e-12)
     assert res["speed"]["flow"]["median"] == pytest.approx(float(np.median(speed)), rel=1e-12)
     assert res["exposure_for_one_pixel"] == pytest.approx(1 / float(speed.max()), rel=1e-12)
-    blur = gp.motion_blur(gp.flow_parts(m, depth), 0.002)
+    blur = motion_blur(flow_parts(m, depth), 0.002)
     assert res["blur"]["max"] == pytest.approx(blur.max, rel=1e-12)
     assert res["blur"]["worst_pixel"] == list(blur.worst_pixel)
     with np.load(out_npz, allow_pickle=False) as z:
@@ -95,9 +99,9 @@ def test_depth_npy_and_png_give_the_library_flow(state, capsys, motion, tmp_path
         with np.load(out) as z:
             assert z["flow"].dtype == np.float32
             np.testing.assert_array_equal(z["depth"], metres)
-            np.testing.assert_array_equal(z["flow"], gp.flow_field(m, metres))
+            np.testing.assert_array_equal(z["flow"], flow_field(m, metres))
             assert np.isnan(z["flow"][mm == 0]).all()
-    assert gp.load_depth(png).dtype == np.float32
+    assert load_depth(png).dtype == np.float32
 
 
 def test_plot_is_drawn(state, capsys, tmp_path):

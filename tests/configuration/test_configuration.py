@@ -20,6 +20,7 @@ import gimbalpin as gp
 from gimbalpin.backend import ARRAY, SCALAR
 from gimbalpin.configuration import ConfigurationSolver
 from gimbalpin.configuration.levelling import Levelling, LevelSolution
+from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.state import StateBatch
 from rigs import general_rigs, mode_rig
 
@@ -38,7 +39,7 @@ def in_mode(name, mode):
 def test_scalar_form_equals_the_vectorised_form(name, mode):
     rig = in_mode(name, mode)
     solver = rig.engine.solver
-    sc = gp.sample_scenarios(rig, 300, seed=31)
+    sc = sample_scenarios(rig, 300, seed=31)
     batch = StateBatch.from_states([s.state for s in sc])
     conf = solver.solve(batch)
     Q, V = conf.q(), conf.v()
@@ -60,7 +61,7 @@ def test_rates_satisfy_pinocchio_levelling_constraint_and_s_is_level(name, mode)
     rig = in_mode(name, mode)
     data = rig.model.createData()
     fid = rig.frame_ids["stabilizer_frame"]
-    for s in gp.sample_scenarios(rig, 200, seed=7):
+    for s in sample_scenarios(rig, 200, seed=7):
         q, v = rig.engine.solver.qv(s.state)
         J = pin.computeFrameJacobian(rig.model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
         assert_close((J @ v)[3:5], np.zeros(2), 1e-12, f"{name} {mode} omega_S horizontal")
@@ -110,7 +111,7 @@ def test_lock_holds_the_heading_and_its_rate():
     rig = mode_rig("lock", lock_yaw=0.7)
     data = rig.model.createData()
     jid = rig.joints["gimbal_yaw"].joint_id
-    for s in gp.sample_scenarios(rig, 100, seed=3):
+    for s in sample_scenarios(rig, 100, seed=3):
         q, v = rig.engine.solver.qv(s.state)
         pin.forwardKinematics(rig.model, data, q, v)
         R = data.oMi[jid].rotation
@@ -124,7 +125,7 @@ def test_lock_holds_the_heading_and_its_rate():
 def test_yaw_for_joint_inverts_the_lock_map():
     rig = mode_rig("lock", lock_yaw=1.1, enforce=False)
     solver = rig.engine.solver
-    sc = gp.sample_scenarios(rig, 50, seed=8)
+    sc = sample_scenarios(rig, 50, seed=8)
     batch = StateBatch.from_states([s.state for s in sc])
     joint = np.linspace(-2.5, 2.5, len(sc))
     again = StateBatch(batch.p_b_w, batch.R_wb, batch.v_b_w, batch.omega_b_b,

@@ -9,6 +9,8 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.model.settings import RigSettings
+from gimbalpin.routes.check import run_check, sample_scenarios
+from gimbalpin.scenario import Scenario
 from gimbalpin.state import StateBatch
 from rigs import edited_default
 
@@ -24,7 +26,7 @@ def mode_rig(mode, lock_yaw=0.7, enforce=True):
 @pytest.mark.parametrize("mode", ["follow", "lock", "none"])
 def test_every_mode_agrees_with_finite_differences(mode):
     rig = mode_rig(mode, enforce=False)
-    report = gp.run_check(rig, gp.sample_scenarios(rig, 300, seed=13))
+    report = run_check(rig, sample_scenarios(rig, 300, seed=13))
     assert report.passed, report.format_table()
     assert "adjoint" in report.routes and "pinocchio" in report.routes
     assert ("closed_form" in report.routes) == (mode == "follow")
@@ -33,7 +35,7 @@ def test_every_mode_agrees_with_finite_differences(mode):
 @pytest.mark.parametrize("mode", ["lock", "none"])
 def test_batch_and_pipeline_in_every_mode(mode):
     rig = mode_rig(mode, enforce=False)
-    sc = gp.sample_scenarios(rig, 200, seed=3)
+    sc = sample_scenarios(rig, 200, seed=3)
     batch = StateBatch.from_states([s.state for s in sc])
     P = np.array([s.p_i_w for s in sc])
     res = gp.batch_motion(rig, batch, P)
@@ -113,7 +115,7 @@ def test_lock_yaw_given_by_the_state_overrides_the_config(tmp_path):
     assert st.lock_yaw == -0.4 and st.to_dict()["gimbal"]["lock_yaw"] == -0.4
     m = gp.camera_motion(rig, st)
     assert math.atan2(m.camera.R_wf[1, 0], m.camera.R_wf[0, 0]) == pytest.approx(-0.2, abs=1e-12)
-    report = gp.run_check(rig, [gp.Scenario(st, np.array([5.0, 1.0, 0.0]), np.zeros(3))])
+    report = run_check(rig, [Scenario(st, np.array([5.0, 1.0, 0.0]), np.zeros(3))])
     assert report.passed, report.format_table()
     twist, _ = gp.Pipeline(rig).state(st, [5.0, 1.0, 0.0])
     assert_close(twist, m.camera.twist_local, 1e-12, "pipeline honours it")

@@ -10,6 +10,7 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.configuration import STABILIZER_SINGULARITY_TOL
+from gimbalpin.routes import derivation
 
 from conftest import assert_close
 
@@ -67,7 +68,7 @@ def test_near_singular_states_work_with_large_finite_rates(rig, pitch_deg):
     m = gp.camera_motion(rig, st)
     rates = m.v[rig.stabilizer_v]
     assert np.all(np.isfinite(rates))
-    h = gp.derivation.derive(st, rig.note_geometry())
+    h = derivation.derive(st, rig.note_geometry())
     yaw_rate = h.omega_s_w[2]
     assert abs(yaw_rate) > 100.0  # grows like 1/cos(pitch)
     # Pinocchio's constraint and the note's eq. (8) still agree, relative to the rate's size

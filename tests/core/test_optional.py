@@ -17,7 +17,7 @@ from gimbalpin.optional import EXTRAS
 
 
 @pytest.mark.parametrize("module, argv, extra", [
-    ("meshcat", ["view", "--html", "OUT/v.html"], "viz"),
+    ("meshcat", ["view", "--html", "OUT/v.html"], None),
     ("matplotlib", ["series", "CSV", "--point", "1", "0", "0", "--out", "OUT/o.csv", "--plot",
                     "OUT/o.png"], "plot"),
     ("pyulog", ["replay", "LOG", "--point", "1", "0", "0", "--out", "OUT/o.csv"], "replay"),
@@ -41,20 +41,14 @@ def test_a_missing_package_names_its_extra_before_anything_runs(tmp_path, capsys
     assert main(argv) == 2
     o, err = capsys.readouterr()
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
-    assert f"needs the package '{module}', which is not installed: pip install " \
-           f"\"gimbalpin[{extra}]\"" in err, err
+    hint = f"\"gimbalpin[{extra}]\"" if extra else f"\"{module}\" (part of gimbalpin's default"
+    assert f"needs the package '{module}', which is not installed: pip install {hint}" in err, err
     assert list(out.iterdir()) == []
 
 
 # -------------------------------------------------------- the hints, against pyproject.toml
 
 PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"
-#: Hints that name an extra pyproject.toml leaves empty: meshcat, yourdfpy and lxml are core
-#: dependencies since 0.2 and viz = [], urdf = [] stay only so that old commands still work, so
-#: ``pip install "gimbalpin[viz]"`` installs nothing new. Known and reported; the hint's text is
-#: not a one-line fix (errors.MissingDependencyError always names an extra). strict: the day the
-#: hints are fixed these cases pass, and this list must go.
-EMPTY_EXTRA_HINTS = {"meshcat", "meshcat.geometry", "yourdfpy", "lxml", "lxml.etree"}
 #: require()'s hint for a module EXTRAS does not list.
 FALLBACK = "(any other module)"
 
@@ -83,13 +77,16 @@ def _extras() -> dict[str, set[str]]:
     return {extra: brings(extra) for extra in table}
 
 
-@pytest.mark.parametrize("module", [
-    pytest.param(m, marks=pytest.mark.xfail(strict=True, reason="names an empty extra"))
-    if m in EMPTY_EXTRA_HINTS else m for m in [*sorted(EXTRAS), FALLBACK]])
+@pytest.mark.parametrize("module", [*sorted(EXTRAS), FALLBACK])
 def test_every_install_hint_names_an_extra_that_brings_its_package(module):
     if not PYPROJECT.is_file():
         pytest.skip("not run from a checkout")
     package, extra = EXTRAS.get(module, (None, "all"))
+    if extra is None:  # a package of the default install: the hint names it, not an extra
+        core = {_name(r) for r in
+                tomllib.loads(PYPROJECT.read_text())["project"]["dependencies"]}
+        assert _name(package) in core, f"{module}: {package} is not a default dependency"
+        return
     extras = _extras()
     assert extra in extras, f"{module}: the hint names gimbalpin[{extra}], which pyproject.toml " \
                             f"does not define (it has {sorted(extras)})"

@@ -207,17 +207,3 @@ def test_nearly_orthonormal_attitudes_are_projected_alike():
     for M in (one.R_wb, many.R_wb[0], many.R_wb[1]):
         assert np.max(np.abs(M.T @ M - np.eye(3))) < 1e-15
     assert_close(many.R_wb[0], one.R_wb, 1e-15, "same projection")
-
-
-def test_version_0_1_gimbal_names_still_work_with_a_warning():
-    from gimbalpin.errors import GimbalpinDeprecationWarning
-
-    with pytest.warns(GimbalpinDeprecationWarning, match="gimbal_yaw"):
-        s = State(np.zeros(3), np.eye(3), alpha=0.3)
-    with pytest.warns(GimbalpinDeprecationWarning, match="gimbal_pitch_rate"):
-        b = gp.StateBatch(np.zeros((2, 3)), np.eye(3), beta_dot=0.2)
-    assert s.gimbal_yaw == 0.3 and b.gimbal_pitch_rate.tolist() == [0.2, 0.2]
-    with pytest.warns(GimbalpinDeprecationWarning, match="gimbal_pitch"):
-        assert s.beta == 0.0
-    with pytest.raises(TypeError, match="gamma"):
-        State(np.zeros(3), np.eye(3), gamma=1.0)

@@ -21,6 +21,7 @@ from gimbalpin.flight.mavlink_command import (
     write_tlog,
 )
 from gimbalpin.routes.finite_differences import advance
+from gimbalpin.sensor.aim import aim
 from rigs import general_rigs, reachable_cases
 
 MODES = ("follow", "lock", "none")
@@ -58,7 +59,7 @@ def aims():
         for mode in MODES:
             rig = base if mode == "follow" else base.with_settings(stabilizer_mode=mode)
             for state, target, vel in reachable_cases(rig, 6, seed=21):
-                out.append((name, mode, rig, gp.aim(rig, state, target, vel)))
+                out.append((name, mode, rig, aim(rig, state, target, vel)))
     return out
 
 
@@ -93,7 +94,7 @@ def test_angular_velocity_is_the_rate_of_the_attitudes_euler_angles(aims):
 
 def test_the_bundled_rig_in_follow_mode_reduces_to_minus_alpha_minus_beta(rig):
     state = gp.State.from_rpy([0, 0, 30], [0.17, 0.09, 0.7], [6.1, 5.1, 0.5], [0.05, -0.02, 0.15])
-    a = gp.aim(rig, state, [20, 28, 0], [1, 0, 0])
+    a = aim(rig, state, [20, 28, 0], [1, 0, 0])
     cmd = gimbal_command(a.motion)
     q = reported_from_gimbal(a.gimbal_yaw, a.gimbal_pitch)
     assert np.max(np.abs(cmd.q - q * np.sign(q[0]))) < 1e-12

@@ -28,6 +28,7 @@ from gimbalpin.flight.replay import (
     write_results_csv,
     zup_to_frd_ned,
 )
+from gimbalpin.routes.check import sample_scenarios
 from px4_data import LOGS, needs_logs
 
 from conftest import assert_close
@@ -158,7 +159,7 @@ def test_real_logs_replay(log, rig, tmp_path):
 
 
 def test_states_csv_round_trip_and_errors(tmp_path, rig):
-    sc = gp.sample_scenarios(rig, 50, seed=2)
+    sc = sample_scenarios(rig, 50, seed=2)
     series = FlightSeries(np.arange(50) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
     res = evaluate_series(rig, series, [1.0, 2.0, 0.0])
     path = write_results_csv(tmp_path / "s.csv", series, res)
@@ -198,7 +199,7 @@ def test_replay_cli(tmp_path, capsys):
 
 
 def test_series_cli(tmp_path, capsys, rig):
-    sc = gp.sample_scenarios(rig, 30, seed=5)
+    sc = sample_scenarios(rig, 30, seed=5)
     series = FlightSeries(np.arange(30) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
     states = write_results_csv(tmp_path / "in.csv", series, evaluate_series(rig, series, [0, 0, 0]))
     assert main(["series", str(states), "--point", "1", "1", "0", "--out",
@@ -214,7 +215,7 @@ def test_gimbal_from_log_reads_the_reported_attitude(monkeypatch, tmp_path, rig)
         reported_from_gimbal,
     )
 
-    sc = gp.sample_scenarios(rig, 200, seed=1)
+    sc = sample_scenarios(rig, 200, seed=1)
     t = np.arange(200) * 0.02
     series = FlightSeries(t, gp.StateBatch.from_states([s.state for s in sc]), t0=100.0)
     t_log = 100.0 + np.arange(0, 4.2, 0.01)

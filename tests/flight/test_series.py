@@ -27,6 +27,7 @@ from gimbalpin.flight.series import (
     read_states_csv,
     write_results_csv,
 )
+from gimbalpin.routes.check import sample_scenarios
 from rigs import mode_rig
 
 
@@ -234,7 +235,7 @@ def _cells_defined(path):
 
 
 def test_results_csv_cells_are_empty_only_where_the_pixel_is_undefined(tmp_path, rig):
-    sc = gp.sample_scenarios(rig, 200, seed=9)
+    sc = sample_scenarios(rig, 200, seed=9)
     series = FlightSeries(np.arange(200) * 0.1, gp.StateBatch.from_states([s.state for s in sc]))
     res = evaluate_series(rig, series, [3.0, 1.0, 0.0])
     behind = res["image_behind_camera"] == 1.0

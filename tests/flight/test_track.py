@@ -10,7 +10,7 @@ import pytest
 import gimbalpin as gp
 from gimbalpin.bench.track_cases import TARGET, orbit_flight
 from gimbalpin.flight.replay import FlightSeries, read_px4_log
-from gimbalpin.flight.track import STRATEGIES, write_track_csv
+from gimbalpin.flight.track import STRATEGIES, track_flight, write_track_csv
 from gimbalpin.motion.optics import image_motion
 from px4_data import DATA, needs_logs
 from rigs import mode_rig
@@ -26,7 +26,7 @@ def orbit():
 @pytest.mark.parametrize("mode", MODES)
 def test_feedforward_beats_angles_only_on_a_smooth_flight(orbit, mode):
     rig = mode_rig(mode)
-    r = gp.track_flight(rig, orbit, TARGET, [0.5, -0.3, 0.0])
+    r = track_flight(rig, orbit, TARGET, [0.5, -0.3, 0.0])
     assert len(r.commands) == 80 and r.summary()["samples"] == 400
     a, f = r.angles_only.stats(), r.feedforward.stats()
     assert f["p95"] < 0.05 * a["p95"] and f["max"] < a["max"]
@@ -38,7 +38,7 @@ def test_feedforward_beats_angles_only_on_a_smooth_flight(orbit, mode):
 
 def test_the_simulation_is_the_reference_path_at_every_sample(orbit):
     rig = mode_rig("lock")
-    r = gp.track_flight(rig, orbit, TARGET)
+    r = track_flight(rig, orbit, TARGET)
     for name in STRATEGIES:
         sim = getattr(r, name)
         for j in range(1, 400, 37):
@@ -60,7 +60,7 @@ def test_out_of_reach_behind_and_outside_are_counted_apart(orbit):
     rig = gp.Rig.default()
     # a target high above the orbit for its second half: beyond the pitch limit (-30 deg)
     half = FlightSeries(orbit.t, orbit.states)
-    high = gp.track_flight(rig, half, [0.0, 0.0, 15.0], [0.0, 0.0, 8.0], command_rate=5.0)
+    high = track_flight(rig, half, [0.0, 0.0, 15.0], [0.0, 0.0, 8.0], command_rate=5.0)
     s = high.summary()
     assert s["out_of_reach_commands"] > 0
     ex = s["excluded"]["feedforward"]
@@ -71,7 +71,7 @@ def test_out_of_reach_behind_and_outside_are_counted_apart(orbit):
                                            np.flatnonzero(high.commands.out_of_reach))])
     # rare commands (every 4 s) while orbiting past a target outside the orbit: angles only
     # loses it
-    slow = gp.track_flight(rig, orbit, [45.0, 0.0, 0.0], command_rate=0.25)
+    slow = track_flight(rig, orbit, [45.0, 0.0, 0.0], command_rate=0.25)
     lost = slow.summary()["excluded"]["angles_only"]
     assert lost["outside_image"] + lost["behind_camera"] > 0
     valid = slow.angles_only.valid
@@ -82,13 +82,13 @@ def test_out_of_reach_behind_and_outside_are_counted_apart(orbit):
 
 def test_bad_input(orbit, rig):
     with pytest.raises(gp.InvalidInputError, match="command_rate"):
-        gp.track_flight(rig, orbit, TARGET, command_rate=0.0)
+        track_flight(rig, orbit, TARGET, command_rate=0.0)
     with pytest.raises(gp.InvalidInputError, match="target.position"):
-        gp.track_flight(rig, orbit, [1.0, np.inf, 0.0])
+        track_flight(rig, orbit, [1.0, np.inf, 0.0])
 
 
 def test_the_csv_has_a_row_per_sample(orbit, tmp_path):
-    r = gp.track_flight(gp.Rig.default(), orbit, TARGET)
+    r = track_flight(gp.Rig.default(), orbit, TARGET)
     path = write_track_csv(tmp_path / "t.csv", r)
     rows = list(csv.DictReader(path.open()))
     assert len(rows) == 400
@@ -101,7 +101,7 @@ def test_the_csv_has_a_row_per_sample(orbit, tmp_path):
 def test_on_the_shared_real_log_feedforward_has_the_lower_p95():
     series = read_px4_log(DATA / "sample_log_small.ulg", rate=50.0, allow_invalid=True)
     rig = gp.Rig.default()
-    r = gp.track_flight(rig, series, [5.0, 5.0, 0.0])
+    r = track_flight(rig, series, [5.0, 5.0, 0.0])
     s = r.summary()
     assert s["commands"] == 65 and s["samples"] == len(series.t)
     a, f = s["pixel_error"]["angles_only"], s["pixel_error"]["feedforward"]
@@ -113,7 +113,7 @@ def test_on_the_shared_real_log_feedforward_has_the_lower_p95():
 def test_the_html_animation(tmp_path):
     series = read_px4_log(DATA / "sample_log_small.ulg", rate=10.0, allow_invalid=True)
     rig = gp.Rig.default()
-    r = gp.track_flight(rig, series, [5.0, 5.0, 0.0], [0.2, 0.0, 0.0])
+    r = track_flight(rig, series, [5.0, 5.0, 0.0], [0.2, 0.0, 0.0])
     from gimbalpin.viz.track_view import track_frames, write_track_html
 
     frames = track_frames(rig, r, max_frames=20)
@@ -132,7 +132,7 @@ def test_a_command_on_the_yaw_axis_holds_the_previous_one(rig):
     p = np.column_stack([np.full(n, -0.03), -2.12 + 1.0 * t, np.full(n, 20.09)])  # S over (0, 0)
     R = gp.State.from_rpy([0, 0, 0], [0, 0, np.pi / 2]).R_wb
     series = FlightSeries(t, gp.StateBatch(p, R, [0.0, 1.0, 0.0]))
-    r = gp.track_flight(rig, series, [0.0, 0.0, 0.0])
+    r = track_flight(rig, series, [0.0, 0.0, 0.0])
     k = int(np.flatnonzero(r.commands.singular)[0])
     assert r.commands.t[k] == pytest.approx(2.0) and r.commands.singular.sum() == 1
     for key in ("gimbal_yaw", "gimbal_pitch"):

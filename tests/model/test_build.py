@@ -16,6 +16,7 @@ import yourdfpy
 import gimbalpin as gp
 from gimbalpin.cli import main
 from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig, rig_name, write_rig
+from gimbalpin.routes.check import run_check, sample_scenarios
 from rigs import iris_urdf
 
 from conftest import assert_close
@@ -61,7 +62,7 @@ def test_build_round_trip(tmp_path, params):
     assert rig.joints["gimbal_pitch"].upper == pytest.approx(params.pitch_limits[1])
     assert rig.names["camera_frame"] == f"{params.prefix}camera_link"
     pinocchio_and_yourdfpy_agree(urdf, rig, np.random.default_rng(0))
-    report = gp.run_check(rig, gp.sample_scenarios(rig, 100, seed=1))
+    report = run_check(rig, sample_scenarios(rig, 100, seed=1))
     assert report.passed, report.format_table()
 
 

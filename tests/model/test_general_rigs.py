@@ -14,12 +14,14 @@ import gimbalpin as gp
 from gimbalpin.model.build import GimbalParams, attach_gimbal, build_rig
 from gimbalpin.model.settings import RigSettings
 from gimbalpin.model.urdf_io import warn_missing_meshes
+from gimbalpin.routes import derivation
 from gimbalpin.routes.check import (
     QUANTITIES,
     closed_form_route,
     finite_difference_route,
     pinocchio_route,
     run_check,
+    sample_scenarios,
 )
 from rigs import edited_default, iris_urdf, rotated_stabilizer_rig
 
@@ -33,7 +35,7 @@ def built(**kw) -> gp.Rig:
 
 def assert_level_and_fd(rig, n=300, seed=5):
     """S level with vertical angular velocity, and every route within FD tolerance."""
-    scenarios = gp.sample_scenarios(rig, n, seed)
+    scenarios = sample_scenarios(rig, n, seed)
     for sc in scenarios[:100]:
         m = gp.camera_motion(rig, sc.state)
         assert_close(m.stabilizer.R_wf[:, 2], [0, 0, 1], 1e-13, "S level")
@@ -75,7 +77,7 @@ def test_camera_mount_offset_and_rotation_uses_the_extended_closed_form():
     report = assert_level_and_fd(rig)
     assert report.routes == ["pinocchio", "closed_form", "adjoint", "batch", "hotpath"]
     # and closed form vs Pinocchio within 1e-12 (the report's route rows say so; spelled out)
-    for sc in gp.sample_scenarios(rig, 200, seed=9):
+    for sc in sample_scenarios(rig, 200, seed=9):
         a = pinocchio_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
         b = closed_form_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
         for qty in QUANTITIES:
@@ -88,10 +90,10 @@ def test_without_the_mount_term_the_closed_form_is_wrong():
     (A pure translation alone changes C_p_i but not C_pdot_i: two frames with the same axes on
     one body see a point move alike; the rotation changes both.)"""
     rig = built(camera_offset=(0.05, 0.0, -0.03), camera_rpy=(0.0, 0.3, 0.2))
-    sc = gp.sample_scenarios(rig, 1, seed=2)[0]
+    sc = sample_scenarios(rig, 1, seed=2)[0]
     g = rig.note_geometry()
-    wrong = gp.derivation.derive(sc.state, g.t_bs, sc.p_i_w, sc.v_i_w)  # mount ignored
-    right = gp.derivation.derive(sc.state, g, sc.p_i_w, sc.v_i_w)
+    wrong = derivation.derive(sc.state, g.t_bs, sc.p_i_w, sc.v_i_w)  # mount ignored
+    right = derivation.derive(sc.state, g, sc.p_i_w, sc.v_i_w)
     fd = finite_difference_route(rig, sc.state, sc.p_i_w, sc.v_i_w)
     assert_close(right.pdot_i_c, fd.pdot_i_c, TOL_FD, "with the mount")
     assert_close(right.p_i_c, fd.p_i_c, 1e-12, "position with the mount")
@@ -178,7 +180,7 @@ def test_iris_with_attached_gimbal_agrees_with_finite_differences(iris_rig):
     assert len(rotors) == 4
     report = assert_level_and_fd(iris_rig, n=300)
     assert report.routes[:3] == ["pinocchio", "closed_form", "adjoint"]  # the note's geometry
-    for sc in gp.sample_scenarios(iris_rig, 200, seed=11):
+    for sc in sample_scenarios(iris_rig, 200, seed=11):
         a = pinocchio_route(iris_rig, sc.state, sc.p_i_w, sc.v_i_w)
         f = finite_difference_route(iris_rig, sc.state, sc.p_i_w, sc.v_i_w)
         for qty in ("omega_c_w", "v_c_w", "pdot_i_c"):

@@ -9,6 +9,7 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.motion.batch import BLOCK, batch_motion
+from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.state import StateBatch
 from rigs import general_rigs, mode_rig
 
@@ -46,7 +47,7 @@ def _compare(rig, name, sc, res, V=True):
 @pytest.mark.parametrize("name", sorted(RIGS))
 def test_batch_equals_the_reference_path_on_every_rig(name):
     rig = RIGS[name]
-    sc = gp.sample_scenarios(rig, 300, seed=21)
+    sc = sample_scenarios(rig, 300, seed=21)
     batch = StateBatch.from_states([s.state for s in sc])
     P = np.array([s.p_i_w for s in sc])
     V = np.array([s.v_i_w for s in sc])
@@ -65,7 +66,7 @@ def test_batch_equals_the_reference_path_on_every_rig(name):
 @pytest.mark.parametrize("name", ["default", "pitch-roll", "rotated-stabilizer", "mounted"])
 def test_batch_in_every_mode_with_a_per_state_lock_heading(mode, name):
     rig = RIGS[name].with_settings(stabilizer_mode=mode, lock_yaw=0.4)
-    sc = gp.sample_scenarios(rig, 150, seed=5)
+    sc = sample_scenarios(rig, 150, seed=5)
     if mode == "lock":  # the sampler gives every state its own heading
         assert len({s.state.lock_yaw for s in sc}) == len(sc)
     batch = StateBatch.from_states([s.state for s in sc])
@@ -87,7 +88,7 @@ def test_lock_heading_per_state_matters():
 
 
 def test_blocks_shared_points_and_frame_selection(rig):
-    sc = gp.sample_scenarios(rig, 3 * BLOCK // 2 + 7, seed=4)
+    sc = sample_scenarios(rig, 3 * BLOCK // 2 + 7, seed=4)
     batch = StateBatch.from_states([s.state for s in sc])
     point = np.array([5.0, -3.0, 0.0])
     res = batch_motion(rig, batch, point)  # one point for all states, over two blocks
@@ -105,7 +106,7 @@ def test_blocks_shared_points_and_frame_selection(rig):
 
 
 def test_batch_errors_name_the_state(rig):
-    sc = gp.sample_scenarios(rig, 10, seed=2)
+    sc = sample_scenarios(rig, 10, seed=2)
     states = [s.state for s in sc]
     states[6] = gp.State.from_rpy([0, 0, 0], [0.1, math.pi / 2, 0.2])
     with pytest.raises(gp.SingularityError, match="state 6"):
@@ -120,14 +121,3 @@ def test_batch_errors_name_the_state(rig):
         batch_motion(rig, batch, np.zeros(3), [np.nan, 0, 0])
     with pytest.raises(gp.InvalidInputError, match="point.position"):
         gp.point_velocity(batch_motion(rig, batch), np.zeros((4, 3)))
-
-
-def test_the_batch_names_of_version_0_1_still_work(rig):
-    # (BatchKinematics(rig).run is batch_motion itself: comparing the two tested nothing)
-    sc = gp.sample_scenarios(rig, 20, seed=9)
-    batch = StateBatch.from_states([s.state for s in sc])
-    new = batch_motion(rig, batch, np.zeros(3))
-    with pytest.warns(gp.errors.GimbalpinDeprecationWarning, match="BatchMotion"):
-        assert gp.BatchResult is gp.BatchMotion
-    with pytest.warns(gp.errors.GimbalpinDeprecationWarning, match="twist_spatial"):
-        assert_close(new.camera.twist_world, new.camera.twist_spatial, 0, "old name")

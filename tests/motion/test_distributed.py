@@ -10,13 +10,14 @@ from gimbalpin.state import StateBatch
 
 da = pytest.importorskip("dask.array")
 from gimbalpin.motion.distributed import dask_camera_motion  # noqa: E402
+from gimbalpin.routes.check import sample_scenarios  # noqa: E402
 
 FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate",
           "gimbal_pitch_rate")
 
 
 def _inputs(rig, n, chunk):
-    sc = gp.sample_scenarios(rig, n, seed=6)
+    sc = sample_scenarios(rig, n, seed=6)
     batch = StateBatch.from_states([s.state for s in sc])
     P = np.array([s.p_i_w for s in sc])
     arrays = [da.from_array(getattr(batch, f), chunks=(chunk,) + getattr(batch, f).shape[1:])

@@ -11,6 +11,8 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.backend import SCALAR
+from gimbalpin.routes.check import sample_scenarios
+from gimbalpin.sensor.aim import aim
 from gimbalpin.state import StateBatch
 from rigs import mode_rig
 
@@ -50,7 +52,7 @@ def test_no_library_function_writes_the_callers_data(rig, generic_state):
 def test_lock_inverse_for_floats_and_arrays_and_the_rate_gain():
     rig = mode_rig("lock", lock_yaw=0.4, enforce=False)
     solver = rig.engine.solver
-    sc = gp.sample_scenarios(rig, 40, seed=5)
+    sc = sample_scenarios(rig, 40, seed=5)
     batch = StateBatch.from_states([s.state for s in sc])
     joint = np.linspace(-3.0, 3.0, len(sc))
     alpha = solver.yaw_for_joint(batch, joint)
@@ -99,7 +101,7 @@ def test_singularity_errors_carry_the_index_and_the_kind(rig):
 
 def test_a_batch_mixing_per_state_lock_headings_with_the_configs():
     rig = mode_rig("lock", lock_yaw=-0.3, enforce=False)
-    sc = gp.sample_scenarios(rig, 12, seed=21)
+    sc = sample_scenarios(rig, 12, seed=21)
     states = [s.state.replace(lock_yaw=None) if i % 3 else s.state.replace(lock_yaw=0.9 + i)
               for i, s in enumerate(sc)]
     batch = StateBatch.from_states(states)
@@ -124,7 +126,7 @@ def test_the_library_names_the_argument_it_cannot_use(rig, bad):
 
 def test_aim_previous_and_pipeline_arguments_are_named(rig, generic_state):
     with pytest.raises(gp.InvalidInputError, match="^previous"):
-        gp.aim(rig, generic_state, [20.0, 5.0, 0.0], previous="x")
+        aim(rig, generic_state, [20.0, 5.0, 0.0], previous="x")
     with pytest.raises(gp.InvalidInputError, match="^frame"):
         gp.frame_pose(rig, generic_state, frame=3)
     with pytest.raises(gp.InvalidInputError, match="^rig"):
@@ -153,6 +155,6 @@ def test_one_aim_solves_the_stabilizer_once(rig, generic_state, monkeypatch):
         return real(self, *args, **kwargs)
 
     monkeypatch.setattr(type(solver.levelling), "solve", counting)
-    a = gp.aim(rig, generic_state.replace(gimbal_yaw=0.0, gimbal_pitch=0.0), [30.0, 4.0, 0.0])
+    a = aim(rig, generic_state.replace(gimbal_yaw=0.0, gimbal_pitch=0.0), [30.0, 4.0, 0.0])
     assert a.axis_error <= 1e-9
     assert len(calls) == 1

@@ -8,7 +8,6 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.conventions import R_CO_OPTICAL
-from gimbalpin.errors import GimbalpinDeprecationWarning
 from gimbalpin.motion.kinematics import FRAME_ROLES_OF
 
 from conftest import assert_close
@@ -39,17 +38,6 @@ def test_world_linear_part_is_not_the_origin_velocity(rig, generic_state):
     assert c.twist("local") is c.twist_local
     assert c.twist(pin.LOCAL_WORLD_ALIGNED) is c.twist_world_aligned
 
-
-def test_the_bare_word_world_is_refused_naming_both_meanings(rig, generic_state):
-    c = gp.camera_motion(rig, generic_state).camera
-    with pytest.raises(gp.InvalidInputError, match="world_aligned.*spatial"):
-        c.twist("world")
-    with pytest.warns(GimbalpinDeprecationWarning, match="world_aligned"):
-        assert c.twist("local_world_aligned") is c.twist_world_aligned
-    with pytest.warns(GimbalpinDeprecationWarning, match="twist_spatial"):
-        assert c.twist_world is c.twist_spatial
-    with pytest.warns(GimbalpinDeprecationWarning, match="twist_world_aligned"):
-        assert c.twist_local_world_aligned is c.twist_world_aligned
 
 
 REFS = {"local": pin.LOCAL, "world_aligned": pin.LOCAL_WORLD_ALIGNED, "spatial": pin.WORLD}

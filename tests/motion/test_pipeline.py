@@ -9,6 +9,7 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.motion.pipeline import Pipeline
+from gimbalpin.routes.check import sample_scenarios
 from rigs import general_rigs
 
 from conftest import assert_close
@@ -21,7 +22,7 @@ RIGS = general_rigs()
 def test_pipeline_equals_the_reference_path(name, mode):
     rig = RIGS[name].with_settings(stabilizer_mode=mode, lock_yaw=1.3)
     pipe = Pipeline(rig)
-    for sc in gp.sample_scenarios(rig, 150, seed=8):
+    for sc in sample_scenarios(rig, 150, seed=8):
         twist, pdot = pipe.state(sc.state, sc.p_i_w, sc.v_i_w)
         m = gp.camera_motion(rig, sc.state)
         assert_close(twist, m.camera.twist_local, 1e-12, f"{name} {mode} camera twist")

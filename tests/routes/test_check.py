@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gimbalpin as gp
-from gimbalpin.routes import check
+from gimbalpin.routes import check, derivation
 from gimbalpin.routes.check import (
     QUANTITIES,
     adjoint_route,
@@ -19,6 +19,7 @@ from gimbalpin.routes.check import (
     finite_difference_route,
     pinocchio_route,
     run_check,
+    sample_scenarios,
 )
 from rigs import general_rigs
 
@@ -77,7 +78,7 @@ def test_report_fails_on_a_wrong_route(rig, scenarios):
         t_bs = rig_.note_geometry().t_bs
         v_c_w = state.v_b_w + state.R_wb @ np.cross(state.R_wb @ state.omega_b_b, t_bs)
         p_c = good.p_c_w
-        pdot = gp.derivation.point_velocity_in_camera(good.R_wc, good.omega_c_w, p_c, v_c_w,
+        pdot = derivation.point_velocity_in_camera(good.R_wc, good.omega_c_w, p_c, v_c_w,
                                                       p_i_w, v_i_w)
         return check.RouteResult(good.R_wc, p_c, good.omega_s_w, good.omega_c_w, v_c_w,
                                  good.p_i_c, pdot, good.remark1_residual)
@@ -98,7 +99,7 @@ def test_closed_form_is_skipped_where_it_does_not_apply(rig):
         '<child link="camera_link"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>',
         '<child link="camera_link"/>\n    <origin xyz="0.03 0.01 -0.02" rpy="0 0 0"/>')
     other = gp.Rig.from_urdf_string(text)
-    report = run_check(other, gp.sample_scenarios(other, 30, seed=1))
+    report = run_check(other, sample_scenarios(other, 30, seed=1))
     assert report.routes == ["pinocchio", "adjoint", "batch", "hotpath"]
     assert "closed_form" in report.skipped_routes
     assert report.passed  # Pinocchio and the adjoint route still agree with finite differences
@@ -106,9 +107,9 @@ def test_closed_form_is_skipped_where_it_does_not_apply(rig):
 
 
 def test_sampling_is_seeded_and_stays_in_its_documented_box(rig):
-    a = gp.sample_scenarios(rig, 500, seed=3)
-    b = gp.sample_scenarios(rig, 500, seed=3)
-    c = gp.sample_scenarios(rig, 500, seed=4)
+    a = sample_scenarios(rig, 500, seed=3)
+    b = sample_scenarios(rig, 500, seed=3)
+    c = sample_scenarios(rig, 500, seed=4)
     np.testing.assert_array_equal(a[10].state.R_wb, b[10].state.R_wb)
     assert not np.array_equal(a[10].state.R_wb, c[10].state.R_wb)
     pitch = np.array([s.state.rpy[1] for s in a])
@@ -119,7 +120,7 @@ def test_sampling_is_seeded_and_stays_in_its_documented_box(rig):
     assert all(np.all(s.v_i_w == 0) for s in a[0::2])
     assert all(np.any(s.v_i_w != 0) for s in a[1::2])
     with pytest.raises(gp.InvalidInputError, match="samples"):
-        gp.sample_scenarios(rig, 0)
+        sample_scenarios(rig, 0)
 
 
 finite = dict(allow_nan=False, allow_infinity=False)
@@ -175,7 +176,7 @@ GENERAL = general_rigs()
 def test_every_path_in_every_mode_on_every_rig(name, mode):
     """Item 6 of the one-house issue: the batch path and the hot path are in the comparison."""
     rig = GENERAL[name].with_settings(stabilizer_mode=mode, lock_yaw=2.0)
-    scenarios = gp.sample_scenarios(rig, 120, seed=17)
+    scenarios = sample_scenarios(rig, 120, seed=17)
     if mode == "lock":
         assert len({s.state.lock_yaw for s in scenarios}) == len(scenarios)
     report = run_check(rig, scenarios)

@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 import gimbalpin as gp
 from gimbalpin import euler
+from gimbalpin.routes import derivation
 from gimbalpin.routes.check import advance
 
 from conftest import assert_close
@@ -270,9 +271,9 @@ def test_body_and_spatial_angular_velocity_are_pinocchio_local_and_world(rig, sc
             return gp.frame_pose(rig, advance(st, t), "camera").rotation
 
         R, Rdot = R_wc(0.0), fd(R_wc)
-        assert_close(gp.derivation.vee(R.T @ Rdot), m.camera.twist_local[3:], TOL_FD,
+        assert_close(derivation.vee(R.T @ Rdot), m.camera.twist_local[3:], TOL_FD,
                      "omega^b = (R^T Rdot)^vee = LOCAL")
-        assert_close(gp.derivation.vee(Rdot @ R.T), m.camera.twist_spatial[3:], TOL_FD,
+        assert_close(derivation.vee(Rdot @ R.T), m.camera.twist_spatial[3:], TOL_FD,
                      "omega^s = (Rdot R^T)^vee = WORLD")
         assert_close(m.camera.twist_spatial[3:], R @ m.camera.twist_local[3:], 1e-13,
                      "omega^s = R omega^b")
@@ -296,7 +297,7 @@ def test_zxy_rate_matrix_against_finite_differences():
         R = euler.zxy_to_matrix(ang)
         Rdot = fd(lambda t, a=ang, r=rate: euler.zxy_to_matrix(a + t * r))
         assert_close(euler.body_rates_from_zxy_rates(ang, rate),
-                     gp.derivation.vee(R.T @ Rdot), TOL_FD, "omega = T phi_dot (body)")
+                     derivation.vee(R.T @ Rdot), TOL_FD, "omega = T phi_dot (body)")
         assert_close(euler.zxy_rates_from_body_rates(ang, euler.body_rates_from_zxy_rates(
             ang, rate)), rate, 1e-12, "T^-1 T = I")
         assert_close(euler.zxy_from_matrix(R), ang, 1e-12, "angle read-out")
@@ -329,7 +330,7 @@ def test_zxy_read_out_at_gimbal_lock():
        w=st.lists(st.floats(-5, 5), min_size=3, max_size=3))
 def test_zyx_rates_match_the_notes_eq7_and_finite_differences(r, p, y, w):
     rpy_dot = euler.rpy_rates_from_body_rates([r, p, y], w)
-    note = gp.derivation.euler_rates_zyx(r, p, np.array(w))  # [yaw, pitch, roll] order
+    note = derivation.euler_rates_zyx(r, p, np.array(w))  # [yaw, pitch, roll] order
     assert_close(rpy_dot, note[::-1], 1e-10, "pin.rpy vs eq. (7)")
     assert_close(euler.body_rates_from_rpy_rates([r, p, y], rpy_dot), w, 1e-10, "round trip")
 
@@ -404,10 +405,10 @@ def test_derivative_of_a_homogeneous_transformation_is_the_twist(rig, scenarios)
         assert_close(Sh[:3, :3], Rdot @ R.T, TOL_FD, "upper-left block")
         assert_close(Sh[:3, 3], Tdot - Rdot @ R.T @ T, TOL_FD, "upper-right block")
         assert_close(Sh[3], np.zeros(4), TOL_FD, "last row")
-        xi_s = np.r_[Sh[:3, 3], gp.derivation.vee(Sh[:3, :3])]
+        xi_s = np.r_[Sh[:3, 3], derivation.vee(Sh[:3, :3])]
         assert_close(xi_s, m.camera.twist_spatial, TOL_FD, "Hdot H^-1 = WORLD twist [v; w]")
         Sb = np.linalg.inv(H0) @ Hdot
-        assert_close(np.r_[Sb[:3, 3], gp.derivation.vee(Sb[:3, :3])], m.camera.twist_local,
+        assert_close(np.r_[Sb[:3, 3], derivation.vee(Sb[:3, :3])], m.camera.twist_local,
                      TOL_FD, "H^-1 Hdot = LOCAL twist")
     # erratum: the printed Hdot Hdot^-1 is the identity wherever Hdot is invertible, not a twist
     assert np.max(np.abs(Sh - np.eye(4))) > 0.5

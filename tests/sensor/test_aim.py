@@ -22,6 +22,7 @@ from gimbalpin.routes.check import (
     finite_difference_route,
     pinocchio_route,
 )
+from gimbalpin.sensor.aim import AIM_SINGULARITY_TOL, aim
 from rigs import general_rigs, mode_rig, reachable_cases
 
 from conftest import assert_close
@@ -72,7 +73,7 @@ def test_aim_on_random_states_every_rig(rigs_by_mode, mode):
         if m != mode:
             continue
         for state, target, vel in reachable_cases(rig, 12, seed=zlib.crc32(name.encode()) % 1000):
-            a = gp.aim(rig, state, target, vel)
+            a = aim(rig, state, target, vel)
             s = a.state
             assert a.reachable and a.range > 0
             R_co = a.motion.camera.R_wf.T @ a.motion.optical.R_wf
@@ -87,7 +88,7 @@ def test_aim_on_random_states_every_rig(rigs_by_mode, mode):
 def test_angles_are_the_closed_form_on_the_bundled_rig(rig):
     """C has S's origin on the note's rig: alpha, beta are the target's azimuth, depression in S."""
     for state, target, vel in reachable_cases(rig, 40, seed=3):
-        a = gp.aim(rig, state, target, vel)
+        a = aim(rig, state, target, vel)
         S = a.motion.stabilizer
         d = S.R_wf.T @ (target - S.p_f_w)
         alpha, beta = math.atan2(d[1], d[0]), math.atan2(-d[2], math.hypot(d[0], d[1]))
@@ -101,7 +102,7 @@ def test_mount_offsets_make_it_not_the_atan2_of_the_raw_offset():
     rig = general_rigs()["mounted"]
     state = gp.State.from_rpy([0, 0, 20], [0.1, -0.05, 0.4])
     target = [3.0, 2.0, 17.0]
-    a = gp.aim(rig, state, target)
+    a = aim(rig, state, target)
     S = a.motion.stabilizer
     d = S.R_wf.T @ (np.asarray(target) - S.p_f_w)
     naive = math.atan2(d[1], d[0]), math.atan2(-d[2], math.hypot(d[0], d[1]))
@@ -115,7 +116,7 @@ def test_the_answer_pastes_back_into_a_state_file_in_every_mode():
         state = gp.State.from_rpy([1, 2, 25], [0.2, -0.1, 0.5], [3, -2, 0.5], [0.3, -0.2, 0.4],
                                   lock_yaw=1.1 if mode == "lock" else None)
         target, vel = np.array([15.0, -4.0, 0.0]), np.array([1.0, 0.5, 0.0])
-        a = gp.aim(rig, state, target, vel)
+        a = aim(rig, state, target, vel)
         d = state.to_dict()
         d["gimbal"] = a.gimbal_dict()
         assert ("lock_yaw" in d["gimbal"]) == (mode == "lock")
@@ -131,7 +132,7 @@ def test_lock_mode_yaw_is_measured_from_the_held_heading():
     target = np.array([0.0, 30.0, 0.0])  # due north (W: x east, y north)
     for body_yaw in (-2.0, 0.3, 2.9):
         state = gp.State.from_rpy([0, 0, 20], [0.05, 0.1, body_yaw])
-        a = gp.aim(rig, state, target)
+        a = aim(rig, state, target)
         heading = math.atan2(*(a.motion.camera.R_wf[[1, 0], 0]))  # the camera's world heading
         assert math.remainder(0.7 + a.gimbal_yaw - heading, 2 * math.pi) == pytest.approx(
             0.0, abs=1e-12)
@@ -144,12 +145,12 @@ def test_two_solutions_upright_by_default_the_nearest_along_a_track(rig):
     state = gp.State.from_rpy([0, 0, 20], [0, 0, 0.3])
     S = gp.camera_motion(rig, state).stabilizer
     target = S.p_f_w + S.R_wf @ np.array([1.0, 4.0, -20.0])  # steep: both ways in the limits
-    a = gp.aim(rig, state, target)
+    a = aim(rig, state, target)
     assert abs(a.joint_pitch) <= math.pi / 2 and a.alternative is not None
     alt_yaw, alt_pitch = a.alternative
     assert alt_pitch == pytest.approx(math.pi - a.joint_pitch, abs=1e-12)
     assert abs(math.remainder(alt_yaw - a.joint_yaw - math.pi, 2 * math.pi)) < 1e-12
-    b = gp.aim(rig, state, target, previous=(alt_yaw + 0.1, alt_pitch - 0.1))
+    b = aim(rig, state, target, previous=(alt_yaw + 0.1, alt_pitch - 0.1))
     assert (b.joint_yaw, b.joint_pitch) == pytest.approx(a.alternative, abs=1e-12)
     assert b.axis_error < 1e-12
 
@@ -160,11 +161,11 @@ def test_passing_over_the_target_pitches_through_the_nadir(rig, free_rig):
     prev, yaws, pitches, single = None, [], [], []
     for y in np.linspace(-30, 8.3, 52):
         state = gp.State.from_rpy([0, y, 20], [0, 0, math.pi / 2], [0, 5, 0])
-        a = gp.aim(rig, state, target, previous=prev)
+        a = aim(rig, state, target, previous=prev)
         prev = a
         yaws.append(a.joint_yaw)
         pitches.append(a.joint_pitch)
-        single.append(gp.aim(free_rig, state, target).joint_yaw)
+        single.append(aim(free_rig, state, target).joint_yaw)
     assert max(pitches) > math.radians(100) and min(pitches) < math.radians(60)
     assert np.max(np.abs(np.diff(yaws))) < 0.2  # continuous
     # without limits, single aims keep the image upright: the yaw flips at the nadir
@@ -175,25 +176,25 @@ def test_an_unreachable_target_is_a_clear_error_or_clamped(rig):
     state = gp.State.from_rpy([0, 0, 20], [0, 0, 0.0])
     target = [10.0, 0.0, 40.0]  # 63 deg above the horizon: the pitch stops at -30 deg
     with pytest.raises(gp.JointLimitError, match="out of the gimbal's reach") as err:
-        gp.aim(rig, state, target)
+        aim(rig, state, target)
     assert err.value.field == "gimbal.pitch"
-    a = gp.aim(rig, state, target, clamp=True)
+    a = aim(rig, state, target, clamp=True)
     assert not a.reachable
     assert a.joint_pitch == pytest.approx(rig.joints["gimbal_pitch"].lower)
     assert a.gimbal_yaw_rate == 0.0 and a.gimbal_pitch_rate == 0.0
     free = gp.Rig.default(enforce_limits=False)
-    assert gp.aim(free, state, target).axis_error < 1e-12
+    assert aim(free, state, target).axis_error < 1e-12
 
 
 def test_the_yaw_axis_is_a_singularity_near_it_rates_are_large_but_finite(rig):
     state = gp.State.from_rpy([0, 0, 20], [0, 0, 0.4], [0, 2.0, 0])
     S = gp.camera_motion(rig, state).stabilizer.p_f_w
     with pytest.raises(gp.SingularityError, match="yaw axis") as err:
-        gp.aim(rig, state, S - [0, 0, 15.0])
-    assert err.value.threshold == gp.AIM_SINGULARITY_TOL
+        aim(rig, state, S - [0, 0, 15.0])
+    assert err.value.threshold == AIM_SINGULARITY_TOL
     with pytest.raises(gp.SingularityError):
-        gp.aim(rig, state, S + [15.0 * 5e-7, 0, -15.0])  # 5e-7 rad off the axis
-    a = gp.aim(rig, state, S + [15.0 * 1e-4, 0, -15.0])  # 1e-4 rad off: fine
+        aim(rig, state, S + [15.0 * 5e-7, 0, -15.0])  # 5e-7 rad off the axis
+    a = aim(rig, state, S + [15.0 * 1e-4, 0, -15.0])  # 1e-4 rad off: fine
     assert a.conditioning == pytest.approx(1e-4, rel=1e-3)
     assert 1e2 < abs(a.gimbal_yaw_rate) < 1e5 and a.cross_axis_velocity < TOL
 
@@ -201,14 +202,14 @@ def test_the_yaw_axis_is_a_singularity_near_it_rates_are_large_but_finite(rig):
 def test_bad_targets(rig):
     state = gp.State.from_rpy([0, 0, 20], [0, 0, 0])
     with pytest.raises(gp.InvalidInputError, match="target.position"):
-        gp.aim(rig, state, [1.0, math.nan, 0.0])
+        aim(rig, state, [1.0, math.nan, 0.0])
     with pytest.raises(gp.InvalidInputError, match="target.velocity"):
-        gp.aim(rig, state, [1.0, 0.0, 0.0], [1, 2])
+        aim(rig, state, [1.0, 0.0, 0.0], [1, 2])
     p_o = gp.camera_motion(rig, state).optical.p_f_w
     with pytest.raises(gp.InvalidInputError, match="optical centre"):
-        gp.aim(rig, state, p_o)
+        aim(rig, state, p_o)
 
 
 def test_the_stabilizer_singularity_still_raises(rig):
     with pytest.raises(gp.SingularityError, match="stabilizer"):
-        gp.aim(rig, gp.State.from_rpy([0, 0, 20], [0, math.pi / 2, 0]), [10, 0, 0])
+        aim(rig, gp.State.from_rpy([0, 0, 20], [0, math.pi / 2, 0]), [10, 0, 0])

@@ -20,6 +20,9 @@ import gimbalpin as gp
 from gimbalpin.motion import kernels
 from gimbalpin.motion.optics import Intrinsics, image_from_optical, interaction_matrix, project
 from gimbalpin.routes.finite_differences import advance
+from gimbalpin.sensor.blur import blur_length, motion_blur
+from gimbalpin.sensor.flow import flow_field, flow_parts
+from gimbalpin.sensor.ground import ground_depth
 
 from conftest import assert_close
 
@@ -86,10 +89,10 @@ def test_every_pixel_equals_the_single_point_path(rig, scenarios, accel):
         depth = random_depth(rng, K)
         ref = reference_flow(m, depth, K)
         valid = np.isfinite(depth) & (depth > 0)
-        f64 = gp.flow_field(m, depth, K)
+        f64 = flow_field(m, depth, K)
         assert f64.dtype == np.float64 and f64.shape == (48, 64, 2)
         assert_pixels(f64, ref, 1e-9, "float64", valid)
-        f32 = gp.flow_field(m, depth.astype(np.float32), K)
+        f32 = flow_field(m, depth.astype(np.float32), K)
         assert f32.dtype == np.float32
         ref32 = reference_flow(m, depth.astype(np.float32), K)  # the float32 depths themselves
         assert_pixels(f32, ref32, EPS32, "float32", valid)
@@ -103,7 +106,7 @@ def test_the_full_frame_in_both_dtypes_and_accelerators_agree(rig, scenarios):
     out = {}
     for name in ("numpy",) + (("numba",) if kernels._load() is not None else ()):
         with kernels.using(name):
-            out[name] = gp.flow_field(m, depth, k)
+            out[name] = flow_field(m, depth, k)
     if "numba" in out:  # the same operations in the same order: equal to the bit
         assert np.array_equal(out["numba"], out["numpy"], equal_nan=True)
     ref = reference_flow(m, depth, k)
@@ -126,7 +129,7 @@ def test_against_finite_differences_of_the_projection(rig, scenarios, accel):
 
         h = 1e-4
         fd = (uv(-2 * h) - 8 * uv(-h) + 8 * uv(h) - uv(2 * h)) / (12 * h)
-        assert_pixels(gp.flow_field(m, depth, K), fd.reshape(K.height, K.width, 2), 1e-7,
+        assert_pixels(flow_field(m, depth, K), fd.reshape(K.height, K.width, 2), 1e-7,
                       "finite differences")
         checked += 1
     assert checked == 10
@@ -139,14 +142,14 @@ def test_invalid_depths_never_give_a_finite_flow(rig, generic_state, accel):
         depth = np.full((K.height, K.width), 7.0, dtype=dtype)
         depth.reshape(-1)[: 8 * 300] = np.tile(np.array(bad, dtype=dtype), 300)
         is_bad = ~(np.isfinite(depth) & (depth > 0))
-        flow = gp.flow_field(m, depth, K)
-        parts = gp.flow_parts(m, depth, K)
+        flow = flow_field(m, depth, K)
+        parts = flow_parts(m, depth, K)
         assert np.isnan(flow[is_bad]).all() and np.isfinite(flow[~is_bad]).all()
         assert np.isnan(parts.translational[is_bad]).all()
         assert np.isnan(parts.total[is_bad]).all()
         assert np.isfinite(parts.rotational).all()
     tiny = np.full((K.height, K.width), 5e-324)  # 1 / Z overflows: NaN, as documented
-    assert np.isnan(gp.flow_field(m, tiny, K)).all()
+    assert np.isnan(flow_field(m, tiny, K)).all()
 
 
 def test_the_parts_sum_to_the_whole_and_are_the_interaction_matrix_columns(rig, scenarios,
@@ -158,8 +161,8 @@ def test_the_parts_sum_to_the_whole_and_are_the_interaction_matrix_columns(rig, 
         m = gp.camera_motion(rig, sc.state)
         for dtype, tol in ((np.float64, 1e-12), (np.float32, 2 * EPS32)):
             depth = random_depth(rng, K, dtype)
-            flow = gp.flow_field(m, depth, K)
-            parts = gp.flow_parts(m, depth, K)
+            flow = flow_field(m, depth, K)
+            parts = flow_parts(m, depth, K)
             valid = np.isfinite(depth) & (depth > 0)
             size = np.abs(parts.rotational) + np.abs(parts.translational)  # the terms' size
             assert_pixels(parts.total, flow.astype(np.float64), tol, "sum", valid, size)
@@ -182,22 +185,22 @@ def test_inputs_are_checked(rig, generic_state):
                       (np.ones((48, 64), np.uint16), "dtype"), (np.ones((48, 64), bool), "dtype"),
                       (np.ones((48, 64), np.float16), "dtype")):
         with pytest.raises(gp.InvalidInputError, match="depth"):
-            gp.flow_field(m, bad, K)
+            flow_field(m, bad, K)
         with pytest.raises(gp.InvalidInputError, match="depth"):
-            gp.flow_parts(m, bad, K)
+            flow_parts(m, bad, K)
     batch = gp.batch_motion(rig, gp.StateBatch.from_states([generic_state]))
     with pytest.raises(gp.InvalidInputError, match="motion"):
-        gp.flow_field(batch, good, K)
+        flow_field(batch, good, K)
     with pytest.raises(gp.InvalidInputError, match="out"):
-        gp.flow_field(m, good, K, out=np.empty((48, 64, 2), np.float32))
+        flow_field(m, good, K, out=np.empty((48, 64, 2), np.float32))
     out = np.empty((48, 64, 2))
-    assert gp.flow_field(m, good, K, out=out) is out
+    assert flow_field(m, good, K, out=out) is out
     # the mapping velocity --json reports works as the intrinsics object; default: the rig's
-    assert np.array_equal(gp.flow_field(m, good, K.as_dict()), out)
+    assert np.array_equal(flow_field(m, good, K.as_dict()), out)
     big = np.ones((1080, 1920), np.float32)
-    assert np.array_equal(gp.flow_field(m, big), gp.flow_field(m, big, rig.intrinsics))
+    assert np.array_equal(flow_field(m, big), flow_field(m, big, rig.intrinsics))
     # big-endian depths are read as numbers, not as bytes
-    assert np.array_equal(gp.flow_field(m, good.astype(">f8"), K), out)
+    assert np.array_equal(flow_field(m, good.astype(">f8"), K), out)
 
 
 def test_ground_depth_is_the_ray_plane_intersection(rig, scenarios):
@@ -206,7 +209,7 @@ def test_ground_depth_is_the_ray_plane_intersection(rig, scenarios):
     for sc in scenarios[:40]:
         m = gp.camera_motion(rig, sc.state)
         H = float(m.optical.p_f_w[2]) - 25.0 if sc.state.p_b_w[2] < 25.0 else 3.0
-        depth = gp.ground_depth(m, H, K)
+        depth = ground_depth(m, H, K)
         o = m.optical
         rays = np.stack([(j - K.cx) / K.fx, (i - K.cy) / K.fy, np.ones_like(i, float)], -1)
         d_w = rays @ o.R_wf.T  # each pixel's ray in W (per pixel matrix product)
@@ -218,7 +221,7 @@ def test_ground_depth_is_the_ray_plane_intersection(rig, scenarios):
         assert_close(uv, np.stack([j[reach], i[reach]], -1).astype(float), 1e-9, "its pixel")
         seen_sky += int((~reach).any())
         seen_ground += int(reach.any())
-        f32 = gp.ground_depth(m, H, K, dtype=np.float32)
+        f32 = ground_depth(m, H, K, dtype=np.float32)
         assert f32.dtype == np.float32
         np.testing.assert_allclose(f32[reach], depth[reach], rtol=EPS32)
     assert seen_sky > 5 and seen_ground > 20  # the horizon was in view, and the ground
@@ -231,7 +234,7 @@ def test_ground_flow_is_the_flow_of_world_points_on_the_plane(rig, scenarios, ac
         m = gp.camera_motion(rig, sc.state)
         o = m.optical
         H = float(o.p_f_w[2]) - 12.0
-        flow = gp.flow_field(m, gp.ground_depth(m, H, K), K)
+        flow = flow_field(m, ground_depth(m, H, K), K)
         d_w = np.stack([(j - K.cx) / K.fx, (i - K.cy) / K.fy, np.ones_like(i, float)],
                        -1) @ o.R_wf.T
         s = (H - o.p_f_w[2]) / d_w[..., 2]
@@ -245,40 +248,40 @@ def test_ground_flow_is_the_flow_of_world_points_on_the_plane(rig, scenarios, ac
 def test_ground_depth_on_and_under_the_plane(rig, generic_state):
     m = gp.camera_motion(rig, generic_state)
     z = float(m.optical.p_f_w[2])
-    assert np.isnan(gp.ground_depth(m, z, K)).all()  # the camera on the plane sees nothing
-    up = gp.ground_depth(m, z + 10.0, K)  # a ceiling: seen by the rays that rise
+    assert np.isnan(ground_depth(m, z, K)).all()  # the camera on the plane sees nothing
+    up = ground_depth(m, z + 10.0, K)  # a ceiling: seen by the rays that rise
     rays_up = (np.stack([(pixels(K)[1] - K.cx) / K.fx, (pixels(K)[0] - K.cy) / K.fy,
                          np.ones((K.height, K.width))], -1) @ m.optical.R_wf.T)[..., 2] > 0
     assert np.array_equal(np.isfinite(up), rays_up)
     with pytest.raises(gp.InvalidInputError, match="ground_height"):
-        gp.ground_depth(m, np.nan, K)
+        ground_depth(m, np.nan, K)
 
 
 def test_blur_length_and_summary(rig, scenarios):
     m = gp.camera_motion(rig, scenarios[5].state)
     depth = random_depth(np.random.default_rng(5), K)
-    flow = gp.flow_field(m, depth, K)
+    flow = flow_field(m, depth, K)
     e = 1.0 / 250
-    length = gp.blur_length(flow, e)
+    length = blur_length(flow, e)
     np.testing.assert_allclose(length, np.linalg.norm(flow, axis=-1) * e, rtol=1e-15)
-    b = gp.motion_blur(flow, e)
+    b = motion_blur(flow, e)
     valid = np.isfinite(flow).all(axis=-1)
     assert b.valid == int(valid.sum())
     assert b.max == pytest.approx(float(np.nanmax(length)), rel=1e-15)
     assert b.median == pytest.approx(float(np.nanmedian(length)), rel=1e-15)
     u, v = b.worst_pixel
     assert length[v, u] == b.max
-    at_one = gp.blur_length(flow, b.exposure_for_one_pixel)
+    at_one = blur_length(flow, b.exposure_for_one_pixel)
     assert float(np.nanmax(at_one)) == pytest.approx(1.0, rel=1e-12)
     assert b.speed_for_one_pixel is None  # without the parts, no speed
     s = b.summary()
     assert set(s) >= {"max", "median", "exposure_for_one_pixel", "speed_for_one_pixel"}
-    assert gp.motion_blur(np.full((4, 4, 2), np.nan), e).max is None
+    assert motion_blur(np.full((4, 4, 2), np.nan), e).max is None
     for bad in (0.0, -1.0, np.nan, np.inf):
         with pytest.raises(gp.InvalidInputError, match="exposure"):
-            gp.blur_length(flow, bad)
+            blur_length(flow, bad)
     with pytest.raises(gp.InvalidInputError, match="flow"):
-        gp.motion_blur(np.ones((4, 4)), e)
+        motion_blur(np.ones((4, 4)), e)
 
 
 def test_the_speed_at_which_the_worst_pixel_blurs_by_one_pixel(rig):
@@ -289,15 +292,15 @@ def test_the_speed_at_which_the_worst_pixel_blurs_by_one_pixel(rig):
     m = gp.camera_motion(rig, st0)
     assert np.allclose(m.optical.omega_f_f, 0.0, atol=1e-15)
     e = 1.0 / 500
-    depth = gp.ground_depth(m, 0.0, K)
-    b = gp.motion_blur(gp.flow_parts(m, depth, K), e)
+    depth = ground_depth(m, 0.0, K)
+    b = motion_blur(flow_parts(m, depth, K), e)
     speed = b.speed_for_one_pixel
     assert speed is not None and speed > 0
     v = st0.v_b_w * speed / np.linalg.norm(st0.v_b_w)
     m2 = gp.camera_motion(rig, gp.State(p_b_w=st0.p_b_w, R_wb=st0.R_wb, v_b_w=v,
                                         omega_b_b=st0.omega_b_b, gimbal_yaw=0.0,
                                         gimbal_pitch=0.5))
-    assert gp.motion_blur(gp.flow_field(m2, depth, K), e).max == pytest.approx(1.0, rel=1e-9)
+    assert motion_blur(flow_field(m2, depth, K), e).max == pytest.approx(1.0, rel=1e-9)
 
 
 def test_the_speed_for_one_pixel_with_rotation(rig, scenarios):
@@ -305,8 +308,8 @@ def test_the_speed_for_one_pixel_with_rotation(rig, scenarios):
     found = 0
     for sc in scenarios[:60]:
         m = gp.camera_motion(rig, sc.state)
-        parts = gp.flow_parts(m, gp.ground_depth(m, float(m.optical.p_f_w[2]) - 20.0, K), K)
-        b = gp.motion_blur(parts, e)
+        parts = flow_parts(m, ground_depth(m, float(m.optical.p_f_w[2]) - 20.0, K), K)
+        b = motion_blur(parts, e)
         r, t = parts.rotational, parts.translational
         ok = np.isfinite(t).all(axis=-1)
 
@@ -379,13 +382,13 @@ def test_hypothesis_random_states_rigs_modes(which, rpy, vel, omega, gimbal, f, 
     rng = np.random.default_rng(seed)
     depth = random_depth(rng, k)
     valid = np.isfinite(depth) & (depth > 0)
-    flow = gp.flow_field(m, depth, k)
+    flow = flow_field(m, depth, k)
     assert_pixels(flow, reference_flow(m, depth, k), 1e-9, f"{key}", valid)
     assert not np.isfinite(flow[~valid]).any()
-    parts = gp.flow_parts(m, depth, k)
+    parts = flow_parts(m, depth, k)
     assert_pixels(parts.total, flow, 1e-12, "sum", valid)
-    ground = gp.ground_depth(m, 0.0, k)
-    g = gp.flow_field(m, ground, k)
+    ground = ground_depth(m, 0.0, k)
+    g = flow_field(m, ground, k)
     assert_pixels(g, reference_flow(m, ground, k), 1e-9, f"{key} ground",
                   np.isfinite(ground))
 
@@ -397,9 +400,9 @@ def test_no_temporary_of_the_image_size_beside_the_result(rig, generic_state, ac
     m = gp.camera_motion(rig, generic_state)
     k = gp.Intrinsics.from_mapping(None)
     depth = np.full((k.height, k.width), 12.0, np.float32)
-    gp.flow_field(m, depth, k)  # compiled or loaded before measuring
+    flow_field(m, depth, k)  # compiled or loaded before measuring
     tracemalloc.start()
-    out = gp.flow_field(m, depth, k)
+    out = flow_field(m, depth, k)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert peak <= out.nbytes + (2 << 20), f"peak {peak / 1e6:.1f} MB, out {out.nbytes / 1e6:.1f}"

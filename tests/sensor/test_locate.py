@@ -9,8 +9,10 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.motion.optics import image_motion
+from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.routes.finite_differences import FD_STEP, advance
-from gimbalpin.sensor.locate import MIN_GRAZING_ANGLE
+from gimbalpin.sensor.aim import aim
+from gimbalpin.sensor.locate import MIN_GRAZING_ANGLE, locate
 from rigs import general_rigs
 
 from conftest import assert_close
@@ -22,7 +24,7 @@ def looking_down(rig, n, seed):
     """Sampled states, their camera pitched 20..90 deg down (the sampler's angles otherwise)."""
     rng = np.random.default_rng(seed)
     out = []
-    for sc in gp.sample_scenarios(rig, n, seed):
+    for sc in sample_scenarios(rig, n, seed):
         out.append(sc.state.replace(gimbal_pitch=float(rng.uniform(0.35, 1.57))))
     return out
 
@@ -40,7 +42,7 @@ def test_round_trip_pixel_to_point_to_pixel_and_rate(name, mode):
         rate = rng.uniform(-300, 300, 2)
         H = float(rng.uniform(-5, 5))
         try:
-            r = gp.locate(rig, state, uv, rate, ground_height=H)
+            r = locate(rig, state, uv, rate, ground_height=H)
         except (gp.InvalidInputError, gp.SingularityError):
             continue  # the ray misses the plane in front, or grazes it
         done += 1
@@ -64,7 +66,7 @@ def test_the_velocity_against_finite_differences_of_the_projection(rig):
                               gimbal_yaw=0.3, gimbal_pitch=0.9, gimbal_yaw_rate=-0.2,
                               gimbal_pitch_rate=0.15)
     uv, rate = np.array([1100.0, 400.0]), np.array([-35.0, 60.0])
-    r = gp.locate(rig, state, uv, rate, ground_height=1.0)
+    r = locate(rig, state, uv, rate, ground_height=1.0)
     k = rig.intrinsics
 
     def pixel(t):
@@ -81,9 +83,9 @@ def test_the_velocity_against_finite_differences_of_the_projection(rig):
 def test_the_principal_point_sees_the_aimed_target(rig):
     state = gp.State.from_rpy([0, 0, 30], [0.1, 0.05, 0.7], [6, 5, 0.5], [0.05, -0.02, 0.15])
     target, vel = np.array([20.0, 28.0, 0.0]), np.array([1.5, -0.5, 0.0])
-    a = gp.aim(rig, state, target, vel)
+    a = aim(rig, state, target, vel)
     k = rig.intrinsics
-    r = gp.locate(rig, a.state, [k.cx, k.cy], [0.0, 0.0])
+    r = locate(rig, a.state, [k.cx, k.cy], [0.0, 0.0])
     assert_close(r.point_w, target, 1e-12, "the aimed target")
     assert_close(r.velocity_w, vel, 1e-10, "its velocity (its image is still)")
 
@@ -92,21 +94,21 @@ def test_errors(rig):
     k = rig.intrinsics
     down = gp.State.from_rpy([0, 0, 30], [0, 0, 0], gimbal_pitch=0.6)
     with pytest.raises(gp.InvalidInputError, match="inside the 1920x1080 image"):
-        gp.locate(rig, down, [-0.5, 10])
+        locate(rig, down, [-0.5, 10])
     with pytest.raises(gp.InvalidInputError, match="inside"):
-        gp.locate(rig, down, [10, k.height])
+        locate(rig, down, [10, k.height])
     with pytest.raises(gp.InvalidInputError, match="pixel"):
-        gp.locate(rig, down, [10, math.nan])
+        locate(rig, down, [10, math.nan])
     with pytest.raises(gp.InvalidInputError, match="in front of the camera"):
-        gp.locate(rig, down, [k.cx, k.cy], ground_height=40.0)  # the plane above the camera
+        locate(rig, down, [k.cx, k.cy], ground_height=40.0)  # the plane above the camera
     up = gp.State.from_rpy([0, 0, 30], [0, 0, 0], gimbal_pitch=-0.3)
     with pytest.raises(gp.InvalidInputError, match="points up"):
-        gp.locate(rig, up, [k.cx, k.cy])
+        locate(rig, up, [k.cx, k.cy])
     # a ray 0.5 deg below the horizon: refused (the threshold is 1 deg)
     v = k.cy + k.fy * math.tan(math.radians(0.5))
     level = gp.State.from_rpy([0, 0, 30], [0, 0, 0])
     with pytest.raises(gp.SingularityError, match="grazes") as err:
-        gp.locate(rig, level, [k.cx, v])
+        locate(rig, level, [k.cx, v])
     assert err.value.threshold == MIN_GRAZING_ANGLE
     v = k.cy + k.fy * math.tan(math.radians(1.5))
-    assert math.degrees(gp.locate(rig, level, [k.cx, v]).grazing_angle) == pytest.approx(1.5)
+    assert math.degrees(locate(rig, level, [k.cx, v]).grazing_angle) == pytest.approx(1.5)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
+from gimbalpin.routes import derivation
 from gimbalpin.viz.geometry import (
     DEFAULT_INTRINSICS,
     arrow_shape,
@@ -113,7 +114,7 @@ def test_builtin_manoeuvre_rates_are_the_motions_derivatives(rig):
         prev, cur, nxt = states[k - 1][1], states[k][1], states[k + 1][1]
         assert_close((nxt.p_b_w - prev.p_b_w) / (2 * h), cur.v_b_w, 1e-4, "position rate")
         Rdot = (nxt.R_wb - prev.R_wb) / (2 * h)
-        assert_close(gp.derivation.vee(cur.R_wb.T @ Rdot), cur.omega_b_b, 1e-3, "body rate")
+        assert_close(derivation.vee(cur.R_wb.T @ Rdot), cur.omega_b_b, 1e-3, "body rate")
         yaw_rate = (nxt.gimbal_yaw - prev.gimbal_yaw) / (2 * h)
         assert yaw_rate == pytest.approx(cur.gimbal_yaw_rate, abs=1e-3)
         pitch_rate = (nxt.gimbal_pitch - prev.gimbal_pitch) / (2 * h)

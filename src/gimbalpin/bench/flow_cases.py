@@ -1,6 +1,7 @@
 """Benchmark cases of issue 13: whole-frame flow and many points at memory speed.
 
-(f) :func:`gimbalpin.flow_field` of a 1920x1080 float32 depth image against an allocating copy
+(f) :func:`gimbalpin.sensor.flow.flow_field` of a 1920x1080 float32 depth image against an
+allocating copy
     of an (H, W, 3) float32 array (as many bytes as the depth in and the flow out; target 4x),
     with the accelerator in use, and the numpy code alone (no target: the fallback);
 (g) :func:`gimbalpin.point_velocity` (and :func:`gimbalpin.point_position`) of 10^6 points

@@ -1,6 +1,7 @@
 """Case (h): the camera as a sensor. ``track`` per sample against the batch path per sample.
 
-* ``f-aim``: one :func:`gimbalpin.aim` (angles by Newton, feed-forward rates, verification)
+* ``f-aim``: one :func:`gimbalpin.sensor.aim.aim` (angles by Newton, feed-forward rates,
+  verification)
   against one :func:`gimbalpin.camera_motion` of the same state (the reference path it calls).
 * ``f-track``: :func:`gimbalpin.flight.track.track_flight` (commands at 10 Hz on 50 Hz samples
   and both simulated gimbals) per sample, against :func:`gimbalpin.batch_motion` of the same

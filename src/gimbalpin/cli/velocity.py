@@ -84,8 +84,6 @@ def _evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
             "twist_local": _twist(cam.twist_local),
             "twist_world_aligned": _twist(cam.twist_world_aligned),
             "twist_spatial": _twist(cam.twist_spatial),
-            # gimbalpin 0.1's key for twist_world_aligned, kept for this version (deprecated)
-            "twist_world": _twist(cam.twist_world_aligned),
         },
         "point": {
             "position_world": scenario.p_i_w.tolist(),
@@ -106,7 +104,7 @@ def _evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
         "units": "m, m/s, rad/s; twist_local in C (Pinocchio LOCAL); twist_world_aligned = "
                  "velocity of C's origin and angular velocity in W axes (LOCAL_WORLD_ALIGNED); "
                  "twist_spatial = Pinocchio WORLD (linear part: velocity of the point at W's "
-                 "origin); twist_world: deprecated alias of twist_world_aligned",
+                 "origin)",
     }
     from ..motion.optics import image_motion
 

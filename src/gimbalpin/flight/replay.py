@@ -38,7 +38,6 @@ import pinocchio as pin
 
 from ..conventions import R_ENU_NED, R_FLU_FRD
 from ..errors import (
-    GimbalpinDeprecationWarning,
     GimbalpinError,
     InputFileError,
     InvalidInputError,
@@ -71,7 +70,6 @@ __all__ = [
     "read_px4_log",
     "evaluate_series",
     "read_states_csv",
-    "track",
     "write_results_csv",
     "zup_to_frd_ned",
 ]
@@ -284,15 +282,6 @@ def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
         print(file=sys.stderr)
     table = np.concatenate(parts)
     return {c: table[:, i] for i, c in enumerate(RESULT_COLUMNS)}
-
-
-def track(*args: Any, **kwargs: Any) -> dict[str, np.ndarray]:
-    """Deprecated name (gimbalpin 0.1) of :func:`evaluate_series`."""
-    import warnings
-
-    warnings.warn("gimbalpin.flight.replay.track is deprecated; use evaluate_series",
-                  GimbalpinDeprecationWarning, stacklevel=2)
-    return evaluate_series(*args, **kwargs)
 
 
 def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> FlightSeries:

@@ -6,8 +6,8 @@ target W_p_t(t) = W_p_t(0) + W_v_t t (W, [m], [m/s]; t from the series' start):
 
 * **Commands** at ``command_rate`` [Hz]: at the first sample of each command period
   (t_k = the first sample time with floor(t rate) past the previous one), the aim
-  (:func:`gimbalpin.aim`: angles and feed-forward rates, the solution nearest the previous
-  command) for that sample's state and the target then. A target beyond the joint limits is
+  (:func:`gimbalpin.sensor.aim.aim`: angles and feed-forward rates, the solution nearest the
+  previous command) for that sample's state and the target then. A target beyond the joint limits is
   clamped to them (rates zero) and its command counted as out of reach; where the aim is
   singular (the target along the yaw axis) or the target beyond the gimbal's axes, the previous
   command is held (rates zero) and counted as singular.
@@ -307,7 +307,7 @@ def write_track_csv(path: str | os.PathLike[str], result: TrackResult) -> Path:
     ``S_gimbal_yaw``, ``S_gimbal_pitch`` [rad], ``S_pixel_u``, ``S_pixel_v``, ``S_pixel_error``
     [px], ``S_behind_camera``, ``S_outside_image``, ``S_out_of_reach``, ``S_singular`` (1/0).
     """
-    from ..model.urdf_io import atomic_write
+    from ..output_files import atomic_write
 
     s, of = result.series, result.command_of_sample
     is_cmd = np.zeros(len(s.t))

@@ -1,4 +1,4 @@
-"""Rig builder and gimbal attach, with yourdfpy (an optional dependency: ``gimbalpin[urdf]``).
+"""Rig builder and gimbal attach, with yourdfpy (part of the default install).
 
 * :func:`build_rig` makes a whole rig (a quadrotor body, a stabilizer, a 2-axis gimbal, a
   camera) from :class:`GimbalParams` and returns its URDF text and config text.

@@ -81,12 +81,6 @@ class RigConfig:
     urdf: Path
     settings: RigSettings
 
-    def __getattr__(self, name: str) -> Any:
-        if name == "build":  # gimbalpin 0.1
-            raise AttributeError("RigConfig.build() was removed in gimbalpin 0.2; use "
-                                 "gimbalpin.Rig.from_config(config)")
-        raise AttributeError(f"'RigConfig' object has no attribute {name!r}")
-
     def replace(self, **changes: Any) -> RigConfig:
         """A copy with some settings changed (e.g. ``enforce_limits=False``)."""
         return RigConfig(self.path, self.urdf, replace(self.settings, **changes))

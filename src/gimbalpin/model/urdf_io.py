@@ -23,11 +23,9 @@ from typing import Any
 
 from ..errors import InputFileError, MissingMeshWarning, RigError
 from ..files import read_input_bytes, shown_path
-from ..output_files import atomic_write  # it lived here in gimbalpin 0.1; kept importable
 
 __all__ = [
     "MAX_URDF_BYTES",
-    "atomic_write",
     "check_untrusted_xml",
     "decode_untrusted_xml",
     "mesh_references",

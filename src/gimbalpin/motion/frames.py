@@ -13,20 +13,16 @@ A twist is [linear (m/s); angular (rad/s)], shape (6,) for one state and (N, 6) 
   origin**, v_f_w + p_f_w x omega_f_w, **not** the velocity of F's origin.
 
 The bare word ``"world"`` is refused (it would mean ``spatial`` to Pinocchio and
-``world_aligned`` to a reader); gimbalpin 0.1's ``"local_world_aligned"`` and attribute names
-``twist_local_world_aligned``, ``twist_world`` still work with a deprecation warning.
+``world_aligned`` to a reader).
 """
 
 from __future__ import annotations
-
-import warnings
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..conventions import TWIST_REFERENCES
-from ..errors import GimbalpinDeprecationWarning, InvalidInputError
+from ..errors import InvalidInputError
 
 __all__ = ["REFERENCE_FRAMES", "TwistViews", "reference_frame", "reference_name"]
 
@@ -34,9 +30,6 @@ __all__ = ["REFERENCE_FRAMES", "TwistViews", "reference_frame", "reference_name"
 REFERENCE_FRAMES = {name: getattr(pin.ReferenceFrame, enum)
                     for name, (enum, _) in TWIST_REFERENCES.items()}
 _NAME_OF = {enum: name for name, enum in REFERENCE_FRAMES.items()}
-_OLD_NAMES = {"local_world_aligned": "world_aligned"}
-_OLD_ATTRIBUTES = {"twist_local_world_aligned": "twist_world_aligned",
-                   "twist_world": "twist_spatial"}
 
 
 def reference_name(reference: str | pin.ReferenceFrame) -> str:
@@ -48,10 +41,6 @@ def reference_name(reference: str | pin.ReferenceFrame) -> str:
     if isinstance(reference, pin.ReferenceFrame):
         return _NAME_OF[reference]
     key = str(reference).lower()
-    if key in _OLD_NAMES:
-        warnings.warn(f"the reference frame name {key!r} is deprecated; use "
-                      f"{_OLD_NAMES[key]!r}", GimbalpinDeprecationWarning, stacklevel=3)
-        return _OLD_NAMES[key]
     if key == "world":
         raise InvalidInputError(
             "reference", "'world_aligned' (the frame origin's velocity and the angular velocity "
@@ -102,10 +91,3 @@ class TwistViews:
     def omega_f_w(self) -> np.ndarray:
         """Angular velocity of F relative to W, expressed in W [rad/s], (3,) or (N, 3)."""
         return self.twist_world_aligned[..., 3:]
-
-    def __getattr__(self, name: str) -> Any:
-        if name in _OLD_ATTRIBUTES:
-            warnings.warn(f"{type(self).__name__}.{name} is deprecated; use "
-                          f".{_OLD_ATTRIBUTES[name]}", GimbalpinDeprecationWarning, stacklevel=2)
-            return getattr(self, _OLD_ATTRIBUTES[name])
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")

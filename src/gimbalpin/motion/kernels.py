@@ -4,7 +4,8 @@ Three computations of gimbalpin are one pass over a large array whose numpy form
 passes, each a full read and write of memory: the position and velocity of many world points
 for one state (:func:`gimbalpin.point_velocity`: subtract the frame's origin, rotate, subtract
 the twist; and check every coordinate is finite), the same for N states' points, and the
-image velocity of every pixel of a depth image (:func:`gimbalpin.flow_field`). numba is part
+image velocity of every pixel of a depth image (:func:`gimbalpin.sensor.flow.flow_field`).
+numba is part
 of the default install where it ships wheels (CPython on Linux x86_64 and aarch64, Windows
 x86_64, macOS arm64; ``pip install "gimbalpin[fast]"`` asks for it elsewhere), and each then
 runs as one compiled loop (:mod:`gimbalpin.motion._numba`) with the arithmetic of the numpy

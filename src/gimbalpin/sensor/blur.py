@@ -5,7 +5,7 @@ shutter is open (the scene's motion taken as constant over the exposure: for exp
 milliseconds, the rates of one state). :func:`motion_blur` summarises an image of them over the
 pixels whose flow is defined (a valid depth): the worst and the median blur, the exposure at
 which the worst pixel blurs by one pixel, ``1 / max |flow|``, and, given the flow's two parts
-(:func:`gimbalpin.flow_parts`), the speed at which it does.
+(:func:`gimbalpin.sensor.flow.flow_parts`), the speed at which it does.
 
 The speed: scaling the camera's velocity by k (its direction and every angular rate kept)
 scales the translational part, flow(k) = rotational + k translational. The largest k for which
@@ -39,7 +39,8 @@ def _exposure(exposure: Any) -> float:
 def _flow(flow: Any) -> np.ndarray:
     arr = flow if isinstance(flow, np.ndarray) else np.asarray(flow)
     if arr.ndim != 3 or arr.shape[2] != 2 or arr.dtype.kind != "f":
-        raise InvalidInputError("flow", "an (H, W, 2) float array [px/s] (gimbalpin.flow_field)",
+        raise InvalidInputError("flow", "an (H, W, 2) float array [px/s] "
+                                "(gimbalpin.sensor.flow.flow_field)",
                                 f"shape {arr.shape}, dtype {arr.dtype}")
     return arr
 
@@ -48,7 +49,7 @@ def blur_length(flow: Any, exposure: float) -> np.ndarray:
     """Blur length [px] of each pixel: ``|flow| * exposure``.
 
     Args:
-        flow: (H, W, 2) pixel velocities [px/s] (:func:`gimbalpin.flow_field`).
+        flow: (H, W, 2) pixel velocities [px/s] (:func:`gimbalpin.sensor.flow.flow_field`).
         exposure: the exposure time [s], > 0.
 
     Returns:
@@ -130,8 +131,9 @@ def motion_blur(flow: np.ndarray | FlowParts, exposure: float) -> MotionBlur:
     """Blur of every pixel for an exposure, and its summary (module docstring).
 
     Args:
-        flow: (H, W, 2) pixel velocities [px/s] (:func:`gimbalpin.flow_field`), or the flow's
-            :class:`~gimbalpin.sensor.flow.FlowParts` (then also the speed for one pixel).
+        flow: (H, W, 2) pixel velocities [px/s] (:func:`gimbalpin.sensor.flow.flow_field`), or
+            the flow's :class:`~gimbalpin.sensor.flow.FlowParts` (then also the speed for one
+            pixel).
         exposure: the exposure time [s], > 0.
 
     Returns:

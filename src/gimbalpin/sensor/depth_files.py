@@ -8,7 +8,7 @@ Pillow (which the default install has, through meshcat). The file is read throug
 :mod:`gimbalpin.files` (a regular file, at most :data:`MAX_DEPTH_BYTES`); the kind is decided
 by its first bytes, not its name; a PNG's size and pixel format are checked from its header
 before a pixel is decoded (no decompression bomb). Depths that are 0, negative or not finite
-stay as they are: the flow is NaN there (:func:`gimbalpin.flow_field`).
+stay as they are: the flow is NaN there (:func:`gimbalpin.sensor.flow.flow_field`).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """The picture of a flow field (matplotlib, optional: ``pip install "gimbalpin[plot]"``).
 
 Three panels side by side: the flow, its rotational part and its translational part
-(:func:`gimbalpin.flow_parts`). Each pixel's colour is its direction in the image (hue: the
+(:func:`gimbalpin.sensor.flow.flow_parts`). Each pixel's colour is its direction in the image
+(hue: the
 colour wheel in the corner; u right, v down, as the image is shown) and its brightness its speed
 (full at the panels' shared scale, the 99th percentile of the flow's speed, so the three are
 comparable); grey where the flow is undefined (no valid depth: the sky above a ground plane).
@@ -64,7 +65,7 @@ def plot_flow(parts: FlowParts, path: str | os.PathLike[str], *, title: str = ""
     """Draw the flow and its two parts (module docstring) into a PNG.
 
     Args:
-        parts: the flow's parts (:func:`gimbalpin.flow_parts`), (H, W, 2) [px/s] each.
+        parts: the flow's parts (:func:`gimbalpin.sensor.flow.flow_parts`), (H, W, 2) [px/s] each.
         path: the PNG to write (PNG whatever its name ends with).
         title: a line above the panels.
         total: the flow itself (default ``parts.total``).

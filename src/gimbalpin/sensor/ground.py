@@ -36,13 +36,13 @@ def ground_depth(motion: Any, height: float = 0.0,
         motion: one state's :func:`gimbalpin.camera_motion` (only the optical frame's pose is
             used), or the optical frame's FrameMotion.
         height: the plane's height H in W [m] (z up; 0 for the ground of a log's origin).
-        intrinsics: the camera, as for :func:`gimbalpin.flow_field` (default the rig's).
+        intrinsics: the camera, as for :func:`gimbalpin.sensor.flow.flow_field` (default the rig's).
         dtype: float32 or float64, the result's.
 
     Returns:
         (height, width) z-depth in O [m], ``depth[i, j]`` of pixel u = j, v = i; NaN where the
         pixel's ray does not meet the plane in front of the camera. Give it to
-        :func:`gimbalpin.flow_field` for the flow of the ground.
+        :func:`gimbalpin.sensor.flow.flow_field` for the flow of the ground.
     """
     h = as_scalar(height, "ground_height")
     k = resolve_intrinsics(motion, intrinsics)
