@@ -18,16 +18,22 @@ from typing import Any
 import numpy as np
 
 __all__ = ["matrices_from_quaternions", "matrices_from_rpy", "matrix_from_quaternion",
-           "quaternion_xyzw", "quaternions_xyzw", "rpy_from_matrices", "rpy_from_matrix"]
+           "matrix_from_rpy", "quaternion_xyzw", "quaternions_xyzw", "rpy_from_matrices",
+           "rpy_from_matrix", "slerp_xyzw", "wxyz", "xyzw"]
 
 
 def quaternion_xyzw(R: Any) -> tuple[float, float, float, float]:
-    """The unit quaternion (x, y, z, w) of one rotation given as rows of floats.
+    """The unit quaternion (x, y, z, w) of one rotation given as rows of floats, w >= 0.
 
     Shepperd's method: the scalar form of :func:`quaternions_xyzw` (the same branches and
-    formulas), about twice as fast as ``pin.Quaternion(R)`` from Python. The sign is the one
-    with w >= 0 where the trace branch is taken.
+    formulas), about twice as fast as ``pin.Quaternion(R)`` from Python. Of q and -q (one
+    rotation) the one with w >= 0 is returned, so that equal rotations give equal numbers.
     """
+    x, y, z, w = _shepperd(R)
+    return (-x, -y, -z, -w) if w < 0 else (x, y, z, w)
+
+
+def _shepperd(R: Any) -> tuple[float, float, float, float]:
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
     t = r00 + r11 + r22
     if t >= r00 and t >= r11 and t >= r22:
@@ -44,7 +50,7 @@ def quaternion_xyzw(R: Any) -> tuple[float, float, float, float]:
 
 
 def quaternions_xyzw(R: np.ndarray) -> np.ndarray:
-    """(N, 4) unit quaternions [x, y, z, w] of (N, 3, 3) rotations (Shepperd's method)."""
+    """(N, 4) unit quaternions [x, y, z, w] of (N, 3, 3) rotations (Shepperd's method), w >= 0."""
     R = np.asarray(R, dtype=float)
     t = np.trace(R, axis1=1, axis2=2)
     d = np.stack([t, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
@@ -69,7 +75,7 @@ def quaternions_xyzw(R: np.ndarray) -> np.ndarray:
             out[:, k2] = (r[:, k2, i] + r[:, i, k2]) / s
             out[:, 3] = (r[:, k2, j] - r[:, j, k2]) / s
             q[m] = out
-    return q
+    return np.where(q[:, 3:] < 0, -q, q)
 
 
 def matrices_from_quaternions(q_xyzw: np.ndarray) -> np.ndarray:
@@ -107,6 +113,11 @@ def matrices_from_rpy(rpy: np.ndarray) -> np.ndarray:
     return R
 
 
+def matrix_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """(3, 3) R = Rz(yaw) Ry(pitch) Rx(roll) of one attitude [rad] (:func:`matrices_from_rpy`)."""
+    return matrices_from_rpy(np.array([[roll, pitch, yaw]], dtype=float))[0]
+
+
 def rpy_from_matrices(R: np.ndarray) -> np.ndarray:
     """(N, 3) [roll, pitch, yaw] [rad] of (N, 3, 3) rotations, pitch in [-pi/2, pi/2].
 
@@ -124,3 +135,40 @@ def rpy_from_matrices(R: np.ndarray) -> np.ndarray:
 def rpy_from_matrix(R: Any) -> np.ndarray:
     """(3,) [roll, pitch, yaw] [rad] of one (3, 3) rotation (:func:`rpy_from_matrices`)."""
     return rpy_from_matrices(np.asarray(R, dtype=float).reshape(1, 3, 3))[0]
+
+
+def wxyz(q_xyzw: Any) -> np.ndarray:
+    """Quaternions [x, y, z, w] (..., 4) reordered w first (MAVLink, PX4): (..., 4)."""
+    q = np.asarray(q_xyzw, dtype=float)
+    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
+
+
+def xyzw(q_wxyz: Any) -> np.ndarray:
+    """Quaternions [w, x, y, z] (..., 4) (MAVLink, PX4) reordered w last: (..., 4)."""
+    q = np.asarray(q_wxyz, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def slerp_xyzw(q_a: np.ndarray, q_b: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Spherical interpolation from q_a to q_b (each (N, 4) [x, y, z, w]) at fractions u (N,).
+
+    Each pair is normalised and taken the short way (q and -q are one rotation); u is clipped
+    to [0, 1]. Where the two are within 1e-9 rad of each other the chord is used (then
+    normalised), which is the arc to rounding. Returns (N, 4) unit quaternions.
+    """
+    a = np.asarray(q_a, dtype=float)
+    b = np.asarray(q_b, dtype=float)
+    a = a / np.linalg.norm(a, axis=1)[:, None]
+    b = b / np.linalg.norm(b, axis=1)[:, None]
+    d = np.einsum("ij,ij->i", a, b)
+    b = np.where((d < 0)[:, None], -b, b)
+    d = np.abs(d)
+    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    theta = np.arccos(np.minimum(d, 1.0))
+    sin_t = np.sin(theta)
+    near = sin_t < 1e-9
+    safe = np.where(near, 1.0, sin_t)
+    wa = np.where(near, 1.0 - u, np.sin((1.0 - u) * theta) / safe)
+    wb = np.where(near, u, np.sin(u * theta) / safe)
+    q = wa[:, None] * a + wb[:, None] * b
+    return q / np.linalg.norm(q, axis=1)[:, None]

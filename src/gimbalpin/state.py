@@ -17,7 +17,6 @@ from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from .conventions import STATE_FIELDS
 from .errors import InvalidInputError
@@ -31,6 +30,7 @@ from .inputs import (
     rotation_from_quaternion,
     rotation_from_rpy,
 )
+from .rotations import quaternion_xyzw, rpy_from_matrix
 
 __all__ = ["State", "StateBatch"]
 
@@ -191,13 +191,13 @@ class State(_Common):
     # ------------------------------------------------------------------ views
     @property
     def rpy(self) -> np.ndarray:
-        """Body roll, pitch, yaw [rad], shape (3,), pitch in [-pi/2, pi/2] (pin.rpy.matrixToRpy)."""
-        return np.array(pin.rpy.matrixToRpy(self.R_wb))
+        """Body roll, pitch, yaw [rad], shape (3,), pitch in [-pi/2, pi/2] (eq. (1), ZYX)."""
+        return rpy_from_matrix(self.R_wb)
 
     @property
     def quaternion(self) -> np.ndarray:
         """Body attitude quaternion [x, y, z, w] (B to W), shape (4,)."""
-        return np.array(pin.Quaternion(self.R_wb).coeffs())
+        return np.array(quaternion_xyzw(self.R_wb))
 
     def replace(self, **changes: Any) -> State:
         """A copy with some fields changed (field names as the attributes)."""

@@ -31,7 +31,9 @@ def test_rpy_quaternion_matrix_constructors_agree(r, p, y):
     c = gp.State.from_matrix([1, 2, 3], R)
     np.testing.assert_allclose(b.R_wb, a.R_wb, atol=1e-15)
     np.testing.assert_allclose(c.R_wb, a.R_wb, atol=1e-15)
-    assert a.quaternion[3] == pytest.approx(pin.Quaternion(R).w)  # [x, y, z, w] order
+    q_pin = pin.Quaternion(R).coeffs()  # [x, y, z, w] order; Eigen's sign is either
+    assert a.quaternion[3] >= 0  # gimbalpin's: w >= 0 (gimbalpin.rotations)
+    np.testing.assert_allclose(a.quaternion, q_pin if q_pin[3] >= 0 else -q_pin, atol=1e-15)
     np.testing.assert_allclose(gp.State.from_rpy([0, 0, 0], a.rpy).R_wb, a.R_wb, atol=1e-14)
 
 

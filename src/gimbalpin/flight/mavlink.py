@@ -27,10 +27,16 @@ import math
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import InvalidInputError, SingularityError
 from ..inputs import as_vector
+from ..rotations import (
+    matrix_from_quaternion,
+    matrix_from_rpy,
+    quaternion_xyzw,
+    rpy_from_matrix,
+    wxyz,
+)
 
 __all__ = [
     "FLAG_YAW_IN_EARTH_FRAME",
@@ -78,9 +84,7 @@ def reported_from_gimbal(alpha: float, beta: float, flags: int = FLAG_YAW_IN_VEH
             raise InvalidInputError("vehicle_heading_ned", "the vehicle's heading [rad] for "
                                     "yaw in the earth frame")
         yaw += float(vehicle_heading_ned)
-    R = pin.rpy.rpyToMatrix(0.0, -float(beta), yaw)
-    q = pin.Quaternion(R)
-    return np.array([q.w, q.x, q.y, q.z])
+    return wxyz(quaternion_xyzw(matrix_from_rpy(0.0, -float(beta), yaw)))
 
 
 def gimbal_from_reported(q_wxyz: Any, flags: int = FLAG_YAW_IN_VEHICLE_FRAME,
@@ -96,13 +100,13 @@ def gimbal_from_reported(q_wxyz: Any, flags: int = FLAG_YAW_IN_VEHICLE_FRAME,
     norm = math.sqrt(w * w + x * x + y * y + z * z)
     if not abs(norm - 1.0) <= 1e-6:
         raise InvalidInputError("q", "a unit quaternion [w, x, y, z]", f"norm {norm:.6g}")
-    R = pin.Quaternion(w / norm, x / norm, y / norm, z / norm).toRotationMatrix()
+    R = matrix_from_quaternion([x, y, z, w])
     cp = math.hypot(R[0, 0], R[1, 0])
     if cp < REPORT_SINGULARITY_TOL:
         raise SingularityError("the gimbal's reported yaw", cp, REPORT_SINGULARITY_TOL,
                                "the camera looks straight down or up, where yaw and roll are "
                                "one rotation")
-    roll, pitch, yaw = pin.rpy.matrixToRpy(R)
+    roll, pitch, yaw = rpy_from_matrix(R)
     if abs(roll) > ROLL_TOL:
         raise InvalidInputError("q", f"a camera without roll (a 2-axis gimbal; |roll| <= "
                                 f"{ROLL_TOL:g} rad)", f"roll {roll:.6g} rad")

@@ -42,11 +42,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..conventions import R_ENU_NED
 from ..errors import InputFileError, InvalidInputError, MissingDependencyError, SingularityError
 from ..euler import rpy_rates_from_body_rates
+from ..rotations import quaternion_xyzw, rpy_from_matrix, wxyz
 from .mavlink import heading_ned_of
 
 if TYPE_CHECKING:
@@ -151,10 +151,9 @@ def gimbal_command(motion: CameraMotion, frame: str = "vehicle",
         omega_ned = omega_ned - np.array([0.0, 0.0, psi_dot])
     else:
         R_xf = R_ned_f
-    quat = pin.Quaternion(R_xf)
-    q = np.array([quat.w, quat.x, quat.y, quat.z])
+    q = wxyz(quaternion_xyzw(R_xf))
     q = -q if q[0] < 0 else q
-    rpy = np.array(pin.rpy.matrixToRpy(R_xf))
+    rpy = rpy_from_matrix(R_xf)
     try:
         rates = rpy_rates_from_body_rates(rpy, R_ned_f.T @ omega_ned)
     except SingularityError:

@@ -7,7 +7,7 @@ resampled attitude) and ``vehicle_local_position`` (x, y, z, vx, vy, vz in NED [
 Resampling onto one time base (documented choice): uniform at ``rate`` Hz over the span that
 all three topics cover; positions, velocities and angular velocities are interpolated linearly
 between their two neighbouring samples; attitudes by spherical linear interpolation (slerp)
-between theirs (``pin.Quaternion.slerp``).
+between theirs (:func:`gimbalpin.rotations.slerp_xyzw`).
 
 Frames: PX4's world NED and body FRD become gimbalpin's z-up frames exactly (README "Frames and
 conventions"): ``p_w = R_ENU_NED p_ned``, ``v_b = R_FLU_FRD v_frd``, and the attitude
@@ -44,6 +44,7 @@ from ..errors import (
 )
 from ..files import shown_path
 from ..inputs import as_scalar
+from ..rotations import matrices_from_quaternions, quaternions_xyzw, slerp_xyzw, wxyz, xyzw
 from ..state import StateBatch
 from .series import (
     RESULT_COLUMNS,
@@ -96,7 +97,7 @@ def frd_ned_to_zup(q_wxyz_ned_frd: np.ndarray, p_ned: np.ndarray, v_ned: np.ndar
         (R_wb (N, 3, 3), p_b_w (N, 3), v_b_w (N, 3), omega_b_b (N, 3)).
     """
     q = np.asarray(q_wxyz_ned_frd, dtype=float)
-    R_ned = np.array([pin.Quaternion(*qi).normalized().toRotationMatrix() for qi in q])
+    R_ned = matrices_from_quaternions(xyzw(q))
     R_wb = R_ENU_NED @ R_ned @ R_FLU_FRD
     return (R_wb, np.asarray(p_ned) @ R_ENU_NED.T, np.asarray(v_ned) @ R_ENU_NED.T,
             np.asarray(omega_frd) @ R_FLU_FRD.T)
@@ -106,27 +107,18 @@ def zup_to_frd_ned(R_wb: np.ndarray, p_b_w: np.ndarray, v_b_w: np.ndarray,
                    omega_b_b: np.ndarray) -> tuple[np.ndarray, ...]:
     """The inverse of :func:`frd_ned_to_zup`: (q_wxyz (N, 4), p_ned, v_ned, omega_frd)."""
     R_ned = R_ENU_NED @ np.asarray(R_wb) @ R_FLU_FRD
-    q = np.array([[c[3], c[0], c[1], c[2]] for c in
-                  (pin.Quaternion(R).coeffs() for R in R_ned)])
+    q = wxyz(quaternions_xyzw(R_ned))
     return (q, np.asarray(p_b_w) @ R_ENU_NED.T, np.asarray(v_b_w) @ R_ENU_NED.T,
             np.asarray(omega_b_b) @ R_FLU_FRD.T)
 
 
 def _slerp(t_src: np.ndarray, q_src: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Slerp of w-first quaternions q_src (M, 4) at times t (N,)."""
-    q_src = np.asarray(q_src, dtype=float)
+    q_src = xyzw(q_src)
+    t_src = np.asarray(t_src, dtype=float)
     idx = np.clip(np.searchsorted(t_src, t, side="right") - 1, 0, len(t_src) - 2)
-    out = np.empty((len(t), 4))
-    for k, (i, tk) in enumerate(zip(idx, t, strict=True)):
-        a, b = q_src[i], q_src[i + 1]
-        u = (tk - t_src[i]) / (t_src[i + 1] - t_src[i])
-        qa = pin.Quaternion(a[0], a[1], a[2], a[3]).normalized()
-        qb = pin.Quaternion(b[0], b[1], b[2], b[3]).normalized()
-        if qa.dot(qb) < 0:  # q and -q are one rotation: take the short way
-            qb = pin.Quaternion(-b[0], -b[1], -b[2], -b[3]).normalized()
-        qs = qa.slerp(float(np.clip(u, 0.0, 1.0)), qb)
-        out[k] = (qs.w, qs.x, qs.y, qs.z)
-    return out
+    u = (np.asarray(t, dtype=float) - t_src[idx]) / (t_src[idx + 1] - t_src[idx])
+    return wxyz(slerp_xyzw(q_src[idx], q_src[idx + 1], u))
 
 
 def _topic(ulog: Any, name: str, path: str) -> dict[str, np.ndarray]:
@@ -189,7 +181,7 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
     if gyro is not None:
         w_frd = np.column_stack([np.interp(t, t_gyr, gyro[f"xyz[{i}]"]) for i in range(3)])
     else:  # the attitude's own rates: omega_b = vee(R^T Rdot), central differences
-        R = np.array([pin.Quaternion(*qi).toRotationMatrix() for qi in q])
+        R = matrices_from_quaternions(xyzw(q))
         w_frd = np.zeros((len(t), 3))
         for k in range(len(t)):
             a, b = max(k - 1, 0), min(k + 1, len(t) - 1)

@@ -31,7 +31,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..conventions import QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
 from ..errors import GimbalpinError, InputFileError, InvalidInputError, SingularityError
@@ -39,6 +38,7 @@ from ..files import MAX_CSV_BYTES, read_input_text, shown_path
 from ..inputs import rotation_from_quaternion
 from ..output_files import OutputFiles
 from ..outputs import ensure_finite_rows
+from ..rotations import quaternions_xyzw
 from ..state import StateBatch
 
 __all__ = [
@@ -257,7 +257,7 @@ def _records(reader: Any, path: str) -> tuple[list[str], list[list[str]], list[i
 def state_columns(series: FlightSeries) -> dict[str, np.ndarray]:
     """Column -> (N,) values of :data:`STATE_COLUMNS` for a series (attitude as quaternions)."""
     s = series.states
-    q = np.array([pin.Quaternion(R).coeffs() for R in s.R_wb]).reshape(-1, 4)
+    q = quaternions_xyzw(s.R_wb).reshape(-1, 4)
     return {"t": series.t, "x": s.p_b_w[:, 0], "y": s.p_b_w[:, 1], "z": s.p_b_w[:, 2],
             "qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "qw": q[:, 3],
             "vx": s.v_b_w[:, 0], "vy": s.v_b_w[:, 1], "vz": s.v_b_w[:, 2],
