@@ -20,6 +20,7 @@ __all__ = [
     "STABILIZER_MODES",
     "STATE_FIELDS",
     "TWIST_REFERENCES",
+    "ANGLE_IN_DEGREES_ABOVE",
     "QUATERNION_NORM_TOLERANCE",
     "ROTATION_TOLERANCE",
     "R_CO_OPTICAL",
@@ -49,6 +50,10 @@ R_FLU_FRD.setflags(write=False)
 
 #: A quaternion whose norm differs from 1 by at most this is normalised; beyond it, refused.
 QUATERNION_NORM_TOLERANCE = 1e-6
+
+#: An attitude or gimbal angle beyond this magnitude [rad] (2 pi) is surely in degrees: warned
+#: (:class:`~gimbalpin.errors.GimbalpinWarning`), not refused (it is a valid angle).
+ANGLE_IN_DEGREES_ABOVE = 2 * 3.141592653589793
 
 #: A matrix M with max|M^T M - I| at most this (and det M > 0) is accepted as a rotation and
 #: projected onto SO(3); beyond it, refused.

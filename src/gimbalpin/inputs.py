@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import math
 import numbers
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from .conventions import QUATERNION_NORM_TOLERANCE, ROTATION_TOLERANCE
-from .errors import InvalidInputError
+from .conventions import ANGLE_IN_DEGREES_ABOVE, QUATERNION_NORM_TOLERANCE, ROTATION_TOLERANCE
+from .errors import GimbalpinWarning, InvalidInputError
 from .rotations import matrices_from_quaternions, matrices_from_rpy, matrix_from_quaternion
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "describe",
     "no_unknown_keys",
     "raise_non_finite_points",
+    "warn_if_degrees",
     "rotation_from_quaternion",
     "rotation_from_rpy",
 ]
@@ -196,7 +198,49 @@ def rotation_from_quaternion(quaternion_xyzw: Any, field: str = "quaternion") ->
             f"a unit quaternion [x, y, z, w] (norm within {QUATERNION_NORM_TOLERANCE:g} of 1; "
             "normalise it first)", "the zero quaternion" if nv == 0.0 else f"norm {nv:.9g}",
             index=i if batched else None)
+    _warn_w_first(q / np.asarray(norm)[..., None], field, batched)
     return matrices_from_quaternions(q) if batched else matrix_from_quaternion(q)
+
+
+def _warn_w_first(q: np.ndarray, field: str, batched: bool) -> None:
+    """Warn where a unit quaternion [x, y, z, w] is [+-1, 0, 0, 0]: the identity written w-first.
+
+    Read as [x, y, z, w] it is a half turn about x (an upside-down body), which a state almost
+    never means; it is kept (it is a valid attitude) and said once, naming the first.
+    """
+    rows = np.atleast_2d(q)
+    hit = np.flatnonzero((np.abs(np.abs(rows[:, 0]) - 1.0) <= 1e-9)
+                         & (np.abs(rows[:, 1:]).max(axis=1) <= 1e-9))
+    if hit.size:
+        where = f"{field}[{int(hit[0])}]" if batched else field
+        warnings.warn(f"{where} = [1, 0, 0, 0] is read as [x, y, z, w]: a half turn about x "
+                      "(upside down), not the identity; the identity is [0, 0, 0, 1] "
+                      "(w last, Pinocchio's order)", GimbalpinWarning, stacklevel=4)
+
+
+def warn_if_degrees(values: Any, field: str) -> None:
+    """Warn (once, naming the first) where an angle [rad] is beyond 2 pi: surely degrees.
+
+    Args:
+        values: a number or an array of angles [rad]; NaN (a per-state "the config's") is not
+            looked at.
+        field: the name in the warning (``body.rpy``), with the element's index for arrays.
+    """
+    if isinstance(values, float):  # one state's angle: no array on the way
+        if not abs(values) > ANGLE_IN_DEGREES_ABOVE:
+            return
+        where, value = field, values
+    else:
+        arr = np.asarray(values, dtype=float)
+        with np.errstate(invalid="ignore"):
+            big = np.flatnonzero(np.abs(arr.reshape(-1)) > ANGLE_IN_DEGREES_ABOVE)
+        if not big.size:
+            return
+        i = int(big[0])
+        where = f"{field}[{i // arr.shape[1] if arr.ndim == 2 else i}]" if arr.ndim else field
+        value = float(arr.reshape(-1)[i])
+    warnings.warn(f"{where} = {describe(value)} rad is beyond 2 pi: angles are in radians "
+                  "(math.radians converts degrees)", GimbalpinWarning, stacklevel=4)
 
 
 def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
@@ -208,6 +252,7 @@ def rotation_from_rpy(rpy: Any, field: str = "rpy") -> np.ndarray:
     if a.shape[-1:] != (3,) or a.ndim not in (1, 2):
         raise InvalidInputError(field, "[roll, pitch, yaw] [rad] (or (N, 3))", f"shape {a.shape}")
     _finite(a, field, a.ndim == 2, 3)
+    warn_if_degrees(a, field)
     return matrices_from_rpy(a) if a.ndim == 2 else matrices_from_rpy(a[None])[0]
 
 

@@ -29,6 +29,7 @@ from .inputs import (
     no_unknown_keys,
     rotation_from_quaternion,
     rotation_from_rpy,
+    warn_if_degrees,
 )
 from .rotations import quaternion_xyzw, rpy_from_matrix
 
@@ -37,6 +38,8 @@ __all__ = ["State", "StateBatch"]
 _ZERO3 = (0.0, 0.0, 0.0)
 _GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
 _VECTORS = ("p_b_w", "v_b_w", "omega_b_b")
+#: The angles [rad] a value beyond 2 pi of is warned as surely degrees (inputs.warn_if_degrees).
+_ANGLES = ("gimbal_yaw", "gimbal_pitch", "lock_yaw")
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
@@ -129,6 +132,9 @@ class State(_Common):
             set_(self, name, as_scalar(value, STATE_FIELDS[name]))
         set_(self, "lock_yaw", None if lock_yaw is None
              else as_scalar(lock_yaw, STATE_FIELDS["lock_yaw"]))
+        for name in _ANGLES:
+            if getattr(self, name) is not None:
+                warn_if_degrees(getattr(self, name), STATE_FIELDS[name])
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"State is immutable; build a new one (cannot set {name!r})")
@@ -265,6 +271,9 @@ class StateBatch(_Common):
                                          gimbal_pitch_rate), strict=True):
             set_(self, name, _frozen(as_array(value, STATE_FIELDS[name], (), n)))
         set_(self, "lock_yaw", None if lock_yaw is None else _lock_array(lock_yaw, n))
+        for name in _ANGLES:
+            if getattr(self, name) is not None:
+                warn_if_degrees(getattr(self, name), STATE_FIELDS[name])
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"StateBatch is immutable; build a new one (cannot set {name!r})")

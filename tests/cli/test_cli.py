@@ -274,3 +274,17 @@ def test_velocity_on_a_rig_without_the_notes_geometry(tmp_path, capsys):
     assert "not the child of the previous joint" in res["hand_derivation"]["reason"]
     code, out, _ = run(["velocity", write(tmp_path, STATE), "--config", str(cfg)], capsys)
     assert code == 0 and "hand derivation: does not apply" in out
+
+
+@pytest.mark.parametrize("body, gimbal, said", [
+    ({"position": [0, 0, 30], "quaternion": [1, 0, 0, 0]}, {}, "body.quaternion = [1, 0, 0, 0]"),
+    ({"position": [0, 0, 30], "rpy": [0, 5, 30]}, {}, "body.rpy[2] = 30.0 rad"),
+])
+def test_a_value_in_the_wrong_convention_is_one_warning_line_and_the_result(tmp_path, capsys,
+                                                                            body, gimbal, said):
+    state = {**STATE, "body": body, "gimbal": {**STATE["gimbal"], **gimbal}}
+    code, out, err = run(["velocity", write(tmp_path, state), "--json"], capsys)
+    assert code == 0, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"gimbalpin velocity: warning: {said}"), err
+    assert json.loads(out)["max_abs_difference"] < 1e-12  # computed as given

@@ -127,7 +127,7 @@ def states_csv(tmp_path, n=120):
         w.writerow(STATE_COLUMNS)
         for k in range(n):
             w.writerow([series.t[k], *s.p_b_w[k], *q[k], *s.v_b_w[k], *s.omega_b_b[k],
-                        9.0, 9.0, 0.0, 0.0])  # gimbal columns: ignored
+                        1.7, -1.3, 0.0, 0.0])  # gimbal columns: ignored
     return str(path)
 
 

@@ -209,3 +209,55 @@ def test_nearly_orthonormal_attitudes_are_projected_alike():
     for M in (one.R_wb, many.R_wb[0], many.R_wb[1]):
         assert np.max(np.abs(M.T @ M - np.eye(3))) < 1e-15
     assert_close(many.R_wb[0], one.R_wb, 1e-15, "same projection")
+
+
+# ----------------------------------------------- values surely in the wrong convention: warned
+
+WARN = gp.GimbalpinWarning
+
+
+@pytest.mark.parametrize("make, where", [
+    (lambda: State.from_rpy([0, 0, 0], [0, 0, 45]), "body.rpy[2] = 45.0 rad"),
+    (lambda: State.from_rpy([0, 0, 0], [-7, 0, 0]), "body.rpy[0] = -7.0 rad"),
+    (lambda: State(np.zeros(3), np.eye(3), gimbal_pitch=30.0), "gimbal.pitch = 30.0 rad"),
+    (lambda: State(np.zeros(3), np.eye(3), lock_yaw=-90.0), "gimbal.lock_yaw = -90.0 rad"),
+    (lambda: gp.StateBatch.from_rpy(np.zeros((3, 3)), [[0, 0, 0], [0, 0, 1], [0, 90, 0]]),
+     "body.rpy[2] = 90.0 rad"),
+    (lambda: gp.StateBatch(np.zeros((3, 3)), np.eye(3), gimbal_yaw=[0, 0, 180]),
+     "gimbal.yaw[2] = 180.0 rad"),
+    (lambda: gp.StateBatch(np.zeros((3, 3)), np.eye(3), lock_yaw=[np.nan, 7, 0]),
+     "gimbal.lock_yaw[1] = 7.0 rad"),
+])
+def test_an_angle_beyond_two_pi_is_warned_as_surely_degrees_and_kept(make, where):
+    with pytest.warns(WARN, match=r"beyond 2 pi: angles are in radians") as caught:
+        s = make()
+    assert len(caught) == 1 and str(caught[0].message).startswith(where), caught[0].message
+    assert s is not None  # a valid angle: kept, not refused
+
+
+@pytest.mark.parametrize("q, where", [
+    ([1, 0, 0, 0], "body.quaternion"), ([-1, 0, 0, 0], "body.quaternion"),
+    ([1 + 1e-8, 0, 0, 0], "body.quaternion"),  # within the norm tolerance: normalised first
+])
+def test_the_identity_written_w_first_is_warned(q, where):
+    with pytest.warns(WARN, match=r"half turn about x .*identity is \[0, 0, 0, 1\]") as caught:
+        s = State.from_quaternion([0, 0, 0], q)
+    assert str(caught[0].message).startswith(where)
+    np.testing.assert_allclose(s.R_wb, np.diag([1.0, -1.0, -1.0]), atol=1e-15)  # as read
+    qs = np.array([[0, 0, 0, 1], [0, 0, 0, 1], [1, 0, 0, 0.0]])
+    with pytest.warns(WARN, match=r"^body.quaternion\[2\] = "):
+        gp.StateBatch.from_quaternion(np.zeros((3, 3)), qs)
+
+
+def test_valid_radians_and_near_half_turns_pass_without_a_word():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        State.from_rpy([0, 0, 0], [np.pi, 1.5, -2 * np.pi], gimbal_yaw=2 * np.pi,
+                       gimbal_pitch=-np.pi, lock_yaw=6.28)
+        half = np.radians(179.0) / 2  # a 179 deg roll: x = 0.99996, w = 0.0087
+        State.from_quaternion([0, 0, 0], [np.sin(half), 0, 0, np.cos(half)])
+        State.from_quaternion([0, 0, 0], [0, 0, 0, 1])
+        gp.StateBatch(np.zeros((2, 3)), np.eye(3), gimbal_yaw=[6.0, -6.2],
+                      lock_yaw=[np.nan, 1.0])

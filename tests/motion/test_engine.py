@@ -102,11 +102,11 @@ def test_singularity_errors_carry_the_index_and_the_kind(rig):
 def test_a_batch_mixing_per_state_lock_headings_with_the_configs():
     rig = mode_rig("lock", lock_yaw=-0.3, enforce=False)
     sc = sample_scenarios(rig, 12, seed=21)
-    states = [s.state.replace(lock_yaw=None) if i % 3 else s.state.replace(lock_yaw=0.9 + i)
+    states = [s.state.replace(lock_yaw=None) if i % 3 else s.state.replace(lock_yaw=0.9 + 0.4 * i)
               for i, s in enumerate(sc)]
     batch = StateBatch.from_states(states)
     assert np.isnan(batch.lock_yaw[1]) and batch.lock_yaw[0] == 0.9
-    assert batch[1].lock_yaw is None and batch[3].lock_yaw == pytest.approx(3.9)
+    assert batch[1].lock_yaw is None and batch[3].lock_yaw == pytest.approx(2.1)
     motion = gp.batch_motion(rig, batch)
     for i, s in enumerate(states):
         ref = gp.camera_motion(rig, s)
