@@ -221,3 +221,22 @@ def test_the_subprocess_contract(state, tmp_path):
                        timeout=120)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_the_text_states_the_speed_for_one_pixel_or_why_there_is_none(state, capsys, motion):
+    """Never 'a camera speed of undefined': the library's number, or its reason in words."""
+    rig, m = motion
+    parts = gp.flow_parts(m, gp.ground_depth(m, 0.0))
+    for exposure in ("0.0002", "0.5"):
+        blur = gp.motion_blur(parts, float(exposure))
+        code, out, err = run(["flow", state, "--ground-height", "0", "--exposure", exposure],
+                             capsys)
+        assert code == 0, err
+        last = out.strip().splitlines()[-1]
+        assert "undefined" not in last
+        if blur.speed_for_one_pixel is not None:
+            assert f"camera speed of {blur.speed_for_one_pixel:.4g} m/s" in last
+        else:
+            assert f"no camera speed for one pixel of blur: {blur.speed_reason}" in last
+    assert gp.motion_blur(parts, 0.5).speed_for_one_pixel is None  # both branches were seen
+    assert gp.motion_blur(parts, 0.0002).speed_for_one_pixel is not None

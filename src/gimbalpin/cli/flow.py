@@ -128,9 +128,12 @@ def _text(s: dict[str, Any]) -> str:
                  f"of {num(s['exposure_for_one_pixel'], 's')}")
     b = s["blur"]
     if b is not None:
+        speed = b["speed_for_one_pixel"]
+        at = (f"the worst pixel blurs by one pixel at a camera speed of {speed:.4g} m/s"
+              if speed is not None else
+              f"no camera speed for one pixel of blur: {b['speed_for_one_pixel_reason']}")
         lines.append(f"blur at {b['exposure']:g} s: max {num(b['max'], 'px')}, median "
-                     f"{num(b['median'], 'px')}; the worst pixel blurs by one pixel at a camera "
-                     f"speed of {num(b['speed_for_one_pixel'], 'm/s')}")
+                     f"{num(b['median'], 'px')}; {at}")
     return "\n".join(lines)
 
 

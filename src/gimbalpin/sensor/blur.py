@@ -77,6 +77,7 @@ class MotionBlur:
         speed_for_one_pixel: the camera's speed |v_o_w| [m/s] at which the worst pixel blurs
             by one pixel at this exposure, direction and rates kept (None without the flow's
             parts, where the rotation alone blurs by more, or where speed changes nothing).
+        speed_reason: why ``speed_for_one_pixel`` is None, in words ("" where it is a number).
     """
 
     length: np.ndarray
@@ -87,6 +88,7 @@ class MotionBlur:
     worst_pixel: tuple[int, int] | None
     exposure_for_one_pixel: float | None
     speed_for_one_pixel: float | None
+    speed_reason: str = ""
 
     def summary(self) -> dict[str, Any]:
         """The scalars as a JSON-ready dictionary (None, never NaN, where undefined)."""
@@ -94,36 +96,50 @@ class MotionBlur:
                 "median": self.median,
                 "worst_pixel": None if self.worst_pixel is None else list(self.worst_pixel),
                 "exposure_for_one_pixel": self.exposure_for_one_pixel,
-                "speed_for_one_pixel": self.speed_for_one_pixel}
+                "speed_for_one_pixel": self.speed_for_one_pixel,
+                "speed_for_one_pixel_reason": self.speed_reason or None}
 
 
-def _speed_scale(parts: FlowParts, exposure: float) -> float | None:
-    """The largest k >= 0 with |r + k t| <= 1 / exposure at every valid pixel, or None."""
+_NO_PARTS = "not computed without the flow's rotational and translational parts"
+_TOO_FAST = "the rotation alone blurs a pixel by more than one pixel, at any camera speed"
+_AT_REST = ("the camera is not translating: its speed has no direction to scale (and the "
+            "rotation alone blurs by at most one pixel)")
+_NO_VALID = "no pixel has a valid depth"
+
+
+def _speed_scale(parts: FlowParts, exposure: float) -> tuple[float | None, str]:
+    """The largest k >= 0 with |r + k t| <= 1 / exposure at every valid pixel, and why not.
+
+    Returns:
+        (k, "") where there is one, else (None, the reason in words).
+    """
     r = parts.rotational.astype(np.float64).reshape(-1, 2)
     t = parts.translational.astype(np.float64).reshape(-1, 2)
     ok = np.isfinite(t).all(axis=1) & np.isfinite(r).all(axis=1)
     r, t = r[ok], t[ok]
     if not len(r):
-        return None
+        return None, _NO_VALID
     a = np.einsum("ij,ij->i", t, t)
     b = np.einsum("ij,ij->i", r, t)
     c = np.einsum("ij,ij->i", r, r) - 1.0 / exposure**2
     still = a == 0.0
     if np.any(c[still] > 0.0):  # a pixel the speed does not move blurs too much already
-        return None
+        return None, _TOO_FAST
     a, b, c = a[~still], b[~still], c[~still]
     if not len(a):
-        return None  # the speed changes nothing: unbounded
+        return None, _AT_REST  # the speed changes nothing: unbounded
     disc = b * b - a * c
     if np.any(disc < 0.0):
-        return None  # a pixel blurs by more than one pixel at every speed
+        return None, _TOO_FAST  # a pixel blurs by more than one pixel at every speed
     q = -(b + np.copysign(np.sqrt(disc), b))  # the roots q / a and c / q, without cancellation
     with np.errstate(divide="ignore", invalid="ignore"):
         r1 = q / a
         r2 = np.where(q != 0.0, c / q, 0.0)
     lo = float(max(0.0, np.max(np.minimum(r1, r2))))
     hi = float(np.min(np.maximum(r1, r2)))
-    return hi if lo <= hi and hi >= 0.0 else None
+    if lo <= hi and hi >= 0.0:
+        return hi, ""
+    return None, "no camera speed along this velocity keeps every pixel within one pixel"
 
 
 def motion_blur(flow: np.ndarray | FlowParts, exposure: float) -> MotionBlur:
@@ -144,13 +160,14 @@ def motion_blur(flow: np.ndarray | FlowParts, exposure: float) -> MotionBlur:
     valid = np.isfinite(length)
     n = int(np.count_nonzero(valid))
     if n == 0:
-        return MotionBlur(length, e, 0, None, None, None, None, None)
+        return MotionBlur(length, e, 0, None, None, None, None, None, _NO_VALID)
     flat = np.where(valid, length, -np.inf).reshape(-1)
     worst = int(np.argmax(flat))
     top = float(flat[worst])
     i, j = divmod(worst, length.shape[1])
     median = float(np.median(length[valid]))
-    k = _speed_scale(parts, e) if parts is not None else None
+    k, why = _speed_scale(parts, e) if parts is not None else (None, _NO_PARTS)
     return MotionBlur(length=length, exposure=e, valid=n, max=top, median=median,
                       worst_pixel=(j, i), exposure_for_one_pixel=e / top if top > 0 else None,
-                      speed_for_one_pixel=None if k is None else k * parts.speed)
+                      speed_for_one_pixel=None if k is None else k * parts.speed,
+                      speed_reason=why)
