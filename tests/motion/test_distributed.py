@@ -50,3 +50,23 @@ def test_mismatched_lengths_are_refused(rig):
     _, _, arrays, dP = _inputs(rig, 100, 50)
     with pytest.raises(gp.InvalidInputError, match="p_i_w"):
         dask_camera_motion(rig, *arrays, dP[:90])
+
+
+# the example end to end on two worker processes (about 6 s)
+@pytest.mark.slow
+def test_the_dask_example_sends_no_large_graph(monkeypatch, capsys):
+    """examples/dask_batch.py scatters its blocks: Dask's "Sending large graph" warning (a
+    UserWarning from distributed) is an error here, and the result still equals the batch path."""
+    import runpy
+    import warnings
+    from pathlib import Path
+
+    pytest.importorskip("distributed")
+    example = Path(__file__).resolve().parents[2] / "examples" / "dask_batch.py"
+    if not example.is_file():
+        pytest.skip("not run from a checkout")
+    ns = runpy.run_path(str(example), run_name="dask_batch")
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*large graph.*")
+        ns["main"](50_000)
+    assert "equal to the in-memory batch path: True" in capsys.readouterr().out
