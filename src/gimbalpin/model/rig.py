@@ -244,15 +244,26 @@ class RigModel:
         return self._note
 
     def describe(self) -> str:
-        """A few lines saying what this rig is (joints, offsets, limits)."""
+        """A few lines saying what this rig is.
+
+        The model's size, S's offset B_t_S [m] and the stabilizer's joint order; the mode and
+        the lock heading [rad, and deg]; each role joint's name, axis and URDF limits [deg] and
+        whether they are enforced; the held joints' values [rad or m]; the camera's intrinsics
+        [px] and field of view [deg] (the config's ``[camera]``, or the default); the frames.
+        """
         t_bs = self.placement_in_body("stabilizer_frame").translation
         n_other = self.model.njoints - 2 - len(JOINT_ROLES)
+        st = self.settings
         lines = [
             f"rig: {self.source or 'in-memory model'}",
             f"  model {self.model.name!r}: nq = {self.model.nq}, nv = {self.model.nv}, "
             f"free-flyer root + {len(JOINT_ROLES)} rig joints + {n_other} held joints",
             f"  stabilizer S at B_t_S = [{t_bs[0]:+.4f}, {t_bs[1]:+.4f}, {t_bs[2]:+.4f}] m "
-            f"({self.stabilizer.order}), mode {self.settings.stabilizer_mode}",
+            f"({self.stabilizer.order})",
+            f"  mode {st.stabilizer_mode}: {_MODE_MEANING[st.stabilizer_mode]}",
+            f"  lock heading lock_yaw = {st.lock_yaw:+.4f} rad ({math.degrees(st.lock_yaw):+.1f}"
+            " deg): " + ("where a state gives no gimbal.lock_yaw" if st.stabilizer_mode == "lock"
+                         else "used in lock mode only"),
         ]
         for role, slot in self.joints.items():
             lines.append(
@@ -261,8 +272,32 @@ class RigModel:
                 f"limits [{math.degrees(slot.lower):+.1f}, {math.degrees(slot.upper):+.1f}] deg"
             )
         lines.append(
+            "  limits " + ("enforced ([limits] enforce = true): a gimbal angle outside them is "
+                           "an error" if st.enforce_limits else
+                           "not enforced ([limits] enforce = false): any gimbal angle passes"))
+        held = ", ".join(f"{name!r} = {value:+.4g}" for name, value in st.held.items())
+        lines.append(f"  held joints [joints]: {held or 'none set (all at neutral)'}")
+        lines.append(self._camera_line())
+        lines.append(
             f"  frames: body {self.names['base_link']!r}, S {self.names['stabilizer_frame']!r}, "
             f"C {self.names['camera_frame']!r}, optical {self.names['optical_frame']!r}"
         )
         return "\n".join(lines)
 
+    def _camera_line(self) -> str:
+        """The camera's intrinsics [px] and its field of view [deg], for :meth:`describe`."""
+        k = self.intrinsics
+        fov_x = math.degrees(math.atan(k.cx / k.fx) + math.atan((k.width - k.cx) / k.fx))
+        fov_y = math.degrees(math.atan(k.cy / k.fy) + math.atan((k.height - k.cy) / k.fy))
+        where = "[camera]" if self.settings.camera is not None else "(default, no [camera])"
+        return (f"  camera {where}: fx {k.fx:g}, fy {k.fy:g}, cx {k.cx:g}, cy {k.cy:g} px, "
+                f"image {k.width} x {k.height} px\n"
+                f"    field of view {fov_x:.1f} x {fov_y:.1f} deg (horizontal x vertical)")
+
+
+#: What each stabilizer mode does, in the words of the config template.
+_MODE_MEANING = {
+    "follow": "S level, keeping the body's yaw (the note)",
+    "lock": "S level, the camera's heading held in the world at lock_yaw + gimbal yaw",
+    "none": "no stabilizer: its joints at zero, S rigid on the body (FPV)",
+}
