@@ -37,6 +37,9 @@ def test_quick_suite_reports_every_case_consistently(tmp_path, capsys):
     for n, m, _ in HOT_CASES:
         assert f"{n}, {m}" in text
     assert "skipped" in text or "MuJoCo" in text
+    targets = [r for r in report["results"] if "target" in r]
+    assert targets and all(r["met"] == (r["ratio"] <= r["target"]) for r in targets)
+    assert f"targets: {sum(r['met'] for r in targets)} met" in text
     assert main(["bench", "--quick", "--compare", str(out)]) == 0
     compared = capsys.readouterr().out
     first = next(r for r in report["results"] if r.get("key") == "a-default-follow")
@@ -101,3 +104,87 @@ def test_bench_compare_with_a_missing_or_foreign_file_is_an_error(tmp_path, caps
     assert "nothere.json" in capsys.readouterr().err
     (tmp_path / "x.json").write_text("[1, 2]")
     assert main(["bench", "--quick", "--compare", str(tmp_path / "x.json")]) == 2
+
+
+# ------------------------------------------------------------------ met or missed, and the N
+
+
+def _rows(*ratios_targets):
+    return [{"case": "a", "key": f"a-{k}", "what": f"case {k}", "candidate_us": r,
+             "baseline_us": 1.0, "ratio": r, "target": t}
+            for k, (r, t) in enumerate(ratios_targets)]
+
+
+def test_met_is_the_ratio_within_its_threshold_boundary_included():
+    from gimbalpin.bench.runner import add_verdicts, format_report
+
+    rows = add_verdicts(_rows((9.99, 10.0), (10.0, 10.0), (10.01, 10.0), (0.6, 0.5)))
+    assert [r["met"] for r in rows] == [True, True, False, False]
+    text = format_report({"machine": {"processor": "x", "cpus": 2, "python": "3",
+                                      "numpy": "2", "pinocchio": "3"}, "repeats": 1,
+                          "quick": True, "results": rows})
+    assert "targets: 2 met, 2 missed (quick run" in text
+    assert "  met    (a) case 1: 10x, target <= 10x" in text
+    assert "  MISSED (a) case 2: 10x, target <= 10x" in text  # 10.01 to 3 digits, still missed
+    assert "  MISSED (a) case 3: 0.6x, target <= 0.5x" in text
+    table = [line for line in text.splitlines() if line.startswith("a    case")]
+    assert [line.split()[-1] for line in table] == ["met", "met", "MISSED", "MISSED"]
+
+
+def test_injected_timings_give_each_target_its_verdict(monkeypatch):
+    """Case (a) with its timings replaced: every hot-path case at 20x raw Pinocchio misses
+    the bundled rig's 10x target and meets the 30x ones (HOT_CASES states them)."""
+    from gimbalpin.bench import cases
+    from gimbalpin.bench.runner import add_verdicts, format_targets
+
+    monkeypatch.setattr(cases, "pair", lambda c, b, inner, repeats: (20e-6, 1e-6))
+    rows = add_verdicts(cases.case_single(1, 1))
+    assert {r["key"]: r["met"] for r in rows} == {
+        f"a-{n}-{m}": 20.0 <= t for n, m, t in HOT_CASES}
+    text = format_targets({"results": rows})
+    assert "targets: 6 met, 1 missed" in text
+    assert ("MISSED (a) one state, hot path vs raw Pinocchio twist call: default, follow: 20x, "
+            "target <= 10x") in text
+
+
+@pytest.mark.parametrize("quick", [True, False])
+def test_quick_runs_every_target_at_the_n_it_is_stated_for(monkeypatch, quick):
+    from gimbalpin.bench import cases, flow_cases, peers, runner, track_cases
+
+    seen = {}
+
+    def record(name, rows=()):
+        def fake(*args):
+            seen[name] = args
+            return [dict(r) for r in rows]
+        return fake
+
+    raw = {"case": "c", "key": "c-raw-follow", "candidate_us_per_state": 0.3}
+    monkeypatch.setattr(cases, "case_single", record("single"))
+    monkeypatch.setattr(cases, "case_points", record("points"))
+    monkeypatch.setattr(cases, "case_batch", record("batch", [raw]))
+    monkeypatch.setattr(peers, "case_peers", record("peers"))
+    monkeypatch.setattr(track_cases, "case_track", record("track"))
+    monkeypatch.setattr(flow_cases, "case_flow", record("flow"))
+    runner.run_suite(quick=quick)
+    assert seen["batch"][0] == runner.BATCH_STATES == 100_000  # (c): "10^5 states"
+    assert 10_000 in {*cases.SMALL_SIZES, 10_000, *seen["points"][2]}  # (b)'s target's N
+    assert seen["single"][0] == (3 if quick else 7)  # what quick saves: repeats
+
+
+def test_one_definition_of_the_options_for_both_entry_points(tmp_path, capsys):
+    import argparse
+
+    from gimbalpin.bench import runner
+    from gimbalpin.cli.main import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    cli = {a.dest: (a.option_strings, a.help) for a in sub.choices["bench"]._actions}
+    own = {a.dest: (a.option_strings, a.help)
+           for a in runner.add_arguments(argparse.ArgumentParser())._actions}
+    assert cli == own
+    missing = str(tmp_path / "nothere.json")
+    assert runner.main(["--quick", "--compare", missing]) == 2  # python -m gimbalpin.bench
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nothere.json" in err and "Traceback" not in err
+    assert runner.main(["--bogus"]) == 2

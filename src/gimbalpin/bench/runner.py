@@ -21,24 +21,53 @@ runs them and reports. Each case times the candidate and its baseline alternatel
     per sample vs the batch path per sample.
 
 Every case also checks that the candidate agrees with the reference path; a disagreement or an
-exception is an error (non-zero exit), timing never is. Where issue 10 set a target ratio, the
-report shows it beside the measured one.
+exception is an error (non-zero exit), timing never is. Where an issue set a target ratio (a
+row's ``target``: the candidate within that many times its baseline), the report says whether
+it was met (``ratio <= target``, a row's ``met``) and lists every target at its end, with its
+threshold and the measured ratio. ``--quick`` takes fewer repeats and skips the sizes no
+target is stated for, but runs each target at the N it is stated for (:data:`BATCH_STATES`
+states in (c), 10^4 and 10^6 points in (b) and (g), a 1920x1080 image in (f)), so that its
+verdicts are those of a full run, only noisier.
+
+``gimbalpin bench`` and ``python -m gimbalpin.bench`` (and ``benchmarks/run.py``) share one
+definition of the options (:func:`add_arguments`) and one :func:`run`.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-from typing import Any
+import sys
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
-from ..motion.engine import Rig
-from ..routes.sampling import sample_scenarios
-from .cases import case_batch, case_points, case_single
-from .flow_cases import case_flow
-from .peers import case_peers
-from .timing import machine
-from .track_cases import case_track
+if TYPE_CHECKING:
+    from ..motion.engine import Rig
 
-__all__ = ["format_report", "main", "plot", "run_suite"]
+__all__ = ["BATCH_STATES", "DESCRIPTION", "add_arguments", "add_verdicts", "format_report",
+           "format_targets", "main", "plot", "run", "run_suite"]
+
+#: N of case (c), quick or not: the batch path's targets are stated for 10^5 states.
+BATCH_STATES = 100_000
+
+#: What the suite does (the help of both entry points).
+DESCRIPTION = (
+    "Time the single-state pipeline, many points per state and the batch path over states, "
+    "each against a baseline measured in the same run (raw Pinocchio calls, a memory copy, a "
+    "Python loop), with medians over repeats; print a table that says, for each target, met "
+    "or missed (the ratio within the target's threshold or not), and write JSON and a log-log "
+    "plot if asked. Fails only if a path disagrees with its reference, never on timing.")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The suite's options, once, for ``gimbalpin bench`` and ``python -m gimbalpin.bench``."""
+    p.add_argument("--quick", action="store_true",
+                   help="fewer repeats and sizes (for CI), each target still at its own N")
+    p.add_argument("--json", metavar="OUT.json", help="write the report as JSON")
+    p.add_argument("--plot", metavar="OUT.png", help="write a log-log plot (needs matplotlib)")
+    p.add_argument("--compare", metavar="RECORDED.json",
+                   help="print each ratio beside the one recorded in this earlier report")
+    return p
 
 
 def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
@@ -51,19 +80,49 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     Raises:
         BenchError: a benchmarked path disagreed with its reference.
     """
+    from ..motion.engine import Rig
+    from ..routes.sampling import sample_scenarios
+    from .cases import case_batch, case_points, case_single
+    from .flow_cases import case_flow
+    from .peers import case_peers
+    from .timing import machine
+    from .track_cases import case_track
+
     rig = Rig.default() if rig is None else rig
     repeats = 3 if quick else 7
     scen = sample_scenarios(rig, 500, seed=0)
     results = case_single(repeats, 500 if quick else 4000)
     sizes = [1_000, 100_000] if quick else [1_000, 10_000, 100_000, 1_000_000, 10_000_000]
-    results += case_points(rig, scen, sizes, repeats)
-    results += case_batch(20_000 if quick else 100_000, repeats)
+    results += case_points(rig, scen, sizes, repeats)  # 10^4 (its target) in either
+    results += case_batch(BATCH_STATES, repeats)
     batch_us = next(r["candidate_us_per_state"] for r in results
                     if r.get("key") == "c-raw-follow")
     results += case_peers(rig, repeats, batch_us)
     results += case_track(repeats, quick)  # (h) the camera as a sensor: aim, track
     results += case_flow(rig, repeats)  # (f), (g): issue 13's flow field and points
-    return {"machine": machine(), "quick": quick, "repeats": repeats, "results": results}
+    return {"machine": machine(), "quick": quick, "repeats": repeats,
+            "results": add_verdicts(results)}
+
+
+def add_verdicts(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Mark each row that has a target: ``met`` = ratio <= target (in place; returns them)."""
+    for r in results:
+        if "target" in r and "ratio" in r:
+            r["met"] = bool(r["ratio"] <= r["target"])
+    return results
+
+
+def format_targets(report: dict[str, Any]) -> str:
+    """Every target of the report: met or missed, its threshold and the measured ratio."""
+    rows = [r for r in report["results"] if "target" in r and "ratio" in r]
+    missed = [r for r in rows if not r.get("met", r["ratio"] <= r["target"])]
+    lines = [f"targets: {len(rows) - len(missed)} met, {len(missed)} missed"
+             + (" (quick run: fewer repeats, noisier)" if report.get("quick") else "")]
+    for r in rows:
+        met = r not in missed
+        lines.append(f"  {'met   ' if met else 'MISSED'} ({r['case']}) {r['what']}: "
+                     f"{r['ratio']:.3g}x, target <= {r['target']:g}x")
+    return "\n".join(lines)
 
 
 def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None) -> str:
@@ -76,7 +135,7 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
              f"{report['machine']['numpy']}, pinocchio {report['machine']['pinocchio']}; "
              f"medians of {report['repeats']} repeats",
              f"{'case':<4} {'what':<66} {'candidate':>12} {'baseline':>12} {'ratio':>7} "
-             f"{'target':>7}" + (f" {'recorded':>9}" if recorded else "")]
+             f"{'target':>7} {'':<6}" + (f" {'recorded':>9}" if recorded else "")]
     for r in report["results"]:
         if r["case"] == "b" and "peak_bytes" in r:
             lines.append(f"{'e':<4} {'peak memory of ' + r['what'].split(' vs')[0][11:]:<66} "
@@ -98,13 +157,15 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
             cand = f"{r['candidate_us_per_state']:.3f} us/st"
             base = f"{r['baseline_us_per_state']:.3f} us/st"
         target = f"<={r['target']:g}" if "target" in r else ""
+        verdict = ("" if "target" not in r else
+                   "met" if r.get("met", r["ratio"] <= r["target"]) else "MISSED")
         line = (f"{r['case']:<4} {r['what']:<66} {cand:>12} {base:>12} {r['ratio']:>7.2f} "
-                f"{target:>7}")
+                f"{target:>7} {verdict:<6}")
         if recorded:
             prev = old.get(r.get("key", r["what"]))
             line += f" {prev:>9.2f}" if prev is not None else f" {'-':>9}"
         lines.append(line)
-    return "\n".join(lines)
+    return "\n".join([*lines, format_targets(report)])
 
 
 def plot(report: dict[str, Any], path: str) -> str:
@@ -139,16 +200,8 @@ def plot(report: dict[str, Any], path: str) -> str:
     return path
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m gimbalpin.bench.runner`` (the CLI's ``gimbalpin bench`` calls the same)."""
-    import argparse
-
-    p = argparse.ArgumentParser(prog="gimbalpin bench")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", metavar="OUT.json")
-    p.add_argument("--plot", metavar="OUT.png")
-    p.add_argument("--compare", metavar="RECORDED.json")
-    a = p.parse_args(argv)
+def run(a: argparse.Namespace) -> int:
+    """Run the suite with the options of :func:`add_arguments`; returns the exit code (0)."""
     recorded = None
     if a.compare:  # read first: a missing or bad file fails before the runs
         from ..errors import InputFileError
@@ -182,6 +235,25 @@ def main(argv: list[str] | None = None) -> int:
         if path:
             print(f"wrote {path}")
     return 0
+
+
+def main(argv: Sequence[str] | None = None, prog: str = "python -m gimbalpin.bench") -> int:
+    """``python -m gimbalpin.bench`` and ``benchmarks/run.py``: the options of ``gimbalpin bench``.
+
+    Returns the exit code: 0, or 2 with one line on stderr for bad input (as the CLI).
+    """
+    from ..errors import GimbalpinError
+
+    parser = add_arguments(argparse.ArgumentParser(prog=prog, description=DESCRIPTION))
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, usage errors
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    try:
+        return run(args)
+    except GimbalpinError as exc:
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
