@@ -113,3 +113,38 @@ def test_live_server_page_renders_in_a_browser(rig):
             img = np.asarray(vis.get_image().convert("RGB")).astype(int)
     assert img.shape[1] == 640
     assert not_blank(img)
+
+
+# one screenshot (~3 s)
+@pytest.mark.slow
+def test_the_default_view_of_the_readme_state_shows_the_point_and_the_legend(rig, tmp_path):
+    """The README's state, framed by default: the point (45 m away) is drawn magenta where the
+    framing projects it, and each legend swatch shows its colour where its row is placed."""
+    import gimbalpin as gp
+    from gimbalpin.viz.geometry import legend_rows
+    from gimbalpin.viz.scene import LEGEND_LINES, frustum_depth
+
+    state = gp.State.from_dict({
+        "body": {"position": [0, 0, 30], "rpy": [0.17, 0.09, 0.70],
+                 "linear_velocity": [6.1, 5.1, 0.5], "angular_velocity": [0.05, -0.02, 0.15]},
+        "gimbal": {"yaw": 0.35, "pitch": 0.61, "yaw_rate": 0.3, "pitch_rate": -0.1}})
+    point = np.array([20.0, 28.0, 0.0])
+    frame = scene_frame(rig, state, point)
+    view = RigView(new_visualizer(), rig, frustum_depth=frustum_depth(frame))
+    view.show(frame)
+    target, eye = view.default_view(frame)
+    img = pixels(screenshot(view.write_html(tmp_path / "readme.html"), tmp_path / "r.png",
+                            (W, H), virtual_time_ms=1500))
+    assert not_blank(img)
+    px, py = np.round(project_to_viewer(point, target, eye, W, H)).astype(int)
+    magenta = (img[..., 0] > 200) & (img[..., 1] < 80) & (img[..., 2] > 200)
+    assert magenta[py - 6:py + 7, px - 6:px + 7].sum() >= 4, (px, py)
+    poses, row = legend_rows(target, eye, len(LEGEND_LINES), 0.3, 24)
+    for (item, colour, _), T in zip(LEGEND_LINES, poses, strict=True):
+        if colour is None:
+            continue
+        u, v = np.round(project_to_viewer(T[:3, :3] @ [0.5 * row, 0, 0] + T[:3, 3],
+                                          target, eye, W, H)).astype(int)
+        want = np.array([(colour >> 16) & 255, (colour >> 8) & 255, colour & 255])
+        patch = img[v - 2:v + 3, u - 2:u + 3].reshape(-1, 3)
+        assert np.abs(patch - want).max(axis=1).min() < 40, (item, patch[0], want)

@@ -10,9 +10,13 @@ import pytest
 import gimbalpin as gp
 from gimbalpin.viz.geometry import (
     DEFAULT_INTRINSICS,
+    VIEW_ASPECT,
+    VIEWER_FOV_DEG,
     arrow_shape,
+    frame_points,
     frustum_corners,
     frustum_segments,
+    legend_rows,
     project_to_viewer,
     rotation_y_to,
     viewer_camera_position,
@@ -21,7 +25,10 @@ from gimbalpin.viz.scene import (
     ViewOptions,
     builtin_manoeuvre,
     default_view,
+    frustum_depth,
+    frustum_points,
     scene_frame,
+    view_points,
     view_scenario,
 )
 
@@ -121,9 +128,95 @@ def test_builtin_manoeuvre_rates_are_the_motions_derivatives(rig):
         gp.camera_motion(rig, cur)  # within the default rig's gimbal limits
 
 
-def test_default_view_sees_body_and_point():
-    sc = view_scenario()
-    target, eye = default_view(sc.state, sc.p_i_w)
-    uv = project_to_viewer(np.array([sc.state.p_b_w, sc.p_i_w]), target, eye, 800, 600)
-    assert np.all((uv > 0) & (uv < [800, 600]))
-    assert eye[2] > target[2]
+README_STATE = {"body": {"position": [0, 0, 30], "rpy": [0.17, 0.09, 0.70],
+                        "linear_velocity": [6.1, 5.1, 0.5],
+                        "angular_velocity": [0.05, -0.02, 0.15]},
+                "gimbal": {"yaw": 0.35, "pitch": 0.61, "yaw_rate": 0.3, "pitch_rate": -0.1}}
+README_POINT = np.array([20.0, 28.0, 0.0])
+
+
+def _angles(points, target, eye):
+    """Each point's angles off the line of sight [rad], (horizontal, vertical), z up: built
+    here from the two points alone."""
+    fwd = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(fwd, [0, 0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    rel = np.atleast_2d(points) - eye
+    depth = rel @ fwd
+    return np.arctan2(np.abs(rel @ right), depth), np.arctan2(np.abs(rel @ up), depth), depth
+
+
+def test_frame_points_sees_every_point_within_the_view_angle():
+    rng = np.random.default_rng(3)
+    half_v = math.radians(VIEWER_FOV_DEG) / 2
+    half_h = math.atan(math.tan(half_v) * VIEW_ASPECT)
+    for _ in range(40):
+        pts = rng.normal(size=(rng.integers(2, 30), 3)) * rng.uniform(0.1, 50, 3)
+        d = rng.normal(size=3)
+        d[2] = -abs(d[2])
+        fill = rng.uniform(0.5, 1.0)
+        target, eye = frame_points(pts, d, fill=fill)
+        assert_close((target - eye) / np.linalg.norm(target - eye), d / np.linalg.norm(d),
+                     1e-12, "looks along the direction")
+        h, v, depth = _angles(pts, target, eye)
+        assert np.all(depth >= 0.05 - 1e-9)
+        th, tv = np.tan(h) / math.tan(half_h), np.tan(v) / math.tan(half_v)
+        assert np.all(th <= fill + 1e-9) and np.all(tv <= fill + 1e-9)
+        tight = max(th.max(), tv.max()) >= fill - 1e-9  # no eye nearer would do
+        assert tight or depth.min() == pytest.approx(0.05)
+        uv = project_to_viewer(pts, target, eye, 800, 600)  # the viewer's own projection
+        assert np.all((uv >= 0) & (uv <= [800, 600]))
+    with pytest.raises(gp.InvalidInputError, match="direction"):
+        frame_points(pts, [0, 0, -1.0])
+
+
+def test_the_frustum_reaches_the_point():
+    rig = gp.Rig.default()
+    f = scene_frame(rig, gp.State.from_dict(README_STATE), README_POINT)
+    depth = frustum_depth(f)
+    assert depth == pytest.approx(f.point_depth) and depth > 40  # not the 5 m of before
+    apex, *corners = frustum_points(f, None, depth)
+    T = f.transforms["optical"]
+    for c in corners:  # each corner at the point's depth along the optical axis
+        assert (c - apex) @ T[:3, 2] == pytest.approx(float((README_POINT - apex) @ T[:3, 2]))
+    behind = scene_frame(rig, gp.State.from_dict(README_STATE), [0, 0, 40.0])
+    assert frustum_depth(behind) == 1.5
+
+
+def test_the_default_view_frames_rig_frustum_and_point_of_the_readme_state():
+    """The README's state: the point 45 m away. Every drawn item within the view angle, the
+    point clear of the rig, and the rig drawn at least 40 px across (it was 1 px)."""
+    rig = gp.Rig.default()
+    f = scene_frame(rig, gp.State.from_dict(README_STATE), README_POINT)
+    depth = frustum_depth(f)
+    target, eye = default_view(f, None, depth)
+    pts = view_points(f, None, depth)
+    uv = project_to_viewer(pts, target, eye, 800, 600)
+    assert np.all((uv >= 0) & (uv <= [800, 600]))
+    h, v, _ = _angles(pts, target, eye)
+    assert np.all(v <= math.radians(VIEWER_FOV_DEG) / 2)
+    triads = project_to_viewer(pts[5:17], target, eye, 800, 600)
+    assert np.linalg.norm(np.ptp(triads, axis=0)) > 40
+    p = project_to_viewer(README_POINT, target, eye, 800, 600)
+    lo, hi = triads.min(axis=0), triads.max(axis=0)
+    assert not np.all((p > lo) & (p < hi))
+    sc = view_scenario()  # the viewer's own scenario too
+    f = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
+    target, eye = default_view(f, None, frustum_depth(f))
+    uv = project_to_viewer(view_points(f, None, frustum_depth(f)), target, eye, 800, 600)
+    assert np.all((uv >= 0) & (uv <= [800, 600])) and eye[2] > target[2]
+
+
+def test_legend_rows_face_the_eye_in_the_top_left_corner():
+    target, eye = np.array([1.0, 2.0, 0.5]), np.array([-2.0, -1.0, 3.0])
+    poses, row = legend_rows(target, eye, 6, 0.3, rows_per_view=24)
+    fwd = (target - eye) / np.linalg.norm(target - eye)
+    assert row == pytest.approx(2 * 0.3 * math.tan(math.radians(VIEWER_FOV_DEG) / 2) / 24)
+    uv = project_to_viewer(np.array([T[:3, 3] for T in poses]), target, eye, 800, 600)
+    assert np.all(uv[:, 0] < 100) and np.all(uv[:, 1] < 200) and np.all(uv >= 0)
+    assert np.all(np.diff(uv[:, 1]) == pytest.approx(600 / 24))  # a 24th of the height each
+    for T in poses:
+        assert_close(T[:3, :3].T @ T[:3, :3], np.eye(3), 1e-14, "a rotation")
+        assert_close(T[:3, 2], -fwd, 1e-14, "facing the eye")
+        assert T[:3, 1][2] > 0  # its up is the screen's up

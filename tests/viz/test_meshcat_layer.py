@@ -214,3 +214,80 @@ def test_server_exits_when_its_parent_is_killed_outright():
     finally:
         if parent.poll() is None:
             parent.kill()
+
+
+def _commands(html):
+    """The meshcat commands a self-contained HTML file replays (base64 msgpack blobs)."""
+    import base64
+    import re
+
+    import umsgpack
+
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in
+            re.findall(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)', html)]
+
+
+def test_the_saved_view_has_the_legend_and_frames_the_readme_state(tmp_path, capsys):
+    """``view STATE.json --html``: a legend line per colour, with its words and colour, and a
+    viewer camera placed where the library's framing puts it."""
+    import json
+
+    import numpy as np
+
+    from gimbalpin.viz.geometry import viewer_camera_position
+    from gimbalpin.viz.scene import LEGEND, LEGEND_LINES, frustum_depth
+
+    state = tmp_path / "s.json"
+    state.write_text(json.dumps({
+        "body": {"position": [0, 0, 30], "rpy": [0.17, 0.09, 0.70],
+                 "linear_velocity": [6.1, 5.1, 0.5], "angular_velocity": [0.05, -0.02, 0.15]},
+        "gimbal": {"yaw": 0.35, "pitch": 0.61, "yaw_rate": 0.3, "pitch_rate": -0.1},
+        "point": {"position": [20, 28, 0]}}))
+    out = tmp_path / "v.html"
+    assert main(["view", str(state), "--html", str(out)]) == 0
+    cmds = _commands(out.read_text())
+    legend = {}
+    for c in cmds:
+        if c["type"] == "set_object" and "/gimbalpin/legend/" in c["path"]:
+            item, part = c["path"].split("/gimbalpin/legend/")[1].split("/")[:2]
+            obj = c["object"]
+            mats = obj.get("materials", [])
+            if part == "label":
+                legend.setdefault(item, {})["text"] = obj["textures"][0]["text"].strip()
+            else:
+                legend.setdefault(item, {}).setdefault("colours", set()).add(mats[0]["color"])
+    assert set(legend) == {item for item, _, _ in LEGEND_LINES}
+    for item, colour, text in LEGEND_LINES:
+        assert legend[item]["text"] == text
+        want = {0xFF0000, 0x00FF00, 0x0000FF} if colour is None else {LEGEND[item][0]}
+        assert legend[item]["colours"] == want
+    # the camera: where RigView.default_view puts it for this state
+    sc = gp.load_scenario(state, require_gimbal=True)
+    rig = gp.Rig.default()
+    f = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
+    view = RigView(new_visualizer(), rig, frustum_depth=frustum_depth(f))
+    target, eye = view.default_view(f)
+    pos = [c["value"] for c in cmds if c["type"] == "set_property"
+           and c["path"].endswith("/Cameras/default/rotated/<object>")
+           and c["property"] == "position"]
+    assert np.allclose(pos[-1], viewer_camera_position(target, eye), rtol=1e-12)
+    rig_uv = np.array(view.rig_points(f.q))
+    assert rig_uv.shape[1] == 3 and len(rig_uv) == 8 * len(view.visual_model.geometryObjects)
+
+
+def test_a_far_scene_moves_the_viewer_cameras_far_plane(rig):
+    from gimbalpin.viz.scene import frustum_depth
+
+    far_state = gp.State.from_rpy([0, 0, 120.0], [0, 0, 0.3], gimbal_pitch=0.8)
+    f = scene_frame(rig, far_state, [150.0, 40.0, 0.0])
+    vis = new_visualizer()
+    view = RigView(vis, rig, frustum_depth=frustum_depth(f))
+    view.default_view(f)
+    cams = [c for c in _commands(view.static_html()) if c["type"] == "set_object"
+            and c["path"] == "/Cameras/default/rotated"]
+    assert cams and cams[-1]["object"]["object"]["far"] > 150
+    near = RigView(new_visualizer(), rig)
+    sc = view_scenario()
+    near.default_view(scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w))
+    assert not [c for c in _commands(near.static_html()) if c["type"] == "set_object"
+                and c["path"] == "/Cameras/default/rotated"]  # meshcat's own camera kept

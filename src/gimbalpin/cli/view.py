@@ -6,8 +6,6 @@ import argparse
 import sys
 from typing import Any
 
-import numpy as np
-
 from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, positive_int
 
 __all__ = ["register", "run"]
@@ -34,7 +32,8 @@ def register(sub: Any) -> None:
                    help="web port (default: the first free one from 7000)")
     p.add_argument("--static", action="store_true", help="no animation, even without a state")
     p.add_argument("--eye", type=floats(3), metavar="X,Y,Z",
-                   help="viewer camera position in W [m] (default: behind the body)")
+                   help="viewer camera position in W [m] (default: behind the camera, "
+                   "framing the rig, the frustum and the point)")
     p.add_argument("--target", type=floats(3), metavar="X,Y,Z",
                    help="point the viewer camera looks at, in W [m]")
     p.set_defaults(func=run)
@@ -45,9 +44,16 @@ def _build_view(rig: Any, args: argparse.Namespace, zmq_url: str | None) -> Any:
     import contextlib
     import io
 
+    import numpy as np
+
     from ..outputs import ensure_finite
     from ..viz.meshcat_layer import RigView, new_visualizer
-    from ..viz.scene import builtin_manoeuvre, default_view, scene_frame, view_scenario
+    from ..viz.scene import (
+        builtin_manoeuvre,
+        frustum_depth,
+        scene_frame,
+        view_scenario,
+    )
 
     if args.state:
         from ..scenario import load_scenario
@@ -56,22 +62,26 @@ def _build_view(rig: Any, args: argparse.Namespace, zmq_url: str | None) -> Any:
     else:
         sc, animate = view_scenario(), not args.static
     first = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
-    target, eye = default_view(sc.state, sc.p_i_w)
     # the output guard: an overflow is an error naming its input, before anything is drawn
-    ensure_finite({"scene": first, "view": (target, eye)}, sc.input_fields(), "the scene")
+    ensure_finite({"scene": first}, sc.input_fields(), "the scene")
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we print ours
         vis = new_visualizer(zmq_url)
-    depth = first.point_depth if np.isfinite(first.point_depth) else 1.5
-    view = RigView(vis, rig, frustum_depth=float(np.clip(depth, 0.5, 5.0)))
+    view = RigView(vis, rig, frustum_depth=frustum_depth(first))  # out to the point
+    extra = None
     if animate:
         fps = 25.0
         frames = [(t, scene_frame(rig, s, sc.p_i_w, sc.v_i_w))
                   for t, s in builtin_manoeuvre(6.0, fps)]
         view.animate(frames, fps)
+        first = frames[0][1]  # what is drawn first; the view frames the body's path too
+        extra = np.array([f.transforms["body"][:3, 3] for _, f in frames])
     else:
         view.show(first)
-    view.set_view(args.target if args.target is not None else target,
-                  args.eye if args.eye is not None else eye)
+    target, eye = view.default_view(first, extra)  # the rig, the frustum, the point, arrows
+    ensure_finite({"view": (target, eye)}, sc.input_fields(), "the scene")
+    if args.target is not None or args.eye is not None:
+        view.set_view(args.target if args.target is not None else target,
+                      args.eye if args.eye is not None else eye)
     return view
 
 

@@ -6,7 +6,13 @@ sends it.
 
 meshcat (three.js) conventions used: a cylinder lies along its local +Y axis, centred on its
 origin; the viewer camera is a 75 deg (vertical field of view) perspective camera whose orbit
-controls look at the viewer's origin, z up (by default from (3, 0, 1)).
+controls look at the viewer's origin, z up (by default from (3, 0, 1)), and draws nothing
+beyond its far plane, 100 m away (:data:`VIEWER_FAR`).
+
+The default view (:func:`frame_points`): given the direction the viewer looks along, the eye
+nearest to the scene that still sees every given point within a share (``fill``) of both
+half-angles of the view, for a window at least :data:`VIEW_ASPECT` wide; the target on the
+line of sight, level with the points' bounding box's centre.
 """
 
 from __future__ import annotations
@@ -25,8 +31,12 @@ __all__ = [
     "DEFAULT_INTRINSICS",
     "VIEWER_FOV_DEG",
     "ArrowShape",
+    "VIEWER_FAR",
+    "VIEW_ASPECT",
     "arrow_shape",
+    "frame_points",
     "frustum_corners",
+    "legend_rows",
     "frustum_segments",
     "project_to_viewer",
     "rotation_y_to",
@@ -39,6 +49,10 @@ DEFAULT_INTRINSICS = _DEFAULT.as_dict()
 
 #: Vertical field of view of meshcat's default viewer camera [deg].
 VIEWER_FOV_DEG = 75.0
+#: Far plane of meshcat's default viewer camera [m]: nothing farther from the eye is drawn.
+VIEWER_FAR = 100.0
+#: Width / height of the narrowest window the default view is framed for (800 x 600, 4:3).
+VIEW_ASPECT = 4.0 / 3.0
 
 
 def rotation_y_to(direction: np.ndarray) -> np.ndarray:
@@ -186,3 +200,99 @@ def project_to_viewer(points: Any, target: Any, eye: Any, width: int, height: in
     uv = np.column_stack([(ndc_x + 1) / 2 * width, (1 - ndc_y) / 2 * height])
     uv[depth <= 0] = np.nan
     return uv[0] if np.ndim(points) == 1 else uv
+
+
+def _view_basis(direction: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(right, up, forward) unit vectors in W of a viewer looking along ``direction``, z up."""
+    d = np.asarray(direction, dtype=float)
+    n = float(np.linalg.norm(d))
+    if not n > 1e-12:
+        raise InvalidInputError("direction", "a non-zero view direction", repr(direction))
+    d = d / n
+    right = np.cross(d, [0.0, 0.0, 1.0])
+    if float(np.linalg.norm(right)) < 1e-6:
+        raise InvalidInputError("direction", "a view direction away from the vertical",
+                                repr(direction))
+    right /= np.linalg.norm(right)
+    return right, np.cross(right, d), d
+
+
+def frame_points(points: Any, direction: Any, fill: float = 0.85, near: float = 0.05,
+                 fov_deg: float = VIEWER_FOV_DEG,
+                 aspect: float = VIEW_ASPECT) -> tuple[np.ndarray, np.ndarray]:
+    """The default view of a set of points: (target, eye), both in W [m].
+
+    The viewer looks along ``direction`` (from ``eye`` towards ``target``, z up). Of all eyes
+    that see every point in front of them (depth >= ``near``) and within ``fill`` times the
+    tangent of both half-angles of a ``fov_deg`` x (``aspect`` x) view, the one farthest
+    forward along the line of sight, i.e. nearest the scene. With the eye's coordinates
+    (a, b, c) along (right, up, forward) and a point's (x, y, z), the conditions
+    |x - a| <= T_h (z - c), |y - b| <= T_v (z - c) are linear: the largest c is closed-form,
+    and (a, b) the middle of what it leaves. The target is the point of the line of sight
+    level (in depth) with the centre of the points' bounding box.
+
+    Args:
+        points: (N, 3) points in W [m] that must be in view.
+        direction: (3,) the view direction in W (not vertical).
+        fill: share of the half-angles the points may take (0, 1].
+        near: least depth of a point in front of the eye [m].
+        fov_deg: vertical field of view [deg].
+        aspect: width / height of the window framed for.
+
+    Returns:
+        (target, eye), each (3,) in W [m].
+    """
+    P = np.atleast_2d(np.asarray(points, dtype=float))
+    if P.ndim != 2 or P.shape[1] != 3 or not len(P) or not np.isfinite(P).all():
+        raise InvalidInputError("points", "finite (N, 3) points in W [m]", f"shape {P.shape}")
+    if not 0.0 < fill <= 1.0:
+        raise InvalidInputError("fill", "a share in (0, 1]", repr(fill))
+    right, up, fwd = _view_basis(direction)
+    x, y, z = P @ right, P @ up, P @ fwd
+    tv = math.tan(math.radians(fov_deg) / 2) * fill
+    th = tv * aspect
+    c = min((np.min(x + th * z) - np.max(x - th * z)) / (2 * th),
+            (np.min(y + tv * z) - np.max(y - tv * z)) / (2 * tv),
+            float(np.min(z)) - near)
+    a = 0.5 * (np.max(x - th * (z - c)) + np.min(x + th * (z - c)))
+    b = 0.5 * (np.max(y - tv * (z - c)) + np.min(y + tv * (z - c)))
+    eye = a * right + b * up + c * fwd
+    centre = 0.5 * (P.min(axis=0) + P.max(axis=0))
+    depth = max(float((centre - eye) @ fwd), near)
+    return eye + depth * fwd, eye
+
+
+def legend_rows(target: Any, eye: Any, rows: int, depth: float, rows_per_view: int = 24,
+                fov_deg: float = VIEWER_FOV_DEG,
+                aspect: float = VIEW_ASPECT) -> tuple[list[np.ndarray], float]:
+    """Poses of a legend's rows, in the view's top-left corner, facing the eye.
+
+    Row k's pose (4, 4) in W puts a row's local origin at the left end of its line, local x
+    along the view's right, y along its up, z towards the eye; rows go down the screen from the
+    top-left corner, each ``1 / rows_per_view`` of the view's height, at ``depth`` [m] in front
+    of the eye.
+
+    Args:
+        target: (3,) the point looked at, in W [m].
+        eye: (3,) the viewer camera's position, in W [m].
+        rows: how many rows.
+        depth: distance from the eye along the line of sight [m] (small: nothing in front).
+        rows_per_view: how many rows the view's height holds.
+        fov_deg: vertical field of view [deg].
+        aspect: width / height of the window framed for.
+
+    Returns:
+        ([pose of each row (4, 4)], height of a row [m]).
+    """
+    eye = np.asarray(eye, dtype=float)
+    right, up, fwd = _view_basis(np.asarray(target, dtype=float) - eye)
+    half_h = depth * math.tan(math.radians(fov_deg) / 2)
+    half_w = half_h * aspect
+    row = 2 * half_h / rows_per_view
+    poses = []
+    for k in range(rows):
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([right, up, -fwd])
+        T[:3, 3] = eye + depth * fwd - 0.94 * half_w * right + (0.9 * half_h - k * row) * up
+        poses.append(T)
+    return poses, row

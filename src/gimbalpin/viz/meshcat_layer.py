@@ -10,6 +10,7 @@ Two ways to a viewer:
 
 from __future__ import annotations
 
+import math
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,9 +21,24 @@ import pinocchio as pin
 from ..errors import RigError
 from ..model.urdf_io import resolve_meshes_for_drawing
 from ..optional import require
-from .geometry import ArrowShape, frustum_segments, viewer_camera_position
+from .geometry import (
+    VIEWER_FAR,
+    VIEWER_FOV_DEG,
+    ArrowShape,
+    frustum_segments,
+    legend_rows,
+    viewer_camera_position,
+)
 from .meshes import MeshProbe
-from .scene import LEGEND, TRIAD_LENGTHS, SceneFrame, ViewOptions
+from .scene import (
+    LEGEND,
+    LEGEND_LINES,
+    TRIAD_LENGTHS,
+    SceneFrame,
+    ViewOptions,
+    default_view,
+    view_points,
+)
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
@@ -31,6 +47,14 @@ __all__ = ["RecordingWindow", "RigView", "new_visualizer"]
 
 ROOT = "gimbalpin"
 _TINY = 1e-6
+#: The legend's rows per view height, and the characters of its longest line.
+_LEGEND_ROWS_PER_VIEW = 24
+_LEGEND_CHARS = max(len(text) for _, _, text in LEGEND_LINES)
+#: three.js material settings of the legend: one-sided (its back would show the words
+#: mirrored), drawn over the scene (no depth test) and hiding nothing behind it.
+_OVERLAY = {"side": 0, "depthTest": False, "depthWrite": False}
+#: The point's least drawn radius in the default view [px of a 600 px high window].
+_POINT_MIN_PX = 4.0
 
 
 def _meshcat() -> Any:
@@ -110,7 +134,8 @@ class RigView:
         rig: the rig; its visual geometry comes from its URDF (missing meshes become
             placeholder boxes, with a warning).
         options: scales (:class:`~gimbalpin.viz.scene.ViewOptions`).
-        frustum_depth: depth of the frustum [m].
+        frustum_depth: depth of the frustum [m] (the CLI: the point's,
+            :func:`gimbalpin.viz.scene.frustum_depth`).
     """
 
     def __init__(self, vis: Any, rig: Rig, options: ViewOptions | None = None,
@@ -131,6 +156,7 @@ class RigView:
             mat = _color_material(g, LEGEND[name][0])
             node["shaft"].set_object(g.Cylinder(1.0, radius=0.012), mat)
             node["head"].set_object(g.Cylinder(1.0, radiusTop=0.0, radiusBottom=0.03), mat)
+        self.frustum_depth = float(frustum_depth)
         segs = frustum_segments(rig.settings.camera, frustum_depth)
         pts = segs.reshape(-1, 3).T.astype(np.float32)
         self.root["frustum"].set_object(g.LineSegments(
@@ -248,15 +274,101 @@ class RigView:
         del meshcat
         self.vis.set_animation(anim, play=True, repetitions=repetitions)
 
-    def set_view(self, target: Any, eye: Any) -> None:
-        """Look from ``eye`` at ``target`` (both in W [m]; see ``viewer_camera_position``)."""
+    def rig_points(self, q: np.ndarray) -> np.ndarray:
+        """(8 M, 3) corners in W [m] of each visual geometry's bounding box, at q (nq,)."""
+        data = self.rig.model.createData()
+        pin.forwardKinematics(self.rig.model, data, q)
+        pin.updateGeometryPlacements(self.rig.model, data, self.visual_model, self.visual_data)
+        signs = np.array([[(k >> i) & 1 for i in range(3)] for k in range(8)], dtype=float)
+        out = []
+        for gobj, oMg in zip(self.visual_model.geometryObjects, self.visual_data.oMg,
+                             strict=True):
+            try:
+                gobj.geometry.computeLocalAABB()
+                lo, hi = gobj.geometry.aabb_local.min_, gobj.geometry.aabb_local.max_
+            except (AttributeError, RuntimeError):  # pragma: no cover - a shape without a box
+                lo = hi = np.zeros(3)
+            corners = lo + signs * (np.asarray(hi) - np.asarray(lo))
+            out.append(corners @ oMg.rotation.T + oMg.translation)
+        return np.vstack(out) if out else np.zeros((0, 3))
+
+    def default_view(self, frame: SceneFrame, extra: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Look at the rig, the frustum, the point and the arrows, with the legend.
+
+        Also frames ``extra`` (K, 3) points in W [m] (a flight's path). Returns (target, eye)
+        in W [m] (:func:`gimbalpin.viz.scene.default_view`); the far plane reaches past
+        every framed point.
+        """
+        rig_pts = self.rig_points(frame.q)
+        target, eye = default_view(frame, self.rig.settings.camera, self.frustum_depth,
+                                   rig_pts, extra)
+        self.set_view(target, eye, far=self._far(frame, rig_pts, eye, extra))
+        if frame.point is not None:  # at least a few pixels wide, however far it is
+            g = _meshcat().geometry
+            dist = float(np.linalg.norm(frame.point - eye))
+            px = 2 * dist * math.tan(math.radians(VIEWER_FOV_DEG) / 2) / 600.0  # [m] per px
+            radius = max(self.options.point_radius, _POINT_MIN_PX * px)
+            self.root["point"].set_object(g.Sphere(radius),
+                                          g.MeshBasicMaterial(color=LEGEND["point"][0]))
+        return target, eye
+
+    def _far(self, frame: SceneFrame, rig_pts: np.ndarray, eye: np.ndarray, extra: Any) -> float:
+        pts = view_points(frame, self.rig.settings.camera, self.frustum_depth, rig_pts)
+        if extra is not None:
+            pts = np.vstack([pts, np.asarray(extra, dtype=float).reshape(-1, 3)])
+        return 1.5 * float(np.max(np.linalg.norm(pts - eye, axis=1)))
+
+    def set_view(self, target: Any, eye: Any, far: float | None = None) -> None:
+        """Look from ``eye`` at ``target``, with the legend in the view's top-left corner.
+
+        Both in W [m] (see ``viewer_camera_position``). ``far``: the viewer camera's far plane
+        [m], where more than meshcat's 100 m is needed.
+        """
         shift = np.eye(4)
         shift[:3, 3] = -np.asarray(target, dtype=float)
         self.root.set_transform(shift)
         self.vis["/Grid"].set_transform(shift)
         self.vis["/Axes"].set_property("visible", False)  # gimbalpin draws W's triad itself
+        if far is not None and far > VIEWER_FAR:
+            g = _meshcat().geometry
+            self.vis["/Cameras/default/rotated"].set_object(
+                g.PerspectiveCamera(fov=VIEWER_FOV_DEG, aspect=1.0, near=0.01, far=far))
         self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", viewer_camera_position(target, eye))
+        self.legend(target, eye)
+
+    def legend(self, target: Any, eye: Any) -> None:
+        """Draw the legend (:data:`gimbalpin.viz.scene.LEGEND_LINES`) facing ``eye``.
+
+        Under ``gimbalpin/legend/<item>`` (each line can be hidden in meshcat's controls): a
+        swatch of the item's colour and its words, in the view's top-left corner, 0.3 m in
+        front of the eye (or nearer, where the target is nearer), rows of a 24th of the view's
+        height (meshcat has no legend of its own: these are objects of the scene).
+        """
+        g = _meshcat().geometry
+        dist = float(np.linalg.norm(np.asarray(target, float) - np.asarray(eye, float)))
+        poses, row = legend_rows(target, eye, len(LEGEND_LINES), min(0.3, 0.5 * dist),
+                                 _LEGEND_ROWS_PER_VIEW)
+        # the text's width, for letters 0.7 row high: monospace, 0.6 em a character
+        side = 0.7 * row * 0.6 * _LEGEND_CHARS
+        for (item, colour, text), T in zip(LEGEND_LINES, poses, strict=True):
+            node = self.root["legend"][item]
+            node.set_transform(T)
+            colours = (0xFF0000, 0x00FF00, 0x0000FF) if colour is None else (colour,)
+            for k, c in enumerate(colours):
+                sw = node["swatch"][str(k)]
+                sw.set_object(g.Box([0.7 * row / len(colours), 0.6 * row, 1e-4]),
+                              g.MeshBasicMaterial(color=c, **_OVERLAY))
+                sw.set_transform(self._ts([(0.15 + 0.7 * (k + 0.5) / len(colours)) * row,
+                                           0.0, 0.0], [1.0, 1.0, 1.0]))
+            label = node["label"]
+            label.set_object(g.Box([side, side, 1e-4]), g.MeshBasicMaterial(
+                map=g.GenericTexture({"type": "_text", "text": text.ljust(_LEGEND_CHARS),
+                                      "font_size": 48, "font_face": "monospace"}),
+                transparent=True, **_OVERLAY))
+            # the canvas writes on its middle line: the letters' middle is 0.35 em above it
+            label.set_transform(self._ts([1.2 * row + side / 2, -0.25 * row, 0.0],
+                                         [1.0, 1.0, 1.0]))
 
     def static_html(self) -> str:
         """The self-contained HTML of the scene (the viewer's JavaScript inlined)."""

@@ -9,7 +9,12 @@ Colours and scales (the legend; also in the README):
 * point velocity (cyan): the point's velocity relative to the camera, R_WC C_pdot_i (W axes),
   at the point, 0.25 m per m/s;
 * frustum (yellow): the camera's field of view (config intrinsics, else
-  :data:`~gimbalpin.viz.geometry.DEFAULT_INTRINSICS`).
+  :data:`~gimbalpin.viz.geometry.DEFAULT_INTRINSICS`), out to the point's depth
+  (:func:`frustum_depth`).
+
+The default view (:func:`default_view`) looks over the camera's shoulder, along its optical
+axis (at most 80 deg from the horizon), from the nearest eye that frames the rig, the whole
+frustum, the point and the arrows (:func:`gimbalpin.viz.geometry.frame_points`).
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ from ..motion.kinematics import camera_motion
 from ..motion.points import point_velocity
 from ..scenario import Scenario
 from ..state import State
-from .geometry import ArrowShape, arrow_shape
+from .geometry import ArrowShape, arrow_shape, frame_points, frustum_corners, project_to_viewer
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
@@ -37,7 +42,10 @@ __all__ = [
     "ViewOptions",
     "builtin_manoeuvre",
     "default_view",
+    "frustum_depth",
+    "frustum_points",
     "scene_frame",
+    "view_points",
     "view_scenario",
 ]
 
@@ -51,6 +59,22 @@ LEGEND: dict[str, tuple[int, str]] = {
 }
 
 TRIAD_LENGTHS = {"world": 1.0, "body": 0.35, "stabilizer": 0.25, "camera": 0.2}
+
+#: The legend's lines: (item, its colour, the words). Triads: x red, y green, z blue.
+LEGEND_LINES: tuple[tuple[str, int | None, str], ...] = (
+    ("triads", None, "triads W B S C: x red y green z blue"),
+    ("point", LEGEND["point"][0], "point p_i (magenta)"),
+    ("camera_velocity", LEGEND["camera_velocity"][0], "v_C camera velocity (orange)"),
+    ("camera_angular_velocity", LEGEND["camera_angular_velocity"][0],
+     "omega_C camera rotation (purple)"),
+    ("point_velocity", LEGEND["point_velocity"][0], "point velocity rel. to C (cyan)"),
+    ("frustum", LEGEND["frustum"][0], "frustum: field of view (yellow)"),
+)
+
+#: The frustum's depth without a point in front of the camera [m], and its least depth.
+FRUSTUM_DEPTH_DEFAULT, FRUSTUM_DEPTH_MIN = 1.5, 0.5
+#: The default view's line of sight is at most this far from the horizon [rad].
+MAX_VIEW_ELEVATION = math.radians(80.0)
 
 
 @dataclass(frozen=True)
@@ -140,22 +164,96 @@ def scene_frame(rig: Rig, state: State, p_i_w: Any = None, v_i_w: Any = None,
                       point_depth=depth)
 
 
-def default_view(state: State, p_i_w: Any = None) -> tuple[np.ndarray, np.ndarray]:
+def frustum_depth(frame: SceneFrame) -> float:
+    """The depth [m] the frustum is drawn to, so that it reaches the point.
+
+    The point's depth along the optical axis (at least 0.5 m); 1.5 m without a point in front.
+    """
+    d = frame.point_depth
+    if not (math.isfinite(d) and d > 0):
+        return FRUSTUM_DEPTH_DEFAULT
+    return max(FRUSTUM_DEPTH_MIN, float(d))
+
+
+def frustum_points(frame: SceneFrame, intrinsics: Any, depth: float) -> np.ndarray:
+    """(5, 3) the frustum's apex (O's origin) and its four far corners at ``depth``, in W [m]."""
+    T = frame.transforms["optical"]
+    corners = frustum_corners(intrinsics, depth) @ T[:3, :3].T + T[:3, 3]
+    return np.vstack([T[:3, 3], corners])
+
+
+def view_points(frame: SceneFrame, intrinsics: Any, depth: float,
+                rig_points: Any = None) -> np.ndarray:
+    """(K, 3) what the default view must show, in W [m].
+
+    The frustum (:func:`frustum_points`), the triads' origins and tips (B, S, C), the point,
+    the arrows' tips, and ``rig_points`` ((M, 3): the rig's visual geometry, e.g.
+    :meth:`gimbalpin.viz.meshcat_layer.RigView.rig_points`).
+    """
+    pts = [frustum_points(frame, intrinsics, depth)]
+    for name in ("body", "stabilizer", "camera"):
+        T = frame.transforms[name]
+        pts.append(T[:3, 3] + TRIAD_LENGTHS[name] * np.vstack([np.zeros(3), T[:3, :3].T]))
+    if frame.point is not None:
+        pts.append(frame.point[None, :])
+    pts += [np.vstack([a.start, a.tip]) for a in frame.arrows.values()]
+    if rig_points is not None:
+        pts.append(np.asarray(rig_points, dtype=float).reshape(-1, 3))
+    return np.vstack(pts)
+
+
+def _direction(heading: float, elev: float) -> list[float]:
+    """Unit view direction in W: ``heading`` from x towards y, ``elev`` below the horizon."""
+    e = min(max(elev, -MAX_VIEW_ELEVATION), MAX_VIEW_ELEVATION)
+    return [math.cos(e) * math.cos(heading), math.cos(e) * math.sin(heading), -math.sin(e)]
+
+
+def default_view(frame: SceneFrame, intrinsics: Any, depth: float, rig_points: Any = None,
+                 extra: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """Where the viewer camera looks from and at: (target, eye), both in W [m].
 
-    The target is midway between the body and the point (the body alone without a point); the
-    eye is behind the body and to its left, 35 deg above the horizon, far enough to see both
-    (at least 2 m, 1.15 x their distance).
+    Over the camera's shoulder: along its optical axis (the line of sight kept within 80 deg
+    of the horizon: the viewer's up is z), from the nearest eye that frames
+    :func:`view_points` (and ``extra`` (K, 3) points, e.g. a flight's path) with a margin
+    (:func:`gimbalpin.viz.geometry.frame_points`). Where the rig would hide the point (the
+    point's image within the rig's image, for an 800 x 600 window), the line of sight turns
+    by the smallest of 5, 10, ... 20 deg (up, down, left, right) that shows both, and of
+    those the one that draws the rig largest.
+
+    Args:
+        frame: the state's drawing.
+        intrinsics: the camera's intrinsics (a mapping, or None for the default).
+        depth: the frustum's depth [m] (:func:`frustum_depth`).
+        rig_points: (M, 3) the rig's visual geometry in W [m], or None (the triads then).
+        extra: (K, 3) more points to frame, in W [m], or None.
     """
-    body = np.asarray(state.p_b_w, dtype=float)
-    target = body.copy() if p_i_w is None else 0.5 * (body + np.asarray(p_i_w, dtype=float))
-    spread = 0.0 if p_i_w is None else float(np.linalg.norm(np.asarray(p_i_w) - body))
-    dist = max(2.0, 1.15 * spread)
-    heading = math.atan2(state.R_wb[1, 0], state.R_wb[0, 0]) + 0.6
-    elev = math.radians(35.0)
-    back = np.array([-math.cos(heading) * math.cos(elev), -math.sin(heading) * math.cos(elev),
-                     math.sin(elev)])
-    return target, target + dist * back
+    axis = frame.transforms["optical"][:3, 2]
+    heading = math.atan2(axis[1], axis[0]) if math.hypot(axis[0], axis[1]) > 1e-9 else \
+        math.atan2(frame.transforms["body"][1, 0], frame.transforms["body"][0, 0])
+    elev = math.asin(max(-1.0, min(1.0, -float(axis[2]))))  # down positive
+    pts = view_points(frame, intrinsics, depth, rig_points)
+    if extra is not None:
+        pts = np.vstack([pts, np.asarray(extra, dtype=float).reshape(-1, 3)])
+    rig = view_points(frame, intrinsics, depth)[5:17] if rig_points is None else \
+        np.asarray(rig_points, dtype=float).reshape(-1, 3)  # [5:17]: the triads
+
+    def clear(view: tuple[np.ndarray, np.ndarray]) -> float | None:
+        """The rig's drawn size [px] if the point is clear of the rig's image, else None."""
+        uv = project_to_viewer(np.vstack([rig, frame.point]), *view, 800, 600)
+        lo, hi = np.nanmin(uv[:-1], axis=0), np.nanmax(uv[:-1], axis=0)
+        return None if np.all((uv[-1] > lo - 8) & (uv[-1] < hi + 8)) else float(
+            np.linalg.norm(hi - lo))
+
+    best = frame_points(pts, _direction(heading, elev))
+    if frame.point is None or clear(best) is not None:
+        return best
+    for step in np.radians([5.0, 10.0, 15.0, 20.0]):
+        views = [frame_points(pts, _direction(heading + d_az, elev + d_el))
+                 for d_az, d_el in ((0, step), (0, -step), (step, 0), (-step, 0))]
+        sizes = [(size, k) for k, v in enumerate(views) if (size := clear(v)) is not None]
+        if sizes:
+            return views[max(sizes)[1]]
+    return best
 
 
 def view_scenario() -> Scenario:

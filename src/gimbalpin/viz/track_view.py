@@ -3,7 +3,9 @@
 The frames are the viewer's own (:func:`gimbalpin.viz.scene.scene_frame`, one state of the
 chosen strategy's simulated gimbal per frame), played by :meth:`RigView.animate` in real time;
 the flight's path (white) and the target's (magenta, when it moves) are drawn as lines, and the
-whole is written as one self-contained HTML file (:meth:`RigView.write_html`).
+whole is written as one self-contained HTML file (:meth:`RigView.write_html`). The frustum
+reaches the target (its median depth); the view frames the first frame's rig, frustum, target
+and arrows and the whole path, with the legend (:meth:`RigView.default_view`).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .meshcat_layer import ROOT, RigView, new_visualizer
-from .scene import ViewOptions, default_view, scene_frame
+from .scene import ViewOptions, scene_frame
 
 if TYPE_CHECKING:
     from ..flight.track import TrackResult
@@ -66,8 +68,8 @@ def write_track_html(rig: Rig, result: TrackResult, path: str | os.PathLike[str]
 
     options = ViewOptions(point_radius=0.12, show_point=True)
     frames = track_frames(rig, result, strategy, max_frames, options)
-    depths = [f.point_depth for _, f in frames if np.isfinite(f.point_depth)]
-    depth = float(np.clip(np.median(depths), 0.5, 30.0)) if depths else 1.5
+    depths = [f.point_depth for _, f in frames if np.isfinite(f.point_depth) and f.point_depth > 0]
+    depth = max(0.5, float(np.median(depths))) if depths else 1.5  # reaching the target
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints a URL
         vis = new_visualizer(None)
     view = RigView(vis, rig, options=options, frustum_depth=depth)
@@ -81,6 +83,7 @@ def write_track_html(rig: Rig, result: TrackResult, path: str | os.PathLike[str]
     span = frames[-1][0] - frames[0][0]
     fps = (len(frames) - 1) / span if span > 0 else 25.0
     view.animate(frames, fps)
-    target, eye = default_view(result.series.states[0], result.target_w[0])
-    view.set_view(target, eye)
+    view.show(frames[0][1])  # where the animation starts
+    view.default_view(frames[0][1], extra=np.vstack([result.series.states.p_b_w,
+                                                     result.target_w]))
     return view.write_html(path)
