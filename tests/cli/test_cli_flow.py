@@ -230,9 +230,9 @@ def test_the_subprocess_contract(state, tmp_path):
 def test_the_text_states_the_speed_for_one_pixel_or_why_there_is_none(state, capsys, motion):
     """Never 'a camera speed of undefined': the library's number, or its reason in words."""
     rig, m = motion
-    parts = gp.flow_parts(m, gp.ground_depth(m, 0.0))
+    parts = flow_parts(m, ground_depth(m, 0.0))
     for exposure in ("0.0002", "0.5"):
-        blur = gp.motion_blur(parts, float(exposure))
+        blur = motion_blur(parts, float(exposure))
         code, out, err = run(["flow", state, "--ground-height", "0", "--exposure", exposure],
                              capsys)
         assert code == 0, err
@@ -242,5 +242,5 @@ def test_the_text_states_the_speed_for_one_pixel_or_why_there_is_none(state, cap
             assert f"camera speed of {blur.speed_for_one_pixel:.4g} m/s" in last
         else:
             assert f"no camera speed for one pixel of blur: {blur.speed_reason}" in last
-    assert gp.motion_blur(parts, 0.5).speed_for_one_pixel is None  # both branches were seen
-    assert gp.motion_blur(parts, 0.0002).speed_for_one_pixel is not None
+    assert motion_blur(parts, 0.5).speed_for_one_pixel is None  # both branches were seen
+    assert motion_blur(parts, 0.0002).speed_for_one_pixel is not None

@@ -418,7 +418,7 @@ def _parts(r, t, speed=1.0):
 def test_the_speed_for_one_pixel_says_why_it_is_none():
     """Hand-made parts at a 1 s exposure (one pixel of blur = 1 px/s), each case worked out."""
     # |(0.6, 0) + k (0.4, 0)| <= 1 up to k = 1: the parts' own speed, 2 m/s
-    b = gp.motion_blur(_parts([[0.6, 0.0]], [[0.4, 0.0]], speed=2.0), 1.0)
+    b = motion_blur(_parts([[0.6, 0.0]], [[0.4, 0.0]], speed=2.0), 1.0)
     assert b.speed_for_one_pixel == pytest.approx(2.0) and b.speed_reason == ""
     assert b.summary()["speed_for_one_pixel_reason"] is None
     cases = {  # rotation (0, 2) alone is 2 px: no k helps (disc < 0 across the translation)
@@ -429,10 +429,10 @@ def test_the_speed_for_one_pixel_says_why_it_is_none():
                                                 [[1.0, 0.0], [1.0, 0.0]]),
     }
     for words, (r, t) in cases.items():
-        b = gp.motion_blur(_parts(r, t), 1.0)
+        b = motion_blur(_parts(r, t), 1.0)
         assert b.speed_for_one_pixel is None and words in b.speed_reason, words
         assert b.summary()["speed_for_one_pixel_reason"] == b.speed_reason
-    flow_only = gp.motion_blur(np.ones((2, 2, 2)), 1.0)
+    flow_only = motion_blur(np.ones((2, 2, 2)), 1.0)
     assert "parts" in flow_only.speed_reason
-    none_valid = gp.motion_blur(np.full((2, 2, 2), np.nan), 1.0)
+    none_valid = motion_blur(np.full((2, 2, 2), np.nan), 1.0)
     assert none_valid.speed_reason == "no pixel has a valid depth"

@@ -20,6 +20,7 @@ from rigs import iris_urdf
 meshcat = pytest.importorskip("meshcat")
 
 from gimbalpin.cli import main  # noqa: E402
+from gimbalpin.scenario import load_scenario  # noqa: E402
 from gimbalpin.viz.meshcat_layer import RigView, new_visualizer  # noqa: E402
 from gimbalpin.viz.scene import scene_frame, view_scenario  # noqa: E402
 from gimbalpin.viz.server import ServerError, ViewerServer  # noqa: E402
@@ -262,7 +263,7 @@ def test_the_saved_view_has_the_legend_and_frames_the_readme_state(tmp_path, cap
         want = {0xFF0000, 0x00FF00, 0x0000FF} if colour is None else {LEGEND[item][0]}
         assert legend[item]["colours"] == want
     # the camera: where RigView.default_view puts it for this state
-    sc = gp.load_scenario(state, require_gimbal=True)
+    sc = load_scenario(state, require_gimbal=True)
     rig = gp.Rig.default()
     f = scene_frame(rig, sc.state, sc.p_i_w, sc.v_i_w)
     view = RigView(new_visualizer(), rig, frustum_depth=frustum_depth(f))
