@@ -1,4 +1,8 @@
-"""The batch path under Dask equals the in-memory one, number for number."""
+"""The batch path under Dask equals the in-memory one.
+
+To the bit where both run the same pass; within 1e-12 (scaled) where a chunk is below the
+compiled pass's size (kernels.MIN_KERNEL_SIZE: 683 states) and runs the numpy walk instead.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,8 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.state import StateBatch
+
+from conftest import TOL_EXACT, assert_close
 
 da = pytest.importorskip("dask.array")
 from gimbalpin.motion.distributed import dask_camera_motion  # noqa: E402
@@ -30,8 +36,8 @@ def test_dask_equals_in_memory_threaded(rig):
     assert twist.shape == (3000, 6) and pdot.shape == (3000, 3)
     twist, pdot = da.compute(twist, pdot, scheduler="threads")
     ref = gp.batch_motion(rig, batch, P)
-    np.testing.assert_array_equal(twist, ref.camera.twist_local)
-    np.testing.assert_array_equal(pdot, ref.pdot_i_c)
+    assert_close(twist, ref.camera.twist_local, TOL_EXACT, "twist")
+    assert_close(pdot, ref.pdot_i_c, TOL_EXACT, "point velocity")
 
 
 def test_dask_on_a_local_cluster_of_processes(rig):
@@ -42,8 +48,8 @@ def test_dask_on_a_local_cluster_of_processes(rig):
             distributed.Client(cluster) as client:
         twist, pdot = client.compute(list(dask_camera_motion(rig, *arrays, dP)), sync=True)
     ref = gp.batch_motion(rig, batch, P)
-    np.testing.assert_array_equal(twist, ref.camera.twist_local)
-    np.testing.assert_array_equal(pdot, ref.pdot_i_c)
+    assert_close(twist, ref.camera.twist_local, TOL_EXACT, "twist")
+    assert_close(pdot, ref.pdot_i_c, TOL_EXACT, "point velocity")
 
 
 def test_mismatched_lengths_are_refused(rig):

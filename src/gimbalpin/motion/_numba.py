@@ -232,3 +232,4 @@ def flow_total(depth, col_x, col_a, col_b, col_c, row_y, row_c, row_d, row_e, ou
         for j in range(W):
             flat[base + 2 * j] = ub[j]
             flat[base + 2 * j + 1] = vb[j]
+

@@ -30,8 +30,11 @@ from ..errors import InvalidInputError
 from ..inputs import as_points
 from ..model.camera import Intrinsics
 from ..state import StateBatch
+from .batch_kernel import FRAMES, ChainArrays, run_block
 from .frames import TwistViews
-from .soa import Cols, apply_const, cross, dot, rotate, vec_const
+from .kernels import kernels
+from .relative import eq14, eq18, soa_points
+from .soa import Cols, apply_const, cross, rotate, vec_const
 
 if TYPE_CHECKING:
     from ..model.rig import RigModel
@@ -195,6 +198,8 @@ class BatchChain:
                           for name, (pj, _, _) in self._frames.items()}
         self._joint_of = {r: rig.joints[r].joint_id for r in _ROLES}
         self.intrinsics = rig.intrinsics
+        #: The same chain as the compiled pass's arrays (:mod:`.batch_kernel`).
+        self.arrays = ChainArrays.build(self._steps, self._frames, self._supports)
 
     def run(self, batch: StateBatch, p_i_w: Any = None, v_i_w: Any = None,
             frames: tuple[str, ...] = ("stabilizer", "camera", "optical"),
@@ -219,39 +224,73 @@ class BatchChain:
         if v_i_w is not None:
             v_i_w = _points(v_i_w, n, "point.velocity")
         names = ["camera"] + [f for f in ("stabilizer", "optical") if f in frames]
-        out = {f: BatchFrame(np.empty((3, 3, n)), np.empty((3, n)), np.empty((3, n)),
-                             np.empty((3, n))) for f in names}
         angles = {r: np.empty(n) for r in _ROLES}
         rates = {r: np.empty(n) for r in _ROLES}
         clamped = {r: np.zeros(n, dtype=bool) for r in ("gimbal_yaw", "gimbal_pitch")}
-        pc = pv = None
-        if p_i_w is not None:
-            pc, pv = np.empty((3, n)), np.empty((3, n))
-        for start in range(0, n, BLOCK):
-            sl = slice(start, start + BLOCK)
+        joints_out = (angles, rates, clamped)
+        K = kernels(3 * n)
+        if K is not None:  # the compiled pass (module batch_kernel), then eq. (18) compiled
+            out = self._run_compiled(K, batch, names, joints_out, limits)
+            pc = pv = None
+            if p_i_w is not None:
+                f = out["camera"]
+                pc, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, None, False)
+                pv, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, v_i_w, True)
+        else:
+            out = {f: BatchFrame(np.empty((3, 3, n)), np.empty((3, n)), np.empty((3, n)),
+                                 np.empty((3, n))) for f in names}
+            pcols = None if p_i_w is None else (np.empty((3, n)), np.empty((3, n)))
+            for start in range(0, n, BLOCK):
+                sl = slice(start, start + BLOCK)
 
-            def part(x: Any, sl: slice = sl) -> Any:
-                return x[sl] if x is not None and np.ndim(x) == 2 else x
+                def part(x: Any, sl: slice = sl) -> Any:
+                    return x[sl] if x is not None and np.ndim(x) == 2 else x
 
-            self._run_block(batch[sl], part(p_i_w), part(v_i_w), names, start, sl, out,
-                            (angles, rates, clamped), pc, pv, limits)
+                self._run_block(batch[sl], part(p_i_w), part(v_i_w), names, start, sl, out,
+                                joints_out, pcols, limits)
+            pc, pv = (None, None) if pcols is None else (pcols[0].T, pcols[1].T)
         conf = JointSolution(batch, angles, rates, self.solver, clamped)
         return BatchMotion(configuration=conf, camera=out["camera"], optical=out.get("optical"),
-                           stabilizer=out.get("stabilizer"),
-                           p_i_c=None if pc is None else pc.T,
-                           pdot_i_c=None if pv is None else pv.T, intrinsics=self.intrinsics)
+                           stabilizer=out.get("stabilizer"), p_i_c=pc, pdot_i_c=pv,
+                           intrinsics=self.intrinsics)
+
+    def _run_compiled(self, K: Any, batch: StateBatch, names: list[str],
+                      joints_out: tuple[dict[str, np.ndarray], ...], limits: str | None
+                      ) -> dict[str, BatchFrame]:
+        """The frames by the compiled pass, block by block after the configuration core."""
+        n = len(batch)
+        m = len(names)
+        arrays = (np.empty((m, 3, 3, n)), np.empty((m, 3, n)), np.empty((m, 3, n)),
+                  np.empty((m, 3, n)))
+        want = np.array([names.index(f) if f in names else -1 for f in FRAMES], dtype=np.int64)
+        for start in range(0, n, BLOCK):
+            sl = slice(start, start + BLOCK)
+            block = batch[sl]
+            joints = self.solver.block(block, start, limits)
+            self._store(joints, sl, joints_out)
+            run_block(K, self.arrays, block, joints, start, want, arrays)
+        return {f: BatchFrame(*(a[i] for a in arrays)) for i, f in enumerate(names)}
+
+    @staticmethod
+    def _store(joints: Any, sl: slice, joints_out: tuple[dict[str, np.ndarray], ...]) -> None:
+        """The block's role joints into the whole batch's arrays."""
+        angles_out, rates_out, clamped_out = joints_out
+        for role, c in zip(("gimbal_yaw", "gimbal_pitch"), joints.clamped, strict=True):
+            clamped_out[role][sl] = c
+        for r, a, w in zip(_ROLES, joints.angles, joints.rates, strict=True):
+            angles_out[r][sl] = a
+            rates_out[r][sl] = w
 
     def _run_block(self, batch: StateBatch, p_i_w: Any, v_i_w: Any, names: list[str],
                    offset: int, sl: slice, out: dict[str, BatchFrame],
-                   joints_out: tuple[dict[str, np.ndarray], ...], pc: np.ndarray | None,
-                   pv: np.ndarray | None, limits: str | None) -> None:
-        angles_out, rates_out, clamped_out = joints_out
-        angle_t, rate_t, trig_t, clamp_t = self.solver.block(batch, offset, limits)
-        for role, c in zip(("gimbal_yaw", "gimbal_pitch"), clamp_t, strict=True):
-            clamped_out[role][sl] = c
-        angle = dict(zip(_ROLES, angle_t, strict=True))
-        rate = dict(zip(_ROLES, rate_t, strict=True))
-        trig = {"stabilizer_roll": trig_t[0], "stabilizer_pitch": trig_t[1]}
+                   joints_out: tuple[dict[str, np.ndarray], ...],
+                   pcols: tuple[np.ndarray, np.ndarray] | None, limits: str | None) -> None:
+        """The numpy walk of one block (the reference and fallback; module docstring)."""
+        joints = self.solver.block(batch, offset, limits)
+        self._store(joints, sl, joints_out)
+        angle = dict(zip(_ROLES, joints.angles, strict=True))
+        rate = dict(zip(_ROLES, joints.rates, strict=True))
+        trig = {"stabilizer_roll": joints.trig[0], "stabilizer_pitch": joints.trig[1]}
         Rt = np.ascontiguousarray(batch.R_wb.transpose(2, 1, 0))  # Rt[k] = column k, (3, N)
         Rc: Cols = (Rt[0], Rt[1], Rt[2])
         p_b = np.ascontiguousarray(batch.p_b_w.T)
@@ -290,18 +329,14 @@ class BatchChain:
             for k in range(3):
                 f.RT[k][:, sl] = cols[k]
             f.p[:, sl], f.omega[:, sl], f.v[:, sl] = p, omega, v
-            if name == "camera" and pc is not None and pv is not None:
+            if name == "camera" and pcols is not None:  # eq. (14), (18): module relative
                 d = (p_i_w.T if p_i_w.ndim == 2 else p_i_w.reshape(3, 1)) - p
-                rel = cross(d, omega)  # -omega x d
-                rel -= v
-                if v_i_w is not None:
-                    rel += v_i_w.T if v_i_w.ndim == 2 else v_i_w.reshape(3, 1)
-                for k in range(3):
-                    pc[k, sl] = dot(cols[k], d)
-                    pv[k, sl] = dot(cols[k], rel)
-        for r in _ROLES:
-            angles_out[r][sl] = angle[r]
-            rates_out[r][sl] = rate[r]
+                u = None if v_i_w is None else (v_i_w.T if v_i_w.ndim == 2
+                                                else v_i_w.reshape(3, 1))
+                R = [[cols[k][i] for k in range(3)] for i in range(3)]
+                for k, (x, y) in enumerate(zip(eq14(R, d), eq18(R, d, omega, v, u),
+                                               strict=True)):
+                    pcols[0][k, sl], pcols[1][k, sl] = x, y
 
 
 def _points(value: Any, n: int, field: str) -> np.ndarray:

@@ -2,8 +2,10 @@
 
 One way in for one state and for N states: both functions take a motion of either path.
 
-For a frame F with pose (R_wf, p_f_w) and LOCAL twist (v_f_f, omega_f_f), and a world point i at
-p_i_w moving with velocity v_i_w (both in W), the point in F is (note eq. (14))::
+The formulas are written once, in :mod:`gimbalpin.motion.relative` (any frame motion); this
+module is their way in for the rig's motions, with validation and layouts. For a frame F with
+pose (R_wf, p_f_w) and LOCAL twist (v_f_f, omega_f_f), and a world point i at p_i_w moving with
+velocity v_i_w (both in W), the point in F is (note eq. (14))::
 
     p_i_f = R_wf^T (p_i_w - p_f_w)
 
@@ -35,13 +37,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import InvalidInputError
 from ..inputs import as_points, check_finite_points, raise_non_finite_points
 from .batch import BatchFrame, BatchMotion
 from .kernels import kernels
 from .kinematics import CameraMotion, FrameMotion
+from .relative import soa_points, velocity_map
 
 __all__ = ["LAYOUTS", "as_points", "point_position", "point_velocity"]
 
@@ -51,7 +53,6 @@ Motion = CameraMotion | FrameMotion | BatchMotion | BatchFrame
 LAYOUTS = ("rows", "columns")
 _TILE = 1024  # points per row of the flat subtraction in _minus_origin
 _ZERO = np.zeros(3)  # never written (writeable: numba compiles read-only arrays apart)
-_NONE = np.zeros(0)  # no velocities (static points) for the batch kernel
 
 
 def _points(value: Any, field: str, layout: str) -> tuple[np.ndarray, bool]:
@@ -185,46 +186,25 @@ def _batch(f: BatchFrame, pts: np.ndarray, single: bool, vel: np.ndarray | None,
            v_single: bool, velocity: bool) -> np.ndarray:
     """(N, 3) each state's point in its frame F (``velocity``: its velocity), checked finite.
 
-    One compiled pass where the accelerator runs (``batch_points``: the numpy code's
-    operations, the same bits), else the numpy code.
+    Eq. (14) or (18) by the one kernel (:func:`gimbalpin.motion.relative.soa_points`: the
+    compiled pass, which checks finiteness in the same pass, else numpy after the check).
     """
     n = len(f)
-    P = _per_state(pts, single, n, "point.position")
-    U = None if vel is None else _per_state(vel, v_single, n, "point.velocity")
-    K = kernels(3 * n)
-    if K is None:
+    _per_state(pts, single, n, "point.position")
+    if vel is not None:
+        _per_state(vel, v_single, n, "point.velocity")
+    if kernels(3 * n) is None:
         check_finite_points(pts, "point.position", single)
         if vel is not None:
             check_finite_points(vel, "point.velocity", v_single)
-        return _batch_velocity(f, P, U) if velocity else _batch_position(f, P)
-    out = np.empty((n, 3))
-    arrays = [np.ascontiguousarray(a) for a in (f.RT, f.p, f.omega, f.v)]
-    u = _NONE if U is None else np.ascontiguousarray(U.T).reshape(-1)
-    bad = K.batch_points(*arrays, np.ascontiguousarray(P.T).reshape(-1), u, velocity,
-                         out.reshape(-1))
+    x = pts[0] if single else pts
+    u = None if vel is None else (vel[0] if v_single else vel)
+    out, bad = soa_points(f.RT, f.p, f.omega, f.v, x, u, velocity)
     if bad & 1:
         raise_non_finite_points(pts, "point.position", single)
     if bad & 2 and vel is not None:
         raise_non_finite_points(vel, "point.velocity", v_single)
     return out
-
-
-def _batch_position(f: BatchFrame, p: np.ndarray) -> np.ndarray:
-    d = p - f.p
-    return np.stack([f.RT[k][0] * d[0] + f.RT[k][1] * d[1] + f.RT[k][2] * d[2]
-                     for k in range(3)], axis=1)
-
-
-def _batch_velocity(f: BatchFrame, p: np.ndarray, vel: np.ndarray | None) -> np.ndarray:
-    d = p - f.p
-    w = f.omega
-    rel = np.stack([d[1] * w[2] - d[2] * w[1], d[2] * w[0] - d[0] * w[2],
-                    d[0] * w[1] - d[1] * w[0]])  # -omega x d
-    rel -= f.v
-    if vel is not None:
-        rel += vel
-    return np.stack([f.RT[k][0] * rel[0] + f.RT[k][1] * rel[1] + f.RT[k][2] * rel[2]
-                     for k in range(3)], axis=1)
 
 
 def point_position(motion: Motion, p_i_w: Any, frame: str = "camera", *,
@@ -282,12 +262,10 @@ def point_velocity(motion: Motion, p_i_w: Any, v_i_w: Any = None,
     if isinstance(f, BatchFrame):
         pdot = _batch(f, pts, single, vel, v_single, velocity=True)
         return pdot.T if layout == "columns" else pdot
-    # pdot = -v - omega x (R^T d) + R^T u, d = p - p_f: with S = [omega]x, omega x x = S x,
-    # so pdot = -(S R^T) d - v + R^T u, one pass over the points (_affine: the origin
-    # subtracted first, accurate far from W's origin). One velocity u for every point is
-    # folded into v (v - R^T u).
-    M = np.dot(f.R_wf, pin.skew(f.twist_local[3:])).T  # -(S R^T) = (R S)^T, S^T = -S
-    v = f.twist_local[:3]
+    # eq. (18) as the affine map of d = p - p_f (module relative: velocity_map), one pass
+    # over the points (_affine: the origin subtracted first, accurate far from W's origin).
+    # One velocity u for every point is folded into v (v - R^T u).
+    M, v = velocity_map(f)
     if vel is not None and vel.shape[0] not in (1, pts.shape[0]):
         raise InvalidInputError(
             "point.velocity", f"one velocity (3,) or one per point ({pts.shape[0]}, 3)",

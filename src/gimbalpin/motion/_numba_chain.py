@@ -1,0 +1,220 @@
+"""The batch path's compiled chain (numba; imported by :mod:`.batch_kernel` once numba runs).
+
+:func:`chain_pass` walks one rig's chain (:class:`~gimbalpin.motion.batch_kernel.ChainArrays`)
+for a block of states. It is vectorised *across the states*: the block is cut into chunks of
+:data:`CH` states, and every stage (the body, each joint, each frame) is one loop over a chunk,
+on buffers of 18 rows of :data:`CH` numbers each (a structure of arrays that stays in L1/L2).
+The rows are read and written at constant offsets of one flat buffer, so that the compiler can
+prove the loads and stores of a loop apart with one check and vectorises it (with a 2-D array
+or one array per row it does not: too many pointers to check, and the loop runs scalar, 3-4x
+slower). A joint's sine and cosine come from :func:`_sincos`, a polynomial the compiler
+vectorises too (libm's ``cos`` and ``sin`` cost 8 ns each here, a quarter of the pass).
+
+Buffer rows (a step's, the body's, a frame's): 0-8 the rotation R_wf row-major (R[i, j] at row
+3i + j), 9-11 the origin p [m]; then for a step 12-14 its joint's world axis and 15-17 its
+origin [m], for the body 12-14 omega_B and 15-17 v_B (world axes), for a frame 12-14 omega_F
+[rad/s] and 15-17 v_F [m/s].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._numba import _kernel
+
+__all__ = ["CH", "chain_pass"]
+
+#: States per chunk: 256 states x 18 rows of float64 (36 KiB per buffer) stay in cache.
+CH = 256
+_ROWS = 18
+_OPT = {"nogil": True, "fastmath": {"contract"}}
+#: |x| beyond which :func:`_sincos` calls libm (its reduction by pi/2 is exact below 2^20).
+_SINCOS_MAX = 1.0e5
+
+
+@njit(**_OPT)
+def _sincos(x, m, c_out, s_out):  # noqa: D417
+    """c_out[k], s_out[k] = cos x[k], sin x[k] for k < m (within an ulp or so).
+
+    Cody and Waite's reduction by pi/2 in three parts (exact for |x| < 2^20 pi/2) and fdlibm's
+    polynomials on [-pi/4, pi/4]; beyond :data:`_SINCOS_MAX` (and for NaN, inf) libm's.
+    """
+    for k in range(m):
+        a = x[k]
+        n = np.rint(a * 0.63661977236758134308)
+        r = ((a - n * 1.57079632673412561417e+00) - n * 6.07710050630396597660e-11) \
+            - n * 2.02226624871116645580e-21
+        z = r * r
+        sp = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03 + z * (
+            -1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (
+                -2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))))
+        cp = 1.0 - 0.5 * z + z * z * (4.16666666666666019037e-02 + z * (
+            -1.38888888888741095749e-03 + z * (2.48015872894767294178e-05 + z * (
+                -2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
+                                                   + z * -1.13596475577881948265e-11)))))
+        h = n * 0.5
+        odd = h != np.floor(h)  # quadrant n mod 4: odd, and >= 2
+        q = n * 0.25
+        hi = (q - np.floor(q)) >= 0.5
+        s1 = cp if odd else sp
+        c1 = sp if odd else cp
+        c1 = -c1 if odd else c1
+        c_out[k] = -c1 if hi else c1
+        s_out[k] = -s1 if hi else s1
+    for k in range(m):
+        if not abs(x[k]) <= _SINCOS_MAX:
+            c_out[k], s_out[k] = np.cos(x[k]), np.sin(x[k])
+
+
+@njit(**_OPT)
+def _place(src, dst, m, M, t):  # noqa: D417
+    """Rows 0-11 of dst: the pose of src's rows 0-11 times the fixed placement (M, t)."""
+    m00, m01, m02, m10, m11, m12 = M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2]
+    m20, m21, m22, t0, t1, t2 = M[2, 0], M[2, 1], M[2, 2], t[0], t[1], t[2]
+    for i in range(3):  # one row of R per loop over the states (vectorised)
+        o = 3 * i * CH
+        a_0, a_1, a_2 = src[o:o + CH], src[o + CH:o + 2 * CH], src[o + 2 * CH:o + 3 * CH]
+        b_0, b_1, b_2 = dst[o:o + CH], dst[o + CH:o + 2 * CH], dst[o + 2 * CH:o + 3 * CH]
+        p_in, p_out = src[(9 + i) * CH:(10 + i) * CH], dst[(9 + i) * CH:(10 + i) * CH]
+        for k in range(m):
+            a0, a1, a2 = a_0[k], a_1[k], a_2[k]
+            p_out[k] = p_in[k] + (a0 * t0 + a1 * t1 + a2 * t2)
+            b_0[k] = a0 * m00 + a1 * m10 + a2 * m20
+            b_1[k] = a0 * m01 + a1 * m11 + a2 * m21
+            b_2[k] = a0 * m02 + a1 * m12 + a2 * m22
+
+
+@njit(**_OPT)
+def _turn(dst, cos, sin, m, e):  # noqa: D417
+    """The joint's world axis and origin into dst (rows 12-17), then R times Rot(e, q).
+
+    Rodrigues' Rot = c I + s [e]x + (1 - c) e e^T, with c = cos[k], s = sin[k].
+    """
+    e0, e1, e2 = e[0], e[1], e[2]
+    for i in range(3):  # one row of R per loop over the states (vectorised)
+        o = 3 * i * CH
+        b_0, b_1, b_2 = dst[o:o + CH], dst[o + CH:o + 2 * CH], dst[o + 2 * CH:o + 3 * CH]
+        ax, org = dst[(12 + i) * CH:(13 + i) * CH], dst[(15 + i) * CH:(16 + i) * CH]
+        p = dst[(9 + i) * CH:(10 + i) * CH]
+        for k in range(m):
+            c = cos[k]
+            sn = sin[k]
+            oc = 1.0 - c
+            b0, b1, b2 = b_0[k], b_1[k], b_2[k]
+            ax[k] = b0 * e0 + b1 * e1 + b2 * e2
+            org[k] = p[k]
+            b_0[k] = b0 * (c + oc * e0 * e0) + b1 * (oc * e1 * e0 + sn * e2) \
+                + b2 * (oc * e2 * e0 - sn * e1)
+            b_1[k] = b0 * (oc * e0 * e1 - sn * e2) + b1 * (c + oc * e1 * e1) \
+                + b2 * (oc * e2 * e1 + sn * e0)
+            b_2[k] = b0 * (oc * e0 * e2 + sn * e1) + b1 * (oc * e1 * e2 - sn * e0) \
+                + b2 * (c + oc * e2 * e2)
+
+
+@njit(**_OPT)
+def _twist(fb, body, m):  # noqa: D417
+    """A frame's rows 12-17: omega_B and v_B + omega_B x (p_F - p_B)."""
+    for k in range(m):
+        w0, w1, w2 = body[12 * CH + k], body[13 * CH + k], body[14 * CH + k]
+        d0 = fb[9 * CH + k] - body[9 * CH + k]
+        d1 = fb[10 * CH + k] - body[10 * CH + k]
+        d2 = fb[11 * CH + k] - body[11 * CH + k]
+        fb[12 * CH + k], fb[13 * CH + k], fb[14 * CH + k] = w0, w1, w2
+        fb[15 * CH + k] = body[15 * CH + k] + (w1 * d2 - w2 * d1)
+        fb[16 * CH + k] = body[16 * CH + k] + (w2 * d0 - w0 * d2)
+        fb[17 * CH + k] = body[17 * CH + k] + (w0 * d1 - w1 * d0)
+
+
+@njit(**_OPT)
+def _add_joint(fb, step, rate, m):  # noqa: D417
+    """A frame's twist plus its joint's: a qdot, and (a qdot) x (p_F - o) (step rows 12-17)."""
+    for k in range(m):
+        qd = rate[k]
+        a0, a1, a2 = step[12 * CH + k] * qd, step[13 * CH + k] * qd, step[14 * CH + k] * qd
+        d0 = fb[9 * CH + k] - step[15 * CH + k]
+        d1 = fb[10 * CH + k] - step[16 * CH + k]
+        d2 = fb[11 * CH + k] - step[17 * CH + k]
+        fb[12 * CH + k] += a0
+        fb[13 * CH + k] += a1
+        fb[14 * CH + k] += a2
+        fb[15 * CH + k] += a1 * d2 - a2 * d1
+        fb[16 * CH + k] += a2 * d0 - a0 * d2
+        fb[17 * CH + k] += a0 * d1 - a1 * d0
+
+
+@_kernel(**_OPT)
+def chain_pass(R_wb, p_b, v_b, w_b, q, qd, cs, start, parent, Rs, ts, role, axis, fparent,
+               fR, ft, support, want, RT, P, W, V):  # noqa: D417
+    """The batch path's chain for the n states of one block (:mod:`.batch_kernel`).
+
+    Inputs, per state k < n: R_wb (n, 3, 3), p_b, v_b (n, 3) in W, w_b (n, 3) omega_B in B;
+    q, qd (4, n) the role joints' angles [rad] and rates [rad/s]; cs (2, 2, n) the cosines
+    and sines of the two stabilizer joints (the levelling's). The chain: the arrays of
+    :class:`~gimbalpin.motion.batch_kernel.ChainArrays`. Per state: the body's pose, then
+    each step from its parent's (parent -1: the body): its fixed placement, and
+    for a role joint r its world axis a_r and origin o_r, then the rotation about its axis;
+    each frame f with want[f] >= 0: its placement on its parent step, omega_F = omega_B +
+    sum a_r qd_r and v_F = v_B + omega_B x (p_F - p_B) + sum (a_r qd_r) x (p_F - o_r) over
+    the roles with support[f, r], written at column start + k of slot want[f] of RT
+    (M, 3, 3, N) (RT[m, c, i] = R_wf[i, c]), P, W, V (M, 3, N).
+    """
+    n = q.shape[1]
+    S = parent.shape[0]
+    buf = np.empty((S + 2) * _ROWS * CH)  # steps 0..S-1, the body (S), a frame (S + 1)
+    trig = np.empty(12 * CH)  # rows 2r, 2r + 1: cos, sin of role r; 8 + r: its rate
+    body = buf[S * _ROWS * CH:(S + 1) * _ROWS * CH]
+    fb = buf[(S + 1) * _ROWS * CH:]
+    for c0 in range(0, n, CH):
+        m = min(CH, n - c0)
+        for k in range(m):
+            g = c0 + k
+            wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
+            for i in range(3):
+                r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
+                body[3 * i * CH + k], body[(3 * i + 1) * CH + k] = r0, r1
+                body[(3 * i + 2) * CH + k] = r2
+                body[(9 + i) * CH + k] = p_b[g, i]
+                body[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
+                body[(15 + i) * CH + k] = v_b[g, i]
+        for r in range(4):
+            if r < 2:
+                for k in range(m):
+                    trig[2 * r * CH + k] = cs[r, 0, c0 + k]
+                    trig[(2 * r + 1) * CH + k] = cs[r, 1, c0 + k]
+            else:
+                _sincos(q[r, c0:c0 + m], m, trig[2 * r * CH:(2 * r + 1) * CH],
+                        trig[(2 * r + 1) * CH:(2 * r + 2) * CH])
+            for k in range(m):
+                trig[(8 + r) * CH + k] = qd[r, c0 + k]
+        for s in range(S):
+            a = parent[s] if parent[s] >= 0 else S
+            src = buf[a * _ROWS * CH:(a + 1) * _ROWS * CH]
+            dst = buf[s * _ROWS * CH:(s + 1) * _ROWS * CH]
+            _place(src, dst, m, Rs[s], ts[s])
+            r = role[s]
+            if r >= 0:
+                _turn(dst, trig[2 * r * CH:(2 * r + 1) * CH],
+                      trig[(2 * r + 1) * CH:(2 * r + 2) * CH], m, axis[s])
+        for f in range(fparent.shape[0]):
+            slot = want[f]
+            if slot < 0:
+                continue
+            a = fparent[f] if fparent[f] >= 0 else S
+            _place(buf[a * _ROWS * CH:(a + 1) * _ROWS * CH], fb, m, fR[f], ft[f])
+            _twist(fb, body, m)
+            for s in range(S):
+                r = role[s]
+                if r >= 0 and support[f, r]:
+                    _add_joint(fb, buf[s * _ROWS * CH:(s + 1) * _ROWS * CH],
+                               trig[(8 + r) * CH:(9 + r) * CH], m)
+            col = start + c0
+            for i in range(3):
+                for c in range(3):
+                    out = RT[slot, c, i]
+                    for k in range(m):
+                        out[col + k] = fb[(3 * i + c) * CH + k]
+                for dst2, row in ((P, 9), (W, 12), (V, 15)):
+                    out = dst2[slot, i]
+                    for k in range(m):
+                        out[col + k] = fb[(row + i) * CH + k]
