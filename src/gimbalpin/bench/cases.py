@@ -187,7 +187,7 @@ def case_batch(n: int, repeats: int) -> list[dict]:
              "what": f"{n} states, batch vs a loop of the hot path: {mode}",
              "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_loop * 1e6,
              "ratio": per_c / per_loop},
-            {"case": "c", "key": f"c-raw-{mode}", "n": n, "target": 0.5,
+            {"case": "c", "key": f"c-raw-{mode}", "n": n, "target": 0.1,
              "what": f"{n} states, batch vs raw Pinocchio per state: {mode}",
              "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_raw * 1e6,
              "ratio": per_c / per_raw},
