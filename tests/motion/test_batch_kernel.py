@@ -10,6 +10,7 @@ import pytest
 import gimbalpin as gp
 from gimbalpin.motion.batch import batch_motion
 from gimbalpin.motion.kernels import MIN_KERNEL_SIZE, using
+from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.state import StateBatch
 from rigs import general_rigs
 
@@ -31,7 +32,7 @@ def _mixed_lock(sc):
 
 
 def _check(rig, label):
-    sc = gp.sample_scenarios(rig, N, seed=31)
+    sc = sample_scenarios(rig, N, seed=31)
     states = _mixed_lock(sc) if rig.settings.stabilizer_mode == "lock" else [s.state for s in sc]
     batch = StateBatch.from_states(states)
     P = np.array([s.p_i_w for s in sc])
@@ -101,7 +102,7 @@ def test_chain_arrays_are_read_from_the_model():
 
 def test_blocks_chunks_and_shared_point(rig):
     """Over blocks of 8192 and chunks of 256, with one point for every state."""
-    sc = gp.sample_scenarios(rig, 9000, seed=8)
+    sc = sample_scenarios(rig, 9000, seed=8)
     batch = StateBatch.from_states([s.state for s in sc])
     point, vel = np.array([5.0, -3.0, 1.0]), np.array([0.5, 0.2, -0.1])
     with using("numpy"):
@@ -117,7 +118,7 @@ def test_blocks_chunks_and_shared_point(rig):
 
 
 def test_errors_name_the_state_in_the_compiled_pass(rig):
-    sc = gp.sample_scenarios(rig, N, seed=2)
+    sc = sample_scenarios(rig, N, seed=2)
     states = [s.state for s in sc]
     states[690] = gp.State.from_rpy([0, 0, 0], [0.1, math.pi / 2, 0.2])
     with using("numba"), pytest.raises(gp.SingularityError, match="state 690"):

@@ -23,6 +23,7 @@ from gimbalpin.motion.relative import (
     soa_points,
     velocity_map,
 )
+from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.state import StateBatch
 
 from conftest import TOL_EXACT, TOL_FD, assert_close
@@ -52,7 +53,7 @@ def test_kernel_equals_finite_differences(rig, generic_state):
 
 def test_frame_motions_satisfy_the_protocol(rig, generic_state):
     m = gp.camera_motion(rig, generic_state)
-    sc = gp.sample_scenarios(rig, 5, seed=1)
+    sc = sample_scenarios(rig, 5, seed=1)
     res = batch_motion(rig, StateBatch.from_states([s.state for s in sc]))
     for f in (m.camera, m.optical, res.camera, FrameAt(np.eye(3), np.zeros(3), np.zeros(3),
                                                         np.zeros(3))):
@@ -86,7 +87,7 @@ def test_one_state_many_points_and_the_affine_map(rig, generic_state, accel):
 def test_n_states_through_the_kernel(rig, accel):
     if accel == "numba":
         pytest.importorskip("numba")
-    sc = gp.sample_scenarios(rig, 800, seed=9)
+    sc = sample_scenarios(rig, 800, seed=9)
     batch = StateBatch.from_states([s.state for s in sc])
     P = np.array([s.p_i_w for s in sc])
     U = np.array([s.v_i_w for s in sc])
