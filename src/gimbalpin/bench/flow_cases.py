@@ -32,7 +32,7 @@ from ..motion.points import point_position, point_velocity
 from ..routes.sampling import sample_scenarios
 from ..sensor.flow import flow_field
 from ..sensor.ground import ground_depth
-from .timing import check_equal, pair
+from .timing import check_equal, pair, ratio_row
 
 __all__ = ["blas_threads", "case_flow"]
 
@@ -93,13 +93,10 @@ def case_flow(rig: Rig, repeats: int) -> list[dict[str, Any]]:
         check_equal(f"(f) float32 flow against float64 ({used})", f32, f64, 1e-6)
         c, b = pair(lambda accel=accel: _with(accel, lambda: flow_field(motion, depth, k)),
                     image.copy, 3, repeats)
-        row = {"case": "f", "key": f"f-flow-{used}",
-               "what": f"flow field, 1920x1080 f32 depth ({used}) vs copying (H, W, 3) f32",
-               "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b,
-               "accelerator": used, "blas": threads}
-        if accel == accels[0]:
-            row["target"] = 4.0
-        out.append(row)
+        out.append(ratio_row(
+            "f", f"f-flow-{used}",
+            f"flow field, 1920x1080 f32 depth ({used}) vs copying (H, W, 3) f32", c, b,
+            4.0 if accel == accels[0] else None, accelerator=used, blas=threads))
     n = 1_000_000
     rng = np.random.default_rng(0)
     rows = rng.uniform(-50, 50, (n, 3)) + motion.camera.p_f_w
@@ -124,11 +121,8 @@ def case_flow(rig: Rig, repeats: int) -> list[dict[str, Any]]:
                         got if layout == "rows" else got.T, refs[fn])
             c, b = pair(run, pts.copy, 3, repeats)
             key = "points" if fn is point_velocity else "position"
-            row = {"case": "g", "key": f"g-{key}-{layout}-{used}", "n": n,
-                   "what": f"one state, 10^6 points{what} as {layout} ({used}) vs copying them",
-                   "candidate_us": c * 1e6, "baseline_us": b * 1e6, "ratio": c / b,
-                   "accelerator": used, "blas": threads}
-            if accel == accels[0]:
-                row["target"] = 2.0
-            out.append(row)
+            out.append(ratio_row(
+                "g", f"g-{key}-{layout}-{used}",
+                f"one state, 10^6 points{what} as {layout} ({used}) vs copying them", c, b,
+                2.0 if accel == accels[0] else None, n=n, accelerator=used, blas=threads))
     return out

@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from ..errors import BenchError
 
-__all__ = ["BenchError", "check_equal", "machine", "pair", "time_per_call"]
+__all__ = ["BenchError", "check_equal", "machine", "pair", "ratio_row", "time_per_call"]
 
 
 def machine() -> dict[str, Any]:
@@ -53,6 +53,26 @@ def pair(candidate: Callable[[], Any], baseline: Callable[[], Any], inner: int,
         c.append(time_per_call(candidate, inner))
         b.append(time_per_call(baseline, inner))
     return statistics.median(c), statistics.median(b)
+
+
+def ratio_row(case: str, key: str, what: str, candidate_s: float, baseline_s: float,
+              target: float | None = None, **extra: Any) -> dict[str, Any]:
+    """One row of the report: a candidate's time against its baseline's, in one run.
+
+    Args:
+        case: the case letter.
+        key: the row's stable name (``--compare`` matches on it).
+        what: the words of the report.
+        candidate_s: seconds per call of the candidate.
+        baseline_s: seconds per call of its baseline.
+        target: the ratio the candidate must stay at or under, or None (not a target row).
+        extra: more columns (``n``, ``accelerator``, ``blas``, ...).
+    """
+    row = {"case": case, "key": key, "what": what, **extra, "candidate_us": candidate_s * 1e6,
+           "baseline_us": baseline_s * 1e6, "ratio": candidate_s / baseline_s}
+    if target is not None:
+        row["target"] = target
+    return row
 
 
 def check_equal(name: str, a: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> None:

@@ -90,6 +90,17 @@ def _unknown(section: Mapping[str, Any], known: set[str], where: str) -> None:
     no_unknown_keys(section, where, known)
 
 
+def _section(data: Mapping[str, Any], key: str, known: set[str], required: set[str],
+             expected: str) -> Mapping[str, Any]:
+    """The table ``[key]``: no key outside ``known``, every key of ``required`` present."""
+    table = _table(data, key)
+    _unknown(table, known, key)
+    missing = sorted(required - set(table))
+    if missing:
+        raise InvalidInputError(f"{key}.{missing[0]}", expected, f"missing {missing}")
+    return table
+
+
 def _table(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:
     return as_mapping(data, key, required=False, what="a TOML table")
 
@@ -122,12 +133,7 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
         raise InvalidInputError("rig.package_dirs", "a list of folder paths", repr(dirs))
     package_dirs = tuple(str(d if Path(d).is_absolute() else base_dir / d) for d in dirs)
 
-    roles = _table(data, "roles")
-    _unknown(roles, _ROLE_KEYS, "roles")
-    missing = sorted(_REQUIRED_ROLES - set(roles))
-    if missing:
-        raise InvalidInputError(f"roles.{missing[0]}", "the URDF name for this role",
-                                f"nothing (missing: {missing})")
+    roles = _section(data, "roles", _ROLE_KEYS, _REQUIRED_ROLES, "the URDF name for this role")
     names: dict[str, str | None] = {k: _string(roles, k, "roles") for k in roles}
     names.setdefault("stabilizer_frame", None)
     names.setdefault("optical_frame", None)
@@ -151,12 +157,8 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
 
     camera: dict[str, Any] | None = None
     if "camera" in data:
-        cam = _table(data, "camera")
-        _unknown(cam, _CAMERA_KEYS, "camera")
-        miss = sorted(_CAMERA_KEYS - set(cam))
-        if miss:
-            raise InvalidInputError(f"camera.{miss[0]}", "all of fx, fy, cx, cy, width, height",
-                                    f"missing {miss}")
+        cam = _section(data, "camera", _CAMERA_KEYS, _CAMERA_KEYS,
+                       "all of fx, fy, cx, cy, width, height")
         Intrinsics.from_mapping(cam)  # the one validation of intrinsics (optics.py)
         camera = dict(cam)
     settings = RigSettings(names=names, held=held, enforce_limits=enforce,

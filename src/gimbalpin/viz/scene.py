@@ -261,17 +261,13 @@ def view_scenario() -> Scenario:
 
     Its camera is tilted 35 deg down at a ground mark about 3.5 m ahead on the left.
     """
-    state = State.from_rpy(
-        position=[0.0, 0.0, 2.5],
-        rpy=np.radians([8.0, -4.0, 40.0]),
-        linear_velocity=[1.2, 1.0, 0.1],
-        angular_velocity=[0.1, -0.05, 0.3],
-        gimbal_yaw=math.radians(20.0),
-        gimbal_pitch=math.radians(35.0),
-        gimbal_yaw_rate=0.3,
-        gimbal_pitch_rate=-0.1,
-    )
-    return Scenario(state, np.array([1.8, 3.0, 0.0]), np.zeros(3))
+    return Scenario.from_dict({  # a state file's dictionary (README, "State files")
+        "body": {"position": [0.0, 0.0, 2.5], "rpy": np.radians([8.0, -4.0, 40.0]).tolist(),
+                 "linear_velocity": [1.2, 1.0, 0.1], "angular_velocity": [0.1, -0.05, 0.3]},
+        "gimbal": {"yaw": math.radians(20.0), "pitch": math.radians(35.0), "yaw_rate": 0.3,
+                   "pitch_rate": -0.1},
+        "point": {"position": [1.8, 3.0, 0.0]},
+    })
 
 
 def builtin_manoeuvre(duration: float = 6.0, fps: float = 25.0) -> list[tuple[float, State]]:
