@@ -13,18 +13,54 @@ from collections.abc import Iterable
 __all__ = [
     "GimbalpinDeprecationWarning",
     "GimbalpinError",
+    "GimbalpinWarning",
     "InputFileError",
     "InvalidInputError",
     "JointLimitError",
     "MissingDependencyError",
     "MissingNameError",
+    "RemoteViewerWarning",
+    "RepairedLogWarning",
     "RigError",
     "SingularityError",
+    "Terminated",
 ]
 
 
 class GimbalpinError(Exception):
     """Root of all errors raised on purpose by gimbalpin."""
+
+
+class GimbalpinWarning(UserWarning):
+    """Base class of gimbalpin's warnings."""
+
+
+class RepairedLogWarning(GimbalpinWarning):
+    """A flight log's data was repaired as documented (once per log, saying how much).
+
+    E.g. attitude quaternions off unit norm by more than round-off, normalised.
+    """
+
+
+class RemoteViewerWarning(GimbalpinWarning):
+    """The viewer's server listens on an address other hosts can reach (not loopback)."""
+
+
+class Terminated(SystemExit):
+    """The process was asked to stop by a signal (SIGTERM, SIGHUP) while writing outputs.
+
+    Raised by the handler :class:`gimbalpin.output_files.OutputFiles` installs while it holds
+    temporary files, so that they are removed on the way out; a ``SystemExit`` (no traceback,
+    ``except Exception`` does not catch it) whose code is 128 + the signal's number, as a
+    shell reports a process the signal ended.
+
+    Attributes:
+        signum: the signal's number.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        super().__init__(128 + self.signum)
 
 
 class GimbalpinDeprecationWarning(DeprecationWarning):

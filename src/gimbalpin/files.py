@@ -12,7 +12,7 @@ names the file and says what it should be.
 Limits [bytes] (real files are far smaller): :data:`MAX_CONFIG_BYTES` for rig configs,
 :data:`MAX_JSON_BYTES` for state files and reports, :data:`MAX_CSV_BYTES` for states CSVs,
 :data:`MAX_ULOG_BYTES` for PX4 logs (which pyulog streams; only their size is checked), and
-``gimbalpin.urdfio.MAX_URDF_BYTES`` for URDFs.
+``MAX_URDF_BYTES`` for URDFs, all stated in :mod:`gimbalpin.limits` (and importable here).
 
 A JSON file is parsed by :func:`parse_json`: a key given twice in one object is an error naming
 it (never last-wins), an integer or a float beyond float range stays too large to pass the
@@ -32,6 +32,7 @@ import stat
 from typing import Any, BinaryIO
 
 from .errors import InputFileError, InvalidInputError
+from .limits import MAX_CONFIG_BYTES, MAX_CSV_BYTES, MAX_JSON_BYTES, MAX_ULOG_BYTES
 
 __all__ = [
     "MAX_CONFIG_BYTES",
@@ -45,15 +46,6 @@ __all__ = [
     "read_input_text",
     "shown_path",
 ]
-
-#: Largest rig config (TOML) accepted [bytes].
-MAX_CONFIG_BYTES = 1 << 20
-#: Largest state file or JSON report accepted [bytes].
-MAX_JSON_BYTES = 1 << 20
-#: Largest states CSV accepted [bytes] (about a million rows).
-MAX_CSV_BYTES = 200 << 20
-#: Largest PX4 ULog accepted [bytes] (pyulog streams it; hours of flight are far smaller).
-MAX_ULOG_BYTES = 2 << 30
 
 _CHUNK = 1 << 20
 _OPEN_FLAGS = (os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)

@@ -45,6 +45,7 @@ from ..errors import (
 )
 from ..files import shown_path
 from ..inputs import as_scalar
+from ..limits import MAX_REPLAY_SAMPLES  # stated in gimbalpin.limits; importable here
 from ..state import StateBatch
 from .series import (
     RESULT_COLUMNS,
@@ -80,8 +81,6 @@ _TOPICS = ("vehicle_attitude", "vehicle_local_position")
 #: PX4's validity flags of ``vehicle_local_position`` -> the fields each one vouches for.
 VALIDITY_FLAGS = {"xy_valid": ("x", "y"), "z_valid": ("z",), "v_xy_valid": ("vx", "vy"),
                   "v_z_valid": ("vz",)}
-#: Most samples a replay makes (about 5.5 hours at 50 Hz).
-MAX_REPLAY_SAMPLES = 1_000_000
 
 
 def frd_ned_to_zup(q_wxyz_ned_frd: np.ndarray, p_ned: np.ndarray, v_ned: np.ndarray,

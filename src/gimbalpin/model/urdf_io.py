@@ -21,8 +21,9 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputFileError, RigError
+from ..errors import GimbalpinWarning, InputFileError, RigError
 from ..files import read_input_bytes, shown_path
+from ..limits import MAX_URDF_BYTES  # stated in gimbalpin.limits; importable here
 from ..output_files import atomic_write  # it lived here in gimbalpin 0.1; kept importable
 
 __all__ = [
@@ -40,8 +41,6 @@ __all__ = [
     "warn_missing_meshes",
 ]
 
-#: Largest URDF accepted [bytes]; real robot descriptions are far smaller.
-MAX_URDF_BYTES = 50 * 1024 * 1024
 
 #: Byte order marks (longest first): UTF-8 is accepted and dropped, the others refused.
 _BOMS = ((b"\x00\x00\xfe\xff", "UTF-32 (big-endian)"),
@@ -58,10 +57,6 @@ _DECL_ENCODING = re.compile(rb"encoding[ \t\r\n]*=[ \t\r\n]*[\"']?([^\"' \t\r\n?
 #: ``<!`` that opens neither a comment nor a CDATA section: a DTD or one of its declarations.
 _MARKUP_DECL = re.compile(r"<!(?!--|\[CDATA\[)")
 _DECL_WORD = re.compile(r"\s*([A-Za-z]*)")
-
-
-class GimbalpinWarning(UserWarning):
-    """Base class of gimbalpin's warnings."""
 
 
 class MissingMeshWarning(GimbalpinWarning):

@@ -21,12 +21,11 @@ import numpy as np
 
 from ..errors import InputFileError, MissingDependencyError
 from ..files import read_input_bytes, shown_path
+from ..limits import MAX_DEPTH_BYTES  # stated in gimbalpin.limits; importable here
 from ..model.camera import Intrinsics
 
 __all__ = ["MAX_DEPTH_BYTES", "load_depth"]
 
-#: Largest depth file accepted [bytes] (a 4K float64 image is 66 MB).
-MAX_DEPTH_BYTES = 512 << 20
 _WHAT = "a depth image (.npy of float metres, or a 16-bit PNG of millimetres)"
 _NPY_MAGIC = b"\x93NUMPY"
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
