@@ -152,7 +152,7 @@ def test_track_errors_write_nothing(tmp_path, capsys):
     out = tmp_path / "t.csv"
     path = states_csv(tmp_path)
     one_line_error(capsys, ["track", path, "--target", "1", "nan", "0", "--out", str(out)],
-                   "target.position")
+                   "argument --target")  # checked where it is parsed, named as typed
     assert main(["track", path, "--target", "1", "1", "0", "--out", str(out),
                  "--command-rate", "0"]) == 2
     assert "positive number" in capsys.readouterr().err

@@ -260,5 +260,6 @@ def test_a_point_that_overflows_a_series_is_named(tmp_path, capsys):
         code, stdout, err = _run(["series", str(src), "--point", *point, "--out", str(out)],
                                  capsys)
         assert code == 2 and not out.exists(), err
-        assert err.startswith("gimbalpin series: error: --point: expected values small enough")
-        assert re.search(r"at .*in\.csv line \d overflowed", err), err
+        # refused where it is parsed (issue 22), before the CSV is read: named as typed
+        assert err.startswith("gimbalpin series: error: argument --point: expected a finite "
+                              "number within +-1e+09 m"), err

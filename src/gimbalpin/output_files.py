@@ -1,24 +1,35 @@
-"""Writing a command's outputs: all of them, or none.
+"""Writing a command's outputs: all of them, or none, and never over what must stay.
 
 Every file gimbalpin writes for a user (a results CSV and its plot, a URDF and its config, an
-HTML view, a benchmark report) goes through :class:`OutputFiles`:
+HTML view, arrays, a telemetry log, a benchmark report) goes through :class:`OutputFiles`:
 
-* :func:`check_output_path` first, before any work: the folder exists and can be written, the
-  target is not a folder or a device, and (without overwriting) does not exist yet; so a bad
-  ``--plot`` path fails before the computation, never after the CSV was written;
+* :meth:`OutputFiles.check` first, before any work: the folder exists and can be written; the
+  target is not a folder, a device, a FIFO, a socket or a symbolic link (only a regular file is
+  ever replaced); it is none of the command's own inputs (:meth:`OutputFiles.add_input`: the
+  same file, by device and inode, however it is named: ``replay log.ulg --out log.ulg`` is
+  refused before the log is read); without overwriting, it does not exist yet; and no two
+  outputs share a target. So a bad ``--plot`` path fails before the computation, never after
+  the CSV was written;
 * each output is written to a temporary file beside its target (same folder, so a rename
-  moves it; the same suffix, so a writer that goes by the suffix, e.g. matplotlib, still can);
-* :meth:`OutputFiles.commit` moves every temporary file into place only when all of them were
-  written. A target that existed is kept (a hard link) until all moves succeeded, so that if
-  one move fails the others are undone: with ``--force`` over an existing pair, both files are
-  replaced or neither is. On any error the temporary files are removed, and so is a folder the
-  transaction created.
+  moves it; the same suffix, so a writer that goes by the suffix, e.g. matplotlib, still can).
+  A write error names the user's file, never the temporary one;
+* :meth:`OutputFiles.commit` checks every target again (a FIFO or a link put there meanwhile
+  is refused), then moves every temporary file into place. A target that existed is kept (a
+  hard link) until all moves succeeded, so that if one move fails the others are undone: with
+  ``--force`` over an existing pair, both files are replaced or neither is. SIGTERM, SIGHUP
+  and SIGINT are held off while the files move;
+* on any error, and on SIGTERM, SIGHUP or SIGINT while temporary files exist, they are removed
+  (and so is a folder the transaction created): while it holds temporary files, a transaction
+  in the main thread turns those signals, where they would end the process outright, into
+  :class:`~gimbalpin.errors.Terminated` (exit code 128 + the signal's number).
 
 Used as a context manager, the transaction commits on success and discards on an exception::
 
-    with OutputFiles() as out:
-        out.write_text("rig.urdf", urdf)
-        out.write_text("rig.toml", config)
+    with OutputFiles(inputs=[log]) as out:
+        out.check(csv_path, "the results CSV (--out)")   # before the work
+        ...
+        out.write_text(csv_path, text, "the results CSV (--out)")
+        out.write_with(png_path, lambda tmp: fig.savefig(tmp), "the plot (--plot)")
 """
 
 from __future__ import annotations
@@ -27,84 +38,77 @@ import contextlib
 import os
 import secrets
 import shutil
-import stat
+import signal
+import threading
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-from .errors import InputFileError
+from .errors import GimbalpinError, InputFileError, Terminated
 from .files import shown_path
+from .output_paths import (
+    ANY_OUTPUT,
+    check_output_path,
+    identity,
+    not_writable,
+    plot_format,
+    refuse_special,
+)
+from .output_paths import key as _key
 
-__all__ = ["OutputFiles", "atomic_write", "check_output_path"]
+__all__ = ["OutputFiles", "atomic_write", "check_output_path", "plot_format"]
+
+_ANY = ANY_OUTPUT
+_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP", "SIGINT") if hasattr(signal, n))
 
 
-_ANY = "an output file"
+# ------------------------------------------------------------------ signals
+_lock = threading.Lock()
+_active: set[int] = set()  # id() of the transactions holding temporary files
+_saved: dict[int, Any] = {}  # signal -> the handler it had before
 
 
-def _key(path: Path) -> str:
-    return os.path.normcase(os.path.abspath(path))
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated(signum)
 
 
-def _not_writable(exc: OSError) -> str:
-    return f"cannot be written ({exc.strerror or exc})"
+def _hold(tx: OutputFiles) -> None:
+    """While ``tx`` holds temporary files, signals that would end the process raise instead."""
+    if threading.current_thread() is not threading.main_thread():
+        return  # only the main thread may set handlers (the files then rely on discard)
+    with _lock:
+        if not _active:
+            for s in _SIGNALS:
+                with contextlib.suppress(OSError, ValueError):
+                    if signal.getsignal(s) == signal.SIG_DFL:
+                        _saved[s] = signal.signal(s, _raise_terminated)
+        _active.add(id(tx))
 
 
-def check_output_path(path: str | os.PathLike[str], what: str = _ANY,
-                      overwrite: bool = True, make_dirs: bool = False) -> Path:
-    """Check, before any work, that ``path`` can be written (module docstring).
+def _release(tx: OutputFiles) -> None:
+    if threading.current_thread() is not threading.main_thread():
+        return
+    with _lock:
+        _active.discard(id(tx))
+        if not _active:
+            for s, before in list(_saved.items()):
+                with contextlib.suppress(OSError, ValueError):
+                    signal.signal(s, before)
+                del _saved[s]
 
-    Args:
-        path: the target as the user named it.
-        what: what it is, for messages (``"the plot (--plot)"``).
-        overwrite: an existing file may be replaced; otherwise its existence is an error.
-        make_dirs: its folder may be missing (it is then created by the transaction).
 
-    Returns:
-        The target as a ``Path``.
-
-    Raises:
-        InputFileError: a NUL byte or an empty path, the target is a folder or not a regular
-            file, it exists (``overwrite`` False), or its folder is missing, not a folder or
-            not writable.
-    """
-    shown = shown_path(path)
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold off SIGTERM, SIGHUP and SIGINT (delivered when done) where the platform can."""
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = mask(signal.SIG_BLOCK, _SIGNALS)
     try:
-        name = os.fspath(path)
-    except TypeError:
-        raise InputFileError(shown, f"is not a file path; give a path for {what}") from None
-    if "\0" in name:
-        raise InputFileError(shown, f"the path contains a NUL byte; give a path for {what}")
-    if not name:
-        raise InputFileError("''", f"the path is empty; give a path for {what}")
-    p = Path(name)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        st = None
-    except OSError as exc:
-        if not isinstance(exc, NotADirectoryError):
-            raise InputFileError(shown, _not_writable(exc)) from None
-        st = None
-    if st is not None:
-        if stat.S_ISDIR(st.st_mode):
-            raise InputFileError(shown, f"is a folder; give a file name for {what}")
-        if not stat.S_ISREG(st.st_mode):
-            raise InputFileError(shown, f"is not a regular file (a device or a pipe?); give "
-                                        f"another path for {what}")
-        if not overwrite:
-            raise InputFileError(shown, "exists already (pass --force to overwrite)")
-    folder = p.parent
-    existing = folder
-    while not existing.exists() and make_dirs and existing != existing.parent:
-        existing = existing.parent
-    if not existing.exists():
-        raise InputFileError(shown, f"its folder {shown_path(folder)} does not exist; create "
-                                    f"it first, or give another path for {what}")
-    if not existing.is_dir():
-        raise InputFileError(shown, f"{shown_path(existing)} is not a folder")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise InputFileError(shown, f"cannot be written (no permission to write in the "
-                                    f"folder {shown_path(existing)})")
-    return p
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, before)
 
 
 class OutputFiles:
@@ -113,19 +117,54 @@ class OutputFiles:
     Args:
         overwrite: targets that exist may be replaced (else :func:`check_output_path` refuses).
         make_dirs: missing folders of the targets are created (and removed again on discard).
+        inputs: the command's input files (paths, or (path, what) pairs): no output may be
+            one of them.
     """
 
-    def __init__(self, overwrite: bool = True, make_dirs: bool = False) -> None:
+    def __init__(self, overwrite: bool = True, make_dirs: bool = False,
+                 inputs: Iterable[Any] = ()) -> None:
         self.overwrite = overwrite
         self.make_dirs = make_dirs
         self._staged: list[tuple[Path, Path]] = []  # (temporary file, target)
         self._targets: dict[str, str] = {}  # resolved target -> what
+        self._checked: dict[str, Path] = {}  # resolved target -> the target as named
+        self._inputs: dict[tuple[int, int], str] = {}  # (device, inode) -> the input, shown
         self._made: list[Path] = []
         self.written: list[Path] = []
+        for item in inputs:
+            path, what = item if isinstance(item, tuple) else (item, "")
+            self.add_input(path, what)
 
     # ------------------------------------------------------------------ planning
+    def add_input(self, path: str | os.PathLike[str] | None, what: str = "") -> None:
+        """Name one of the command's inputs: no output may be that file.
+
+        Args:
+            path: the input file (None, or a file that does not exist: nothing to protect).
+            what: what it is, for messages (``"the flight log"``).
+
+        Raises:
+            InputFileError: an output already checked is that file.
+        """
+        if path is None:
+            return
+        ident = identity(path)
+        if ident is None:
+            return
+        shown = shown_path(path) + (f", {what}" if what else "")
+        self._inputs.setdefault(ident, shown)
+        for key, target in self._checked.items():
+            self._refuse_input(target, self._targets[key])
+
+    def _refuse_input(self, target: Path, what: str) -> None:
+        ident = identity(target)
+        if ident is not None and ident in self._inputs:
+            raise InputFileError(shown_path(target), f"is one of this command's inputs "
+                                 f"({self._inputs[ident]}); writing {what} there would "
+                                 "destroy it: give another path")
+
     def check(self, path: str | os.PathLike[str], what: str = _ANY) -> Path:
-        """Check a target before any work (:func:`check_output_path`).
+        """Check a target before any work (:func:`check_output_path`, the inputs).
 
         A target named twice in one transaction, for two different outputs, is refused.
         """
@@ -136,6 +175,8 @@ class OutputFiles:
             raise InputFileError(shown_path(p), f"is named for both {before} and {what}; give "
                                                 "two different files")
         self._targets[key] = what if before == _ANY else before
+        self._checked[key] = p
+        self._refuse_input(p, self._targets[key])
         return p
 
     def _mkdirs(self, folder: Path) -> None:
@@ -155,7 +196,8 @@ class OutputFiles:
     def temp_path(self, path: str | os.PathLike[str], what: str = _ANY) -> Path:
         """A new temporary file beside ``path`` (same suffix), moved onto it at commit.
 
-        For a writer that opens the file itself (``fig.savefig(out.temp_path(p))``).
+        For a writer that opens the file itself (``fig.savefig(out.temp_path(p))``); prefer
+        :meth:`write_with`, which names ``path`` if the writer fails.
         """
         target = self.check(path, what)
         if any(_key(t) == _key(target) for _, t in self._staged):
@@ -165,30 +207,61 @@ class OutputFiles:
             self._mkdirs(target.parent)
         tmp = target.with_name(f".{target.name}~tmp-{os.getpid()}-{secrets.token_hex(4)}"
                                f"{target.suffix}")  # the same suffix: a writer may go by it
+        _hold(self)  # before the file exists: a signal from now on removes it
+        self._staged.append((tmp, target))
         try:
             os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
         except OSError as exc:
-            raise InputFileError(shown_path(target), _not_writable(exc)) from None
-        self._staged.append((tmp, target))
+            self._staged.pop()
+            raise InputFileError(shown_path(target), not_writable(exc)) from None
+        return tmp
+
+    def write_with(self, path: str | os.PathLike[str], writer: Callable[[Path], Any],
+                   what: str = _ANY) -> Path:
+        """Stage what ``writer(temporary_path)`` writes for ``path``.
+
+        Raises:
+            InputFileError: the writer's OSError, naming ``path`` (not the temporary file).
+        """
+        tmp = self.temp_path(path, what)
+        try:
+            writer(tmp)
+        except GimbalpinError as exc:
+            raise self._renamed(exc) from None
+        except OSError as exc:
+            raise InputFileError(shown_path(path), not_writable(exc)) from None
         return tmp
 
     def write_bytes(self, path: str | os.PathLike[str], data: bytes,
                     what: str = _ANY) -> Path:
         """Stage ``data`` for ``path`` (written now to a temporary file, moved at commit)."""
-        tmp = self.temp_path(path, what)
-        try:
+        def write(tmp: Path) -> None:
             with open(tmp, "wb") as fh:
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
-        except OSError as exc:
-            raise InputFileError(shown_path(path), _not_writable(exc)) from None
-        return tmp
+
+        return self.write_with(path, write, what)
 
     def write_text(self, path: str | os.PathLike[str], text: str,
                    what: str = _ANY) -> Path:
         """Stage UTF-8 ``text`` for ``path`` (:meth:`write_bytes`)."""
         return self.write_bytes(path, text.encode("utf-8"), what)
+
+    def _renamed(self, exc: BaseException) -> BaseException:
+        """An error about one of the temporary files, as an error about its target."""
+        names = {str(tmp): target for tmp, target in self._staged}
+        if isinstance(exc, InputFileError) and exc.path in names:
+            return InputFileError(shown_path(names[exc.path]), exc.reason)
+        if isinstance(exc, OSError) and not isinstance(exc, GimbalpinError):
+            if exc.filename is not None:  # about a file: a temporary one, or not ours
+                target = names.get(os.fsdecode(exc.filename)) if isinstance(
+                    exc.filename, str | bytes) else None
+            else:  # no file named: the file being written
+                target = self._staged[-1][1] if self._staged else None
+            if target is not None:
+                return InputFileError(shown_path(target), not_writable(exc))
+        return exc
 
     # ------------------------------------------------------------------ the end
     def commit(self) -> list[Path]:
@@ -198,65 +271,78 @@ class OutputFiles:
             The targets written, in the order they were staged.
 
         Raises:
-            InputFileError: a move failed (every target is then as it was before).
+            InputFileError: a target became something other than a regular file (or one of
+                the inputs), or a move failed (every target is then as it was before).
         """
         moved: list[tuple[Path, Path | None]] = []
         backups: list[Path] = []
         try:
-            for tmp, target in self._staged:
-                backup = None
-                if not self.overwrite and os.path.lexists(target):
-                    raise InputFileError(shown_path(target),
-                                         "exists already (pass --force to overwrite)")
-                if os.path.lexists(target):
-                    backup = target.with_name(f".{target.name}~bak-{os.getpid()}-"
-                                              f"{secrets.token_hex(4)}")
-                    try:
-                        os.link(target, backup)
-                    except OSError:  # a file system without hard links
-                        shutil.copy2(target, backup)
-                    backups.append(backup)
+            with _signals_held():
                 try:
-                    os.replace(tmp, target)
-                except OSError as exc:
-                    raise InputFileError(shown_path(target), _not_writable(exc)) from None
-                moved.append((target, backup))
-        except BaseException:
-            for target, backup in reversed(moved):  # undo: as it was before
-                with contextlib.suppress(OSError):
-                    if backup is not None:
-                        os.replace(backup, target)
-                    else:
-                        target.unlink()
-            self.discard()
-            raise
+                    for tmp, target in self._staged:
+                        what = self._targets.get(_key(target), _ANY)
+                        exists = refuse_special(target, shown_path(target), what) is not None
+                        self._refuse_input(target, what)
+                        backup = None
+                        if exists and not self.overwrite:
+                            raise InputFileError(shown_path(target),
+                                                 "exists already (pass --force to overwrite)")
+                        if exists:
+                            backup = target.with_name(f".{target.name}~bak-{os.getpid()}-"
+                                                      f"{secrets.token_hex(4)}")
+                            try:
+                                os.link(target, backup)
+                            except OSError:  # a file system without hard links
+                                shutil.copy2(target, backup)
+                            backups.append(backup)
+                        try:
+                            os.replace(tmp, target)
+                        except OSError as exc:
+                            raise InputFileError(shown_path(target), not_writable(exc)) from None
+                        moved.append((target, backup))
+                except BaseException:
+                    for target, backup in reversed(moved):  # undo: as it was before
+                        with contextlib.suppress(OSError):
+                            if backup is not None:
+                                os.replace(backup, target)
+                            else:
+                                target.unlink()
+                    self.discard()
+                    raise
+                finally:
+                    for b in backups:
+                        with contextlib.suppress(OSError):
+                            b.unlink()
+                self.written = [t for _, t in self._staged]
+                self._staged = []
         finally:
-            for b in backups:
-                with contextlib.suppress(OSError):
-                    b.unlink()
-        self.written = [t for _, t in self._staged]
-        self._staged = []
+            _release(self)
         return self.written
 
     def discard(self) -> None:
         """Remove every staged temporary file (and the folders this transaction made)."""
-        for tmp, _ in self._staged:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
-        self._staged = []
-        for d in reversed(self._made):
-            with contextlib.suppress(OSError):
-                d.rmdir()  # only if empty
-        self._made = []
+        with _signals_held():
+            for tmp, _ in self._staged:
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+            self._staged = []
+            for d in reversed(self._made):
+                with contextlib.suppress(OSError):
+                    d.rmdir()  # only if empty
+            self._made = []
+        _release(self)
 
     def __enter__(self) -> OutputFiles:
         return self
 
-    def __exit__(self, exc_type: Any, *rest: Any) -> None:
+    def __exit__(self, exc_type: Any, exc: BaseException | None, tb: Any) -> None:
         if exc_type is None:
             self.commit()
-        else:
-            self.discard()
+            return
+        renamed = self._renamed(exc) if exc is not None else exc
+        self.discard()
+        if renamed is not exc:
+            raise renamed from None
 
 
 def atomic_write(path: str | os.PathLike[str], text: str) -> None:

@@ -3,8 +3,9 @@
 :mod:`gimbalpin.inputs` refuses non-finite input, but finite input can still overflow inside
 the computation (a body rate of 1e308 rad/s times a lever arm is infinite; infinity minus
 infinity is NaN). Every writer of results (``velocity`` and ``demo``, text and JSON; ``view``;
-the results CSV of ``series`` and ``replay``) passes what it is about to write through
-:func:`ensure_finite` (one result) or :func:`ensure_finite_rows` (a table over samples) first,
+the results CSV of ``series`` and ``replay``; the arrays of ``flow --out``) passes what it is
+about to write through :func:`ensure_finite` (one result), :func:`ensure_finite_rows` (a table
+over samples) or :func:`ensure_finite_arrays` (arrays, e.g. an image's) first,
 so that a result that overflowed is an :class:`~gimbalpin.errors.InvalidInputError` naming the
 input that caused it, and nothing is written.
 
@@ -29,7 +30,8 @@ import numpy as np
 from .errors import InvalidInputError
 from .inputs import describe
 
-__all__ = ["ensure_finite", "ensure_finite_rows", "first_non_finite", "largest_input"]
+__all__ = ["ensure_finite", "ensure_finite_arrays", "ensure_finite_rows", "first_non_finite",
+           "largest_input"]
 
 
 def _numbers(value: Any, path: str) -> Iterator[tuple[str, Any]]:
@@ -162,3 +164,39 @@ def ensure_finite_rows(columns: Mapping[str, np.ndarray], inputs: Mapping[str, n
     if culprit[0] in shared:
         raise _error(culprit[0], describe(_plain(culprit[1])), f"{name} at {row(k)}", value)
     raise _error(f"{row(k)}, column {culprit[0]!r}", describe(float(culprit[1])), name, value)
+
+
+def ensure_finite_arrays(arrays: Mapping[str, np.ndarray], inputs: Mapping[str, Any],
+                         undefined: Mapping[str, np.ndarray] | None = None,
+                         what: str = "the arrays") -> None:
+    """Refuse arrays about to be written with an infinity, or a NaN where a number must be.
+
+    Args:
+        arrays: name -> array (e.g. the ``.npz`` of ``gimbalpin flow``).
+        inputs: field name -> value, as for :func:`ensure_finite` (the largest is named).
+        undefined: name -> boolean mask, broadcastable to that array: True where a NaN is
+            undefined by design (a pixel without a valid depth). Arrays not listed may hold
+            no NaN.
+        what: the arrays, for messages when no input can be named.
+
+    Raises:
+        InvalidInputError: naming the input of largest magnitude and the array and index
+            that is not finite.
+    """
+    undefined = undefined or {}
+    for name, arr in arrays.items():
+        a = np.asarray(arr)
+        if a.dtype.kind not in "fc" or not a.size:
+            continue
+        bad = np.isinf(a)
+        nan = np.isnan(a)
+        if name in undefined:
+            nan &= ~np.broadcast_to(np.asarray(undefined[name], dtype=bool)[..., None]
+                                    if np.ndim(undefined[name]) < a.ndim else
+                                    np.asarray(undefined[name], dtype=bool), a.shape)
+        bad |= nan
+        if not bad.any():
+            continue
+        index = np.argwhere(bad)[0]
+        path = f"{name}[{', '.join(str(int(i)) for i in index)}]"
+        ensure_finite({path: a[tuple(index)]}, inputs, what)

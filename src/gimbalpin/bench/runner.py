@@ -163,7 +163,8 @@ def main(argv: list[str] | None = None) -> int:
             raise InputFileError(a.compare, "not a bench report (a JSON object is expected)")
     from ..output_files import OutputFiles
 
-    out = OutputFiles()  # checked before the runs; written together after them
+    out = OutputFiles(inputs=[(a.compare, "the recorded report (--compare)")] if a.compare
+                      else [])  # checked before the runs; written together after them
     if a.json:
         out.check(a.json, "the report (--json)")
     if a.plot:
@@ -177,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         if a.json:
             out.write_text(a.json, json.dumps(report, indent=2), "the report (--json)")
         if a.plot:
-            plot(report, str(out.temp_path(a.plot, "the plot (--plot)")))
+            out.write_with(a.plot, lambda tmp: plot(report, str(tmp)), "the plot (--plot)")
     for path in (a.json, a.plot):
         if path:
             print(f"wrote {path}")

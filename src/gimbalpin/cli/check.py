@@ -7,7 +7,8 @@ import json
 from typing import Any
 
 from ..conventions import STABILIZER_MODES
-from .common import FMT, FRAMES_HELP, add_rig_options, integer, load_rig, positive_int
+from ..limits import MAX_CHECK_SAMPLES
+from .common import FMT, FRAMES_HELP, add_rig_options, count, load_rig, seed
 
 __all__ = ["register", "run"]
 
@@ -28,9 +29,11 @@ def register(sub: Any) -> None:
         "(routes 1e-12, finite differences 1e-7, scaled by max(1, |x|)).",
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
-    p.add_argument("--samples", type=positive_int, default=1000, metavar="N",
-                   help="number of random states per mode (default 1000)")
-    p.add_argument("--seed", type=integer, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--samples", type=count(MAX_CHECK_SAMPLES, "samples"), default=1000,
+                   metavar="N", help=f"number of random states per mode (default 1000, at most "
+                                     f"{MAX_CHECK_SAMPLES})")
+    p.add_argument("--seed", type=seed, default=0, metavar="S",
+                   help="random seed, an integer >= 0 (default 0)")
     p.add_argument("--mode", choices=STABILIZER_MODES, default=None,
                    help="check this stabilizer mode only (default: every mode)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")

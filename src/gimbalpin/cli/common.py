@@ -18,17 +18,26 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from ..limits import MAX_OPTION_VALUE
+
 __all__ = [
     "FMT",
     "FRAMES_HELP",
     "Parser",
+    "add_rig_inputs",
     "add_rig_options",
     "command_context",
+    "count",
     "floats",
     "integer",
     "load_rig",
+    "number",
+    "outputs_for",
+    "port",
+    "positive",
     "positive_float",
     "positive_int",
+    "seed",
     "vec",
 ]
 
@@ -101,38 +110,97 @@ def command_context(command: str) -> Iterator[None]:
             raise SystemExit(141) from None  # 128 + SIGPIPE, as a shell reports it
 
 
+def _int(text: str, kind: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
+
+
 def positive_int(text: str) -> int:
     """Argument type: an integer >= 1."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    n = _int(text, "a positive integer")
     if n < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {n}")
     return n
 
 
-def positive_float(text: str) -> float:
-    """Argument type: a finite number > 0."""
+def count(maximum: int, what: str) -> Any:
+    """Argument type: an integer from 1 to ``maximum`` (a stated bound: gimbalpin.limits)."""
+    def parse_count(text: str) -> int:
+        n = _int(text, f"a whole number of {what}")
+        if not 1 <= n <= maximum:
+            raise argparse.ArgumentTypeError(f"expected a positive integer of at most {maximum} "
+                                             f"{what} (each costs memory and time), got "
+                                             f"{text!r}")
+        return n
+    return parse_count
+
+
+def seed(text: str) -> int:
+    """Argument type: a random seed, an integer >= 0 (numpy's generators refuse others)."""
+    n = _int(text, "an integer seed >= 0")
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer seed >= 0, got {text!r}")
+    return n
+
+
+def port(text: str) -> int:
+    """Argument type: a TCP port, 1 to 65535."""
+    n = _int(text, "a TCP port (1 to 65535)")
+    if not 1 <= n <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a TCP port, 1 to 65535, got {text!r}")
+    return n
+
+
+def _float(text: str, expected: str) -> float:
     try:
         x = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (np.isfinite(x) and x > 0):
-        raise argparse.ArgumentTypeError(f"expected a finite positive number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+    if not np.isfinite(x):
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
     return x
+
+
+def number(unit: str = "", bound: float = MAX_OPTION_VALUE) -> Any:
+    """Argument type: a finite number within +-``bound`` (gimbalpin.limits), in ``unit``."""
+    expected = f"a finite number within +-{bound:g}{' ' + unit if unit else ''}"
+
+    def parse_number(text: str) -> float:
+        x = _float(text, expected)
+        if abs(x) > bound:
+            raise argparse.ArgumentTypeError(f"expected {expected} (beyond it results "
+                                             f"overflow or mean nothing), got {text!r}")
+        return x
+    return parse_number
+
+
+def positive(unit: str = "", low: float = 1.0 / MAX_OPTION_VALUE,
+             high: float = MAX_OPTION_VALUE) -> Any:
+    """Argument type: a number from ``low`` to ``high`` (> 0), in ``unit``."""
+    expected = f"a positive number from {low:g} to {high:g}{' ' + unit if unit else ''}"
+
+    def parse_positive(text: str) -> float:
+        x = _float(text, expected)
+        if not low <= x <= high:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return x
+    return parse_positive
+
+
+def positive_float(text: str) -> float:
+    """Argument type: a number > 0, within the bounds of :func:`positive` (a rate [Hz])."""
+    return positive("Hz")(text)
 
 
 def integer(text: str) -> int:
     """Argument type: an integer."""
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    return _int(text, "an integer")
 
 
-def floats(n: int) -> Any:
-    """Argument type: ``n`` comma-separated finite numbers, as a tuple."""
+def floats(n: int, bound: float = MAX_OPTION_VALUE) -> Any:
+    """Argument type: ``n`` comma-separated finite numbers within +-``bound``, as a tuple."""
     def parse(text: str) -> tuple[float, ...]:
         try:
             vals = tuple(float(x) for x in text.split(","))
@@ -142,6 +210,9 @@ def floats(n: int) -> Any:
         if len(vals) != n or not all(np.isfinite(vals)):
             raise argparse.ArgumentTypeError(f"expected {n} comma-separated finite numbers, "
                                              f"got {text!r}")
+        if any(abs(v) > bound for v in vals):
+            raise argparse.ArgumentTypeError(f"expected {n} comma-separated numbers within "
+                                             f"+-{bound:g}, got {text!r}")
         return vals
     return parse
 
@@ -165,6 +236,40 @@ def load_rig(args: argparse.Namespace) -> Any:
     if getattr(args, "urdf", None):
         return Rig.from_urdf(args.urdf)
     return Rig.default()
+
+
+#: The argparse destinations that name a command's input files, and what each is.
+INPUT_ARGUMENTS = {"state": "the state file", "states": "the states CSV", "log": "the flight log",
+                   "flight": "the flight", "depth": "the depth image", "config": "the rig config",
+                   "urdf": "the rig URDF", "uav": "the UAV's URDF", "compare": "the recorded "
+                   "report"}
+
+
+def outputs_for(args: argparse.Namespace, rig: Any = None, **kwargs: Any) -> Any:
+    """The command's output transaction, knowing its inputs (none may be overwritten).
+
+    The inputs are the files its arguments name (:data:`INPUT_ARGUMENTS`) and, with ``rig``,
+    the URDF the rig was read from (a config names it); add more with ``add_input``.
+
+    Returns:
+        An :class:`~gimbalpin.output_files.OutputFiles` (``kwargs``: its options).
+    """
+    from ..output_files import OutputFiles
+
+    out = OutputFiles(**kwargs)
+    for dest, what in INPUT_ARGUMENTS.items():
+        value = getattr(args, dest, None)
+        if isinstance(value, str | os.PathLike):
+            out.add_input(value, what)
+    add_rig_inputs(out, rig)
+    return out
+
+
+def add_rig_inputs(out: Any, rig: Any) -> None:
+    """Name the files a rig was read from as inputs of ``out`` (its URDF)."""
+    path = getattr(rig, "urdf_path", None)
+    if path is not None:
+        out.add_input(path, "the rig's URDF")
 
 
 def vec(v: Any, unit: str) -> str:

@@ -56,11 +56,13 @@ def _write_template(args: argparse.Namespace, urdf: Any, config: str) -> int:
     """Write the bundled URDF and its config (naming the URDF beside it) into ``args.out``."""
     from pathlib import Path
 
+    from ..model.settings import default_config_path
     from ..output_files import OutputFiles
 
     out = Path(args.out)
     urdf_out, cfg_out = out / urdf.name, out / "uav_gimbal.toml"
-    with OutputFiles(overwrite=args.force, make_dirs=True) as files:
+    bundled = [(urdf, "the bundled URDF"), (default_config_path(), "the bundled config")]
+    with OutputFiles(overwrite=args.force, make_dirs=True, inputs=bundled) as files:
         files.write_text(urdf_out, urdf.read_text(encoding="utf-8"), "the template's URDF")
         files.write_text(cfg_out, config, "the template config")
     print(f"wrote {urdf_out} and {cfg_out}; edit them, then: gimbalpin config --check {cfg_out}")

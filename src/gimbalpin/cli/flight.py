@@ -11,18 +11,19 @@ import numpy as np
 __all__ = ["finish_series", "plan_outputs"]
 
 
-def plan_outputs(args: argparse.Namespace) -> Any:
-    """The command's outputs, checked after the inputs are read, before any computing.
+def plan_outputs(args: argparse.Namespace, rig: Any = None) -> Any:
+    """The command's outputs, checked before the inputs are read and anything is computed.
 
     ``--out`` must be writable, and so must ``--plot`` (with matplotlib installed and the
-    format known), so that a bad plot path never leaves a CSV behind.
+    format known), so that a bad plot path never leaves a CSV behind; neither may be one of
+    the command's inputs (the log, the states CSV, the rig's config or URDF).
 
     Returns:
         The :class:`~gimbalpin.output_files.OutputFiles` to write them with.
     """
-    from ..output_files import OutputFiles
+    from .common import outputs_for
 
-    out = OutputFiles()
+    out = outputs_for(args, rig)
     out.check(args.out, "the results CSV (--out)")
     if args.plot:
         from ..flight.plots import plot_format
@@ -45,7 +46,8 @@ def finish_series(rig: Any, series: Any, args: argparse.Namespace, out: Any = No
     with out:
         out.write_text(args.out, text, "the results CSV (--out)")
         if args.plot:
-            plot_track(series, results, intr, out.temp_path(args.plot, "the plot (--plot)"))
+            out.write_with(args.plot, lambda tmp: plot_track(series, results, intr, tmp),
+                           "the plot (--plot)")
     shown = int(np.sum(~results["image_outside_image"].astype(bool)))
     print(f"wrote {args.out}: {len(series.t)} samples over {series.t[-1]:.1f} s; the point is "
           f"in the image in {shown} of them")

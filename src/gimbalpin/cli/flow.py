@@ -1,23 +1,33 @@
 """``gimbalpin flow STATE.json``: the image velocity of every pixel, its parts and its blur.
 
 The scene is a depth image (``--depth``: a float ``.npy`` in metres or a 16-bit PNG in
-millimetres) or the ground plane z = H (``--ground-height``). Outputs are written only when
-everything succeeded, each through a temporary file and a rename (never a half file).
+millimetres) or the ground plane z = H (``--ground-height``). The outputs go through the one
+output transaction (:mod:`gimbalpin.output_files`): checked before anything is read (never one
+of the inputs, never a device, a FIFO or a folder), written only when everything succeeded,
+together, the plot in the format its name says; no infinity or NaN where a number must be.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import InputFileError, InvalidInputError, MissingDependencyError
-from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, vec
+from ..limits import MAX_EXPOSURE, MIN_EXPOSURE
+from .common import (
+    FMT,
+    FRAMES_HELP,
+    add_rig_inputs,
+    add_rig_options,
+    load_rig,
+    number,
+    outputs_for,
+    positive,
+    vec,
+)
 
 __all__ = ["register", "run", "summarize"]
 
@@ -45,13 +55,14 @@ def register(sub: Any) -> None:
     )
     p.add_argument("state", metavar="STATE.json", help="the state file (see 'velocity --help')")
     scene = p.add_mutually_exclusive_group(required=True)
-    scene.add_argument("--ground-height", type=float, metavar="H",
+    scene.add_argument("--ground-height", type=number("m"), metavar="H",
                        help="the scene is the ground plane z = H in W [m]")
     scene.add_argument("--depth", metavar="DEPTH",
                        help="the scene's z-depth image: a float .npy [m] or a 16-bit PNG [mm] "
                             "of the camera's size")
-    p.add_argument("--exposure", type=float, metavar="S",
-                   help="exposure time [s]: report the motion blur [px]")
+    p.add_argument("--exposure", type=positive("s", MIN_EXPOSURE, MAX_EXPOSURE), metavar="S",
+                   help=f"exposure time [s] ({MIN_EXPOSURE:g} to {MAX_EXPOSURE:g}): report the "
+                        "motion blur [px]")
     p.add_argument("--out", metavar="FLOW.npz", help="write the arrays (see below)")
     p.add_argument("--plot", metavar="FLOW.png",
                    help="draw the flow and its two parts (needs matplotlib)")
@@ -60,17 +71,13 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
-def _check_output(path: str, what: str) -> None:
-    folder = Path(path).resolve().parent
-    if not folder.is_dir():
-        raise InputFileError(path, f"cannot write {what}: the folder {folder} does not exist")
-
-
 def _stats(speed: np.ndarray) -> dict[str, float | None]:
     ok = speed[np.isfinite(speed)]
     if not ok.size:
         return {"max": None, "median": None, "mean": None}
-    return {"max": float(ok.max()), "median": float(np.median(ok)), "mean": float(ok.mean())}
+    top = float(ok.max())
+    mean = float(np.mean(ok / top)) * top if top > 0 else 0.0  # no sum that overflows
+    return {"max": top, "median": float(np.median(ok)), "mean": mean}
 
 
 def _speed(f: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -103,7 +110,7 @@ def summarize(motion: Any, k: Any, depth: np.ndarray, flow: np.ndarray, parts: A
         "speed": {"flow": stats, "rotational": _stats(_speed(parts.rotational, valid)),
                   "translational": _stats(_speed(parts.translational, valid)),
                   "worst_pixel": worst},
-        "exposure_for_one_pixel": (1.0 / top) if top else None,
+        "exposure_for_one_pixel": (1.0 / top) if top and 1.0 / top < np.inf else None,
         "blur": None if blur is None else blur.summary(),
         "units": "speeds px/s over the pixels with a valid depth; blur px; exposure s; "
                  "speed_for_one_pixel m/s (the camera's speed, direction and rates kept); "
@@ -129,12 +136,25 @@ def _text(s: dict[str, Any]) -> str:
     b = s["blur"]
     if b is not None:
         lines.append(f"blur at {b['exposure']:g} s: max {num(b['max'], 'px')}, median "
-                     f"{num(b['median'], 'px')}; the worst pixel blurs by one pixel at a camera "
-                     f"speed of {num(b['speed_for_one_pixel'], 'm/s')}")
+                     f"{num(b['median'], 'px')}; {_speed_text(s)}")
     return "\n".join(lines)
 
 
-def _write_npz(path: str, arrays: dict[str, np.ndarray]) -> None:
+def _speed_text(s: dict[str, Any]) -> str:
+    """What ``speed_for_one_pixel`` says, in words (and why there is none, where none)."""
+    speed = s["blur"]["speed_for_one_pixel"]
+    if speed is not None:
+        return f"the worst pixel blurs by one pixel at a camera speed of {speed:.4g} m/s"
+    if s["blur"]["max"] is None:
+        return "no pixel has a valid depth"
+    if not s["speed"]["translational"]["max"]:
+        return ("no camera speed changes the blur (the camera is not moving: the blur is the "
+                "rotation's)")
+    return ("no camera speed keeps the worst pixel within one pixel of blur (the rotation "
+            "alone blurs it by more)")
+
+
+def _write_npz(path: Any, arrays: dict[str, np.ndarray]) -> None:
     with open(path, "wb") as fh:
         np.savez(fh, **arrays)
         fh.flush()
@@ -142,81 +162,71 @@ def _write_npz(path: str, arrays: dict[str, np.ndarray]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``flow``."""
-    from ..inputs import as_scalar
+    """Run ``flow``: every output checked first, written together (or none) at the end."""
+    from ..limits import FLOW_BYTES_PER_PIXEL
     from ..motion.kinematics import camera_motion
+    from ..output_files import plot_format
+    from ..outputs import ensure_finite, ensure_finite_arrays
     from ..scenario import load_scenario
     from ..sensor.blur import motion_blur
     from ..sensor.depth_files import load_depth
-    from ..sensor.flow import flow_field, flow_parts
+    from ..sensor.flow import flow_field, flow_parts, image_memory
     from ..sensor.ground import ground_depth
 
-    # everything that can fail before computing, fails first
+    # everything that can fail before computing, fails first: the outputs (never an input,
+    # never a device, a FIFO or a folder; a plot in the format its name says), then the inputs
+    out = outputs_for(args)
+    fmt = None
     if args.plot:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            raise MissingDependencyError("--plot", "matplotlib", "plot") from None
-        _check_output(args.plot, "the plot")
+        fmt = plot_format(args.plot)  # matplotlib installed, the format known
+        out.check(args.plot, "the plot (--plot)")
     if args.out:
-        _check_output(args.out, "the arrays")
-    if args.exposure is not None:
-        exposure = as_scalar(args.exposure, "--exposure")
-        if not exposure > 0:
-            raise InvalidInputError("--exposure", "a positive exposure time [s]",
-                                    repr(args.exposure))
-    state = load_scenario(args.state, require_gimbal=True, require_point=False).state
+        out.check(args.out, "the arrays (--out)")
+    sc = load_scenario(args.state, require_gimbal=True, require_point=False)
     rig = load_rig(args)
+    add_rig_inputs(out, rig)
     k = rig.intrinsics
+    image_memory(k, FLOW_BYTES_PER_PIXEL, "gimbalpin flow")  # before any array is made
     if args.depth is not None:
         depth = load_depth(args.depth, k)
         source = f"depth image {args.depth}"
     else:
-        height = as_scalar(args.ground_height, "--ground-height")
-        source = f"ground plane z = {height:g} m"
-    motion = camera_motion(rig, state)
+        source = f"ground plane z = {args.ground_height:g} m"
+    motion = camera_motion(rig, sc.state)
     if args.depth is None:
-        depth = ground_depth(motion, height, k)
+        depth = ground_depth(motion, args.ground_height, k)
     flow = flow_field(motion, depth, k)
     parts = flow_parts(motion, depth, k)
     blur = motion_blur(parts, args.exposure) if args.exposure is not None else None
     summary = summarize(motion, k, depth, flow, parts, blur, source)
+    inputs = {**sc.input_fields(), "--exposure": args.exposure,
+              "--ground-height": args.ground_height, "camera.fx": k.fx, "camera.fy": k.fy}
+    ensure_finite(summary, inputs, "the flow's summary")  # the output guard, every writer
     text = json.dumps(summary, indent=2, allow_nan=False) if args.json else _text(summary)
-
-    written: list[tuple[str, str]] = []  # (temporary, final)
-    try:
+    arrays = {"flow": flow, "rotational": parts.rotational,
+              "translational": parts.translational, "depth": depth,
+              "intrinsics": np.array([k.fx, k.fy, k.cx, k.cy]),
+              "twist_optical": motion.optical.twist_local}
+    if blur is not None:
+        arrays["blur"] = blur.length
+    if args.out:
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            w = 1.0 / depth.astype(np.float64)
+        no_depth = ~((w > 0.0) & (w < np.inf))  # NaN there by design, and nowhere else
+        ensure_finite_arrays(arrays, inputs, {"flow": no_depth, "translational": no_depth,
+                                              "blur": no_depth, "depth": no_depth})
+    with out:
         if args.out:
-            arrays = {"flow": flow, "rotational": parts.rotational,
-                      "translational": parts.translational, "depth": depth,
-                      "intrinsics": np.array([k.fx, k.fy, k.cx, k.cy]),
-                      "twist_optical": motion.optical.twist_local}
-            if blur is not None:
-                arrays["blur"] = blur.length
-            tmp = _temporary(args.out)
-            written.append((tmp, args.out))
-            _write_npz(tmp, arrays)
+            out.write_with(args.out, lambda tmp: _write_npz(tmp, arrays), "the arrays (--out)")
         if args.plot:
             from ..sensor.flow_plot import plot_flow
 
-            tmp = _temporary(args.plot)
-            written.append((tmp, args.plot))
-            plot_flow(parts, tmp, total=flow, title=f"gimbalpin flow: {source}")
-        for tmp, final in written:
-            os.replace(tmp, final)
-    except OSError as exc:
-        raise InputFileError(written[-1][1] if written else "", f"cannot be written "
-                             f"({exc.strerror or exc})") from None
-    finally:
-        for tmp, _ in written:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
+            out.write_with(args.plot, lambda tmp: plot_flow(
+                parts, tmp, total=flow, title=f"gimbalpin flow: {source}", fmt=fmt),
+                "the plot (--plot)")
     print(text)
-    for _, final in written:
-        if not args.json:
-            print(f"wrote {final}")
+    if not args.json:
+        for path in (args.out, args.plot):
+            if path:
+                print(f"wrote {path}")
     return 0
-
-
-def _temporary(path: str) -> str:
-    p = Path(path)
-    return str(p.with_name(f".{p.name}.tmp-{os.getpid()}"))

@@ -12,7 +12,7 @@ import math
 import os
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, vec
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, number, vec
 
 __all__ = ["evaluate", "load_state", "register", "run"]
 
@@ -29,11 +29,11 @@ def register(sub: Any) -> None:
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("state", metavar="STATE.json", help="a state file (its point is ignored)")
-    p.add_argument("--pixel", type=float, nargs=2, metavar=("U", "V"), required=True,
+    p.add_argument("--pixel", type=number("px"), nargs=2, metavar=("U", "V"), required=True,
                    help="the pixel [px] (u right, v down, from the image's top-left corner)")
-    p.add_argument("--pixel-rate", type=float, nargs=2, metavar=("DU", "DV"),
+    p.add_argument("--pixel-rate", type=number("px/s"), nargs=2, metavar=("DU", "DV"),
                    help="the target's image velocity [px/s]")
-    p.add_argument("--ground-height", type=float, default=0.0, metavar="H",
+    p.add_argument("--ground-height", type=number("m"), default=0.0, metavar="H",
                    help="the ground plane z = H in W [m] (default 0)")
     add_rig_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")

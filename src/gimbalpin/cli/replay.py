@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, positive_float
+from .common import (
+    FMT,
+    FRAMES_HELP,
+    add_rig_inputs,
+    add_rig_options,
+    floats,
+    load_rig,
+    number,
+    positive_float,
+)
 from .flight import finish_series, plan_outputs
 
 __all__ = ["register", "run"]
@@ -26,7 +35,7 @@ def register(sub: Any) -> None:
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("log", metavar="LOG.ulg", help="a PX4 ULog file")
-    p.add_argument("--point", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+    p.add_argument("--point", type=number("m"), nargs=3, metavar=("X", "Y", "Z"), required=True,
                    help="the world point W_p_i [m] (z up, x east, y north of the log's origin)")
     add_rig_options(p)
     g = p.add_mutually_exclusive_group()
@@ -50,7 +59,9 @@ def run(args: argparse.Namespace) -> int:
     from ..optional import require
 
     require("pyulog", "reading a PX4 log (replay)")
+    out = plan_outputs(args)  # before anything is read: a bad --out or --plot writes nothing
     rig = load_rig(args)
+    add_rig_inputs(out, rig)  # the URDF a config names is an input too
     if not args.gimbal_from_log:
         _check_gimbal(rig, args.gimbal)
     if args.gimbal_from_log:
@@ -59,7 +70,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         series = read_px4_log(args.log, rate=args.rate, gimbal=args.gimbal,
                               allow_invalid=args.allow_invalid)
-    out = plan_outputs(args)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, add_rig_options, load_rig
+from .common import FMT, FRAMES_HELP, add_rig_inputs, add_rig_options, load_rig, number
 from .flight import finish_series, plan_outputs
 
 __all__ = ["register", "run"]
@@ -22,7 +22,7 @@ def register(sub: Any) -> None:
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("states", metavar="STATES.csv")
-    p.add_argument("--point", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+    p.add_argument("--point", type=number("m"), nargs=3, metavar=("X", "Y", "Z"), required=True,
                    help="the world point W_p_i [m]")
     add_rig_options(p)
     p.add_argument("--out", metavar="OUT.csv", required=True)
@@ -34,7 +34,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``series``."""
     from ..flight.series import read_states_csv
 
+    out = plan_outputs(args)  # before anything is read: a bad --out or --plot writes nothing
     rig = load_rig(args)
+    add_rig_inputs(out, rig)  # the URDF a config names is an input too
     series = read_states_csv(args.states)
-    out = plan_outputs(args)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)

@@ -14,19 +14,18 @@ from typing import Any
 
 import numpy as np
 
-from .common import FMT, FRAMES_HELP, add_rig_options, load_rig
+from .common import (
+    FMT,
+    FRAMES_HELP,
+    add_rig_inputs,
+    add_rig_options,
+    load_rig,
+    number,
+    outputs_for,
+    positive,
+)
 
 __all__ = ["register", "run"]
-
-
-def _positive(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (x > 0 and x < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return x
 
 
 def register(sub: Any) -> None:
@@ -46,14 +45,14 @@ def register(sub: Any) -> None:
         "{...}}, \"excluded\": {...}, ...} in px.", formatter_class=FMT,
     )
     p.add_argument("flight", metavar="LOG.ulg|STATES.csv", help="a PX4 ULog or a states CSV")
-    p.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+    p.add_argument("--target", type=number("m"), nargs=3, metavar=("X", "Y", "Z"), required=True,
                    help="the target W_p_t [m] at the flight's start (W: z up; a log's x east, y "
                         "north of its origin)")
-    p.add_argument("--target-velocity", type=float, nargs=3, metavar=("VX", "VY", "VZ"),
+    p.add_argument("--target-velocity", type=number("m/s"), nargs=3, metavar=("VX", "VY", "VZ"),
                    help="its constant velocity in W [m/s] (default: static)")
-    p.add_argument("--command-rate", type=_positive, default=10.0, metavar="HZ",
+    p.add_argument("--command-rate", type=positive("Hz"), default=10.0, metavar="HZ",
                    help="gimbal commands per second (default 10)")
-    p.add_argument("--rate", type=_positive, default=50.0, metavar="HZ",
+    p.add_argument("--rate", type=positive("Hz"), default=50.0, metavar="HZ",
                    help="a log's resampling rate [Hz] (default 50; a CSV keeps its samples)")
     p.add_argument("--allow-invalid", action="store_true",
                    help="track along samples a log's validity flags mark invalid (as replay "
@@ -87,9 +86,8 @@ def _read(args: argparse.Namespace) -> Any:
 def _plan(args: argparse.Namespace) -> Any:
     """Every output checked, and every optional package imported, before anything is computed."""
     from ..optional import require
-    from ..output_files import OutputFiles
 
-    out = OutputFiles()
+    out = outputs_for(args)  # the flight and the rig's files are inputs: never overwritten
     out.check(args.out, "the per-sample CSV (--out)")
     if args.plot:
         from ..flight.plots import plot_format
@@ -111,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = _plan(args)
     rig = load_rig(args)
+    add_rig_inputs(out, rig)
     series = _read(args)
     result = track_flight(rig, series, args.target, args.target_velocity, args.command_rate)
     summary = result.summary()
@@ -120,13 +119,14 @@ def run(args: argparse.Namespace) -> int:
                   "the tracking summary")
     written = [args.out]
     with out:
-        write_track_csv(out.temp_path(args.out, "the per-sample CSV (--out)"), result)
+        out.write_with(args.out, lambda tmp: write_track_csv(tmp, result),
+                       "the per-sample CSV (--out)")
         if args.mavlink_out:
             from ..flight.mavlink_command import write_tlog
 
             cmds = result.mavlink_commands("earth" if args.earth_frame else "vehicle")
-            write_tlog(out.temp_path(args.mavlink_out, "the telemetry log (--mavlink-out)"),
-                       cmds, result.commands.t + series.t0)
+            out.write_with(args.mavlink_out, lambda tmp: write_tlog(
+                tmp, cmds, result.commands.t + series.t0), "the telemetry log (--mavlink-out)")
             written.append(f"{args.mavlink_out}: {len(cmds)} GIMBAL_MANAGER_SET_ATTITUDE "
                            "commands")
         if args.plot:
@@ -134,12 +134,14 @@ def run(args: argparse.Namespace) -> int:
 
             title = (f"{Path(args.flight).name}: target {list(args.target)} m, rig "
                      f"{rig.settings.stabilizer_mode} mode")
-            plot_tracking(result, out.temp_path(args.plot, "the plot (--plot)"), title)
+            out.write_with(args.plot, lambda tmp: plot_tracking(result, tmp, title),
+                           "the plot (--plot)")
             written.append(args.plot)
         if args.html:
             from ..viz.track_view import write_track_html
 
-            write_track_html(rig, result, out.temp_path(args.html, "the animation (--html)"))
+            out.write_with(args.html, lambda tmp: write_track_html(rig, result, tmp),
+                           "the animation (--html)")
             written.append(f"{args.html} (self-contained)")
     say = (lambda m: print(m, file=sys.stderr)) if args.json else print
     for line in written:

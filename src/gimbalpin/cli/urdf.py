@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, Parser, floats
+from ..limits import MAX_URDF_ANGLE, MAX_URDF_OFFSET
+from .common import FMT, FRAMES_HELP, Parser, floats, number
 
 __all__ = ["register"]
 
@@ -40,13 +41,13 @@ def _add_gimbal_args(p: argparse.ArgumentParser, body: bool) -> None:
                         "'_', '-', '.'")
     p.add_argument("--force", action="store_true",
                    help="overwrite existing files (both are replaced, or neither)")
-    p.add_argument("--stabilizer-offset", type=floats(3), metavar="X,Y,Z",
+    p.add_argument("--stabilizer-offset", type=floats(3, MAX_URDF_OFFSET), metavar="X,Y,Z",
                    help="S's origin in the mount link [m] (default 0.12,-0.03,-0.09)")
     p.add_argument("--order", choices=("roll-pitch", "pitch-roll"), default="roll-pitch",
                    help="stabilizer joint order from the body (default roll-pitch, the note's)")
-    p.add_argument("--camera-offset", type=floats(3), metavar="X,Y,Z",
+    p.add_argument("--camera-offset", type=floats(3, MAX_URDF_OFFSET), metavar="X,Y,Z",
                    help="camera origin on the gimbal pitch link [m] (default 0,0,0)")
-    p.add_argument("--camera-rpy", type=floats(3), metavar="R,P,Y",
+    p.add_argument("--camera-rpy", type=floats(3, MAX_URDF_ANGLE), metavar="R,P,Y",
                    help="camera rotation on the gimbal pitch link [rad] (default 0,0,0)")
     p.add_argument("--yaw-limits", type=floats(2), metavar="LO,HI",
                    help="gimbal yaw limits [rad] (default -2.88,2.88 = +-165 deg)")
@@ -54,15 +55,17 @@ def _add_gimbal_args(p: argparse.ArgumentParser, body: bool) -> None:
                    help="gimbal pitch limits [rad], positive down (default -0.524,2.094)")
     p.add_argument("--masses", type=floats(3), metavar="STAB,YAW,CAM",
                    help="masses of each stabilizer link, the yaw link, the camera [kg]")
-    p.add_argument("--camera-size", type=floats(3), metavar="X,Y,Z",
+    p.add_argument("--camera-size", type=floats(3, MAX_URDF_OFFSET), metavar="X,Y,Z",
                    help="camera box [m] (default 0.06,0.07,0.04)")
     p.add_argument("--prefix", default="", help="prefix of every added joint and link name")
     if body:
-        p.add_argument("--body-mass", type=float, help="body mass [kg] (default 1.5)")
-        p.add_argument("--body-size", type=floats(3), metavar="X,Y,Z",
+        p.add_argument("--body-mass", type=number("kg"), help="body mass [kg] (default 1.5)")
+        p.add_argument("--body-size", type=floats(3, MAX_URDF_OFFSET), metavar="X,Y,Z",
                        help="hull box [m] (default 0.2,0.12,0.07)")
-        p.add_argument("--arm-span", type=float, help="centre-to-rotor distance [m] (0.23)")
-        p.add_argument("--rotor-radius", type=float, help="rotor radius [m] (0.115)")
+        p.add_argument("--arm-span", type=number("m", MAX_URDF_OFFSET),
+                       help="centre-to-rotor distance [m] (0.23)")
+        p.add_argument("--rotor-radius", type=number("m", MAX_URDF_OFFSET),
+                       help="rotor radius [m] (0.115)")
 
 
 def _gimbal_params(args: argparse.Namespace) -> Any:
@@ -110,6 +113,7 @@ def run_attach(args: argparse.Namespace) -> int:
     rig_name(args.name)  # before anything is read
     text, settings = attach_gimbal(args.uav, args.at, _gimbal_params(args))
     paths = write_rig(text, settings, args.out, args.name, overwrite=args.force,
-                      header=f"rig config written by 'gimbalpin urdf attach' from {args.uav}")
+                      header=f"rig config written by 'gimbalpin urdf attach' from {args.uav}",
+                      inputs=[(args.uav, "the UAV's URDF")])
     print(_check_written(*paths))
     return 0

@@ -8,7 +8,16 @@ from typing import Any
 
 import numpy as np
 
-from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, positive_int
+from .common import (
+    FMT,
+    FRAMES_HELP,
+    add_rig_inputs,
+    add_rig_options,
+    floats,
+    load_rig,
+    outputs_for,
+    port,
+)
 
 __all__ = ["register", "run"]
 
@@ -29,8 +38,12 @@ def register(sub: Any) -> None:
     add_rig_options(p)
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
     p.add_argument("--host", default="127.0.0.1",
-                   help="address the server listens on (default 127.0.0.1, loopback only)")
-    p.add_argument("--port", type=positive_int, default=None,
+                   help="IPv4 address the server listens on (default 127.0.0.1, loopback only; "
+                        "another needs --allow-remote)")
+    p.add_argument("--allow-remote", action="store_true",
+                   help="let --host be an address other hosts reach (e.g. 0.0.0.0: every "
+                        "interface); anyone reaching it can see the scene and draw in it")
+    p.add_argument("--port", type=port, default=None,
                    help="web port (default: the first free one from 7000)")
     p.add_argument("--static", action="store_true", help="no animation, even without a state")
     p.add_argument("--eye", type=floats(3), metavar="X,Y,Z",
@@ -80,28 +93,39 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from ..optional import require
-    from ..output_files import OutputFiles
 
     require("meshcat", "the viewer (gimbalpin view)")  # before anything starts
+    if not args.html:
+        from ..viz.server import check_host
+
+        args.host = check_host(args.host, args.allow_remote, "--host")  # before anything runs
+    out = outputs_for(args)
+    if args.html:
+        out.check(args.html, "the HTML view (--html)")  # before anything is read
     rig = load_rig(args)
+    add_rig_inputs(out, rig)
     if args.state:  # validate before anything starts
         from ..scenario import load_scenario
 
         load_scenario(args.state, require_gimbal=True)
     if args.html:
-        out = OutputFiles()
-        out.check(args.html, "the HTML view (--html)")
         view = _build_view(rig, args, None)
         with out:
             out.write_text(args.html, view.static_html(), "the HTML view (--html)")
         print(f"wrote {args.html} (self-contained; open it in a browser, no network needed)")
         return 0
-    from ..viz.server import ViewerServer
+    import warnings
 
-    with ViewerServer(host=args.host, port=args.port) as server:
+    from ..viz.server import ViewerServer, is_loopback
+
+    with warnings.catch_warnings():  # said once, by check_host above
+        warnings.simplefilter("ignore")
+        server = ViewerServer(host=args.host, port=args.port, allow_remote=args.allow_remote)
+    with server:
         _build_view(rig, args, server.zmq_url)
-        print(f"meshcat viewer at {server.web_url} (listening on {args.host} only); "
-              "Ctrl-C to stop", flush=True)
+        where = (f"listening on {args.host} only" if is_loopback(args.host) else
+                 f"listening on {args.host}: other hosts can reach it")
+        print(f"meshcat viewer at {server.web_url} ({where}); Ctrl-C to stop", flush=True)
         try:
             while server.process is not None and server.process.poll() is None:
                 time.sleep(0.2)

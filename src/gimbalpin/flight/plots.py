@@ -1,8 +1,9 @@
 """Plots of a replayed flight (matplotlib, optional: ``pip install "gimbalpin[plot]"``).
 
-:func:`plot_format` checks, before anything is computed, that matplotlib is installed and can
-write a path's format (its suffix: ``.png``, ``.pdf``, ``.svg``, ...; none: PNG); the plot is
-then written in that format to exactly the path given (never with a suffix appended).
+:func:`plot_format` (:mod:`gimbalpin.output_files`) checks, before anything is computed, that
+matplotlib is installed and can write a path's format (its suffix: ``.png``, ``.pdf``,
+``.svg``, ...; none: PNG); the plot is then written in that format to exactly the path given
+(never with a suffix appended).
 """
 
 from __future__ import annotations
@@ -13,33 +14,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import InvalidInputError
 from ..optional import require
+from ..output_files import plot_format  # the one check of a plot's format; importable here
 
 if TYPE_CHECKING:
     from ..motion.optics import Intrinsics
     from .replay import FlightSeries
 
 __all__ = ["plot_format", "plot_track"]
-
-
-def plot_format(path: str | os.PathLike[str], what: str = "--plot") -> str:
-    """The format matplotlib writes ``path`` in (its suffix, else ``"png"``), checked.
-
-    Raises:
-        MissingDependencyError: matplotlib is not installed (``gimbalpin[plot]``).
-        InvalidInputError: matplotlib cannot write that format (the message lists those it
-            can).
-    """
-    require("matplotlib", what)
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    fmt = Path(path).suffix[1:].lower() or "png"
-    formats = FigureCanvasBase.get_supported_filetypes()
-    if fmt not in formats:
-        raise InvalidInputError(what, f"a file name ending in one of {sorted(formats)}",
-                                repr(os.fspath(path)))
-    return fmt
 
 
 def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics: Intrinsics,

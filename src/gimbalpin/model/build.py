@@ -285,7 +285,7 @@ def _root_link(robot: Any) -> str:
 
 def write_rig(
     urdf_text: str, settings: RigSettings, out_dir: str | os.PathLike[str], name: str,
-    overwrite: bool = False, header: str = "",
+    overwrite: bool = False, header: str = "", inputs: Sequence[Any] = (),
 ) -> tuple[Path, Path]:
     """Write ``NAME.urdf`` and ``NAME.toml`` into ``out_dir``: both, or neither.
 
@@ -294,18 +294,22 @@ def write_rig(
     through one :class:`~gimbalpin.output_files.OutputFiles` transaction (the folder is
     created if needed, and removed again if nothing could be written).
 
+    ``inputs``: files the pair was made from (the UAV's URDF): neither may be written over
+    them (:class:`~gimbalpin.output_files.OutputFiles`).
+
     Returns:
         (urdf path, config path).
 
     Raises:
         InvalidInputError: ``name`` is not a plain file name (:func:`rig_name`).
         RigError: the URDF does not load as a rig with these settings.
-        InputFileError: a target exists (and ``overwrite`` is False) or cannot be written.
+        InputFileError: a target exists (and ``overwrite`` is False), is one of ``inputs``,
+            or cannot be written.
     """
     name = rig_name(name)
     out = Path(out_dir)
     urdf_path, cfg_path = out / f"{name}.urdf", out / f"{name}.toml"
-    files = OutputFiles(overwrite=overwrite, make_dirs=True)
+    files = OutputFiles(overwrite=overwrite, make_dirs=True, inputs=inputs)
     files.check(urdf_path, "the rig URDF")
     files.check(cfg_path, "the rig config")
     cfg_text = dump_config(urdf_path.name, settings, header=header)

@@ -12,7 +12,13 @@ scales the translational part, flow(k) = rotational + k translational. The large
 every pixel blurs by at most one pixel solves, per pixel, the quadratic
 |r + k t|^2 <= 1 / exposure^2 (r, t the two parts): the speed is k |v_o_w|. It does not exist
 (None) where the rotation alone already blurs a pixel by more than one pixel at every speed,
-and is unbounded (None too) where no pixel moves with the speed (the camera at rest).
+and is unbounded (None too) where no pixel moves with the speed (the camera at rest), or where
+it would be beyond float range (an exposure so short that nothing blurs).
+
+No blur is ever infinite: an exposure so long that the worst pixel's blur would overflow (a
+quarter of the float range, so that sums and medians stay finite) is an
+:class:`~gimbalpin.errors.InvalidInputError` naming ``exposure``; an exposure as short as the
+smallest float (5e-324 s) is computed without dividing by it.
 """
 
 from __future__ import annotations
@@ -36,6 +42,13 @@ def _exposure(exposure: Any) -> float:
     return e
 
 
+def _too_long(e: float, top: float, dtype: Any) -> InvalidInputError:
+    limit = 0.25 * float(np.finfo(dtype).max)
+    return InvalidInputError("exposure", f"an exposure for which the blur stays finite (the "
+                             f"worst pixel's flow, {top:.3g} px/s, times the exposure would "
+                             f"exceed {limit:.3g} px)", repr(e))
+
+
 def _flow(flow: Any) -> np.ndarray:
     arr = flow if isinstance(flow, np.ndarray) else np.asarray(flow)
     if arr.ndim != 3 or arr.shape[2] != 2 or arr.dtype.kind != "f":
@@ -56,8 +69,16 @@ def blur_length(flow: Any, exposure: float) -> np.ndarray:
     """
     f = _flow(flow)
     e = _exposure(exposure)
-    out = np.hypot(f[..., 0], f[..., 1])
-    out *= out.dtype.type(e)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
+        out = np.hypot(f[..., 0], f[..., 1])
+        top = float(np.fmax.reduce(out, axis=None)) if out.size else 0.0
+        if np.isinf(top):
+            raise InvalidInputError("flow", "finite pixel velocities [px/s] (NaN where "
+                                    "undefined)", "an infinity")
+        if not top * e < 0.25 * float(np.finfo(out.dtype).max):  # NaN top: nothing valid
+            if not np.isnan(top):
+                raise _too_long(e, top, out.dtype)
+        out *= out.dtype.type(e)
     return out
 
 
@@ -73,7 +94,8 @@ class MotionBlur:
         median: the median blur [px] (None without a valid pixel).
         worst_pixel: (u, v) [px] of the worst pixel (None without a valid pixel).
         exposure_for_one_pixel: the exposure [s] at which the worst pixel blurs by one pixel,
-            1 / max |flow| (None where nothing moves).
+            1 / max |flow| (None where nothing moves, or so little that it is beyond float
+            range).
         speed_for_one_pixel: the camera's speed |v_o_w| [m/s] at which the worst pixel blurs
             by one pixel at this exposure, direction and rates kept (None without the flow's
             parts, where the rotation alone blurs by more, or where speed changes nothing).
@@ -99,15 +121,16 @@ class MotionBlur:
 
 def _speed_scale(parts: FlowParts, exposure: float) -> float | None:
     """The largest k >= 0 with |r + k t| <= 1 / exposure at every valid pixel, or None."""
-    r = parts.rotational.astype(np.float64).reshape(-1, 2)
-    t = parts.translational.astype(np.float64).reshape(-1, 2)
+    # in pixels of blur per exposure (r e, t e), so that no 1 / exposure^2 can overflow
+    r = parts.rotational.astype(np.float64).reshape(-1, 2) * exposure
+    t = parts.translational.astype(np.float64).reshape(-1, 2) * exposure
     ok = np.isfinite(t).all(axis=1) & np.isfinite(r).all(axis=1)
     r, t = r[ok], t[ok]
     if not len(r):
         return None
     a = np.einsum("ij,ij->i", t, t)
     b = np.einsum("ij,ij->i", r, t)
-    c = np.einsum("ij,ij->i", r, r) - 1.0 / exposure**2
+    c = np.einsum("ij,ij->i", r, r) - 1.0
     still = a == 0.0
     if np.any(c[still] > 0.0):  # a pixel the speed does not move blurs too much already
         return None
@@ -123,7 +146,7 @@ def _speed_scale(parts: FlowParts, exposure: float) -> float | None:
         r2 = np.where(q != 0.0, c / q, 0.0)
     lo = float(max(0.0, np.max(np.minimum(r1, r2))))
     hi = float(np.min(np.maximum(r1, r2)))
-    return hi if lo <= hi and hi >= 0.0 else None
+    return hi if lo <= hi and 0.0 <= hi < np.inf else None
 
 
 def motion_blur(flow: np.ndarray | FlowParts, exposure: float) -> MotionBlur:
@@ -150,7 +173,11 @@ def motion_blur(flow: np.ndarray | FlowParts, exposure: float) -> MotionBlur:
     top = float(flat[worst])
     i, j = divmod(worst, length.shape[1])
     median = float(np.median(length[valid]))
-    k = _speed_scale(parts, e) if parts is not None else None
+    with np.errstate(over="ignore", invalid="ignore"):
+        k = _speed_scale(parts, e) if parts is not None else None
+        one = e / top if top > 0 else None
+        speed = None if k is None or parts is None else k * parts.speed
     return MotionBlur(length=length, exposure=e, valid=n, max=top, median=median,
-                      worst_pixel=(j, i), exposure_for_one_pixel=e / top if top > 0 else None,
-                      speed_for_one_pixel=None if k is None else k * parts.speed)
+                      worst_pixel=(j, i),
+                      exposure_for_one_pixel=one if one is not None and one < np.inf else None,
+                      speed_for_one_pixel=speed if speed is not None and speed < np.inf else None)

@@ -22,6 +22,13 @@ computed from six coefficient vectors and one division per pixel::
 in float64 whatever the depth's dtype, rounded once into the result (the depth's dtype). A
 depth that is 0, negative, NaN or infinite (or so small that 1/Z overflows) gives NaN: the
 translational part is NaN there, and so is the flow; the rotational part is defined everywhere.
+
+No result is ever infinite: finite inputs so large that a pixel's rate overflows (a focal
+length of 1e308 px, a depth of 1e-300 m, the float32 range of a float32 depth) are an
+:class:`~gimbalpin.errors.InvalidInputError` naming the input (``camera.fx``, ``depth[i, j]``,
+``motion.optical.twist_local``). The check bounds every rate by the coefficients and the
+smallest positive depth: one pass over the depth (two more where it has zeros or negative
+values), none over the result.
 This is the interaction matrix of :mod:`gimbalpin.motion.optics` written per pixel, not a second
 model: the tests compare every pixel with :func:`gimbalpin.point_velocity` and
 :func:`gimbalpin.motion.optics.image_from_optical` of the 3-D point behind it, and with finite
@@ -41,11 +48,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..limits import check_memory
 from ..model.camera import Intrinsics
 from ..motion.kernels import kernels
 from ..motion.kinematics import CameraMotion, FrameMotion
 
-__all__ = ["FlowParts", "flow_field", "flow_parts", "optical_motion", "resolve_intrinsics"]
+__all__ = ["FlowParts", "check_finite", "flow_field", "flow_parts", "image_memory",
+           "optical_motion", "resolve_intrinsics"]
 
 #: Pixels per block of the numpy code: its float64 temporaries (three of 256 KiB) stay in cache.
 BLOCK_PIXELS = 32768
@@ -106,11 +115,13 @@ class _Coefficients:
     @classmethod
     def of(cls, twist: np.ndarray, k: Intrinsics) -> _Coefficients:
         vx, vy, vz, wx, wy, wz = (float(t) for t in twist)
-        x = (np.arange(k.width, dtype=np.float64) - k.cx) / k.fx
-        y = (np.arange(k.height, dtype=np.float64) - k.cy) / k.fy
-        return cls(col_x=x, col_a=k.fx * (x * vz - vx), col_b=-k.fx * wy * (1.0 + x * x),
-                   col_c=k.fx * (wz + wx * x), row_y=y, row_c=k.fy * (y * vz - vy),
-                   row_d=k.fy * wx * (1.0 + y * y), row_e=-k.fy * (wy * y + wz))
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused after
+            x = (np.arange(k.width, dtype=np.float64) - k.cx) / k.fx
+            y = (np.arange(k.height, dtype=np.float64) - k.cy) / k.fy
+            return cls(col_x=x, col_a=k.fx * (x * vz - vx),
+                       col_b=-k.fx * wy * (1.0 + x * x), col_c=k.fx * (wz + wx * x), row_y=y,
+                       row_c=k.fy * (y * vz - vy), row_d=k.fy * wx * (1.0 + y * y),
+                       row_e=-k.fy * (wy * y + wz))
 
 
 def _twist(motion: Any) -> np.ndarray:
@@ -121,6 +132,93 @@ def _twist(motion: Any) -> np.ndarray:
     return twist
 
 
+def image_memory(k: Intrinsics, bytes_per_pixel: float, what: str) -> None:
+    """Refuse, before allocating, arrays of the camera's image that memory cannot hold.
+
+    Raises:
+        InvalidInputError: naming ``camera.width/height`` (:func:`gimbalpin.limits.check_memory`).
+    """
+    check_memory(bytes_per_pixel * k.width * k.height, "camera.width/height",
+                 f"{what} of a {k.width}x{k.height} image",
+                 "give the rig's [camera] a smaller image")
+
+
+def _bound(values: np.ndarray) -> float:
+    return float(np.max(np.abs(values))) if values.size else 0.0
+
+
+def _culprit(k: Intrinsics, twist: np.ndarray) -> tuple[str, Any]:
+    """The camera or twist input of largest magnitude, as the user names it."""
+    from ..outputs import largest_input
+
+    named = largest_input({"camera.fx": k.fx, "camera.fy": k.fy, "camera.cx": k.cx,
+                           "camera.cy": k.cy, "motion.optical.twist_local": twist})
+    assert named is not None
+    return named
+
+
+def _overflow(field: str, got: Any, where: str, dtype: np.dtype) -> InvalidInputError:
+    limit = 0.25 * float(np.finfo(dtype).max)
+    return InvalidInputError(field, f"values for which the flow stays finite ({where} "
+                             f"would overflow: the flow is {dtype}, its rates must stay below "
+                             f"{limit:.3g} px/s)", got if isinstance(got, str) else repr(got))
+
+
+def check_finite(depth: np.ndarray, c: _Coefficients, k: Intrinsics, twist: np.ndarray,
+                 what: str = "the flow") -> None:
+    """Refuse inputs that make a pixel's rate overflow (module docstring), naming the input.
+
+    Every rate is bounded by the coefficients and the smallest positive depth; the bound is
+    held to a quarter of the depth's dtype's range (so that sums and norms of the rates stay
+    finite too).
+
+    Args:
+        depth: the (H, W) depth [m] (float32 or float64: the result's dtype).
+        c: the flow's coefficients.
+        k: the camera.
+        twist: the optical frame's twist [v; omega] (6,) [m/s; rad/s].
+        what: the result, for messages.
+
+    Raises:
+        InvalidInputError: naming ``camera.fx`` (..., the input of largest magnitude),
+            ``motion.optical.twist_local`` or ``depth[i, j]`` (the first depth too small).
+    """
+    dtype = depth.dtype
+    limit = 0.25 * float(np.finfo(dtype).max)
+    coefficients = (c.col_a, c.col_b, c.col_c, c.row_c, c.row_d, c.row_e)
+    if not all(np.all(np.isfinite(v)) for v in coefficients):
+        field, got = _culprit(k, twist)
+        raise _overflow(field, got, "the flow's coefficients", dtype)
+    rot = max(_bound(c.col_b) + _bound(c.row_y) * _bound(c.col_c),
+              _bound(c.row_d) + _bound(c.col_x) * _bound(c.row_e))
+    if not rot < 0.5 * limit:
+        field, got = _culprit(k, twist)
+        raise _overflow(field, got, "the rotational flow", dtype)
+    lin = max(_bound(c.col_a), _bound(c.row_c))
+    zsafe = lin / (limit - rot)  # a pixel can overflow only where 0 < Z <= zsafe
+    with np.errstate(invalid="ignore"):
+        zmin = float(np.fmin.reduce(depth, axis=None)) if depth.size else np.nan
+        if not zmin <= zsafe:  # every depth beyond it, or NaN (no valid pixel at all)
+            return
+        tiny = np.count_nonzero(depth <= zsafe) - np.count_nonzero(depth <= 0.0)
+        if not tiny:  # only zeros and negatives: NaN there by design
+            return
+        near = np.flatnonzero(((depth > 0.0) & (depth <= zsafe)).reshape(-1))
+        with np.errstate(divide="ignore", over="ignore"):
+            near = near[1.0 / depth.reshape(-1)[near].astype(np.float64) < np.inf]
+        if not near.size:  # so small that 1 / Z overflows: NaN there, as documented
+            return
+        n = int(near[0])
+    i, j = divmod(n, depth.shape[1])
+    z = float(depth[i, j])
+    where = f"{what} at pixel (u, v) = ({j}, {i})"
+    a = max(abs(float(c.col_a[j])), abs(float(c.row_c[i])))
+    if 1.0 / z > a:  # the depth is the smaller surprise
+        raise _overflow(f"depth[{i}, {j}]", f"{z!r} m", where, dtype)
+    field, got = _culprit(k, twist)
+    raise _overflow(field, got, where, dtype)
+
+
 def _numpy_blocks(depth: np.ndarray, c: _Coefficients, total: np.ndarray | None = None,
                   rotational: np.ndarray | None = None,
                   translational: np.ndarray | None = None) -> None:
@@ -128,11 +226,21 @@ def _numpy_blocks(depth: np.ndarray, c: _Coefficients, total: np.ndarray | None 
 
     The operations are those of the compiled kernel, in its order (so the two agree to the bit).
     """
-    H, W = len(c.row_y), len(c.col_x)
+    W = len(c.col_x)
     rows = max(1, BLOCK_PIXELS // W)
     need_w = total is not None or translational is not None
     w_buf, t_buf, r_buf = (np.empty((rows, W)) for _ in range(3))
     bad_buf, inf_buf = np.empty((rows, W), bool), np.empty((rows, W), bool)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused after
+        _numpy_rows(depth, c, rows, need_w, (w_buf, t_buf, r_buf, bad_buf, inf_buf), total,
+                    rotational, translational)
+
+
+def _numpy_rows(depth: np.ndarray, c: _Coefficients, rows: int, need_w: bool,
+                bufs: tuple[np.ndarray, ...], total: np.ndarray | None,
+                rotational: np.ndarray | None, translational: np.ndarray | None) -> None:
+    H = len(c.row_y)
+    w_buf, t_buf, r_buf, bad_buf, inf_buf = bufs
     for i0 in range(0, H, rows):
         i1 = min(H, i0 + rows)
         n = i1 - i0
@@ -177,13 +285,17 @@ def flow_field(motion: Any, depth: Any, intrinsics: Intrinsics | Mapping[str, An
         0, negative or not finite (module docstring: the equations).
 
     Raises:
-        InvalidInputError: a depth of another shape or dtype, a wrong ``out``, bad intrinsics.
+        InvalidInputError: a depth of another shape or dtype, a wrong ``out``, bad intrinsics,
+            or inputs that make a pixel's rate overflow (the input named: module docstring).
     """
     k = resolve_intrinsics(motion, intrinsics)
     z = _depth(depth, k)
-    c = _Coefficients.of(_twist(motion), k)
+    twist = _twist(motion)
+    c = _Coefficients.of(twist, k)
+    check_finite(z, c, k, twist)  # before any pixel is computed
     shape = (k.height, k.width, 2)
     if out is None:
+        image_memory(k, 2 * z.dtype.itemsize, "the flow field")
         out = np.empty(shape, dtype=z.dtype)
     elif (not isinstance(out, np.ndarray) or out.shape != shape or out.dtype != z.dtype
           or not out.flags.c_contiguous or not out.flags.writeable):
@@ -236,6 +348,8 @@ def flow_parts(motion: Any, depth: Any,
     z = _depth(depth, k)
     twist = _twist(motion)
     c = _Coefficients.of(twist, k)
+    check_finite(z, c, k, twist, "the translational part")  # before any pixel is computed
+    image_memory(k, 4 * z.dtype.itemsize, "the flow's two parts")
     rot = np.empty((k.height, k.width, 2), dtype=z.dtype)
     tr = np.empty_like(rot)
     _numpy_blocks(z, c, rotational=rot, translational=tr)

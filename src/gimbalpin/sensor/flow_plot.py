@@ -60,18 +60,26 @@ def _wheel(ax: object, size: int = 64) -> None:
 
 
 def plot_flow(parts: FlowParts, path: str | os.PathLike[str], *, title: str = "",
-              total: np.ndarray | None = None) -> Path:
-    """Draw the flow and its two parts (module docstring) into a PNG.
+              total: np.ndarray | None = None, fmt: str | None = None) -> Path:
+    """Draw the flow and its two parts (module docstring) into a figure file.
 
     Args:
         parts: the flow's parts (:func:`gimbalpin.flow_parts`), (H, W, 2) [px/s] each.
-        path: the PNG to write (PNG whatever its name ends with).
+        path: the file to write, in the format its name says (``.png``, ``.pdf``, ``.svg``;
+            no suffix: PNG), as :func:`gimbalpin.output_files.plot_format` checks it.
         title: a line above the panels.
         total: the flow itself (default ``parts.total``).
+        fmt: the format, if not the one ``path`` says (e.g. for a temporary file).
 
     Returns:
         The path written.
+
+    Raises:
+        InvalidInputError: matplotlib cannot write that format.
     """
+    from ..output_files import plot_format
+
+    fmt = plot_format(path) if fmt is None else fmt
     import matplotlib
 
     matplotlib.use("Agg")
@@ -109,6 +117,6 @@ def plot_flow(parts: FlowParts, path: str | os.PathLike[str], *, title: str = ""
     fig.tight_layout(rect=(0.03, 0, 1, 1))
     _wheel(fig.add_axes((0.005, 0.02, 0.05, 0.05 * 16 / (16 / 3 * H / W + 1.3))))
     out = Path(path)
-    fig.savefig(out, dpi=100, format="png")
+    fig.savefig(out, dpi=100, format=fmt)
     plt.close(fig)
     return out

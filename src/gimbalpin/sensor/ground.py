@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..inputs import as_scalar
 from ..model.camera import Intrinsics
-from .flow import optical_motion, resolve_intrinsics
+from .flow import image_memory, optical_motion, resolve_intrinsics
 
 __all__ = ["ground_depth"]
 
@@ -50,6 +50,7 @@ def ground_depth(motion: Any, height: float = 0.0,
     if dt not in (np.float32, np.float64):
         raise InvalidInputError("dtype", "float32 or float64", str(dt))
     f = optical_motion(motion)
+    image_memory(k, 8 + dt.itemsize, "the ground's depth image")
     r = np.asarray(f.R_wf, dtype=float)[2]
     x = (np.arange(k.width, dtype=np.float64) - k.cx) / k.fx
     y = (np.arange(k.height, dtype=np.float64) - k.cy) / k.fy
