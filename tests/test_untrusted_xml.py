@@ -206,7 +206,7 @@ def test_a_malformed_urdf_is_refused_never_recovered(tmp_path, capsys):
 @pytest.mark.parametrize("bad, needle", [
     (CLEAN.replace("<robot", "<robot\0", 1), "NUL"),
     (CLEAN.replace("<robot", "<!-- a comment is fine --><![CDATA[ ]]><!X", 1), "refused"),
-    (CLEAN.replace("<robot", "<!-- <!DOCTYPE hidden in a comment> --><robot", 1), "refused"),
+    # (a comment that mentions <!DOCTYPE is text: accepted since issue 22, tests/model/)
 ])
 def test_nul_and_other_markup_declarations(tmp_path, bad, needle):
     path = tmp_path / "x.urdf"

@@ -72,14 +72,15 @@ MAX_URDF_LINKS = 2000
 #: planar: 3; floating: 6). Pinocchio's workspace grows as their cube: 64 take about 25 MB,
 #: 200 take 1 GB, 1,000 more than 20 GB.
 MAX_URDF_DOF = 64
-#: Deepest chain of links from the root (Pinocchio's parser recurses along it and crashes
-#: with a segmentation fault somewhere past 3,000 on an 8 MB stack).
-MAX_URDF_DEPTH = 256
+#: Deepest chain of links from the root. Pinocchio's parser recurses along it, about 2 KiB of
+#: stack per link, and crashes with a segmentation fault where the stack ends: past 3,000
+#: links on a main thread's 8 MiB, past 250 on a 512 KiB thread stack (macOS's default).
+MAX_URDF_DEPTH = 100
 #: Largest |coordinate| of any ``<origin xyz>`` [m]: a placement farther than this is a typo
 #: (or a crafted file), and would make every result huge or not finite.
 MAX_URDF_OFFSET = 1e6
 #: Largest |angle| of any ``<origin rpy>`` [rad].
-MAX_URDF_ANGLE = 1e3
+MAX_URDF_ANGLE = 1e6
 
 # ------------------------------------------------------------------ arrays and counts
 #: Largest width or height of a camera's image [px] (a config's ``[camera]``).

@@ -1,14 +1,17 @@
 """Reading URDF files safely: untrusted XML, mesh references, package:// paths.
 
-A URDF is a file from elsewhere. gimbalpin refuses any document type declaration (``<!DOCTYPE``)
-or entity declaration (``<!ENTITY``) before an XML parser sees the text: URDF never needs them, and
-they are how XML external entities read local files and how entity-expansion bombs exhaust
-memory. The check is made on the decoded text, with the encoding decided the way an XML parser
-decides it (:func:`decode_untrusted_xml`), and only UTF-8 is accepted: a UTF-16 or UTF-32 file, or
-one declaring another encoding, would hide a declaration from a byte-level check but not from
-the parser. Where lxml parses a URDF (``urdf attach``), it parses the checked bytes, strictly,
-with entities, DTD loading and network access off (:func:`parse_untrusted_xml`). Mesh files are
-only needed for drawing; a missing one is a warning, never an error of the kinematics.
+A URDF is a file from elsewhere. gimbalpin refuses any document type declaration
+(``<!DOCTYPE``) or entity declaration (``<!ENTITY``) before an XML parser that would act on
+them sees the text: URDF never needs them, and they are how XML external entities read local
+files and how entity-expansion bombs exhaust memory. The rule is decided on the parsed document
+(expat, stopped at the declaration's start, before any entity is declared), not on the text: a
+comment or CDATA section that mentions ``<!DOCTYPE`` is text, and passes. The check is made on
+the decoded text, with the encoding decided the way an XML parser decides it
+(:func:`decode_untrusted_xml`), and only UTF-8 is accepted: a UTF-16 or UTF-32 file, or one
+declaring another encoding, would hide a declaration from a byte-level check but not from the
+parser. Where lxml parses a URDF (``urdf attach``), it parses the checked bytes, strictly, with
+entities, DTD loading and network access off (:func:`parse_untrusted_xml`). Mesh files are only
+needed for drawing; a missing one is a warning, never an error of the kinematics.
 """
 
 from __future__ import annotations
@@ -97,8 +100,9 @@ def decode_untrusted_xml(raw: bytes, source: str) -> str:
     The encoding is decided as XML parsers decide it (a byte order mark, the UTF-16/32 byte
     patterns of the first characters, the XML declaration); anything but UTF-8 is refused, so
     that the text checked here is the text any parser reads. A UTF-8 byte order mark is
-    dropped. Then any ``<!`` other than a comment or CDATA (``<!DOCTYPE``, ``<!ENTITY``, in any
-    case or spacing) is refused, and so is a NUL character.
+    dropped. Then a NUL character is refused, and so is any markup declaration
+    (``<!DOCTYPE``, ``<!ENTITY``, in any case or spacing), decided on the parsed document:
+    comments and CDATA sections are text, whatever they mention (:func:`_refuse_declarations`).
 
     Args:
         raw: the file's bytes.
@@ -136,17 +140,54 @@ def decode_untrusted_xml(raw: bytes, source: str) -> str:
     if nul >= 0:
         raise InputFileError(source, f"has a NUL character (line {text.count(chr(10), 0, nul) + 1}"
                                      "); a URDF is XML text in UTF-8: save it as UTF-8")
-    m = _MARKUP_DECL.search(text)
-    if m:
-        w = _DECL_WORD.match(text, m.end())
-        word = w.group(1).upper() if w else ""
-        line = text.count("\n", 0, m.start()) + 1
-        raise RigError(
-            f"{source}: refused: the file declares <!{word} ...> at line {line} (XML entities can "
-            "read local files or expand without bound, and URDF never needs them); remove the "
-            "declaration"
-        )
+    _refuse_declarations(text, source)
     return text
+
+
+def _refuse_declarations(text: str, source: str) -> None:
+    """Refuse a DOCTYPE (or any markup declaration), decided on the parsed document.
+
+    expat walks the text and stops at the start of a document type declaration, before its
+    internal subset (where entities are declared) is read: a comment or a CDATA section that
+    merely mentions ``<!DOCTYPE`` is text, and passes. Where the text is not well-formed, the
+    strict parser that follows refuses it anyway; a ``<!`` declaration at or after the point
+    where expat stopped (``<!doctype``, ``<! DOCTYPE``, ``<!ENTITY`` outside a DTD) is refused
+    here as a declaration, so that the message says what it is.
+
+    Raises:
+        RigError: ``refused: the file declares <!DOCTYPE ...> at line N``.
+    """
+    from xml.parsers import expat
+
+    parser = expat.ParserCreate(encoding="UTF-8")  # the text was checked to be UTF-8
+
+    def declared(word: str) -> Any:
+        def handler(*args: Any) -> None:  # expat stops and passes the error on
+            raise _refusal(source, word, parser.CurrentLineNumber)
+        return handler
+
+    parser.StartDoctypeDeclHandler = declared("DOCTYPE")
+    parser.EntityDeclHandler = declared("ENTITY")
+    parser.ElementDeclHandler = declared("ELEMENT")
+    parser.AttlistDeclHandler = declared("ATTLIST")
+    parser.NotationDeclHandler = declared("NOTATION")
+    raw = text.encode("utf-8")
+    try:
+        parser.Parse(raw, True)
+    except expat.ExpatError:
+        start = len(raw[:max(parser.ErrorByteIndex, 0)].decode("utf-8", "ignore"))
+        m = _MARKUP_DECL.search(text, max(0, text.rfind("<", 0, start + 1)))
+        if m:
+            w = _DECL_WORD.match(text, m.end())
+            word = w.group(1).upper() if w else ""
+            raise _refusal(source, word, text.count("\n", 0, m.start()) + 1) from None
+
+
+def _refusal(source: str, word: str, line: int) -> RigError:
+    return RigError(
+        f"{source}: refused: the file declares <!{word} ...> at line {line} (XML entities can "
+        "read local files or expand without bound, and URDF never needs them); remove the "
+        "declaration")
 
 
 def check_untrusted_xml(data: str | bytes, source: str) -> str:
