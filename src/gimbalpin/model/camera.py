@@ -7,11 +7,15 @@ the command line alike; a config without ``[camera]`` gets :data:`DEFAULT_INTRIN
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from ..errors import InvalidInputError
+from ..limits import MAX_IMAGE_SIDE
 
 __all__ = ["CAMERA_KEYS", "DEFAULT_INTRINSICS", "Intrinsics"]
 
@@ -24,7 +28,9 @@ class Intrinsics:
     """Pinhole intrinsics (no distortion).
 
     Attributes:
-        fx, fy: focal lengths [px]; cx, cy: principal point [px]; width, height: image [px].
+        fx, fy: focal lengths [px]; cx, cy: principal point [px] (floats; any real number,
+            numpy's included, is taken); width, height: image [px] (ints; any integer type,
+            numpy's included; at most :data:`gimbalpin.limits.MAX_IMAGE_SIDE` each).
     """
 
     fx: float
@@ -35,18 +41,30 @@ class Intrinsics:
     height: int
 
     def __post_init__(self) -> None:
-        for name in ("fx", "fy", "cx", "cy"):
+        for name in ("fx", "fy", "cx", "cy"):  # any real number type (numpy's too), as float
             x = getattr(self, name)
-            if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-                raise InvalidInputError(f"camera.{name}", "a finite number [px]", repr(x))
+            try:
+                ok = (not isinstance(x, bool | np.bool_) and isinstance(x, numbers.Real)
+                      and math.isfinite(float(x)))
+            except OverflowError:  # an integer beyond float range
+                ok = False
+            if not ok:
+                raise InvalidInputError(f"camera.{name}", "a finite number [px]",
+                                        repr(x) if len(repr(x)) < 40 else repr(x)[:40] + "...")
+            object.__setattr__(self, name, float(x))
         if not (self.fx > 0 and self.fy > 0):
             raise InvalidInputError("camera.fx/fy", "positive focal lengths [px]",
                                     f"{self.fx}, {self.fy}")
-        for name in ("width", "height"):
+        for name in ("width", "height"):  # any integer type (numpy's too), as int
             x = getattr(self, name)
-            if isinstance(x, bool) or not isinstance(x, int) or x <= 0:
+            if isinstance(x, bool | np.bool_) or not isinstance(x, numbers.Integral) or x <= 0:
                 raise InvalidInputError(f"camera.{name}", "a positive whole number of pixels",
                                         repr(x))
+            if x > MAX_IMAGE_SIDE:
+                raise InvalidInputError(f"camera.{name}", f"at most {MAX_IMAGE_SIDE} pixels "
+                                        "(gimbalpin.limits.MAX_IMAGE_SIDE: an image's arrays "
+                                        "grow with it)", repr(x))
+            object.__setattr__(self, name, int(x))
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | Intrinsics | None) -> Intrinsics:
