@@ -34,6 +34,7 @@ __all__ = [
     "number",
     "outputs_for",
     "port",
+    "read_log",
     "positive",
     "positive_float",
     "positive_int",
@@ -88,7 +89,8 @@ class Parser(argparse.ArgumentParser):
 def command_context(command: str) -> Iterator[None]:
     """Run a command: floating-point warnings off, other warnings one line each on stderr.
 
-    A closed stdout (``gimbalpin ... | head``) ends the command quietly (exit code 141).
+    A closed stdout (``gimbalpin ... | head``) ends the command quietly (exit code 141); one
+    that cannot be written (``> /dev/full``, a full disk) is one error line (exit code 2).
     """
 
     def show(message: Any, category: type[Warning], filename: str, lineno: int,
@@ -100,14 +102,63 @@ def command_context(command: str) -> Iterator[None]:
         print(f"gimbalpin {command}: warning: {text}", file=sys.stderr if file is None else file)
 
     previous = warnings.showwarning
+    stdout = sys.stdout
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.showwarning = show
+        sys.stdout = _Stdout(stdout)  # type: ignore[assignment]
         try:
             yield
+            sys.stdout.flush()  # what is still buffered: a full disk is said here, not at exit
         except BrokenPipeError:  # the reader went away (| head): stop quietly, as cat does
-            with contextlib.suppress(OSError, ValueError):
-                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            _stdout_to_devnull(stdout)
             raise SystemExit(141) from None  # 128 + SIGPIPE, as a shell reports it
+        except OSError as exc:
+            if getattr(exc, "path", None) == _STDOUT:  # it could not be written: say so once
+                _stdout_to_devnull(stdout)
+            raise
+        finally:
+            sys.stdout = stdout
+
+
+_STDOUT = "standard output"
+
+
+class _Stdout:
+    """The command's stdout: a write that fails (``> /dev/full``) is one error line, exit 2."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def _failed(self, exc: OSError) -> Exception:
+        from ..errors import InputFileError
+
+        return InputFileError(_STDOUT, f"cannot be written ({exc.strerror or exc}); nothing "
+                                       "more was printed")
+
+    def write(self, text: str) -> int:
+        try:
+            return int(self._stream.write(text))
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise self._failed(exc) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise self._failed(exc) from None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _stdout_to_devnull(stream: Any) -> None:
+    """Point file descriptor 1 at /dev/null: what is still buffered goes nowhere, quietly."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
 
 
 def _int(text: str, kind: str) -> int:
@@ -179,7 +230,8 @@ def number(unit: str = "", bound: float = MAX_OPTION_VALUE) -> Any:
 def positive(unit: str = "", low: float = 1.0 / MAX_OPTION_VALUE,
              high: float = MAX_OPTION_VALUE) -> Any:
     """Argument type: a number from ``low`` to ``high`` (> 0), in ``unit``."""
-    expected = f"a positive number from {low:g} to {high:g}{' ' + unit if unit else ''}"
+    span = f"from {low:g} to {high:g}" if high < float("inf") else f"of at least {low:g}"
+    expected = f"a positive number {span}{' ' + unit if unit else ''}"
 
     def parse_positive(text: str) -> float:
         x = _float(text, expected)
@@ -270,6 +322,19 @@ def add_rig_inputs(out: Any, rig: Any) -> None:
     path = getattr(rig, "urdf_path", None)
     if path is not None:
         out.add_input(path, "the rig's URDF")
+
+
+def read_log(path: str, rate: float, **kwargs: Any) -> Any:
+    """:func:`gimbalpin.flight.replay.read_px4_log`, its ``rate`` named ``--rate`` as typed."""
+    from ..errors import InvalidInputError
+    from ..flight.replay import read_px4_log
+
+    try:
+        return read_px4_log(path, rate=rate, **kwargs)
+    except InvalidInputError as exc:
+        if exc.field != "rate":
+            raise
+        raise InvalidInputError("--rate", exc.expected, exc.got) from None
 
 
 def vec(v: Any, unit: str) -> str:

@@ -13,7 +13,8 @@ from .common import (
     floats,
     load_rig,
     number,
-    positive_float,
+    positive,
+    read_log,
 )
 from .flight import finish_series, plan_outputs
 
@@ -43,7 +44,7 @@ def register(sub: Any) -> None:
                    help="fixed gimbal yaw, pitch [rad] relative to S (default 0,0.6)")
     g.add_argument("--gimbal-from-log", action="store_true",
                    help="take the gimbal from the log's gimbal_device_attitude_status")
-    p.add_argument("--rate", type=positive_float, default=50.0,
+    p.add_argument("--rate", type=positive("Hz", high=float("inf")), default=50.0,
                    help="resampling rate [Hz] (default 50; at most 10^6 samples in all)")
     p.add_argument("--allow-invalid", action="store_true",
                    help="replay samples the log's validity flags mark invalid (column "
@@ -55,7 +56,7 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``replay``."""
-    from ..flight.replay import gimbal_from_log, read_px4_log
+    from ..flight.replay import gimbal_from_log
     from ..optional import require
 
     require("pyulog", "reading a PX4 log (replay)")
@@ -65,10 +66,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.gimbal_from_log:
         _check_gimbal(rig, args.gimbal)
     if args.gimbal_from_log:
-        series = gimbal_from_log(args.log, read_px4_log(args.log, rate=args.rate,
+        series = gimbal_from_log(args.log, read_log(args.log, rate=args.rate,
                                                         allow_invalid=args.allow_invalid))
     else:
-        series = read_px4_log(args.log, rate=args.rate, gimbal=args.gimbal,
+        series = read_log(args.log, rate=args.rate, gimbal=args.gimbal,
                               allow_invalid=args.allow_invalid)
     return finish_series(rig, series, args, out)
 

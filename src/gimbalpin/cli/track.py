@@ -23,6 +23,7 @@ from .common import (
     number,
     outputs_for,
     positive,
+    read_log,
 )
 
 __all__ = ["register", "run"]
@@ -52,7 +53,7 @@ def register(sub: Any) -> None:
                    help="its constant velocity in W [m/s] (default: static)")
     p.add_argument("--command-rate", type=positive("Hz"), default=10.0, metavar="HZ",
                    help="gimbal commands per second (default 10)")
-    p.add_argument("--rate", type=positive("Hz"), default=50.0, metavar="HZ",
+    p.add_argument("--rate", type=positive("Hz", high=float("inf")), default=50.0, metavar="HZ",
                    help="a log's resampling rate [Hz] (default 50; a CSV keeps its samples)")
     p.add_argument("--allow-invalid", action="store_true",
                    help="track along samples a log's validity flags mark invalid (as replay "
@@ -73,11 +74,11 @@ def register(sub: Any) -> None:
 
 def _read(args: argparse.Namespace) -> Any:
     from ..errors import InputFileError
-    from ..flight.replay import read_px4_log, read_states_csv
+    from ..flight.replay import read_states_csv
 
     suffix = Path(args.flight).suffix.lower()
     if suffix == ".ulg":
-        return read_px4_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid)
+        return read_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid)
     if suffix == ".csv":
         return read_states_csv(args.flight, require_gimbal=False)  # the gimbal is computed
     raise InputFileError(args.flight, "expected a PX4 log (.ulg) or a states CSV (.csv)")

@@ -13,6 +13,10 @@ Frames: PX4's world NED and body FRD become gimbalpin's z-up frames exactly (REA
 conventions"): ``p_w = R_ENU_NED p_ned``, ``v_b = R_FLU_FRD v_frd``, and the attitude
 ``R_wb = R_ENU_NED R_ned_frd R_FLU_FRD`` (both matrices are their own inverses).
 
+The log's samples are checked first (:mod:`gimbalpin.flight.log_checks`): times that do not
+increase, a NaN sample, a zero quaternion are refused naming the topic and the sample's time;
+quaternions off unit norm beyond round-off are normalised and said once per log.
+
 The log is not trusted blindly: PX4 marks local position estimates it does not trust
 (``vehicle_local_position``: ``xy_valid`` for x, y; ``z_valid`` for z; ``v_xy_valid`` for vx, vy;
 ``v_z_valid`` for vz; :data:`VALIDITY_FLAGS`). A replay that would use a sample so marked is
@@ -47,6 +51,7 @@ from ..files import shown_path
 from ..inputs import as_scalar
 from ..limits import MAX_REPLAY_SAMPLES  # stated in gimbalpin.limits; importable here
 from ..state import StateBatch
+from .log_checks import checked_times, finite_samples, unit_quaternions, used_samples
 from .series import (
     RESULT_COLUMNS,
     STATE_COLUMNS,
@@ -169,11 +174,11 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
         gyro: dict[str, np.ndarray] | None = _topic(ulog, "vehicle_angular_velocity", shown)
     except InputFileError:
         gyro = None
-    t_att = att["timestamp"] * 1e-6
-    t_pos = pos["timestamp"] * 1e-6
+    t_att = checked_times(att["timestamp"], "vehicle_attitude", shown)  # increasing
+    t_pos = checked_times(pos["timestamp"], "vehicle_local_position", shown)
     spans = [(t_att[0], t_att[-1]), (t_pos[0], t_pos[-1])]
     if gyro is not None:
-        t_gyr = gyro["timestamp"] * 1e-6
+        t_gyr = checked_times(gyro["timestamp"], "vehicle_angular_velocity", shown)
         spans.append((t_gyr[0], t_gyr[-1]))
     t0, t1 = max(s[0] for s in spans), min(s[1] for s in spans)
     if not t1 > t0:
@@ -184,7 +189,15 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
                                 f"{MAX_REPLAY_SAMPLES} samples)", f"{rate:g} Hz")
     t = np.arange(t0, t1, 1.0 / rate)
     invalid = _invalid_samples(pos, t_pos, t, shown, allow_invalid)
-    q = _slerp(t_att, np.column_stack([att[f"q[{i}]"] for i in range(4)]), t)
+    used = used_samples(t_pos, t)  # what the replay reads: finite numbers, or refused
+    finite_samples(pos, ["x", "y", "z", "vx", "vy", "vz"], t_pos, used,
+                   "vehicle_local_position", shown)
+    if gyro is not None:
+        finite_samples(gyro, [f"xyz[{i}]" for i in range(3)], t_gyr, used_samples(t_gyr, t),
+                       "vehicle_angular_velocity", shown)
+    q_log = unit_quaternions(np.column_stack([att[f"q[{i}]"] for i in range(4)]), t_att,
+                             used_samples(t_att, t), "vehicle_attitude", shown)
+    q = _slerp(t_att, q_log, t)
     p_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("x", "y", "z")])
     v_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("vx", "vy", "vz")])
     if gyro is not None:
@@ -314,10 +327,13 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
         raise InputFileError(str(path), "--gimbal-from-log: the log has no topic "
                                         f"'gimbal_device_attitude_status'; it has: "
                                         f"{', '.join(names)}; give --gimbal YAW,PITCH")
-    g = _topic(ulog, "gimbal_device_attitude_status", str(path))
-    t_log = g["timestamp"] * 1e-6
+    topic = "gimbal_device_attitude_status"
+    g = _topic(ulog, topic, str(path))
+    t_log = checked_times(g["timestamp"], topic, shown_path(path))
     t_abs = series.t + getattr(series, "t0", 0.0)
-    q = _slerp(t_log, np.column_stack([g[f"q[{i}]"] for i in range(4)]), t_abs)
+    q_log = unit_quaternions(np.column_stack([g[f"q[{i}]"] for i in range(4)]), t_log,
+                             used_samples(t_log, t_abs), topic, shown_path(path))
+    q = _slerp(t_log, q_log, t_abs) if len(t_log) > 1 else np.repeat(q_log, len(t_abs), 0)
     flags = g.get("device_flags", np.zeros_like(t_log))
     idx = np.clip(np.searchsorted(t_log, t_abs), 0, len(t_log) - 1)
     s = series.states
