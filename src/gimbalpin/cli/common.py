@@ -318,10 +318,20 @@ def outputs_for(args: argparse.Namespace, rig: Any = None, **kwargs: Any) -> Any
 
 
 def add_rig_inputs(out: Any, rig: Any) -> None:
-    """Name the files a rig was read from as inputs of ``out`` (its URDF)."""
+    """Name the files a rig was read from as inputs of ``out``: its URDF and its meshes."""
     path = getattr(rig, "urdf_path", None)
-    if path is not None:
-        out.add_input(path, "the rig's URDF")
+    if path is None:
+        return
+    out.add_input(path, "the rig's URDF")
+    text = getattr(rig, "urdf_text", None)
+    if text:
+        from ..model.urdf_io import mesh_references, resolve_mesh
+
+        dirs = getattr(rig.settings, "package_dirs", ())
+        for _link, name in mesh_references(text):
+            mesh = resolve_mesh(name, path.parent, dirs)
+            if mesh is not None:
+                out.add_input(mesh, "a mesh of the rig")
 
 
 def read_log(path: str, rate: float, **kwargs: Any) -> Any:
