@@ -30,10 +30,10 @@ print(f"flow of the ground pixels: max {speed.max():.0f} px/s, median {np.median
 for name in ("rotational", "translational"):
     s = np.linalg.norm(getattr(parts, name)[valid], axis=-1)
     print(f"  {name} part: max {s.max():.0f} px/s, median {np.median(s):.0f} px/s")
-one = "undefined" if blur.speed_for_one_pixel is None else f"{blur.speed_for_one_pixel:.2f} m/s"
+one = ("at no camera speed (the rotation alone blurs more)" if blur.speed_for_one_pixel is None
+       else f"at a camera speed of {blur.speed_for_one_pixel:.2f} m/s")
 print(f"blur at 1/2000 s: max {blur.max:.2f} px at pixel {blur.worst_pixel}, median "
-      f"{blur.median:.2f} px; one pixel at {blur.exposure_for_one_pixel * 1e3:.2f} ms, or at "
-      f"a camera speed of {one}")
+      f"{blur.median:.2f} px; one pixel at {blur.exposure_for_one_pixel * 1e3:.2f} ms, or {one}")
 if len(sys.argv) > 1:
     from gimbalpin.sensor.flow_plot import plot_flow
 

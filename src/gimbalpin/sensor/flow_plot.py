@@ -65,21 +65,24 @@ def plot_flow(parts: FlowParts, path: str | os.PathLike[str], *, title: str = ""
 
     Args:
         parts: the flow's parts (:func:`gimbalpin.flow_parts`), (H, W, 2) [px/s] each.
-        path: the file to write, in the format its name says (``.png``, ``.pdf``, ``.svg``;
-            no suffix: PNG), as :func:`gimbalpin.output_files.plot_format` checks it.
+        path: the file to write, in the format its name says where matplotlib knows it
+            (``.png``, ``.pdf``, ``.svg``, ...), else PNG. (``gimbalpin flow --plot`` refuses
+            a name whose format is unknown before anything is computed.)
         title: a line above the panels.
         total: the flow itself (default ``parts.total``).
-        fmt: the format, if not the one ``path`` says (e.g. for a temporary file).
+        fmt: the format, if not the one ``path`` says.
 
     Returns:
         The path written.
-
-    Raises:
-        InvalidInputError: matplotlib cannot write that format.
     """
+    from ..errors import InvalidInputError
     from ..output_files import plot_format
 
-    fmt = plot_format(path) if fmt is None else fmt
+    if fmt is None:
+        try:
+            fmt = plot_format(path)
+        except InvalidInputError:  # a name without a known format: PNG, as before
+            fmt = "png"
     import matplotlib
 
     matplotlib.use("Agg")
