@@ -14,7 +14,7 @@ import traceback
 from collections.abc import Sequence
 
 from .. import __version__
-from ..errors import GimbalpinError
+from ..errors import GimbalpinError, Terminated
 from . import (
     aim,
     bench,
@@ -74,6 +74,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"gimbalpin {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated as exc:  # SIGTERM or SIGHUP while writing: the temporary files are gone
+        print(f"gimbalpin {args.command}: {_signal_name(exc.signum)}: stopped, nothing written",
+              file=sys.stderr)
+        return 128 + exc.signum
     except Exception as exc:  # a bug: still one line, unless asked for the traceback
         if os.environ.get("GIMBALPIN_DEBUG"):
             traceback.print_exc()
@@ -81,6 +85,15 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{_one_line(exc)} (please report it; GIMBALPIN_DEBUG=1 shows a traceback)",
               file=sys.stderr)
         return 3
+
+
+def _signal_name(signum: int) -> str:
+    import signal
+
+    try:
+        return signal.Signals(signum).name
+    except ValueError:  # pragma: no cover - a signal Python does not name
+        return f"signal {signum}"
 
 
 def _one_line(exc: BaseException) -> str:
