@@ -7,7 +7,7 @@ HTML view, arrays, a telemetry log, a benchmark report) goes through :class:`Out
   target is not a folder, a device, a FIFO, a socket or a symbolic link (only a regular file is
   ever replaced); it is none of the command's own inputs (:meth:`OutputFiles.add_input`: the
   same file, by device and inode, however it is named: ``replay log.ulg --out log.ulg`` is
-  refused before the log is read); without overwriting, it does not exist yet; and no two
+  refused before anything is computed); without overwriting, it does not exist yet; and no two
   outputs share a target. So a bad ``--plot`` path fails before the computation, never after
   the CSV was written;
 * each output is written to a temporary file beside its target (same folder, so a rename

@@ -8,7 +8,6 @@ from typing import Any
 from .common import (
     FMT,
     FRAMES_HELP,
-    add_rig_inputs,
     add_rig_options,
     floats,
     load_rig,
@@ -60,9 +59,7 @@ def run(args: argparse.Namespace) -> int:
     from ..optional import require
 
     require("pyulog", "reading a PX4 log (replay)")
-    out = plan_outputs(args)  # before anything is read: a bad --out or --plot writes nothing
     rig = load_rig(args)
-    add_rig_inputs(out, rig)  # the URDF a config names is an input too
     if not args.gimbal_from_log:
         _check_gimbal(rig, args.gimbal)
     if args.gimbal_from_log:
@@ -71,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         series = read_log(args.log, rate=args.rate, gimbal=args.gimbal,
                               allow_invalid=args.allow_invalid)
+    out = plan_outputs(args, rig)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, add_rig_inputs, add_rig_options, load_rig, number
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, number
 from .flight import finish_series, plan_outputs
 
 __all__ = ["register", "run"]
@@ -34,8 +34,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``series``."""
     from ..flight.series import read_states_csv
 
-    out = plan_outputs(args)  # before anything is read: a bad --out or --plot writes nothing
     rig = load_rig(args)
-    add_rig_inputs(out, rig)  # the URDF a config names is an input too
     series = read_states_csv(args.states)
+    out = plan_outputs(args, rig)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)

@@ -11,7 +11,6 @@ import numpy as np
 from .common import (
     FMT,
     FRAMES_HELP,
-    add_rig_inputs,
     add_rig_options,
     floats,
     load_rig,
@@ -99,16 +98,14 @@ def run(args: argparse.Namespace) -> int:
         from ..viz.server import check_host
 
         args.host = check_host(args.host, args.allow_remote, "--host")  # before anything runs
-    out = outputs_for(args)
-    if args.html:
-        out.check(args.html, "the HTML view (--html)")  # before anything is read
     rig = load_rig(args)
-    add_rig_inputs(out, rig)
     if args.state:  # validate before anything starts
         from ..scenario import load_scenario
 
         load_scenario(args.state, require_gimbal=True)
     if args.html:
+        out = outputs_for(args, rig)  # never one of the inputs (the state file, the rig's)
+        out.check(args.html, "the HTML view (--html)")
         view = _build_view(rig, args, None)
         with out:
             out.write_text(args.html, view.static_html(), "the HTML view (--html)")
