@@ -284,3 +284,20 @@ def test_a_target_swapped_for_a_fifo_or_an_input_before_the_commit_is_refused(tm
                     os.link(src, target)
         assert src.read_bytes() == b"ULog"
         assert not any("~tmp-" in p.name for p in tmp_path.iterdir())
+
+
+def test_the_template_is_never_written_over_the_bundled_rig(tmp_path, monkeypatch, capsys):
+    """``config --template --out DIR --force`` where DIR holds the bundled files it copies."""
+    from gimbalpin.cli import main
+    from gimbalpin.model import settings
+
+    urdf, cfg = tmp_path / "uav_gimbal.urdf", tmp_path / "uav_gimbal.toml"
+    urdf.write_text(gp.default_urdf_path().read_text())
+    cfg.write_text(settings.default_config_path().read_text())
+    monkeypatch.setattr(settings, "default_urdf_path", lambda: urdf)
+    monkeypatch.setattr(settings, "default_config_path", lambda: cfg)
+    before = snapshot(tmp_path)
+    assert main(["config", "--template", "--out", str(tmp_path), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "one of this command's inputs" in err, err
+    assert snapshot(tmp_path) == before

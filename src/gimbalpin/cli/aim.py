@@ -78,7 +78,10 @@ def run(args: argparse.Namespace) -> int:
                                            "gimbal.pitch_rate"))
     rig = load_rig(args)
     res = evaluate(rig, sc, args.earth_frame)
-    print(json.dumps(res, indent=2) if args.json else _format(res))
+    from ..outputs import ensure_finite
+
+    ensure_finite(res, sc.input_fields(), "the aim")  # the output guard (null is by design)
+    print(json.dumps(res, indent=2, allow_nan=False) if args.json else _format(res))
     return 0
 
 

@@ -80,8 +80,15 @@ def run(args: argparse.Namespace) -> int:
     state = load_state(args.state)
     rig = load_rig(args)
     res = evaluate(rig, state, args.pixel, args.pixel_rate, args.ground_height)
+    from ..outputs import ensure_finite
+
+    ensure_finite(res, {"--pixel": args.pixel, "--pixel-rate": args.pixel_rate,
+                        "--ground-height": args.ground_height,
+                        **{f"{section}.{k}": v for section, d in state.to_dict().items()
+                           if isinstance(d, dict) for k, v in d.items() if k != "quaternion"}},
+                  "the result")
     if args.json:
-        print(json.dumps(res, indent=2))
+        print(json.dumps(res, indent=2, allow_nan=False))
         return 0
     p = res["point"]
     lines = [f"pixel ({res['pixel'][0]:g}, {res['pixel'][1]:g}) sees the plane z = "

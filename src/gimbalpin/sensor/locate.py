@@ -125,9 +125,29 @@ def locate(rig: Rig, state: State, pixel: Any, pixel_rate: Any = None,
     if rate is not None:
         ups = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
         im = image_motion(m, np.tile(point, (3, 1)), ups, k)
-        A = (im.uv_dot[1:] - im.uv_dot[0]).T  # d(uv_dot) / d(vx, vy), (2, 2)
-        vxy = np.linalg.solve(A, rate - im.uv_dot[0])
+        with np.errstate(all="ignore"):
+            A = (im.uv_dot[1:] - im.uv_dot[0]).T  # d(uv_dot) / d(vx, vy), (2, 2)
+            try:
+                vxy = np.linalg.solve(A, rate - im.uv_dot[0])
+            except np.linalg.LinAlgError:
+                vxy = np.full(2, np.nan)
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(vxy))):
+            raise _lost_to_rounding(state, rate)
         velocity = np.array([vxy[0], vxy[1], 0.0])
     return LocateResult(point_w=point, velocity_w=velocity, range=float(s * np.linalg.norm(d_o)),
                         ray_w=d_w / norm, ray_o=d_o, grazing_angle=grazing, pixel=uv,
                         pixel_rate=rate, ground_height=H, intrinsics=k, motion=m)
+
+
+def _lost_to_rounding(state: State, rate: np.ndarray) -> InvalidInputError:
+    """The velocity cannot be solved for: the state's motion swamps the pixel's in rounding."""
+    from ..outputs import largest_input
+
+    fields = {"body.position": state.p_b_w, "body.linear_velocity": state.v_b_w,
+              "body.angular_velocity": state.omega_b_b, "gimbal.yaw_rate": state.gimbal_yaw_rate,
+              "gimbal.pitch_rate": state.gimbal_pitch_rate, "pixel_rate": rate}
+    field, value = largest_input(fields) or ("pixel_rate", rate)
+    return InvalidInputError(field, "values small enough that the point's velocity in the plane "
+                             "can be solved for (at this magnitude the pixel's own rate is lost "
+                             "to rounding in the image velocity, or overflows)",
+                             repr(np.asarray(value).tolist()))
