@@ -64,8 +64,11 @@ def checked_times(timestamps_us: np.ndarray, topic: str, source: str) -> np.ndar
 
 
 def used_samples(t_src: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Indices of the samples at ``t_src`` that interpolating at times ``t`` uses (sorted)."""
-    i = np.clip(np.searchsorted(t_src, t, side="right") - 1, 0, len(t_src) - 1)
+    """Indices of the samples at ``t_src`` that interpolating at times ``t`` uses (sorted).
+
+    The two around each time (the last two for a time past the end, as the slerp takes them).
+    """
+    i = np.clip(np.searchsorted(t_src, t, side="right") - 1, 0, max(len(t_src) - 2, 0))
     return np.unique(np.concatenate([i, np.minimum(i + 1, len(t_src) - 1)]))
 
 
