@@ -12,7 +12,7 @@ import math
 import os
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, vec
+from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, number, vec
 
 __all__ = ["evaluate", "load_state", "register", "run"]
 
@@ -29,11 +29,11 @@ def register(sub: Any) -> None:
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("state", metavar="STATE.json", help="a state file (its point is ignored)")
-    p.add_argument("--pixel", type=float, nargs=2, metavar=("U", "V"), required=True,
+    p.add_argument("--pixel", type=number("px"), nargs=2, metavar=("U", "V"), required=True,
                    help="the pixel [px] (u right, v down, from the image's top-left corner)")
-    p.add_argument("--pixel-rate", type=float, nargs=2, metavar=("DU", "DV"),
+    p.add_argument("--pixel-rate", type=number("px/s"), nargs=2, metavar=("DU", "DV"),
                    help="the target's image velocity [px/s]")
-    p.add_argument("--ground-height", type=float, default=0.0, metavar="H",
+    p.add_argument("--ground-height", type=number("m"), default=0.0, metavar="H",
                    help="the ground plane z = H in W [m] (default 0)")
     add_rig_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -80,8 +80,15 @@ def run(args: argparse.Namespace) -> int:
     state = load_state(args.state)
     rig = load_rig(args)
     res = evaluate(rig, state, args.pixel, args.pixel_rate, args.ground_height)
+    from ..outputs import ensure_finite
+
+    ensure_finite(res, {"--pixel": args.pixel, "--pixel-rate": args.pixel_rate,
+                        "--ground-height": args.ground_height,
+                        **{f"{section}.{k}": v for section, d in state.to_dict().items()
+                           if isinstance(d, dict) for k, v in d.items() if k != "quaternion"}},
+                  "the result")
     if args.json:
-        print(json.dumps(res, indent=2))
+        print(json.dumps(res, indent=2, allow_nan=False))
         return 0
     p = res["point"]
     lines = [f"pixel ({res['pixel'][0]:g}, {res['pixel'][1]:g}) sees the plane z = "
