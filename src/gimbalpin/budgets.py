@@ -38,6 +38,7 @@ __all__ = [
     "MAX_OPTION_VALUE",
     "MAX_REPLAY_SAMPLES",
     "MAX_SERVER_LOG_LINES",
+    "MAX_TARGET_DISTANCE",
     "MAX_ULOG_BYTES",
     "MAX_URDF_ANGLE",
     "MAX_URDF_BYTES",
@@ -64,6 +65,12 @@ MAX_CSV_BYTES = 200 << 20
 MAX_ULOG_BYTES = 2 << 30
 #: Largest depth file accepted [bytes] (a 4K float64 image is 66 MB).
 MAX_DEPTH_BYTES = 512 << 20
+
+# ------------------------------------------------------------------ a target
+#: Farthest a target may be from the body to be aimed at [m] (a million km: no camera on a UAV
+#: holds anything farther; beyond it a typo, and near the float range's end the range squared
+#: of the aim's conditioning overflows, which made a 1e300 m target a "singular" aim).
+MAX_TARGET_DISTANCE = 1e9 * 1e3
 
 # ------------------------------------------------------------------ a URDF's tree
 #: Most links a URDF may have (Pinocchio's parser takes time quadratic in them: 20,000 take 5 s).

@@ -11,9 +11,13 @@ import json
 import math
 from typing import Any
 
+from ..errors import InvalidInputError
 from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, vec
 
 __all__ = ["evaluate", "register", "run"]
+
+#: aim()'s names of its target -> the state file's.
+_POINT_FIELDS = {"target.position": "point.position", "target.velocity": "point.velocity"}
 
 
 def register(sub: Any) -> None:
@@ -77,7 +81,13 @@ def run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.state, ignore=("gimbal.yaw", "gimbal.pitch", "gimbal.yaw_rate",
                                            "gimbal.pitch_rate"))
     rig = load_rig(args)
-    res = evaluate(rig, sc, args.earth_frame)
+    try:
+        res = evaluate(rig, sc, args.earth_frame)
+    except InvalidInputError as e:  # the library's target is the state file's point
+        if e.base_field not in _POINT_FIELDS:
+            raise
+        raise InvalidInputError(_POINT_FIELDS[e.base_field], e.expected, e.got,
+                                index=e.index) from None
     from ..outputs import ensure_finite
 
     ensure_finite(res, sc.input_fields(), "the aim")  # the output guard (null is by design)

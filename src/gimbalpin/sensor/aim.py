@@ -38,11 +38,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..backend import SCALAR
+from ..budgets import MAX_TARGET_DISTANCE
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..inputs import as_vector
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
 from ..motion.points import point_position, point_velocity
 from ..motion.soa import cross, solve2
+from ..outputs import ensure_finite
 from ..state import State
 from .aim_solve import AIM_SINGULARITY_TOL, Base, base_of, solve_pointing
 
@@ -151,6 +153,10 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     t = as_vector(target_w, "target.position")
     v = np.zeros(3) if target_velocity_w is None else as_vector(target_velocity_w,
                                                                 "target.velocity")
+    if not math.hypot(*(a - b for a, b in zip(t.tolist(), state.p_b_w.tolist(),
+                                              strict=True))) <= MAX_TARGET_DISTANCE:  # issue 22
+        raise InvalidInputError("target.position", f"a target within {MAX_TARGET_DISTANCE:g} m "
+                                "of the body (gimbalpin.budgets)", f"{t.tolist()}")
     prev = _previous(previous)
     solver = rig.engine.solver
     base = base_of(rig, state)  # the one levelling solve of this aim
@@ -159,6 +165,9 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     rates, cond = ((0.0, 0.0), math.nan)
     if pointing.reachable:
         rates, cond = _rates(rig, base, state, (pointing.joint_yaw, pointing.joint_pitch), t, v)
+        ensure_finite({"gimbal.yaw_rate": rates[0], "gimbal.pitch_rate": rates[1]},  # issue 22
+                      {"target.velocity": v, "body.linear_velocity": state.v_b_w,
+                       "body.angular_velocity": state.omega_b_b}, "the aim's rates")
     final = state.replace(gimbal_yaw=yaw, gimbal_pitch=pointing.joint_pitch,
                           gimbal_yaw_rate=rates[0], gimbal_pitch_rate=rates[1])
     joints = solver.gimbal(base.level, yaw, pointing.joint_pitch, rates[0], rates[1],
