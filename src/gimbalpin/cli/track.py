@@ -103,6 +103,58 @@ def _plan(args: argparse.Namespace) -> Any:
     return out
 
 
+def _targets_inputs(series: Any, args: argparse.Namespace) -> tuple[dict, dict]:
+    """The inputs the per-sample CSV's rows come from (its gimbal columns are ignored)."""
+    from ..flight.series import state_columns
+
+    inputs = {c: v for c, v in state_columns(series).items() if not c.startswith("gimbal_")}
+    velocity = [0.0, 0.0, 0.0] if args.target_velocity is None else args.target_velocity
+    return inputs, {"--target": args.target, "--target-velocity": velocity}
+
+
+def _guard_targets(series: Any, args: argparse.Namespace) -> None:
+    """The moving target W_p_t(0) + W_v_t t finite at every sample, before any is aimed at.
+
+    A time of 1e300 s at 1e9 m/s is named (the row and its column ``t``), not reported as
+    ``point.position[k]``.
+    """
+    from ..outputs import ensure_finite_rows
+
+    inputs, constants = _targets_inputs(series, args)
+    with np.errstate(over="ignore", invalid="ignore"):
+        targets = (np.asarray(args.target) + np.asarray(series.t, dtype=float)[:, None]
+                   * np.asarray(constants["--target-velocity"]))
+    ensure_finite_rows({f"target_{c}": targets[:, i] for i, c in enumerate("xyz")}, inputs,
+                       series.row_label, constants=constants)
+
+
+def _guard_rows(result: Any, series: Any, args: argparse.Namespace) -> None:
+    """The per-sample CSV's output guard, as every other writer's (:mod:`gimbalpin.outputs`).
+
+    Every number cell of ``write_track_csv`` must be finite, except the pixel (u, v and its
+    error) of a sample whose target is behind the camera, an empty cell by design: a sample's
+    time of 1e300 s with a target moving at 1e9 m/s is named (``STATES.csv line 7, column
+    't'``), never written as an empty cell.
+    """
+    from ..flight.track import STRATEGIES
+    from ..outputs import ensure_finite_rows
+
+    of = result.command_of_sample
+    cols: dict[str, Any] = {f"target_{c}": result.target_w[:, i] for i, c in enumerate("xyz")}
+    for key in ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate"):
+        cols[f"command_{key}"] = getattr(result.commands, key)[of]
+    undefined = {}
+    for name in STRATEGIES:
+        sim = getattr(result, name)
+        cols.update({f"{name}_gimbal_yaw": sim.gimbal_yaw,
+                     f"{name}_gimbal_pitch": sim.gimbal_pitch, f"{name}_pixel_u": sim.pixel[:, 0],
+                     f"{name}_pixel_v": sim.pixel[:, 1], f"{name}_pixel_error": sim.pixel_error})
+        undefined.update({f"{name}_{c}": sim.behind for c in ("pixel_u", "pixel_v",
+                                                              "pixel_error")})
+    inputs, constants = _targets_inputs(series, args)
+    ensure_finite_rows(cols, inputs, series.row_label, undefined=undefined, constants=constants)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``track``: every output written together, or none."""
     from ..flight.track import track_flight, write_track_csv
@@ -112,12 +164,14 @@ def run(args: argparse.Namespace) -> int:
     rig = load_rig(args)
     add_rig_inputs(out, rig)
     series = _read(args)
+    _guard_targets(series, args)
     result = track_flight(rig, series, args.target, args.target_velocity, args.command_rate)
     summary = result.summary()
     invalid = getattr(series, "invalid", None)
     summary["log_invalid_samples"] = 0 if invalid is None else int(np.sum(invalid))
     ensure_finite(summary, {"--target": args.target, "--target-velocity": args.target_velocity},
                   "the tracking summary")
+    _guard_rows(result, series, args)
     written = [args.out]
     with out:
         out.write_with(args.out, lambda tmp: write_track_csv(tmp, result),
