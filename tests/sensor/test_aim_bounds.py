@@ -7,7 +7,8 @@ the aim holds the target on the optical axis (checked through ``camera_motion``,
 nothing with the solve). Velocities near the float range's end either give finite rates that
 keep the target still in the image, or are refused naming ``target.velocity``. Through the
 command line (a child under a memory cap) the state file's ``point.position`` /
-``point.velocity`` are named, in one line, exit 2, the state file unchanged.
+``point.velocity`` are named, in one line, exit 2, the state file unchanged. A previous
+aim of any kind that is none is named ``previous``.
 """
 
 from __future__ import annotations
@@ -100,6 +101,17 @@ def test_velocities_at_the_float_range_end_are_finite_or_named(rig):
 def _state_file(path, point):
     path.write_text(json.dumps({"body": {"position": [0.0, 0.0, 30.0], "rpy": [0.1, 0.05, 0.7]},
                                 "gimbal": {"yaw": 0.35, "pitch": 0.9}, "point": point}))
+
+
+def test_aim_names_a_previous_aim_it_cannot_use(rig, generic_state):
+    bad_previous = ["x", 3, 2.5, [1.0], [1.0, 2.0, 3.0], {"yaw": 1.0}, [math.nan, 0.0],
+                    [0.0, math.inf], object(), b"ab", [[1.0, 2.0]], True, np.zeros((2, 2))]
+    for bad in bad_previous:
+        with pytest.raises(gp.InvalidInputError, match=r"^previous: expected an AimResult"):
+            gp.aim(rig, generic_state, [30.0, 4.0, 0.0], previous=bad)
+    a = gp.aim(rig, generic_state, [30.0, 4.0, 0.0])
+    for good in (a, (a.joint_yaw, a.joint_pitch), np.array([a.joint_yaw, a.joint_pitch])):
+        assert gp.aim(rig, generic_state, [30.0, 4.0, 0.0], previous=good).axis_error <= 1e-9
 
 
 @pytest.mark.slow
