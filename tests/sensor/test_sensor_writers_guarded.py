@@ -47,10 +47,9 @@ def test_aim_and_locate_write_finite_numbers_or_refuse(tmp_path):
             _strict(r.stdout)
             continue
         why = one_line_refusal(r)
-        # the aim's own refusals (a singular geometry, core's) are one line too; an overflow
-        # that reaches the guard names the field
-        named = any(f in r.stderr for f in FIELDS) or (argv[0] == "aim" and (
-            "singular" in r.stderr or "verification" in r.stderr))
+        # an overflow that reaches the guard, or a target too far to aim at, names the field
+        # (a far target was once a "singular" aim naming nothing: issue 22)
+        named = any(f in r.stderr for f in FIELDS)
         if why is None and not named:
             why = f"names no field: {r.stderr!r}"
         if why:
