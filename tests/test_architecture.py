@@ -194,9 +194,10 @@ def test_import_gimbalpin_is_light_and_every_module_imports():
 #: (today: routes and sensor; viz and bench). cli, the top, imports bench and viz.
 FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("0.0", ("conventions", "errors", "backend", "rotations")),
-    ("0.1", ("optional", "inputs", "files")),
-    ("0.2", ("outputs", "output_files", "euler", "state")),
-    ("0.3", ("scenario",)),
+    ("0.1", ("optional", "inputs", "budgets")),
+    ("0.2", ("files", "outputs", "euler", "state")),
+    ("0.3", ("scenario", "output_paths")),
+    ("0.4", ("output_files",)),
     ("1", ("model",)),
     ("2", ("configuration",)),
     ("3", ("motion",)),

@@ -67,9 +67,13 @@ def test_the_top_level_is_the_rig_states_motion_points_and_errors():
         assert hasattr(importlib.import_module(home), name), (name, home)
     errors = importlib.import_module("gimbalpin.errors")
     exported = {n for n in gp.__all__ if n.endswith(("Error", "Warning"))}
-    # the jobs' own errors stay with the jobs' users: gimbalpin.errors
-    assert exported == set(errors.__all__) - {"AimError", "BenchError", "BrowserError",
-                                              "ServerError"}, exported
+    # the errors of the rig, states and motion at the top; the jobs' own (aim, viewer, bench,
+    # logs) stay in gimbalpin.errors, beside them
+    assert exported <= set(errors.__all__), exported - set(errors.__all__)
+    assert exported >= {"GimbalpinError", "GimbalpinWarning", "InvalidInputError",
+                        "InputFileError", "JointLimitError", "SingularityError", "RigError",
+                        "MissingDependencyError", "MissingNameError"}, exported
+    assert not exported & {"AimError", "BenchError", "BrowserError", "ServerError"}, exported
 
 
 def test_version_is_0_3_0_in_the_package_and_its_metadata():

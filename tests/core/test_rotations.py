@@ -62,7 +62,8 @@ def test_rpy_round_trips_and_matches_pinocchio(r, p, y):
     R = pin.rpy.rpyToMatrix(r, p, y)
     np.testing.assert_allclose(matrix_from_rpy(r, p, y), R, atol=2e-15)
     np.testing.assert_allclose(matrices_from_rpy(np.array([[r, p, y]]))[0], R, atol=2e-15)
-    np.testing.assert_allclose(rpy_from_matrix(R), pin.rpy.matrixToRpy(R), atol=1e-12)
+    d = rpy_from_matrix(R) - pin.rpy.matrixToRpy(R)  # +-pi are one angle: compare mod 2 pi
+    np.testing.assert_allclose(np.angle(np.exp(1j * d)), 0.0, atol=1e-12)
     np.testing.assert_allclose(matrix_from_rpy(*rpy_from_matrices(R[None])[0]), R, atol=2e-15)
 
 

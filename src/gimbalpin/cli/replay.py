@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, positive_float
+from .common import (
+    FMT,
+    FRAMES_HELP,
+    add_rig_options,
+    floats,
+    load_rig,
+    number,
+    positive,
+    read_log,
+)
 from .flight import finish_series, plan_outputs
 
 __all__ = ["register", "run"]
@@ -26,7 +35,7 @@ def register(sub: Any) -> None:
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
     p.add_argument("log", metavar="LOG.ulg", help="a PX4 ULog file")
-    p.add_argument("--point", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+    p.add_argument("--point", type=number("m"), nargs=3, metavar=("X", "Y", "Z"), required=True,
                    help="the world point W_p_i [m] (z up, x east, y north of the log's origin)")
     add_rig_options(p)
     g = p.add_mutually_exclusive_group()
@@ -34,7 +43,7 @@ def register(sub: Any) -> None:
                    help="fixed gimbal yaw, pitch [rad] relative to S (default 0,0.6)")
     g.add_argument("--gimbal-from-log", action="store_true",
                    help="take the gimbal from the log's gimbal_device_attitude_status")
-    p.add_argument("--rate", type=positive_float, default=50.0,
+    p.add_argument("--rate", type=positive("Hz", high=float("inf")), default=50.0,
                    help="resampling rate [Hz] (default 50; at most 10^6 samples in all)")
     p.add_argument("--allow-invalid", action="store_true",
                    help="replay samples the log's validity flags mark invalid (column "
@@ -46,7 +55,7 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``replay``."""
-    from ..flight.replay import gimbal_from_log, read_px4_log
+    from ..flight.replay import gimbal_from_log
     from ..optional import require
 
     require("pyulog", "reading a PX4 log (replay)")
@@ -54,12 +63,12 @@ def run(args: argparse.Namespace) -> int:
     if not args.gimbal_from_log:
         _check_gimbal(rig, args.gimbal)
     if args.gimbal_from_log:
-        series = gimbal_from_log(args.log, read_px4_log(args.log, rate=args.rate,
+        series = gimbal_from_log(args.log, read_log(args.log, rate=args.rate,
                                                         allow_invalid=args.allow_invalid))
     else:
-        series = read_px4_log(args.log, rate=args.rate, gimbal=args.gimbal,
+        series = read_log(args.log, rate=args.rate, gimbal=args.gimbal,
                               allow_invalid=args.allow_invalid)
-    out = plan_outputs(args)  # before any computing: a bad --out or --plot writes nothing
+    out = plan_outputs(args, rig)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)
 
 
