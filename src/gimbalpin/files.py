@@ -42,6 +42,7 @@ __all__ = [
     "decode_text",
     "open_input_file",
     "parse_json",
+    "path_name",
     "read_input_bytes",
     "read_input_text",
     "shown_path",
@@ -61,6 +62,30 @@ def shown_path(path: str | os.PathLike[str]) -> str:
     if isinstance(name, bytes):
         name = os.fsdecode(name)
     return name.replace("\0", "\\0")
+
+
+def path_name(path: str | os.PathLike[str], give: str) -> tuple[str, str]:
+    """(the path as shown in messages, its name as a str) of a path the user gave.
+
+    Args:
+        path: the path (str, bytes or os.PathLike).
+        give: what to give instead, for the messages (``"the path of the state file"``).
+
+    Raises:
+        InputFileError: not a path, a NUL byte in it, or empty.
+    """
+    shown = shown_path(path)
+    try:
+        name = os.fspath(path)
+    except TypeError:
+        raise InputFileError(shown, f"is not a file path; give {give}") from None
+    if isinstance(name, bytes):
+        name = os.fsdecode(name)
+    if "\0" in name:
+        raise InputFileError(shown, f"the path contains a NUL byte; give {give}")
+    if not name:
+        raise InputFileError("''", f"the path is empty; give {give}")
+    return shown, name
 
 
 def _not_regular(mode: int) -> str | None:
@@ -110,17 +135,7 @@ def open_input_file(path: str | os.PathLike[str], what: str, limit: int) -> Bina
         InputFileError: a NUL byte in the path, no such file, not a regular file, larger than
             ``limit``, or unreadable.
     """
-    shown = shown_path(path)
-    try:
-        name = os.fspath(path)
-    except TypeError:
-        raise InputFileError(shown, f"is not a file path; give the path of {what}") from None
-    if isinstance(name, bytes):
-        name = os.fsdecode(name)
-    if "\0" in name:
-        raise InputFileError(shown, f"the path contains a NUL byte; give the path of {what}")
-    if not name:
-        raise InputFileError("''", f"the path is empty; give the path of {what}")
+    shown, name = path_name(path, f"the path of {what}")
     try:
         st = os.stat(name)
     except OSError as exc:

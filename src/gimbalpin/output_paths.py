@@ -12,7 +12,7 @@ import stat
 from pathlib import Path
 
 from .errors import InputFileError, InvalidInputError
-from .files import shown_path
+from .files import path_name, shown_path
 
 __all__ = ["ANY_OUTPUT", "check_output_path", "identity", "key", "not_writable", "plot_format",
            "refuse_special"]
@@ -80,17 +80,7 @@ def check_output_path(path: str | os.PathLike[str], what: str = ANY_OUTPUT,
             or not a regular file, it exists (``overwrite`` False), or its folder is missing,
             not a folder or not writable.
     """
-    shown = shown_path(path)
-    try:
-        name = os.fspath(path)
-    except TypeError:
-        raise InputFileError(shown, f"is not a file path; give a path for {what}") from None
-    if isinstance(name, bytes):
-        name = os.fsdecode(name)
-    if "\0" in name:
-        raise InputFileError(shown, f"the path contains a NUL byte; give a path for {what}")
-    if not name:
-        raise InputFileError("''", f"the path is empty; give a path for {what}")
+    shown, name = path_name(path, f"a path for {what}")
     p = Path(name)
     if refuse_special(p, shown, what) is not None and not overwrite:
         raise InputFileError(shown, "exists already (pass --force to overwrite)")

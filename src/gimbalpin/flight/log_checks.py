@@ -32,7 +32,21 @@ from ..budgets import MAX_LOG_QUATERNION_REPAIR
 from ..conventions import QUATERNION_NORM_TOLERANCE
 from ..errors import InputFileError, RepairedLogWarning
 
-__all__ = ["checked_times", "finite_samples", "unit_quaternions", "used_samples"]
+__all__ = ["checked_times", "finite_samples", "first_time_not_increasing", "unit_quaternions",
+           "used_samples"]
+
+
+def first_time_not_increasing(t: np.ndarray) -> tuple[int, str] | None:
+    """Where (N,) times [s] stop increasing: the first sample that is not after the one before.
+
+    Returns:
+        (k, "repeats" or "goes back to"), or None where the times increase throughout.
+    """
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if not back.size:
+        return None
+    k = int(back[0]) + 1
+    return k, "repeats" if t[k] == t[k - 1] else "goes back to"
 
 
 def checked_times(timestamps_us: np.ndarray, topic: str, source: str) -> np.ndarray:
@@ -52,10 +66,9 @@ def checked_times(timestamps_us: np.ndarray, topic: str, source: str) -> np.ndar
     if not np.all(np.isfinite(t)):
         k = int(np.flatnonzero(~np.isfinite(t))[0])
         raise InputFileError(source, f"{topic} sample {k}: its timestamp is not a number")
-    back = np.flatnonzero(np.diff(t) <= 0)
-    if back.size:
-        k = int(back[0]) + 1
-        how = "repeats" if t[k] == t[k - 1] else "goes back to"
+    back = first_time_not_increasing(t)
+    if back is not None:
+        k, how = back
         raise InputFileError(source, f"{topic} sample {k}: its time {how} {t[k]:.6f} s after "
                                      f"{t[k - 1]:.6f} s; a log's times increase from sample to "
                                      "sample (the log is corrupt): gimbalpin does not reorder "

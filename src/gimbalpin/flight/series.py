@@ -40,6 +40,7 @@ from ..output_files import OutputFiles
 from ..outputs import ensure_finite_rows
 from ..rotations import quaternions_xyzw
 from ..state import StateBatch
+from .log_checks import first_time_not_increasing
 
 __all__ = [
     "FLAG_COLUMNS",
@@ -203,10 +204,9 @@ def read_states_csv(path: str | os.PathLike[str], *, require_gimbal: bool = True
         raise InputFileError(shown, f"line {lines[k]}, column {_ALL[j]!r}: NaN or "
                                     "infinity; give a finite number")
     t = table[:, 0]
-    back = np.flatnonzero(np.diff(t) <= 0)
-    if back.size:
-        k = int(back[0]) + 1
-        how = "repeats" if t[k] == t[k - 1] else "goes back to"
+    back = first_time_not_increasing(t)
+    if back is not None:
+        k, how = back
         raise InputFileError(shown, f"line {lines[k]}, column 't': time {how} {float(t[k])!r} s "
                                     f"after {float(t[k - 1])!r} s on line {lines[k - 1]}; times "
                                     "must increase from row to row")
