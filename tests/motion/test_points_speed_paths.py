@@ -254,7 +254,7 @@ COMPUTE = """
         ref = gp.point_velocity(m, pts)
     assert np.max(np.abs(fast - ref)) < 1e-12
     K = kernels._load()
-    print(K is not None and K.affine_rows.cached)
+    print(K is not None and K.rows.cached)
 """
 
 

@@ -28,8 +28,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-__all__ = ["affine_columns", "affine_rows", "batch_points", "flow_total", "moving_columns",
-           "moving_rows"]
+__all__ = ["batch_points", "columns", "flow_total", "rows"]
 
 _POINTS = {"nogil": True, "fastmath": {"contract"}}
 
@@ -68,100 +67,70 @@ def _kernel(**options: Any) -> Callable[[Callable[..., Any]], _Kernel]:
     return wrap
 
 
-@_kernel(**_POINTS)
-def affine_rows(x, p, M, v, out):  # noqa: D417 - the arrays are the caller's
-    """out[3k + i] = (M (x[3k:3k+3] - p) - v)[i] for rows given flat, (3N,); True if finite."""
-    inf = np.inf
-    p0, p1, p2 = p[0], p[1], p[2]
-    m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
-    m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
-    m20, m21, m22 = M[2, 0], M[2, 1], M[2, 2]
-    v0, v1, v2 = v[0], v[1], v[2]
-    finite = True
-    for k in range(x.shape[0] // 3):
-        i = 3 * k
-        a, b, c = x[i], x[i + 1], x[i + 2]
-        finite &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
-        d0, d1, d2 = a - p0, b - p1, c - p2
-        out[i] = (m00 * d0 + m01 * d1 + m02 * d2) - v0
-        out[i + 1] = (m10 * d0 + m11 * d1 + m12 * d2) - v1
-        out[i + 2] = (m20 * d0 + m21 * d1 + m22 * d2) - v2
-    return finite
+@njit(inline="always", cache=False)
+def _nine(M):  # noqa: D103 - M's entries, row by row, as scalars the loop keeps in registers
+    return M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2], M[2, 0], M[2, 1], M[2, 2]
 
 
 @_kernel(**_POINTS)
-def affine_columns(pts, p, M, v, out):  # noqa: D417
-    """out[:, k] = M (pts[:, k] - p) - v for a (3, N) structure of arrays; True if finite."""
+def rows(x, u, p, M, R, v, out):  # noqa: D417 - the arrays are the caller's
+    """out[3k + i] = (M (x[3k:3k+3] - p) - v [+ R^T u[3k:3k+3]])[i], rows given flat (3N,).
+
+    u: the points' velocities, flat like x, or None for static points (R is then unused):
+    numba compiles the two cases apart and drops the velocity's branch from the static one.
+    Returns 0, or 1 | 2: a position | a velocity that is not finite.
+    """
     inf = np.inf
     p0, p1, p2 = p[0], p[1], p[2]
-    m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
-    m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
-    m20, m21, m22 = M[2, 0], M[2, 1], M[2, 2]
-    v0, v1, v2 = v[0], v[1], v[2]
-    x, y, z = pts[0], pts[1], pts[2]
-    ox, oy, oz = out[0], out[1], out[2]
-    finite = True
-    for k in range(x.shape[0]):
-        a, b, c = x[k], y[k], z[k]
-        finite &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
-        d0, d1, d2 = a - p0, b - p1, c - p2
-        ox[k] = (m00 * d0 + m01 * d1 + m02 * d2) - v0
-        oy[k] = (m10 * d0 + m11 * d1 + m12 * d2) - v1
-        oz[k] = (m20 * d0 + m21 * d1 + m22 * d2) - v2
-    return finite
-
-
-@_kernel(**_POINTS)
-def moving_rows(x, u, p, M, R, v, out):  # noqa: D417
-    """affine_rows plus R^T u[3k:3k+3] (moving points); 0, or 1 | 2: a bad position | velocity."""
-    inf = np.inf
-    p0, p1, p2 = p[0], p[1], p[2]
-    m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
-    m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
-    m20, m21, m22 = M[2, 0], M[2, 1], M[2, 2]
-    r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
-    r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
-    r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _nine(M)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _nine(R)
     v0, v1, v2 = v[0], v[1], v[2]
     finite_p = finite_u = True
     for k in range(x.shape[0] // 3):
         i = 3 * k
         a, b, c = x[i], x[i + 1], x[i + 2]
-        e, f, g = u[i], u[i + 1], u[i + 2]
         finite_p &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
-        finite_u &= (abs(e) < inf) & (abs(f) < inf) & (abs(g) < inf)
         d0, d1, d2 = a - p0, b - p1, c - p2
-        out[i] = ((m00 * d0 + m01 * d1 + m02 * d2) - v0) + (r00 * e + r10 * f + r20 * g)
-        out[i + 1] = ((m10 * d0 + m11 * d1 + m12 * d2) - v1) + (r01 * e + r11 * f + r21 * g)
-        out[i + 2] = ((m20 * d0 + m21 * d1 + m22 * d2) - v2) + (r02 * e + r12 * f + r22 * g)
+        o0 = (m00 * d0 + m01 * d1 + m02 * d2) - v0
+        o1 = (m10 * d0 + m11 * d1 + m12 * d2) - v1
+        o2 = (m20 * d0 + m21 * d1 + m22 * d2) - v2
+        if u is not None:  # pruned where u is None: two specialisations of one source
+            e, f, g = u[i], u[i + 1], u[i + 2]
+            finite_u &= (abs(e) < inf) & (abs(f) < inf) & (abs(g) < inf)
+            o0, o1, o2 = (o0 + (r00 * e + r10 * f + r20 * g), o1 + (r01 * e + r11 * f + r21 * g),
+                          o2 + (r02 * e + r12 * f + r22 * g))
+        out[i], out[i + 1], out[i + 2] = o0, o1, o2
     return (0 if finite_p else 1) | (0 if finite_u else 2)
 
 
 @_kernel(**_POINTS)
-def moving_columns(pts, vel, p, M, R, v, out):  # noqa: D417
-    """affine_columns plus R^T vel[:, k] (moving points); the verdict of moving_rows."""
+def columns(pts, vel, p, M, R, v, out):  # noqa: D417
+    """out[:, k] = M (pts[:, k] - p) - v [+ R^T vel[:, k]] for (3, N) structures of arrays.
+
+    vel: (3, N) velocities, or None for static points (as :func:`rows`). Returns the verdict
+    of :func:`rows`.
+    """
     inf = np.inf
     p0, p1, p2 = p[0], p[1], p[2]
-    m00, m01, m02 = M[0, 0], M[0, 1], M[0, 2]
-    m10, m11, m12 = M[1, 0], M[1, 1], M[1, 2]
-    m20, m21, m22 = M[2, 0], M[2, 1], M[2, 2]
-    r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
-    r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
-    r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _nine(M)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _nine(R)
     v0, v1, v2 = v[0], v[1], v[2]
     x, y, z = pts[0], pts[1], pts[2]
-    ux, uy, uz = vel[0], vel[1], vel[2]
     ox, oy, oz = out[0], out[1], out[2]
     finite_p = finite_u = True
     for k in range(x.shape[0]):
         a, b, c = x[k], y[k], z[k]
-        e, f, g = ux[k], uy[k], uz[k]
         finite_p &= (abs(a) < inf) & (abs(b) < inf) & (abs(c) < inf)
-        finite_u &= (abs(e) < inf) & (abs(f) < inf) & (abs(g) < inf)
         d0, d1, d2 = a - p0, b - p1, c - p2
-        ox[k] = ((m00 * d0 + m01 * d1 + m02 * d2) - v0) + (r00 * e + r10 * f + r20 * g)
-        oy[k] = ((m10 * d0 + m11 * d1 + m12 * d2) - v1) + (r01 * e + r11 * f + r21 * g)
-        oz[k] = ((m20 * d0 + m21 * d1 + m22 * d2) - v2) + (r02 * e + r12 * f + r22 * g)
+        o0 = (m00 * d0 + m01 * d1 + m02 * d2) - v0
+        o1 = (m10 * d0 + m11 * d1 + m12 * d2) - v1
+        o2 = (m20 * d0 + m21 * d1 + m22 * d2) - v2
+        if vel is not None:
+            e, f, g = vel[0, k], vel[1, k], vel[2, k]
+            finite_u &= (abs(e) < inf) & (abs(f) < inf) & (abs(g) < inf)
+            o0, o1, o2 = (o0 + (r00 * e + r10 * f + r20 * g), o1 + (r01 * e + r11 * f + r21 * g),
+                          o2 + (r02 * e + r12 * f + r22 * g))
+        ox[k], oy[k], oz[k] = o0, o1, o2
     return (0 if finite_p else 1) | (0 if finite_u else 2)
 
 
@@ -174,7 +143,7 @@ def batch_points(RT, p, w, v, x, u, velocity, out):  # noqa: D417
     (R_k^T (d x omega_k - v_k [+ u_j]))_i, u the points' velocities (flat like x; empty for
     static points). RT (3, 3, N) with RT[i, l, k] = R_k[l, i]; p, w = omega_f_w, v = v_f_w
     (3, N): :class:`~gimbalpin.motion.batch.BatchFrame`'s arrays. The numpy code's operations
-    in its order, not even contracted: the same bits. Returns 0, or 1 | 2 as moving_rows.
+    in its order, not even contracted: the same bits. Returns 0, or 1 | 2 as rows.
     """
     inf = np.inf
     n = p.shape[1]

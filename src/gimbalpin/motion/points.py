@@ -111,15 +111,12 @@ def _compiled(K: Any, pts: np.ndarray, p: np.ndarray, M: np.ndarray, v: np.ndarr
     p, M, v = np.ascontiguousarray(p), np.ascontiguousarray(M), np.ascontiguousarray(v)
     R = M if R is None else np.ascontiguousarray(R)  # one signature: C-contiguous float64
     out = np.empty(src.shape)
-    if vel is None:
-        ok = (K.affine_columns(src, p, M, v, out) if columns else
-              K.affine_rows(src.reshape(-1), p, M, v, out.reshape(-1)))
-        bad = 0 if ok else 1
-    elif columns:
-        bad = K.moving_columns(src, np.ascontiguousarray(vel.T), p, M, R, v, out)
+    if columns:
+        u = None if vel is None else np.ascontiguousarray(vel.T)
+        bad = K.columns(src, u, p, M, R, v, out)
     else:
-        bad = K.moving_rows(src.reshape(-1), np.ascontiguousarray(vel).reshape(-1), p, M, R,
-                            v, out.reshape(-1))
+        u = None if vel is None else np.ascontiguousarray(vel).reshape(-1)
+        bad = K.rows(src.reshape(-1), u, p, M, R, v, out.reshape(-1))
     if bad & 1:
         raise_non_finite_points(pts, "point.position", single)
     if bad & 2 and vel is not None:
