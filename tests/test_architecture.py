@@ -193,11 +193,10 @@ def test_import_gimbalpin_is_light_and_every_module_imports():
 #: subpackage is one package, whole. Where two packages share a floor, neither imports the other
 #: (today: routes and sensor; viz and bench). cli, the top, imports bench and viz.
 FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("0.0", ("conventions", "errors", "backend", "rotations")),
-    ("0.1", ("optional", "inputs", "budgets")),
-    ("0.2", ("files", "outputs", "euler", "state")),
-    ("0.3", ("scenario", "output_paths")),
-    ("0.4", ("output_files",)),
+    ("0.0", ("conventions", "errors", "numerics", "rotations")),
+    ("0.1", ("optional", "checks")),
+    ("0.2", ("io", "euler", "state")),
+    ("0.3", ("scenario",)),
     ("1", ("model",)),
     ("2", ("configuration",)),
     ("3", ("motion",)),

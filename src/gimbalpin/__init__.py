@@ -35,7 +35,7 @@ from .errors import (
     SingularityError,
 )
 from .model.camera import Intrinsics
-from .model.config import RigConfig, config_template, load_config
+from .model.rig_file import RigFile, config_template, load_config
 from .model.settings import RigSettings, default_config_path, default_urdf_path
 from .motion.batch import BatchFrame, BatchMotion, batch_motion
 from .motion.engine import Engine, Rig, configure
@@ -62,8 +62,8 @@ __all__ = [
     "MissingNameError",
     "Pipeline",
     "Rig",
-    "RigConfig",
     "RigError",
+    "RigFile",
     "RigSettings",
     "STABILIZER_SINGULARITY_TOL",
     "SingularityError",

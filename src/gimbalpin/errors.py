@@ -63,7 +63,7 @@ class RemoteViewerWarning(GimbalpinWarning):
 class Terminated(SystemExit):
     """The process was asked to stop by a signal (SIGTERM, SIGHUP) while writing outputs.
 
-    Raised by the handler :class:`gimbalpin.output_files.OutputFiles` installs while it holds
+    Raised by the handler :class:`gimbalpin.io.writing.OutputFiles` installs while it holds
     temporary files, so that they are removed on the way out; a ``SystemExit`` (no traceback,
     ``except Exception`` does not catch it) whose code is 128 + the signal's number, as a
     shell reports a process the signal ended.

@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .checks.values import as_vector
 from .errors import SingularityError
-from .inputs import as_vector
 
 __all__ = [
     "EULER_SINGULARITY_TOL",

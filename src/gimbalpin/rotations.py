@@ -1,6 +1,6 @@
 """Rotations, once: quaternion <-> matrix and roll-pitch-yaw (ZYX) <-> matrix, for one or N.
 
-Pure maps on already validated numbers (validation: :mod:`gimbalpin.inputs`). Conventions
+Pure maps on already validated numbers (validation: :mod:`gimbalpin.checks.values`). Conventions
 (README, "Frames and conventions"): quaternions are [x, y, z, w] (Pinocchio's ``coeffs()``
 order; MAVLink and PX4 logs are w-first and are reordered where they are read), unit norm; a
 rotation R_ab takes B coordinates to A; roll-pitch-yaw is R = Rz(yaw) Ry(pitch) Rx(roll)

@@ -17,8 +17,8 @@ Body velocities, gimbal rates and the point's velocity default to 0. Where the f
 gimbal's actual state (``gimbalpin velocity``, ``gimbalpin view``: ``require_gimbal=True``),
 ``gimbal.yaw`` and ``gimbal.pitch`` are required: a missing angle would silently point the
 camera straight ahead. A key given twice, a boolean or a string where a number belongs, and a
-number beyond float range are errors naming the field (:func:`gimbalpin.files.parse_json`,
-:mod:`gimbalpin.inputs`).
+number beyond float range are errors naming the field (:func:`gimbalpin.io.reading.parse_json`,
+:mod:`gimbalpin.checks.values`).
 """
 
 from __future__ import annotations
@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
+from .checks.values import as_mapping, as_vector, no_unknown_keys
 from .conventions import STATE_FIELDS
 from .errors import InvalidInputError
-from .files import MAX_JSON_BYTES, parse_json, read_input_text
-from .inputs import as_mapping, as_vector, no_unknown_keys
+from .io.reading import MAX_JSON_BYTES, parse_json, read_input_text
 from .state import State
 
 __all__ = ["Scenario", "demo_scenario", "load_scenario"]
@@ -80,7 +80,7 @@ class Scenario:
         """State-file field -> value of every number given (``body.position``, ...).
 
         The body attitude is left out (a rotation is bounded); for
-        :func:`gimbalpin.outputs.ensure_finite`, which names the input of a result that
+        :func:`gimbalpin.checks.results.ensure_finite`, which names the input of a result that
         overflowed.
         """
         st = self.state

@@ -18,9 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .conventions import STATE_FIELDS
-from .errors import InvalidInputError
-from .inputs import (
+from .checks.values import (
     as_array,
     as_mapping,
     as_rotation,
@@ -31,6 +29,8 @@ from .inputs import (
     rotation_from_rpy,
     warn_if_degrees,
 )
+from .conventions import STATE_FIELDS
+from .errors import InvalidInputError
 from .rotations import quaternion_xyzw, rpy_from_matrix
 
 __all__ = ["State", "StateBatch"]
@@ -109,7 +109,7 @@ class State(_Common):
             rig config's ``[stabilizer] lock_yaw`` (ignored in other modes).
 
     Build one with :meth:`from_rpy`, :meth:`from_quaternion`, :meth:`from_matrix` or
-    :meth:`from_dict`; every constructor validates its input (:mod:`gimbalpin.inputs`) and
+    :meth:`from_dict`; every constructor validates its input (:mod:`gimbalpin.checks.values`) and
     raises :class:`~gimbalpin.errors.InvalidInputError` naming the field. The state is
     immutable (its arrays are read-only).
     """

@@ -19,8 +19,8 @@ from pathlib import Path
 import pytest
 
 import gimbalpin as gp
-from gimbalpin import files
 from gimbalpin.cli import main
+from gimbalpin.io import reading as files
 from gimbalpin.model.urdf_io import MAX_URDF_BYTES
 
 STATE = ('{"body": {"position": [0, 0, 0], "rpy": [0, 0, 0]}, "gimbal": {"yaw": 0, "pitch": 0}, '

@@ -20,7 +20,7 @@ import pytest
 
 import gimbalpin as gp
 from capped import DEADLINE, limit_memory, one_line_refusal, run
-from gimbalpin.budgets import MAX_CHECK_SAMPLES, MAX_EXPOSURE, MAX_OPTION_VALUE, MIN_EXPOSURE
+from gimbalpin.checks.costs import MAX_CHECK_SAMPLES, MAX_EXPOSURE, MAX_OPTION_VALUE, MIN_EXPOSURE
 from gimbalpin.cli import main
 from gimbalpin.cli.main import build_parser
 from gimbalpin.viz.server import ViewerServer, check_host

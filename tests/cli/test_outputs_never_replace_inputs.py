@@ -250,7 +250,7 @@ def test_flow_writes_the_plot_in_the_format_its_name_says(tmp_path, suffix, magi
 
 
 def test_the_transaction_knows_inputs_named_after_the_outputs_were_checked(tmp_path):
-    from gimbalpin.output_files import OutputFiles
+    from gimbalpin.io.writing import OutputFiles
 
     src = tmp_path / "in.csv"
     src.write_text("keep")
@@ -267,7 +267,7 @@ def test_the_transaction_knows_inputs_named_after_the_outputs_were_checked(tmp_p
 
 
 def test_a_target_swapped_for_a_fifo_or_an_input_before_the_commit_is_refused(tmp_path):
-    from gimbalpin.output_files import OutputFiles
+    from gimbalpin.io.writing import OutputFiles
 
     src = tmp_path / "log.ulg"
     src.write_bytes(b"ULog")

@@ -50,7 +50,7 @@ WRITERS = {
     "series --plot": ("gimbalpin.flight.plots:plot_track",
                       ["series", "{d}/s.csv", "--point", "5", "0", "0", "--out", "{d}/o.csv",
                        "--plot", "{d}/o.png"]),
-    "series --out": ("gimbalpin.output_files:OutputFiles.write_text",
+    "series --out": ("gimbalpin.io.writing:OutputFiles.write_text",
                      ["series", "{d}/s.csv", "--point", "5", "0", "0", "--out", "{d}/o.csv"]),
     "flow --out": ("gimbalpin.cli.flow:_write_npz",
                    ["flow", "{d}/s.json", "--ground-height", "0", "--out", "{d}/f.npz",
@@ -61,7 +61,7 @@ WRITERS = {
     "track --mavlink-out": ("gimbalpin.flight.mavlink_command:write_tlog",
                             ["track", "{d}/s.csv", "--target", "5", "5", "0", "--out",
                              "{d}/t.csv", "--mavlink-out", "{d}/t.tlog"]),
-    "view --html": ("gimbalpin.output_files:OutputFiles.write_text",
+    "view --html": ("gimbalpin.io.writing:OutputFiles.write_text",
                     ["view", "{d}/s.json", "--html", "{d}/v.html"]),
 }
 if LOGS:
@@ -129,7 +129,7 @@ def test_no_temporary_file_survives_a_signal(tmp_path):
 
 
 def test_the_handlers_are_put_back_when_the_transaction_ends(tmp_path):
-    from gimbalpin.output_files import OutputFiles
+    from gimbalpin.io.writing import OutputFiles
 
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
     with OutputFiles() as out:
@@ -169,7 +169,7 @@ def test_a_write_error_names_the_users_file_not_the_temporary_one(tmp_path, caps
 
 
 def test_a_library_writer_failing_without_a_file_name_names_the_target(tmp_path):
-    from gimbalpin.output_files import OutputFiles
+    from gimbalpin.io.writing import OutputFiles
 
     def fails(tmp):
         raise OSError(28, "No space left on device")  # no file named

@@ -17,9 +17,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gimbalpin as gp
-from gimbalpin.backend import ARRAY, SCALAR
 from gimbalpin.configuration import ConfigurationSolver
 from gimbalpin.configuration.levelling import Levelling, LevelSolution
+from gimbalpin.numerics import ARRAY, SCALAR
 from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.state import StateBatch
 from rigs import general_rigs, mode_rig

@@ -1,12 +1,12 @@
-"""gimbalpin.budgets: an array checked against the memory available before it is made."""
+"""gimbalpin.checks.costs: an array checked against the memory available before it is made."""
 
 from __future__ import annotations
 
 import pytest
 
 import gimbalpin as gp
-from gimbalpin import budgets
-from gimbalpin.budgets import check_memory
+from gimbalpin.checks import costs as budgets
+from gimbalpin.checks.costs import check_memory
 
 
 def test_the_memory_guard_compares_with_what_is_available(monkeypatch):

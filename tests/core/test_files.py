@@ -1,4 +1,4 @@
-"""The one file reader (``gimbalpin.files``): a regular file read whole up to its limit, an
+"""The one file reader (``gimbalpin.io.reading``): a regular file read whole up to its limit, an
 oversized one refused before it is read, missing folders and NUL bytes in paths, text that is not
 UTF-8 (a BOM dropped), an unreadable file, and inputs that crashed the parsers."""
 
@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 
 import gimbalpin as gp
-from gimbalpin import files
-from gimbalpin.files import decode_text, read_input_bytes, read_input_text
 from gimbalpin.flight.replay import STATE_COLUMNS, read_px4_log, read_states_csv
-from gimbalpin.model.config import load_config
+from gimbalpin.io import reading as files
+from gimbalpin.io.reading import decode_text, read_input_bytes, read_input_text
+from gimbalpin.model.rig_file import load_config
 from gimbalpin.model.urdf_io import MAX_URDF_BYTES, read_urdf_text
 from gimbalpin.scenario import load_scenario
 

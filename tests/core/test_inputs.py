@@ -1,4 +1,4 @@
-"""Messages (``gimbalpin.inputs``): plain numbers, and the role a joint plays."""
+"""Messages (``gimbalpin.checks.values``): plain numbers, and the role a joint plays."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.inputs import describe
+from gimbalpin.checks.values import describe
 
 
 def test_messages_show_plain_numbers_and_the_role():

@@ -1,4 +1,4 @@
-"""Outputs all or nothing (``gimbalpin.output_files``): the transaction with failures injected at
+"""Outputs all or nothing (``gimbalpin.io.writing``): the transaction with failures injected at
 every step, an error before the commit, bad targets refused before any work, --force over an
 existing pair. Generated (seeded) variants of each."""
 
@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin import output_files
 from gimbalpin.cli import main
+from gimbalpin.io import writing as output_files
+from gimbalpin.io.writing import OutputFiles, check_output_path
 from gimbalpin.model.build import GimbalParams, build_rig, write_rig
-from gimbalpin.output_files import OutputFiles, check_output_path
 
 
 def _tree(folder):

@@ -1,4 +1,4 @@
-"""Non-finite output (``gimbalpin.outputs``): finite but huge inputs overflow inside the
+"""Non-finite output (``gimbalpin.checks.results``): finite but huge inputs overflow inside the
 computation; no writer may then print Infinity/NaN (velocity --json, text) or write NaNs into a
 page (view --html): the result is an error naming the input, nothing is written. Values undefined
 by design (the pixel of a point behind the camera: a JSON null) stay. The guards themselves, on
@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.cli import main
-from gimbalpin.outputs import (
+from gimbalpin.checks.results import (
     ensure_finite,
     ensure_finite_rows,
     first_non_finite,
     largest_input,
 )
+from gimbalpin.cli import main
 
 VECTORS = ("body.position", "body.linear_velocity", "body.angular_velocity", "point.position",
            "point.velocity")

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: gimbalpin 0.1's module paths (retired in 0.3.0) and where each concept lives now.
 OLD_MODULES = {
     "batch": "gimbalpin.motion.batch", "check": "gimbalpin.routes.check",
-    "composition": "gimbalpin.routes.composition", "config": "gimbalpin.model.config",
+    "composition": "gimbalpin.routes.composition", "config": "gimbalpin.model.rig_file",
     "derivation": "gimbalpin.routes.derivation", "distributed": "gimbalpin.motion.distributed",
     "gimbal_attitude": "gimbalpin.flight.mavlink", "kinematics": "gimbalpin.motion.kinematics",
     "optics": "gimbalpin.motion.optics", "pipeline": "gimbalpin.motion.pipeline",

@@ -13,7 +13,7 @@ import pytest
 
 import gimbalpin as gp
 from gimbalpin.cli import main
-from gimbalpin.files import parse_json
+from gimbalpin.io.reading import parse_json
 from gimbalpin.scenario import Scenario, load_scenario
 
 BASE = {"body": {"position": [0.0, 0.0, 30.0], "rpy": [0.1, 0.05, 0.7],

@@ -2,7 +2,7 @@
 
 Through the command line in a child under a memory cap (tests/capped.py), and through
 ``Intrinsics``: numpy numbers are taken as plain ones, an image side is bounded
-(:data:`gimbalpin.budgets.MAX_IMAGE_SIDE`).
+(:data:`gimbalpin.checks.costs.MAX_IMAGE_SIDE`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import pytest
 
 import gimbalpin as gp
 from capped import one_line_refusal, run
-from gimbalpin.budgets import MAX_IMAGE_SIDE
+from gimbalpin.checks.costs import MAX_IMAGE_SIDE
 from gimbalpin.model.camera import Intrinsics
 
 STATE = {"body": {"position": [0.0, 0.0, 30.0], "rpy": [0.1, 0.05, 0.7]},

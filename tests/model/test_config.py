@@ -12,7 +12,7 @@ import pytest
 import gimbalpin as gp
 from gimbalpin.cli import main
 from gimbalpin.conventions import R_CO_OPTICAL
-from gimbalpin.model.config import config_template, dump_config, load_config
+from gimbalpin.model.rig_file import config_template, dump_config, load_config
 from gimbalpin.model.settings import default_config_path
 
 from conftest import assert_close

@@ -1,7 +1,7 @@
 """A URDF's cost is bounded before Pinocchio sees the tree, and no URDF crashes the process.
 
-Generated (seeded) URDFs over each bound of gimbalpin.budgets: moving joints of every type (their
-degrees of freedom), links (flat and nested), the depth of the tree, placements (every
+Generated (seeded) URDFs over each bound of gimbalpin.checks.costs: moving joints of every type
+(their degrees of freedom), links (flat and nested), the depth of the tree, placements (every
 ``<origin>`` of joints and links' parts: huge, NaN, infinite, malformed). Through the library
 (a RigError naming the file and the bound, Pinocchio never called) and the command line, in a
 child under a memory cap (tests/capped.py): 1,000 joints (20 GB before the fix) and 6,000 nested
@@ -18,7 +18,7 @@ import pytest
 
 import gimbalpin as gp
 from capped import one_line_refusal, run
-from gimbalpin.budgets import (
+from gimbalpin.checks.costs import (
     MAX_URDF_ANGLE,
     MAX_URDF_DEPTH,
     MAX_URDF_DOF,

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.backend import SCALAR
+from gimbalpin.numerics import SCALAR
 from gimbalpin.routes.check import sample_scenarios
 from gimbalpin.sensor.aim import aim
 from gimbalpin.state import StateBatch

@@ -23,7 +23,7 @@ import pytest
 from packaging.requirements import Requirement
 
 import gimbalpin as gp
-from gimbalpin.inputs import as_points, check_finite_points, raise_non_finite_points
+from gimbalpin.checks.values import as_points, check_finite_points, raise_non_finite_points
 from gimbalpin.motion import kernels, points
 from gimbalpin.motion.kinematics import FrameMotion
 

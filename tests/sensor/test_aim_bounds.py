@@ -1,7 +1,7 @@
 """aim at a target too far, or moving too fast for its rates to stay finite: named (issue 22).
 
 Generated (seeded) targets over the float range, in every direction and from bodies at any
-place: beyond :data:`gimbalpin.budgets.MAX_TARGET_DISTANCE` from the body the library refuses
+place: beyond :data:`gimbalpin.checks.costs.MAX_TARGET_DISTANCE` from the body the library refuses
 naming ``target.position`` (a 1e300 m target was a "singular aim" naming nothing), within it
 the aim holds the target on the optical axis (checked through ``camera_motion``, which shares
 nothing with the solve). Velocities near the float range's end either give finite rates that
@@ -21,7 +21,7 @@ import pytest
 
 import gimbalpin as gp
 from capped import one_line_refusal, run, snapshot
-from gimbalpin.budgets import MAX_TARGET_DISTANCE
+from gimbalpin.checks.costs import MAX_TARGET_DISTANCE
 from gimbalpin.sensor.aim import aim
 
 BODY = gp.State.from_rpy(position=[3.0, -2.0, 30.0], rpy=[0.1, 0.05, 0.7],

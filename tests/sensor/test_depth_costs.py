@@ -24,7 +24,7 @@ import pytest
 
 import gimbalpin as gp
 from capped import one_line_refusal, run, snapshot
-from gimbalpin import budgets
+from gimbalpin.checks import costs as budgets
 from gimbalpin.model.camera import Intrinsics
 from gimbalpin.sensor.depth_files import _ADAM7, load_depth
 from gimbalpin.sensor.flow import flow_field, flow_parts

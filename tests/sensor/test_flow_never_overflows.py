@@ -17,8 +17,8 @@ import pytest
 
 import gimbalpin as gp
 from capped import one_line_refusal, run, snapshot
+from gimbalpin.checks.results import ensure_finite_arrays
 from gimbalpin.model.camera import Intrinsics
-from gimbalpin.outputs import ensure_finite_arrays
 from gimbalpin.sensor.blur import motion_blur
 from gimbalpin.sensor.flow import flow_field, flow_parts
 

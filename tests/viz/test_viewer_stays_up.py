@@ -20,7 +20,7 @@ import pytest
 pytest.importorskip("meshcat")
 zmq = pytest.importorskip("zmq")
 
-from gimbalpin.budgets import MAX_SERVER_LOG_LINES  # noqa: E402
+from gimbalpin.checks.costs import MAX_SERVER_LOG_LINES  # noqa: E402
 from gimbalpin.viz.server import ViewerServer  # noqa: E402
 
 BAD_REQUESTS = 10_000

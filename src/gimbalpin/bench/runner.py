@@ -205,7 +205,7 @@ def run(a: argparse.Namespace) -> int:
     recorded = None
     if a.compare:  # read first: a missing or bad file fails before the runs
         from ..errors import InputFileError
-        from ..files import MAX_JSON_BYTES, read_input_text
+        from ..io.reading import MAX_JSON_BYTES, read_input_text
 
         text = read_input_text(a.compare, "a bench report (JSON)", MAX_JSON_BYTES)
         try:
@@ -214,7 +214,7 @@ def run(a: argparse.Namespace) -> int:
             raise InputFileError(a.compare, f"not a bench report (invalid JSON: {exc})") from None
         if not isinstance(recorded, dict):
             raise InputFileError(a.compare, "not a bench report (a JSON object is expected)")
-    from ..output_files import OutputFiles
+    from ..io.writing import OutputFiles
 
     out = OutputFiles(inputs=[(a.compare, "the recorded report (--compare)")] if a.compare
                       else [])  # checked before the runs; written together after them

@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
             raise
         raise InvalidInputError(_POINT_FIELDS[e.base_field], e.expected, e.got,
                                 index=e.index) from None
-    from ..outputs import ensure_finite
+    from ..checks.results import ensure_finite
 
     ensure_finite(res, sc.input_fields(), "the aim")  # the output guard (null is by design)
     print(json.dumps(res, indent=2, allow_nan=False) if args.json else _format(res))

@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from ..budgets import MAX_CHECK_SAMPLES
+from ..checks.costs import MAX_CHECK_SAMPLES
 from ..conventions import STABILIZER_MODES
 from .common import FMT, FRAMES_HELP, add_rig_options, count, load_rig, seed
 

@@ -2,8 +2,8 @@
 
 The frames-and-units epilog repeats the README's "Frames and conventions" in brief.
 :func:`command_context` is what every command runs in: numpy's floating-point warnings off
-(an overflow is caught by :mod:`gimbalpin.outputs` and reported as one error line instead) and
-gimbalpin's warnings as one line each, never with a source line.
+(an overflow is caught by :mod:`gimbalpin.checks.results` and reported as one error line
+instead) and gimbalpin's warnings as one line each, never with a source line.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from ..budgets import MAX_OPTION_VALUE
+from ..checks.costs import MAX_OPTION_VALUE
 
 __all__ = [
     "FMT",
@@ -182,7 +182,7 @@ def positive_int(text: str) -> int:
 
 
 def count(maximum: int, what: str) -> Any:
-    """Argument type: an integer from 1 to ``maximum`` (a stated bound: gimbalpin.budgets)."""
+    """Argument type: an integer from 1 to ``maximum`` (a stated bound: gimbalpin.checks.costs)."""
     def parse_count(text: str) -> int:
         n = _int(text, f"a whole number of {what}")
         if not 1 <= n <= maximum:
@@ -220,7 +220,7 @@ def _float(text: str, expected: str) -> float:
 
 
 def number(unit: str = "", bound: float = MAX_OPTION_VALUE) -> Any:
-    """Argument type: a finite number within +-``bound`` (gimbalpin.budgets), in ``unit``."""
+    """Argument type: a finite number within +-``bound`` (gimbalpin.checks.costs), in ``unit``."""
     expected = f"a finite number within +-{bound:g}{' ' + unit if unit else ''}"
 
     def parse_number(text: str) -> float:
@@ -309,9 +309,9 @@ def outputs_for(args: argparse.Namespace, rig: Any = None, **kwargs: Any) -> Any
     the URDF the rig was read from (a config names it); add more with ``add_input``.
 
     Returns:
-        An :class:`~gimbalpin.output_files.OutputFiles` (``kwargs``: its options).
+        An :class:`~gimbalpin.io.writing.OutputFiles` (``kwargs``: its options).
     """
-    from ..output_files import OutputFiles
+    from ..io.writing import OutputFiles
 
     out = OutputFiles(**kwargs)
     for dest, what in INPUT_ARGUMENTS.items():

@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError("--out", "--template with it (--out DIR writes the template)",
                                 "--check")
     if args.template:
-        from ..model.config import config_template
+        from ..model.rig_file import config_template
         from ..model.settings import default_urdf_path
 
         urdf = default_urdf_path()
@@ -56,8 +56,8 @@ def _write_template(args: argparse.Namespace, urdf: Any, config: str) -> int:
     """Write the bundled URDF and its config (naming the URDF beside it) into ``args.out``."""
     from pathlib import Path
 
+    from ..io.writing import OutputFiles
     from ..model.settings import default_config_path
-    from ..output_files import OutputFiles
 
     out = Path(args.out)
     urdf_out, cfg_out = out / urdf.name, out / "uav_gimbal.toml"

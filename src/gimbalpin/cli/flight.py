@@ -19,7 +19,7 @@ def plan_outputs(args: argparse.Namespace, rig: Any = None) -> Any:
     the command's inputs (the log, the states CSV, the rig's config or URDF).
 
     Returns:
-        The :class:`~gimbalpin.output_files.OutputFiles` to write them with.
+        The :class:`~gimbalpin.io.writing.OutputFiles` to write them with.
     """
     from .common import outputs_for
 

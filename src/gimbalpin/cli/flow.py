@@ -2,7 +2,7 @@
 
 The scene is a depth image (``--depth``: a float ``.npy`` in metres or a 16-bit PNG in
 millimetres) or the ground plane z = H (``--ground-height``). The outputs go through the one
-output transaction (:mod:`gimbalpin.output_files`): checked before anything is read (never one
+output transaction (:mod:`gimbalpin.io.writing`): checked before anything is read (never one
 of the inputs, never a device, a FIFO or a folder), written only when everything succeeded,
 together, the plot in the format its name says; no infinity or NaN where a number must be.
 """
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..budgets import MAX_EXPOSURE, MIN_EXPOSURE
+from ..checks.costs import MAX_EXPOSURE, MIN_EXPOSURE
 from .common import (
     FMT,
     FRAMES_HELP,
@@ -153,10 +153,10 @@ def _write_npz(path: Any, arrays: dict[str, np.ndarray]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``flow``: every output checked first, written together (or none) at the end."""
-    from ..budgets import FLOW_BYTES_PER_PIXEL
+    from ..checks.costs import FLOW_BYTES_PER_PIXEL
+    from ..checks.results import ensure_finite, ensure_finite_arrays
+    from ..io.writing import plot_format
     from ..motion.kinematics import camera_motion
-    from ..output_files import plot_format
-    from ..outputs import ensure_finite, ensure_finite_arrays
     from ..scenario import load_scenario
     from ..sensor.blur import motion_blur
     from ..sensor.depth_files import load_depth

@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     state = load_state(args.state)
     rig = load_rig(args)
     res = evaluate(rig, state, args.pixel, args.pixel_rate, args.ground_height)
-    from ..outputs import ensure_finite
+    from ..checks.results import ensure_finite
 
     ensure_finite(res, {"--pixel": args.pixel, "--pixel-rate": args.pixel_rate,
                         "--ground-height": args.ground_height,

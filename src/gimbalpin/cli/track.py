@@ -118,7 +118,7 @@ def _guard_targets(series: Any, args: argparse.Namespace) -> None:
     A time of 1e300 s at 1e9 m/s is named (the row and its column ``t``), not reported as
     ``point.position[k]``.
     """
-    from ..outputs import ensure_finite_rows
+    from ..checks.results import ensure_finite_rows
 
     inputs, constants = _targets_inputs(series, args)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -129,15 +129,15 @@ def _guard_targets(series: Any, args: argparse.Namespace) -> None:
 
 
 def _guard_rows(result: Any, series: Any, args: argparse.Namespace) -> None:
-    """The per-sample CSV's output guard, as every other writer's (:mod:`gimbalpin.outputs`).
+    """The per-sample CSV's output guard, as every other writer's (:mod:`gimbalpin.checks.results`).
 
     Every number cell of ``write_track_csv`` must be finite, except the pixel (u, v and its
     error) of a sample whose target is behind the camera, an empty cell by design: a sample's
     time of 1e300 s with a target moving at 1e9 m/s is named (``STATES.csv line 7, column
     't'``), never written as an empty cell.
     """
+    from ..checks.results import ensure_finite_rows
     from ..flight.track import STRATEGIES
-    from ..outputs import ensure_finite_rows
 
     of = result.command_of_sample
     cols: dict[str, Any] = {f"target_{c}": result.target_w[:, i] for i, c in enumerate("xyz")}
@@ -157,8 +157,8 @@ def _guard_rows(result: Any, series: Any, args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``track``: every output written together, or none."""
+    from ..checks.results import ensure_finite
     from ..flight.track import track_flight, write_track_csv
-    from ..outputs import ensure_finite
 
     out = _plan(args)
     rig = load_rig(args)

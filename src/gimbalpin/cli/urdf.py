@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..budgets import MAX_URDF_ANGLE, MAX_URDF_OFFSET
+from ..checks.costs import MAX_URDF_ANGLE, MAX_URDF_OFFSET
 from .common import FMT, FRAMES_HELP, Parser, floats, number
 
 __all__ = ["register"]

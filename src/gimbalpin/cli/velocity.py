@@ -58,10 +58,10 @@ def evaluate(rig: Any, scenario: Any) -> dict[str, Any]:
     """Everything ``velocity`` and ``demo`` report, as the documented JSON object.
 
     Raises:
-        InvalidInputError: the result overflowed (:func:`gimbalpin.outputs.ensure_finite`:
+        InvalidInputError: the result overflowed (:func:`gimbalpin.checks.results.ensure_finite`:
             the message names the input that caused it); nothing may be printed then.
     """
-    from ..outputs import ensure_finite
+    from ..checks.results import ensure_finite
 
     out = _evaluate(rig, scenario)
     ensure_finite(out, scenario.input_fields(), "the result")  # JSON null pixels are by design

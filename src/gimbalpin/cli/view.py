@@ -58,7 +58,7 @@ def _build_view(rig: Any, args: argparse.Namespace, zmq_url: str | None) -> Any:
     import contextlib
     import io
 
-    from ..outputs import ensure_finite
+    from ..checks.results import ensure_finite
     from ..viz.meshcat_layer import RigView, new_visualizer
     from ..viz.scene import (
         builtin_manoeuvre,

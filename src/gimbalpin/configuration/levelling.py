@@ -2,8 +2,8 @@
 
 This is the one home of the solve (:mod:`gimbalpin.configuration.solver` calls it for every
 path). It is written once, as straight-line arithmetic on vector components, and runs on
-floats for one state (:data:`~gimbalpin.backend.SCALAR`) and on (N,) arrays for N states
-(:data:`~gimbalpin.backend.ARRAY`); the chain's constants come from :mod:`gimbalpin.model.chain`
+floats for one state (:data:`~gimbalpin.numerics.SCALAR`) and on (N,) arrays for N states
+(:data:`~gimbalpin.numerics.ARRAY`); the chain's constants come from :mod:`gimbalpin.model.chain`
 (R_WS = R_WB A1 Rot(a1, q1) A2 Rot(a2, q2) A3).
 
 * **Angles** (general rigs). Levelling, z_S = z_W, reads Rot(b, q2) u = Rot(a1, -q1) w with
@@ -33,8 +33,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..backend import Backend
 from ..model.chain import StabilizerGeometry
+from ..numerics import Numerics
 from .subproblems import angle_about, dot, two_cones
 
 __all__ = ["LevelSolution", "Levelling"]
@@ -99,20 +99,20 @@ class Levelling:
                                      _f(g.A1 @ par_b))
         self.a1_b = _f(g.A1 @ a)
 
-    def solve(self, R: Any, omega_w: Any, xp: Backend) -> LevelSolution:
+    def solve(self, R: Any, omega_w: Any, xp: Numerics) -> LevelSolution:
         """The levelling solution (module docstring).
 
         Args:
             R: R_WB as rows of components (``R[i][j]``, floats or (N,) arrays).
             omega_w: the body's angular velocity in W [rad/s], components.
-            xp: the backend of R's components.
+            xp: the numerics of R's components.
         """
         if self.note_order:
             return self._note_order(R, omega_w, xp)
         return self._general(R, omega_w, xp)
 
     @staticmethod
-    def _note_order(R: Any, omega_w: Any, xp: Backend) -> LevelSolution:
+    def _note_order(R: Any, omega_w: Any, xp: Numerics) -> LevelSolution:
         """Eq. (3) on the note's chain (the specialisation)."""
         (r00, _, _), (r10, _, _), (r20, r21, r22) = R
         cp = xp.sqrt(r21 * r21 + r22 * r22)  # cos(pitch) >= 0
@@ -128,7 +128,7 @@ class Levelling:
         return LevelSolution(-xp.atan2(r21, r22), -xp.atan2(-r20, cp), cr, -sr, cp, r20,
                              rate_roll, rate_pitch, h, h, c_y, s_y, omega_w[2] + r20 * rate_roll)
 
-    def _branch(self, gam: Any, c0: Any, w: Any, R: Any, f0: Any, f1: Any, xp: Backend
+    def _branch(self, gam: Any, c0: Any, w: Any, R: Any, f0: Any, f1: Any, xp: Numerics
                 ) -> tuple[Any, ...]:
         """One of the two cone intersections c = c0 + gam n: its angles and S's heading score."""
         n0, n1, n2 = self.n
@@ -154,7 +154,7 @@ class Levelling:
         X, Y = r00 * v0 + r01 * v1 + r02 * v2, r10 * v0 + r11 * v1 + r12 * v2
         return X * f0 + Y * f1, q1, q2, cq1, sq1, cq2, sq2, X, Y
 
-    def _general(self, R: Any, omega_w: Any, xp: Backend) -> LevelSolution:
+    def _general(self, R: Any, omega_w: Any, xp: Numerics) -> LevelSolution:
         """The two-cone solve on any chain that can level S."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
         m = self.A1T
@@ -190,6 +190,6 @@ class Levelling:
         return LevelSolution(q1, q2, cq1, sq1, cq2, sq2, rate1, rate2, margin, det, X, Y,
                              omega_w[2] + A2_ * rate1 + B2 * rate2)
 
-    def flip_margin(self, R: Any, xp: Backend) -> Any:
+    def flip_margin(self, R: Any, xp: Numerics) -> Any:
         """The margin alone (module docstring), for samplers that keep away from the flip."""
         return self.solve(R, (0.0, 0.0, 0.0), xp).margin

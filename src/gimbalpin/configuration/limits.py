@@ -4,7 +4,7 @@ The configuration solver (:mod:`.solver`) applies the rig's policy (``"raise"`` 
 config enforces the URDF limits, else ``"ignore"``) or the one a caller asks for: ``"clamp"``
 clips the gimbal joints' angles to their limits and reports which were clipped (the rates are
 left as given), as a tracking simulation of a real gimbal needs. Angles are floats for one
-state or (N,) arrays for N (the backend of :mod:`gimbalpin.backend`).
+state or (N,) arrays for N (the numerics of :mod:`gimbalpin.numerics`).
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from ..backend import SCALAR, Backend
 from ..conventions import STATE_FIELDS
 from ..errors import JointLimitError
+from ..numerics import SCALAR, Numerics
 
 __all__ = ["LIMIT_POLICIES", "LIMIT_TOL", "check_limits", "clamp", "pick"]
 
@@ -35,7 +35,7 @@ def pick(a: Any, i: int | None) -> Any:
     return a if i is None or a is None or np.ndim(a) == 0 else a[i]
 
 
-def clamp(limits: Limits, angles: tuple[Any, ...], xp: Backend
+def clamp(limits: Limits, angles: tuple[Any, ...], xp: Numerics
           ) -> tuple[tuple[Any, ...], tuple[Any, Any]]:
     """(angles with the gimbal joints clipped to their limits, (yaw clipped, pitch clipped))."""
     out, flags = list(angles), []
@@ -49,7 +49,7 @@ def clamp(limits: Limits, angles: tuple[Any, ...], xp: Backend
 
 
 def check_limits(limits: Limits, joint_names: Mapping[str, str], angles: tuple[Any, ...],
-                 xp: Backend, offset: int | None,
+                 xp: Numerics, offset: int | None,
                  note: Callable[[int | None], str] | None = None) -> None:
     """Raise a JointLimitError for the first gimbal joint angle beyond its limits.
 
@@ -57,7 +57,7 @@ def check_limits(limits: Limits, joint_names: Mapping[str, str], angles: tuple[A
         limits: role -> (lower, upper) [rad].
         joint_names: role -> the joint's URDF name.
         angles: the role joints' angles (floats, or (N,) arrays).
-        xp: the backend.
+        xp: the numerics.
         offset: None for one state, else the batch index of the arrays' first state (the
             error's ``index``).
         note: the message's tail for the yaw joint, given the state's index in the arrays.

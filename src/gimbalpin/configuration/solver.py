@@ -40,8 +40,8 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from ..backend import ARRAY, SCALAR, Backend
 from ..errors import InvalidInputError, RigError, SingularityError
+from ..numerics import ARRAY, SCALAR, Numerics
 from ..rotations import quaternion_xyzw, quaternions_xyzw
 from ..state import State, StateBatch
 from .levelling import Levelling, LevelSolution
@@ -147,15 +147,15 @@ class ConfigurationSolver:
         return limits
 
     # ------------------------------------------------------------------ the solve
-    def level(self, R: Any, omega_b_b: Any, xp: Backend, offset: int | None = None
+    def level(self, R: Any, omega_b_b: Any, xp: Numerics, offset: int | None = None
               ) -> LevelSolution | None:
         """The stabilizer's levelling solution (None in ``none`` mode), singularity checked.
 
         Args:
             R: R_WB as rows of components (floats for one state, (N,) arrays for N).
             omega_b_b: the body rate in B [rad/s], components.
-            xp: the backend (:data:`~gimbalpin.backend.SCALAR` or
-                :data:`~gimbalpin.backend.ARRAY`).
+            xp: the numerics (:data:`~gimbalpin.numerics.SCALAR` or
+                :data:`~gimbalpin.numerics.ARRAY`).
             offset: None for one state, else the index of the first state of these arrays in
                 their batch (a SingularityError then carries ``index``).
 
@@ -172,7 +172,7 @@ class ConfigurationSolver:
         self._check_singular(lev.margin, lev.det, xp, offset)
         return lev
 
-    def _held(self, lock_yaw: Any, xp: Backend) -> Any:
+    def _held(self, lock_yaw: Any, xp: Numerics) -> Any:
         """The held heading [rad]: the state's, or the config's (None; NaN in a batch)."""
         if lock_yaw is None:
             return self.lock_yaw
@@ -180,12 +180,12 @@ class ConfigurationSolver:
             return self.lock_yaw if math.isnan(lock_yaw) else lock_yaw
         return np.where(np.isnan(lock_yaw), self.lock_yaw, lock_yaw)
 
-    def _heading(self, lev: LevelSolution, xp: Backend) -> Any:
+    def _heading(self, lev: LevelSolution, xp: Numerics) -> Any:
         """Lock mode: the world heading of the yaw joint's zero [rad]."""
         return xp.atan2(lev.x_s_y, lev.x_s_x) + self.lock_h0
 
     def gimbal(self, lev: LevelSolution | None, yaw: Any, pitch: Any, yaw_rate: Any,
-               pitch_rate: Any, lock_yaw: Any, xp: Backend, offset: int | None = None,
+               pitch_rate: Any, lock_yaw: Any, xp: Numerics, offset: int | None = None,
                limits: str | None = None) -> RoleJoints:
         """The four role joints, given the attitude's :meth:`level` solution.
 
@@ -196,7 +196,7 @@ class ConfigurationSolver:
             yaw_rate: the state's gimbal_yaw_rate [rad/s].
             pitch_rate: the state's gimbal_pitch_rate [rad/s].
             lock_yaw: the held heading [rad] (None or NaN: the config's).
-            xp: the backend.
+            xp: the numerics.
             offset: as for :meth:`level` (a JointLimitError then names ``gimbal.yaw[i]`` and
                 carries ``index``).
             limits: the limit policy (None: the rig's).
@@ -238,14 +238,14 @@ class ConfigurationSolver:
         return RoleJoints(angles, rates, trig, clamped)
 
     def joints(self, R: Any, omega_b_b: Any, yaw: Any, pitch: Any, yaw_rate: Any,
-               pitch_rate: Any, lock_yaw: Any, xp: Backend, offset: int | None = None,
+               pitch_rate: Any, lock_yaw: Any, xp: Numerics, offset: int | None = None,
                limits: str | None = None) -> RoleJoints:
         """:meth:`level` then :meth:`gimbal`: the four role joints of one or N states."""
         lev = self.level(R, omega_b_b, xp, offset)
         return self.gimbal(lev, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, xp, offset, limits)
 
     def state_yaw(self, lev: LevelSolution | None, joint_yaw: Any, lock_yaw: Any,
-                  xp: Backend) -> Any:
+                  xp: Numerics) -> Any:
         """The state's gimbal_yaw that puts the yaw joint at ``joint_yaw`` [rad].
 
         Lock mode's inverse (wrapped to [-pi, pi]); the identity in the other modes. Floats or
@@ -256,7 +256,7 @@ class ConfigurationSolver:
         alpha = self.lock_sign * joint_yaw + self._heading(lev, xp) - self._held(lock_yaw, xp)
         return alpha - _TWO_PI * xp.rint(alpha / _TWO_PI)
 
-    def _check_singular(self, margin: Any, det: Any, xp: Backend, offset: int | None) -> None:
+    def _check_singular(self, margin: Any, det: Any, xp: Numerics, offset: int | None) -> None:
         for measure, what in ((margin, "levelling"), (det, "levelling constraint")):
             i = xp.first_true(xp.abs(measure) < STABILIZER_SINGULARITY_TOL)
             if i is not None:

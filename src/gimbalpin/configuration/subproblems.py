@@ -1,6 +1,6 @@
 """Paden and Kahan's subproblems 1 and 2, once, for the stabilizer and for the aim.
 
-Written on vector components with a backend (:mod:`gimbalpin.backend`), so that the same
+Written on vector components with a backend (:mod:`gimbalpin.numerics`), so that the same
 arithmetic runs on floats (one state) and on (N,) arrays (N states): the levelling solve
 (:mod:`.levelling`) and the aim's closed-form seed (:mod:`gimbalpin.sensor.aim_solve`) both
 call it. Vectors are 3-tuples of components; axes are unit vectors.
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..backend import Backend
+from ..numerics import Numerics
 
 __all__ = ["angle_about", "dot", "two_cones"]
 
@@ -28,7 +28,7 @@ def dot(a: Vec, b: Vec) -> Any:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def angle_about(w: Vec, u: Vec, v: Vec, xp: Backend) -> tuple[Any, Any, Any]:
+def angle_about(w: Vec, u: Vec, v: Vec, xp: Numerics) -> tuple[Any, Any, Any]:
     """Subproblem 1: (angle [rad], its cos, its sin) about the unit axis w turning u onto v.
 
     Where u or v is along w the angle is undefined: 0 (cos 1, sin 0) is returned.

@@ -13,7 +13,7 @@ downstream, as ``body.rotation[151]``. So, for each topic a replay uses:
 * the samples the resampling uses (the two around each replayed time) must be finite numbers
   (else refused, naming the field and the sample's time on the log's clock);
 * an attitude quaternion must be of unit norm: off it by up to
-  :data:`gimbalpin.budgets.MAX_LOG_QUATERNION_REPAIR` it is normalised (beyond round-off,
+  :data:`gimbalpin.checks.costs.MAX_LOG_QUATERNION_REPAIR` it is normalised (beyond round-off,
   :data:`gimbalpin.conventions.QUATERNION_NORM_TOLERANCE`, with one
   :class:`~gimbalpin.errors.RepairedLogWarning` per log saying how many and how far off);
   beyond that (a zero quaternion, corrupt data) the log is refused.
@@ -28,7 +28,7 @@ import warnings
 
 import numpy as np
 
-from ..budgets import MAX_LOG_QUATERNION_REPAIR
+from ..checks.costs import MAX_LOG_QUATERNION_REPAIR
 from ..conventions import QUATERNION_NORM_TOLERANCE
 from ..errors import InputFileError, RepairedLogWarning
 
@@ -118,7 +118,7 @@ def unit_quaternions(q: np.ndarray, t_src: np.ndarray, used: np.ndarray, topic: 
 
     Raises:
         InputFileError: a used quaternion that is not finite, or whose norm is off 1 by more
-            than :data:`gimbalpin.budgets.MAX_LOG_QUATERNION_REPAIR` (a zero one among them).
+            than :data:`gimbalpin.checks.costs.MAX_LOG_QUATERNION_REPAIR` (a zero one among them).
     """
     q = np.array(q, dtype=float)
     qs = q[used]

@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from ..checks.values import as_vector
 from ..errors import InvalidInputError, SingularityError
-from ..inputs import as_vector
 from ..rotations import (
     matrix_from_quaternion,
     matrix_from_rpy,

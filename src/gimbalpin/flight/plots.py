@@ -1,6 +1,6 @@
 """Plots of a replayed flight (matplotlib, optional: ``pip install "gimbalpin[plot]"``).
 
-:func:`plot_format` (:mod:`gimbalpin.output_files`) checks, before anything is computed, that
+:func:`plot_format` (:mod:`gimbalpin.io.writing`) checks, before anything is computed, that
 matplotlib is installed and can write a path's format (its suffix: ``.png``, ``.pdf``,
 ``.svg``, ...; none: PNG); the plot is then written in that format to exactly the path given
 (never with a suffix appended).
@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..io.writing import plot_format  # the one check of a plot's format; importable here
 from ..optional import require
-from ..output_files import plot_format  # the one check of a plot's format; importable here
 
 if TYPE_CHECKING:
     from ..motion.optics import Intrinsics

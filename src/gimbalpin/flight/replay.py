@@ -40,15 +40,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from ..budgets import MAX_REPLAY_SAMPLES  # stated in gimbalpin.budgets; importable here
+from ..checks.costs import MAX_REPLAY_SAMPLES  # stated in gimbalpin.checks.costs; importable here
+from ..checks.values import as_scalar
 from ..conventions import R_ENU_NED, R_FLU_FRD
 from ..errors import (
     GimbalpinError,
     InputFileError,
     InvalidInputError,
 )
-from ..files import shown_path
-from ..inputs import as_scalar
+from ..io.reading import shown_path
 from ..rotations import matrices_from_quaternions, quaternions_xyzw, slerp_xyzw, wxyz, xyzw
 from ..state import StateBatch
 from .log_checks import checked_times, finite_samples, unit_quaternions, used_samples

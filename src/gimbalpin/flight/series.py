@@ -10,14 +10,14 @@ Refused, each naming its line (lines counted from 1, as an editor
 shows them, the header being line 1): a column named twice, a row with more or fewer fields
 than the header, a value that is not a finite number, a quaternion that is not of unit norm,
 and a time that does not increase (a repeated or earlier ``t``). A UTF-8 byte order mark is
-dropped (:func:`gimbalpin.files.decode_text`).
+dropped (:func:`gimbalpin.io.reading.decode_text`).
 
 The results CSV (:func:`write_results_csv`) has the state columns, then
 :data:`RESULT_COLUMNS`, then, for a series replayed from a log, ``log_invalid`` (1 where a
 validity flag of the log marks the sample invalid, see :func:`gimbalpin.flight.replay.
 read_px4_log`). A cell is empty only where its value is undefined by design: the pixel columns
 of a sample whose point is behind the camera (``image_behind_camera`` 1). A result that
-overflowed is an error naming the sample and the input (:mod:`gimbalpin.outputs`), and
+overflowed is an error naming the sample and the input (:mod:`gimbalpin.checks.results`), and
 nothing is written.
 """
 
@@ -32,12 +32,12 @@ from typing import Any
 
 import numpy as np
 
+from ..checks.results import ensure_finite_rows
+from ..checks.values import rotation_from_quaternion
 from ..conventions import QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
 from ..errors import GimbalpinError, InputFileError, InvalidInputError, SingularityError
-from ..files import MAX_CSV_BYTES, read_input_text, shown_path
-from ..inputs import rotation_from_quaternion
-from ..output_files import OutputFiles
-from ..outputs import ensure_finite_rows
+from ..io.reading import MAX_CSV_BYTES, read_input_text, shown_path
+from ..io.writing import OutputFiles
 from ..rotations import quaternions_xyzw
 from ..state import StateBatch
 from .log_checks import first_time_not_increasing
@@ -273,7 +273,7 @@ def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray],
     ``constants``: inputs every sample shares, for the guard's message (``{"--point": p}``).
 
     Raises:
-        InvalidInputError: a result overflowed (:func:`gimbalpin.outputs.ensure_finite_rows`
+        InvalidInputError: a result overflowed (:func:`gimbalpin.checks.results.ensure_finite_rows`
             names the sample and its input of largest magnitude).
     """
     inputs = state_columns(series)

@@ -35,8 +35,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..checks.values import as_scalar, as_vector
 from ..errors import GimbalpinError, InvalidInputError, SingularityError
-from ..inputs import as_scalar, as_vector
 from ..motion.batch import batch_motion
 from ..motion.kinematics import CameraMotion, camera_motion
 from ..motion.optics import project
@@ -307,7 +307,7 @@ def write_track_csv(path: str | os.PathLike[str], result: TrackResult) -> Path:
     ``S_gimbal_yaw``, ``S_gimbal_pitch`` [rad], ``S_pixel_u``, ``S_pixel_v``, ``S_pixel_error``
     [px], ``S_behind_camera``, ``S_outside_image``, ``S_out_of_reach``, ``S_singular`` (1/0).
     """
-    from ..output_files import atomic_write
+    from ..io.writing import atomic_write
 
     s, of = result.series, result.command_of_sample
     is_cmd = np.zeros(len(s.t))

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any, BinaryIO
 
 from ..errors import InputFileError
-from ..files import MAX_ULOG_BYTES, open_input_file, shown_path
+from ..io.reading import MAX_ULOG_BYTES, open_input_file, shown_path
 from ..optional import require
 
 __all__ = ["ULOG_MAGIC", "ULogScan", "open_checked_ulog", "read_ulog", "scan_ulog"]

@@ -11,9 +11,9 @@ solves a state: that is :mod:`gimbalpin.configuration`.
 from ..conventions import STABILIZER_MODES
 from ..errors import JointLimitError
 from .camera import DEFAULT_INTRINSICS, Intrinsics
-from .config import RigConfig, config_template, dump_config, load_config, parse_config
 from .note import NoteGeometry
 from .rig import RigModel
+from .rig_file import RigFile, config_template, dump_config, load_config, parse_config
 from .settings import JointSlot, RigSettings, default_config_path, default_urdf_path
 
 __all__ = [
@@ -24,7 +24,7 @@ __all__ = [
     "JointSlot",
     "NoteGeometry",
     "RigModel",
-    "RigConfig",
+    "RigFile",
     "RigSettings",
     "config_template",
     "default_config_path",

@@ -38,11 +38,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError, MissingNameError, RigError
+from ..io.writing import OutputFiles
 from ..optional import require
-from ..output_files import OutputFiles
 from .build_parts import body_parts, gimbal_parts
-from .config import dump_config, parse_config
 from .rig import RigModel, RigSettings
+from .rig_file import dump_config, parse_config
 from .urdf_io import mesh_references, parse_untrusted_xml, read_urdf_text, resolve_mesh
 from .urdf_tree import check_tree
 
@@ -291,11 +291,11 @@ def write_rig(
 
     The pair is first checked to load as a rig (the URDF with these settings, the config
     parsed back), so that a pair that would not load is never written; then both files go
-    through one :class:`~gimbalpin.output_files.OutputFiles` transaction (the folder is
+    through one :class:`~gimbalpin.io.writing.OutputFiles` transaction (the folder is
     created if needed, and removed again if nothing could be written).
 
     ``inputs``: files the pair was made from (the UAV's URDF): neither may be written over
-    them (:class:`~gimbalpin.output_files.OutputFiles`).
+    them (:class:`~gimbalpin.io.writing.OutputFiles`).
 
     Returns:
         (urdf path, config path).

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..budgets import MAX_IMAGE_SIDE
+from ..checks.costs import MAX_IMAGE_SIDE
 from ..errors import InvalidInputError
 
 __all__ = ["CAMERA_KEYS", "DEFAULT_INTRINSICS", "Intrinsics"]
@@ -30,7 +30,7 @@ class Intrinsics:
     Attributes:
         fx, fy: focal lengths [px]; cx, cy: principal point [px] (floats; any real number,
             numpy's included, is taken); width, height: image [px] (ints; any integer type,
-            numpy's included; at most :data:`gimbalpin.budgets.MAX_IMAGE_SIDE` each).
+            numpy's included; at most :data:`gimbalpin.checks.costs.MAX_IMAGE_SIDE` each).
     """
 
     fx: float
@@ -62,7 +62,7 @@ class Intrinsics:
                                         repr(x))
             if x > MAX_IMAGE_SIDE:
                 raise InvalidInputError(f"camera.{name}", f"at most {MAX_IMAGE_SIDE} pixels "
-                                        "(gimbalpin.budgets.MAX_IMAGE_SIDE: an image's arrays "
+                                        "(gimbalpin.checks.costs.MAX_IMAGE_SIDE: an image's arrays "
                                         "grow with it)", repr(x))
             object.__setattr__(self, name, int(x))
 

@@ -27,8 +27,8 @@ from ..conventions import DEFAULT_RIG_NAMES, JOINT_ROLES, STABILIZER_MODES
 from ..errors import InvalidInputError, RigError
 from .camera import Intrinsics
 from .chain import StabilizerGeometry, stabilizer_geometry
-from .config import RigConfig, load_config
 from .note import NoteGeometry, note_geometry
+from .rig_file import RigFile, load_config
 from .roles import check_structure, held_configuration, joint_slot, resolve_frames
 from .settings import JointSlot, RigSettings, default_config_path
 from .urdf_io import check_untrusted_xml, read_urdf_text, warn_missing_meshes
@@ -184,9 +184,9 @@ class RigModel:
 
 
     @classmethod
-    def from_config(cls: type[_R], config: str | os.PathLike[str] | RigConfig) -> _R:
+    def from_config(cls: type[_R], config: str | os.PathLike[str] | RigFile) -> _R:
         """Load a rig from a TOML config (format: README, "Rig configs"), or a parsed one."""
-        cfg = config if isinstance(config, RigConfig) else load_config(config)
+        cfg = config if isinstance(config, RigFile) else load_config(config)
         return cls.from_urdf(cfg.urdf, settings=cfg.settings)
 
     @classmethod

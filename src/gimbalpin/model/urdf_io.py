@@ -24,9 +24,9 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from ..budgets import MAX_URDF_BYTES  # stated in gimbalpin.budgets; importable here
+from ..checks.costs import MAX_URDF_BYTES  # stated in gimbalpin.checks.costs; importable here
 from ..errors import InputFileError, MissingMeshWarning, RigError
-from ..files import read_input_bytes, shown_path
+from ..io.reading import read_input_bytes, shown_path
 
 __all__ = [
     "MAX_URDF_BYTES",

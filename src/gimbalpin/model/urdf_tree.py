@@ -4,25 +4,25 @@ Pinocchio's parser reports a link that is the child of two joints as a body it c
 elsewhere in the tree; this check, made before Pinocchio or yourdfpy sees the model, names the
 link and the joints instead.
 
-It also bounds what the tree will cost before anyone pays it (:mod:`gimbalpin.budgets`): a
+It also bounds what the tree will cost before anyone pays it (:mod:`gimbalpin.checks.costs`): a
 190 KB URDF with 1,000 revolute joints would make Pinocchio's workspace grow past 20 GB (it
 grows as the cube of the degrees of freedom), 6,000 nested links crash its parser (a
 segmentation fault, no message; 250 do in a thread with a 512 KiB stack), 60,000 links take
 minutes. So the links
-(:data:`~gimbalpin.budgets.MAX_URDF_LINKS`), the moving joints' degrees of freedom
-(:data:`~gimbalpin.budgets.MAX_URDF_DOF`) and the depth of the tree
-(:data:`~gimbalpin.budgets.MAX_URDF_DEPTH`) are counted first, and every placement
+(:data:`~gimbalpin.checks.costs.MAX_URDF_LINKS`), the moving joints' degrees of freedom
+(:data:`~gimbalpin.checks.costs.MAX_URDF_DOF`) and the depth of the tree
+(:data:`~gimbalpin.checks.costs.MAX_URDF_DEPTH`) are counted first, and every placement
 (``<origin xyz rpy>`` of a joint, and of a link's inertial, visual and collision parts) must be
-three finite numbers within :data:`~gimbalpin.budgets.MAX_URDF_OFFSET` [m] and
-:data:`~gimbalpin.budgets.MAX_URDF_ANGLE` [rad]: a stabilizer 1e300 m from the body is a typo or
-a crafted file, never a rig.
+three finite numbers within :data:`~gimbalpin.checks.costs.MAX_URDF_OFFSET` [m] and
+:data:`~gimbalpin.checks.costs.MAX_URDF_ANGLE` [rad]: a stabilizer 1e300 m from the body is a
+typo or a crafted file, never a rig.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from ..budgets import (
+from ..checks.costs import (
     MAX_URDF_ANGLE,
     MAX_URDF_DEPTH,
     MAX_URDF_DOF,
@@ -94,8 +94,8 @@ def check_cost(root: Any, source: str) -> None:
     """Refuse a URDF with more links or moving degrees of freedom than the limits.
 
     Counted on the parsed elements, before any model is built: links (at most
-    :data:`~gimbalpin.budgets.MAX_URDF_LINKS`) and the degrees of freedom of the moving joints
-    (:data:`JOINT_DOF`; at most :data:`~gimbalpin.budgets.MAX_URDF_DOF`).
+    :data:`~gimbalpin.checks.costs.MAX_URDF_LINKS`) and the degrees of freedom of the moving joints
+    (:data:`JOINT_DOF`; at most :data:`~gimbalpin.checks.costs.MAX_URDF_DOF`).
 
     Raises:
         RigError: the count and the limit, and why there is one.
@@ -117,7 +117,7 @@ def check_cost(root: Any, source: str) -> None:
 
 def _check_depth(root_link: str, parent_of: dict[str, str], joints: dict[Any, Any],
                  source: str) -> None:
-    """Refuse a tree deeper than :data:`~gimbalpin.budgets.MAX_URDF_DEPTH` (no recursion here)."""
+    """Refuse a tree deeper than :data:`~gimbalpin.checks.costs.MAX_URDF_DEPTH` (no recursion)."""
     parent_link = {child: joints[j].find("parent").get("link") for child, j in parent_of.items()}
     depth: dict[str, int] = {root_link: 0}
     for link in parent_link:
@@ -152,8 +152,8 @@ def check_placements(root: Any, source: str) -> None:
     """Refuse a placement that is not three finite numbers within the limits (module docstring).
 
     Checked: the ``<origin>`` of every joint and of every link's ``<inertial>``, ``<visual>``
-    and ``<collision>``; ``xyz`` within +-:data:`~gimbalpin.budgets.MAX_URDF_OFFSET` [m],
-    ``rpy`` within +-:data:`~gimbalpin.budgets.MAX_URDF_ANGLE` [rad].
+    and ``<collision>``; ``xyz`` within +-:data:`~gimbalpin.checks.costs.MAX_URDF_OFFSET` [m],
+    ``rpy`` within +-:data:`~gimbalpin.checks.costs.MAX_URDF_ANGLE` [rad].
 
     Raises:
         RigError: naming the joint or link, the attribute and its value.

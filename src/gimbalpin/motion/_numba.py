@@ -5,7 +5,7 @@ written in the same order; it writes into arrays the caller allocated (and check
 and type). The points' kernels also check, in the same pass, that every coordinate they read is
 finite (``abs(x) < inf``, false for NaN and both infinities: an AND over the pass, which the
 compiler vectorizes with the rest) and return the verdict; the caller then names the first bad
-point (:func:`gimbalpin.inputs.raise_non_finite_points`). No ``fastmath`` reordering: the
+point (:func:`gimbalpin.checks.values.raise_non_finite_points`). No ``fastmath`` reordering: the
 points' kernels only let the compiler contract a product and a sum into one fused multiply-add
 (``fastmath={"contract"}``: one rounding instead of two, as OpenBLAS does in numpy's product),
 and the flow's kernel not even that, so that it equals the numpy code to the last bit.

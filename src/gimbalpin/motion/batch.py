@@ -25,9 +25,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ..checks.values import as_points
 from ..configuration import ConfigurationSolver, JointSolution
 from ..errors import InvalidInputError
-from ..inputs import as_points
 from ..model.camera import Intrinsics
 from ..state import StateBatch
 from .batch_kernel import FRAMES, ChainArrays, run_block

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InvalidInputError, RigError
 
 if TYPE_CHECKING:
-    from ..motion.engine import Rig
+    from .engine import Rig
 
 __all__ = ["dask_camera_motion"]
 
@@ -31,7 +31,7 @@ _FIELDS = ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "gimbal_yaw", "gimbal_pitch",
 @functools.lru_cache(maxsize=8)
 def _rig(key: str, blob: bytes) -> Any:
     """The worker's copy of a rig (rebuilt from its URDF text and settings, once per process)."""
-    from ..motion.engine import Rig
+    from .engine import Rig
 
     text, settings, source = pickle.loads(blob)
     return Rig.from_urdf_string(text, settings=settings, source=source)

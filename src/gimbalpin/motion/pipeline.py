@@ -20,10 +20,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from ..backend import SCALAR
+from ..checks.results import ensure_finite
+from ..checks.values import as_vector
 from ..errors import GimbalpinError, InvalidInputError
-from ..inputs import as_vector
-from ..outputs import ensure_finite
+from ..numerics import SCALAR
 from ..state import State
 
 if TYPE_CHECKING:

@@ -24,7 +24,7 @@ read either way, so the layout is always named); the result has the layout of th
 one state, and for the points of N states, each is one pass over the points: a compiled kernel
 where numba runs (the default install; :mod:`gimbalpin.motion.kernels`), which also checks
 that every coordinate is finite in the same pass, else numpy's passes after a check without
-BLAS (:func:`gimbalpin.inputs.check_finite_points`). Either way a NaN or infinity is an
+BLAS (:func:`gimbalpin.checks.values.check_finite_points`). Either way a NaN or infinity is an
 :class:`~gimbalpin.errors.InvalidInputError` naming the first bad point,
 ``point.position[i]`` (``point.velocity[i]``). The frame's origin is always subtracted from
 the points *before* rotating (the fused ``M p - M p_f`` would lose eps |p| / |p - p_f| of
@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
+from ..checks.values import as_points, check_finite_points, raise_non_finite_points
 from ..errors import InvalidInputError
-from ..inputs import as_points, check_finite_points, raise_non_finite_points
 from .batch import BatchFrame, BatchMotion
 from .kernels import kernels
 from .kinematics import CameraMotion, FrameMotion
@@ -58,7 +58,7 @@ _ZERO = np.zeros(3)  # never written (writeable: numba compiles read-only arrays
 def _points(value: Any, field: str, layout: str) -> tuple[np.ndarray, bool]:
     """The points as an (N, 3) array (a transposed view for columns), and the one-point flag.
 
-    Every number goes through the one validator (:func:`gimbalpin.inputs.as_points`), but for
+    Every number goes through the one validator (:func:`gimbalpin.checks.values.as_points`), but for
     finiteness, which the caller checks in its own pass over the points (:func:`_affine`). A
     C-contiguous float (3, N) array is taken as the (N, 3) view of its memory.
     """
@@ -130,7 +130,7 @@ def _affine(pts: np.ndarray, p: Any, M: np.ndarray, v: Any, single: bool,
 
     One compiled pass where the accelerator runs (:func:`_compiled`: the finiteness check in
     the same pass), its result in the input's layout; else numpy: the check (one reduction,
-    no BLAS: :func:`gimbalpin.inputs.check_finite_points`), the subtraction, one BLAS product
+    no BLAS: :func:`gimbalpin.checks.values.check_finite_points`), the subtraction, one BLAS product
     into a (3, N) array, the in-place subtraction of v along its contiguous rows (and the
     moving points' R^T vel, a second product).
 

@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..checks.values import rotation_from_rpy
 from ..errors import InvalidInputError, RigError
-from ..inputs import rotation_from_rpy
 from ..scenario import Scenario
 from ..state import StateBatch
 

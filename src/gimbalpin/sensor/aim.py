@@ -37,14 +37,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..backend import SCALAR
-from ..budgets import MAX_TARGET_DISTANCE
+from ..checks.costs import MAX_TARGET_DISTANCE
+from ..checks.results import ensure_finite
+from ..checks.values import as_vector
 from ..errors import AimError, InvalidInputError, SingularityError
-from ..inputs import as_vector
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
 from ..motion.points import point_position, point_velocity
 from ..motion.soa import cross, solve2
-from ..outputs import ensure_finite
+from ..numerics import SCALAR
 from ..state import State
 from .aim_solve import AIM_SINGULARITY_TOL, Base, base_of, solve_pointing
 
@@ -156,7 +156,7 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     if not math.hypot(*(a - b for a, b in zip(t.tolist(), state.p_b_w.tolist(),
                                               strict=True))) <= MAX_TARGET_DISTANCE:  # issue 22
         raise InvalidInputError("target.position", f"a target within {MAX_TARGET_DISTANCE:g} m "
-                                "of the body (gimbalpin.budgets)", f"{t.tolist()}")
+                                "of the body (gimbalpin.checks.costs)", f"{t.tolist()}")
     prev = _previous(previous)
     solver = rig.engine.solver
     base = base_of(rig, state)  # the one levelling solve of this aim

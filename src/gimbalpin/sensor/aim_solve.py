@@ -51,7 +51,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..backend import SCALAR
 from ..configuration import LIMIT_TOL
 from ..configuration.levelling import LevelSolution
 from ..configuration.subproblems import angle_about, two_cones
@@ -59,6 +58,7 @@ from ..conventions import STATE_FIELDS
 from ..errors import InvalidInputError, JointLimitError, SingularityError
 from ..motion.gimbal import GimbalChain
 from ..motion.soa import cross, solve2
+from ..numerics import SCALAR
 from ..state import State
 
 if TYPE_CHECKING:

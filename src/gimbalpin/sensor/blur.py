@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from ..checks.values import as_scalar
 from ..errors import InvalidInputError
-from ..inputs import as_scalar
 from .flow import FlowParts
 
 __all__ = ["MotionBlur", "blur_length", "motion_blur"]

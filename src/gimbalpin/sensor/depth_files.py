@@ -5,7 +5,7 @@ float64 (H, W) array of z-depths [m] (read with ``allow_pickle=False``: a file h
 objects is refused, never unpickled), and the 16-bit single-channel PNG of z-depths in
 millimetres (0 = no depth) that RealSense, Azure Kinect and ROS's ``16UC1`` images use, read with
 Pillow (which the default install has, through meshcat). The file is read through
-:mod:`gimbalpin.files` (a regular file, at most :data:`MAX_DEPTH_BYTES`); the kind is decided
+:mod:`gimbalpin.io.reading` (a regular file, at most :data:`MAX_DEPTH_BYTES`); the kind is decided
 by its first bytes, not its name; a PNG's size and pixel format are checked from its header
 before a pixel is decoded (no decompression bomb). Depths that are 0, negative or not finite
 stay as they are: the flow is NaN there (:func:`gimbalpin.sensor.flow.flow_field`).
@@ -19,9 +19,9 @@ import struct
 
 import numpy as np
 
-from ..budgets import MAX_DEPTH_BYTES  # stated in gimbalpin.budgets; importable here
+from ..checks.costs import MAX_DEPTH_BYTES  # stated in gimbalpin.checks.costs; importable here
 from ..errors import InputFileError, MissingDependencyError
-from ..files import read_input_bytes, shown_path
+from ..io.reading import read_input_bytes, shown_path
 from ..model.camera import Intrinsics
 
 __all__ = ["MAX_DEPTH_BYTES", "load_depth"]
@@ -207,7 +207,7 @@ def load_depth(path: str | os.PathLike[str], intrinsics: Intrinsics | None = Non
         float32 for a PNG.
 
     Raises:
-        InputFileError: not a regular file or too large (:mod:`gimbalpin.files`), neither a
+        InputFileError: not a regular file or too large (:mod:`gimbalpin.io.reading`), neither a
             .npy nor a PNG, a pickle, not float (.npy) or not 16-bit grayscale (PNG), not 2-D,
             or not the camera's size; each message names the file and the fix.
     """

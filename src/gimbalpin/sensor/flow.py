@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from ..budgets import check_memory
+from ..checks.costs import check_memory
 from ..errors import InvalidInputError
 from ..model.camera import Intrinsics
 from ..motion.kernels import kernels
@@ -136,7 +136,8 @@ def image_memory(k: Intrinsics, bytes_per_pixel: float, what: str) -> None:
     """Refuse, before allocating, arrays of the camera's image that memory cannot hold.
 
     Raises:
-        InvalidInputError: naming ``camera.width/height`` (:func:`gimbalpin.budgets.check_memory`).
+        InvalidInputError: naming ``camera.width/height``
+            (:func:`gimbalpin.checks.costs.check_memory`).
     """
     check_memory(bytes_per_pixel * k.width * k.height, "camera.width/height",
                  f"{what} of a {k.width}x{k.height} image",
@@ -149,7 +150,7 @@ def _bound(values: np.ndarray) -> float:
 
 def _culprit(k: Intrinsics, twist: np.ndarray) -> tuple[str, Any]:
     """The camera or twist input of largest magnitude, as the user names it."""
-    from ..outputs import largest_input
+    from ..checks.results import largest_input
 
     named = largest_input({"camera.fx": k.fx, "camera.fy": k.fy, "camera.cx": k.cx,
                            "camera.cy": k.cy, "motion.optical.twist_local": twist})

@@ -77,7 +77,7 @@ def plot_flow(parts: FlowParts, path: str | os.PathLike[str], *, title: str = ""
         The path written.
     """
     from ..errors import InvalidInputError
-    from ..output_files import plot_format
+    from ..io.writing import plot_format
 
     if fmt is None:
         try:

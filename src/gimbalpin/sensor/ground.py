@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from ..checks.values import as_scalar
 from ..errors import InvalidInputError
-from ..inputs import as_scalar
 from ..model.camera import Intrinsics
 from .flow import image_memory, optical_motion, resolve_intrinsics
 

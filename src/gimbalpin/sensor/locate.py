@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..checks.values import as_scalar, as_vector
 from ..errors import InvalidInputError, SingularityError
-from ..inputs import as_scalar, as_vector
 from ..model.camera import Intrinsics
 from ..motion.kinematics import CameraMotion, camera_motion
 from ..motion.optics import image_motion
@@ -141,7 +141,7 @@ def locate(rig: Rig, state: State, pixel: Any, pixel_rate: Any = None,
 
 def _lost_to_rounding(state: State, rate: np.ndarray) -> InvalidInputError:
     """The velocity cannot be solved for: the state's motion swamps the pixel's in rounding."""
-    from ..outputs import largest_input
+    from ..checks.results import largest_input
 
     fields = {"body.position": state.p_b_w, "body.linear_velocity": state.v_b_w,
               "body.angular_velocity": state.omega_b_b, "gimbal.yaw_rate": state.gimbal_yaw_rate,

@@ -376,7 +376,7 @@ class RigView:
 
     def write_html(self, path: str | Path) -> Path:
         """Write :meth:`static_html` to ``path`` atomically (a one-file transaction)."""
-        from ..output_files import OutputFiles
+        from ..io.writing import OutputFiles
 
         with OutputFiles() as out:
             out.write_text(path, self.static_html(), "the HTML view")

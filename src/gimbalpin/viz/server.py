@@ -12,7 +12,7 @@ second that its parent is gone and exits. Its ports close with it.
 Nothing from outside can stop it: the parent reads everything the child writes, for as long as
 it runs (two reader threads keep the last lines, for a message if it ends), so a full pipe can
 never block the child; the child writes one line per error (no access log, no tracebacks), at
-most :data:`gimbalpin.budgets.MAX_SERVER_LOG_LINES` of them, then one line saying how many more
+most :data:`gimbalpin.checks.costs.MAX_SERVER_LOG_LINES` of them, then one line saying how many more
 it left out; and a browser that goes away in the middle of a scene is dropped quietly, without
 stopping the scene's other viewers or the ZMQ replies the drawing program waits for.
 

@@ -9,7 +9,7 @@ it changes in meshcat's ``ZMQWebSocketBridge`` (module docstring of :mod:`gimbal
   drawing program's ZMQ request without its reply), and the write's failure is consumed;
 * no line per connection (meshcat prints "opened:" and "closed:"), no access log (tornado logs
   every 404), no traceback: one line per error, at most
-  :data:`gimbalpin.budgets.MAX_SERVER_LOG_LINES`, then one line saying how many more were left
+  :data:`gimbalpin.checks.costs.MAX_SERVER_LOG_LINES`, then one line saying how many more were left
   out. The parent reads whatever is written, but a flood of bad requests must not become a
   flood of output either.
 """
@@ -23,7 +23,7 @@ import signal
 import sys
 from typing import Any
 
-from ..budgets import MAX_SERVER_LOG_LINES
+from ..checks.costs import MAX_SERVER_LOG_LINES
 
 __all__ = ["OneLineLog", "main"]
 

@@ -1,4 +1,4 @@
-"""The targets of a command's outputs, checked before any work (:mod:`gimbalpin.output_files`).
+"""The targets of a command's outputs, checked before any work (:mod:`gimbalpin.io.writing`).
 
 Only a regular file is ever replaced: a folder, a device (``/dev/null``), a FIFO, a socket or a
 symbolic link named as an output is refused, and so is a target whose folder is missing or
@@ -11,8 +11,8 @@ import os
 import stat
 from pathlib import Path
 
-from .errors import InputFileError, InvalidInputError
-from .files import path_name, shown_path
+from ..errors import InputFileError, InvalidInputError
+from .reading import path_name, shown_path
 
 __all__ = ["ANY_OUTPUT", "check_output_path", "identity", "key", "not_writable", "plot_format",
            "refuse_special"]
@@ -109,7 +109,7 @@ def plot_format(path: str | os.PathLike[str], what: str = "--plot") -> str:
         InvalidInputError: matplotlib cannot write that format (the message lists those it
             can).
     """
-    from .optional import require
+    from ..optional import require
 
     require("matplotlib", what)
     from matplotlib.backend_bases import FigureCanvasBase

@@ -12,13 +12,13 @@ names the file and says what it should be.
 Limits [bytes] (real files are far smaller): :data:`MAX_CONFIG_BYTES` for rig configs,
 :data:`MAX_JSON_BYTES` for state files and reports, :data:`MAX_CSV_BYTES` for states CSVs,
 :data:`MAX_ULOG_BYTES` for PX4 logs (which pyulog streams; only their size is checked), and
-``MAX_URDF_BYTES`` for URDFs, all stated in :mod:`gimbalpin.budgets` (and importable here).
+``MAX_URDF_BYTES`` for URDFs, all stated in :mod:`gimbalpin.checks.costs` (and importable here).
 
 A JSON file is parsed by :func:`parse_json`: a key given twice in one object is an error naming
 it (never last-wins), an integer or a float beyond float range stays too large to pass the
-validator of numbers (:mod:`gimbalpin.inputs`), deep nesting is an error.
+validator of numbers (:mod:`gimbalpin.checks.values`), deep nesting is an error.
 
-Every output of a command goes through :class:`OutputFiles` (:mod:`gimbalpin.output_files`):
+Every output of a command goes through :class:`OutputFiles` (:mod:`gimbalpin.io.writing`):
 written to temporary files beside their targets and moved into place only when all of them
 were written.
 """
@@ -31,8 +31,8 @@ import os
 import stat
 from typing import Any, BinaryIO
 
-from .budgets import MAX_CONFIG_BYTES, MAX_CSV_BYTES, MAX_JSON_BYTES, MAX_ULOG_BYTES
-from .errors import InputFileError, InvalidInputError
+from ..checks.costs import MAX_CONFIG_BYTES, MAX_CSV_BYTES, MAX_JSON_BYTES, MAX_ULOG_BYTES
+from ..errors import InputFileError, InvalidInputError
 
 __all__ = [
     "MAX_CONFIG_BYTES",

@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from .conventions import ANGLE_IN_DEGREES_ABOVE, QUATERNION_NORM_TOLERANCE, ROTATION_TOLERANCE
-from .errors import GimbalpinWarning, InvalidInputError
-from .rotations import matrices_from_quaternions, matrices_from_rpy, matrix_from_quaternion
+from ..conventions import ANGLE_IN_DEGREES_ABOVE, QUATERNION_NORM_TOLERANCE, ROTATION_TOLERANCE
+from ..errors import GimbalpinWarning, InvalidInputError
+from ..rotations import matrices_from_quaternions, matrices_from_rpy, matrix_from_quaternion
 
 __all__ = [
     "as_array",

@@ -4,7 +4,7 @@ The configuration core (:mod:`gimbalpin.configuration`) is written once as strai
 arithmetic on vector components; each component is a float for one state (run with
 :data:`SCALAR`: Python's :mod:`math`, no numpy call per operation, fast for the single-state
 paths) or an (N,) array for N states (run with :data:`ARRAY`: numpy, fast for many). A
-:class:`Backend` supplies the few functions that differ.
+:class:`Numerics` supplies the few functions that differ.
 """
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ARRAY", "SCALAR", "Backend"]
+__all__ = ["ARRAY", "SCALAR", "Numerics"]
 
 
 @dataclass(frozen=True)
-class Backend:
+class Numerics:
     """The functions that differ between floats and arrays.
 
     Attributes:
@@ -52,7 +52,7 @@ def _where_scalar(cond: Any, a: Any, b: Any) -> Any:
     return a if cond else b
 
 
-SCALAR = Backend(sqrt=math.sqrt, atan2=math.atan2, abs=abs, where=_where_scalar, rint=round,
+SCALAR = Numerics(sqrt=math.sqrt, atan2=math.atan2, abs=abs, where=_where_scalar, rint=round,
                  first_true=_first_scalar)
-ARRAY = Backend(sqrt=np.sqrt, atan2=np.arctan2, abs=np.abs, where=np.where, rint=np.rint,
+ARRAY = Numerics(sqrt=np.sqrt, atan2=np.arctan2, abs=np.abs, where=np.where, rint=np.rint,
                 first_true=_first_array)

@@ -6,7 +6,7 @@ links crash its parser, a 200-byte ``.npy`` header can declare 10^16 elements, a
 declare a camera of 10^14 pixels. So each input is bounded by what it will cost, and refused in
 one line before the cost is paid:
 
-* files by their size (:data:`MAX_URDF_BYTES`, ... ; read by :mod:`gimbalpin.files`);
+* files by their size (:data:`MAX_URDF_BYTES`, ... ; read by :mod:`gimbalpin.io.reading`);
 * a URDF's tree by its links, moving joints, depth and placements
   (:func:`gimbalpin.model.urdf_tree.check_tree`, before Pinocchio or yourdfpy sees it);
 * arrays by the memory they need (:func:`check_memory`, before they are allocated), and a
@@ -23,7 +23,7 @@ import contextlib
 import os
 import resource
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 
 __all__ = [
     "FLOW_BYTES_PER_PIXEL",

@@ -44,9 +44,8 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-from .errors import GimbalpinError, InputFileError, Terminated
-from .files import shown_path
-from .output_paths import (
+from ..errors import GimbalpinError, InputFileError, Terminated
+from .paths import (
     ANY_OUTPUT,
     check_output_path,
     identity,
@@ -54,7 +53,8 @@ from .output_paths import (
     plot_format,
     refuse_special,
 )
-from .output_paths import key as _key
+from .paths import key as _key
+from .reading import shown_path
 
 __all__ = ["OutputFiles", "atomic_write", "check_output_path", "plot_format"]
 

@@ -1,6 +1,6 @@
 """The one guard of results: no infinity or NaN leaves gimbalpin as if it were a number.
 
-:mod:`gimbalpin.inputs` refuses non-finite input, but finite input can still overflow inside
+:mod:`gimbalpin.checks.values` refuses non-finite input, but finite input can still overflow inside
 the computation (a body rate of 1e308 rad/s times a lever arm is infinite; infinity minus
 infinity is NaN). Every writer of results (``velocity`` and ``demo``, text and JSON; ``view``;
 the results CSV of ``series`` and ``replay``; the arrays of ``flow --out``) passes what it is
@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .inputs import describe
+from ..errors import InvalidInputError
+from .values import describe
 
 __all__ = ["ensure_finite", "ensure_finite_arrays", "ensure_finite_rows", "first_non_finite",
            "largest_input"]

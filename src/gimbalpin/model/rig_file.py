@@ -49,14 +49,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from ..checks.values import as_mapping, no_unknown_keys
 from ..conventions import STABILIZER_MODES
 from ..errors import InputFileError, InvalidInputError
-from ..files import MAX_CONFIG_BYTES, read_input_text
-from ..inputs import as_mapping, no_unknown_keys
+from ..io.reading import MAX_CONFIG_BYTES, read_input_text
 from .camera import CAMERA_KEYS, Intrinsics
 from .settings import RigSettings, default_config_path
 
-__all__ = ["RigConfig", "config_template", "dump_config", "load_config"]
+__all__ = ["RigFile", "config_template", "dump_config", "load_config"]
 
 _SECTIONS = {"rig", "roles", "stabilizer", "limits", "joints", "camera"}
 _ROLE_KEYS = {"base_link", "stabilizer_roll", "stabilizer_pitch", "stabilizer_frame",
@@ -66,7 +66,7 @@ _CAMERA_KEYS = set(CAMERA_KEYS)
 
 
 @dataclass(frozen=True)
-class RigConfig:
+class RigFile:
     """A parsed rig config.
 
     Attributes:
@@ -81,9 +81,9 @@ class RigConfig:
     urdf: Path
     settings: RigSettings
 
-    def replace(self, **changes: Any) -> RigConfig:
+    def replace(self, **changes: Any) -> RigFile:
         """A copy with some settings changed (e.g. ``enforce_limits=False``)."""
-        return RigConfig(self.path, self.urdf, replace(self.settings, **changes))
+        return RigFile(self.path, self.urdf, replace(self.settings, **changes))
 
 
 def _unknown(section: Mapping[str, Any], known: set[str], where: str) -> None:
@@ -119,7 +119,7 @@ def _string(table: Mapping[str, Any], key: str, where: str) -> str:
     return value
 
 
-def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = None) -> RigConfig:
+def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = None) -> RigFile:
     """Validate a parsed config (module docstring) and resolve its URDF against ``base_dir``."""
     _unknown(data, _SECTIONS, "")
     rig = _table(data, "rig")
@@ -164,10 +164,10 @@ def parse_config(data: Mapping[str, Any], base_dir: Path, path: Path | None = No
     settings = RigSettings(names=names, held=held, enforce_limits=enforce,
                            stabilizer_mode=mode, lock_yaw=float(lock_yaw), camera=camera,
                            package_dirs=package_dirs)
-    return RigConfig(path=path, urdf=urdf, settings=settings)
+    return RigFile(path=path, urdf=urdf, settings=settings)
 
 
-def load_config(path: str | os.PathLike[str]) -> RigConfig:
+def load_config(path: str | os.PathLike[str]) -> RigFile:
     """Read a rig config file (TOML, module docstring).
 
     Raises:
