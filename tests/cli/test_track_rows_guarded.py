@@ -35,7 +35,7 @@ def _flight(path, times):
         w.writerow(STATE_COLUMNS)
         for t in times:
             w.writerow([repr(float(t)), 0.0, 0.0, 30.0, 0, 0, 0, 1, 2.0, 0, 0, 0, 0, 0,
-                        9.0, 9.0, 0, 0])  # gimbal columns: ignored by track
+                        1.7, -1.3, 0, 0])  # gimbal columns: ignored by track
     return path
 
 
