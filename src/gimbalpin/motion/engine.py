@@ -13,6 +13,7 @@ owns its own). A rig, like Pinocchio's ``Data``, is not thread-safe: give each t
 from __future__ import annotations
 
 import copy as _copy
+from collections.abc import Callable
 from functools import cached_property
 from typing import Any
 
@@ -44,6 +45,12 @@ class Engine:
         self.model = rig.model
         self.data = rig.model.createData()
         self.solver = ConfigurationSolver(rig)
+        self._derived: dict[str, Any] = {}
+
+    def derived(self, key: str, build: Callable[[], Any]) -> Any:
+        """What a higher floor derives from this rig (e.g. the aim's screws): ``build()``, once."""
+        return self._derived[key] if key in self._derived else self._derived.setdefault(
+            key, build())
 
     def __repr__(self) -> str:
         return f"Engine({self._rig.source or 'in-memory model'!r}, mode={self.solver.mode!r})"

@@ -4,27 +4,30 @@
 angles relative to S; lock: the yaw measured from the held heading), so that its answer pasted
 into a state file (or ``state.replace(...)``) reproduces the aim through every path.
 
-* **Angles**: :mod:`.aim_solve` (exact: a closed-form seed polished by Newton on Pinocchio's
-  frame Jacobian of O), then lock mode's yaw from the joint angle by the core's inverse
+* **Angles**: :mod:`.aim_solve` (exact: one Pinocchio pass at zero gimbal angles gives the
+  joints' screws, then the roots in closed form, polished by Newton where a mount tilts the
+  camera, :mod:`.pointing`), then lock mode's yaw from the joint angle by the core's inverse
   (:meth:`~gimbalpin.configuration.ConfigurationSolver.state_yaw`). The stabilizer is solved
   once per aim (:func:`~gimbalpin.sensor.aim_solve.base_of`); every later step reuses it.
-* **Rates**: the target's velocity relative to O, in O (``point_velocity(motion, target,
-  target_velocity, frame="optical")``), is affine in the two state rates: Pdot = Pdot_0 + A s,
-  where Pdot_0 is its value at the aimed angles with zero gimbal rates (O's twist there is
-  Pinocchio's LOCAL frame Jacobian of O times the core's v), and A = -[v_k + w_k x P]_k D: the
-  Jacobian's columns [v_k; w_k] for the two joints times D, the joint rates per unit state
-  rate (the core's ``rate_gain``: the identity, except lock mode's yaw joint). Zeroing Pdot's
-  two components across the axis (X, Y) is two linear equations in s; the target's image is
-  then still (xdot = Xdot / Z = 0 on the axis). Their conditioning |det A| / Z^2 is the sine of the
+* **Rates**: the target's velocity relative to O, in O, is affine in the two state rates:
+  Pdot = Pdot_0 + A s, where Pdot_0 is its value at the aimed angles with zero state gimbal
+  rates (the gimbal's base moving as Pinocchio's twist of O at zero angles says, lock mode's
+  yaw joint rate included), and A = -[w_k x (t - p_k)]_k D in O's axes: joint k's world axis
+  w_k through p_k (the screws turned to the aimed angles) times D, the joint rates per unit
+  state rate (the core's ``rate_gain``: the identity, except lock mode's yaw joint). Zeroing
+  Pdot's two components across the axis (X, Y) is two linear equations in s
+  (:func:`~gimbalpin.sensor.pointing.rate_system`); the target's image is then still
+  (xdot = Xdot / Z = 0 on the axis). Their conditioning |det A| / Z^2 is the sine of the
   angle between the yaw axis and the line of sight on an ideal gimbal; below
   :data:`AIM_SINGULARITY_TOL` the aim is refused.
 * **Verification**: the aimed state's (q, v), packed by the core from the same solve, goes
-  through the reference path's kinematics
-  (:func:`gimbalpin.motion.kinematics.reference_motion`: ``forwardKinematics`` and
-  ``getFrameVelocity``, sharing neither the Jacobian nor Newton); the target's off-axis
-  distance and cross-axis velocity are reported (``axis_error``, ``cross_axis_velocity``,
-  each scaled by max(1, |.|)) and an aim beyond :data:`AIM_TOL` = 1e-9 raises :class:`AimError` (a
-bug, never expected).
+  through the reference path's kinematics for O (``forwardKinematics(q, v)``,
+  ``updateFramePlacement`` and ``getFrameVelocity`` on the engine's Data, sharing neither the
+  screws nor the roots); the target's off-axis distance and cross-axis velocity are reported
+  (``axis_error``, ``cross_axis_velocity``, each scaled by max(1, |.|)) and an aim beyond
+  :data:`AIM_TOL` = 1e-9 raises :class:`AimError` (a bug, never expected). The result's
+  ``motion`` (every frame, :func:`gimbalpin.motion.kinematics.reference_motion` at the same
+  (q, v)) is built when first read.
 Frames: the target's position and velocity are in W [m, m/s]; the angles [rad] and rates
 [rad/s] are the gimbal's (state file's ``gimbal`` block).
 """
@@ -32,19 +35,20 @@ Frames: the target's position and velocity are in W [m, m/s]; the angles [rad] a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pinocchio as pin
 
 from ..backend import SCALAR
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..inputs import as_vector
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
-from ..motion.points import point_position, point_velocity
-from ..motion.soa import cross, solve2
 from ..state import State
-from .aim_solve import AIM_SINGULARITY_TOL, Base, base_of, solve_pointing
+from .aim_solve import AIM_SINGULARITY_TOL, Zero, at_zero, base_of, solve_pointing
+from .pointing import rate_system
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
@@ -61,7 +65,9 @@ class AimResult:
 
     Attributes:
         state: the given state with the aimed gimbal fields (state-file meaning for the mode).
-        motion: the reference path's :class:`~gimbalpin.motion.kinematics.CameraMotion` there.
+        motion: the reference path's :class:`~gimbalpin.motion.kinematics.CameraMotion` there
+            (built when first read).
+        q, v: the aimed state's Pinocchio configuration (nq,) and velocity (nv,) (the core's).
         target_w: (3,) the target in W [m]; target_velocity_w: (3,) its velocity in W [m/s].
         joint_yaw, joint_pitch: the gimbal joints' angles [rad] (= the state's, except lock
             mode's yaw); joint_yaw_rate, joint_pitch_rate: their rates [rad/s].
@@ -72,11 +78,12 @@ class AimResult:
         axis_error: |(X, Y)| of the target in O over max(1, |P|) (reference path).
         cross_axis_velocity: |(Xdot, Ydot)| of its velocity in O over max(1, |Pdot|).
         conditioning: |det A| / Z^2 of the rates' 2x2 system (module docstring).
-        iterations: Newton iterations of the angles.
+        iterations: Newton steps of the angles (1: the closed form was exact).
     """
 
     state: State
-    motion: CameraMotion
+    q: np.ndarray
+    v: np.ndarray
     target_w: np.ndarray
     target_velocity_w: np.ndarray
     joint_yaw: float
@@ -90,6 +97,12 @@ class AimResult:
     cross_axis_velocity: float
     conditioning: float
     iterations: int
+    rig: Rig = field(repr=False, compare=False, kw_only=True)
+
+    @cached_property
+    def motion(self) -> CameraMotion:
+        """The reference path's motion of every frame at the aimed (q, v) (built once)."""
+        return reference_motion(self.rig, self.q, self.v)
 
     @property
     def gimbal_yaw(self) -> float:
@@ -154,34 +167,80 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     prev = _previous(previous)
     solver = rig.engine.solver
     base = base_of(rig, state)  # the one levelling solve of this aim
-    pointing = solve_pointing(rig, state, t, prev, clamp, base)
+    zero = at_zero(rig, base, state)  # the one Pinocchio pass of the solve
+    pointing = solve_pointing(rig, state, t, prev, clamp, base, zero)
     yaw = float(solver.state_yaw(base.level, pointing.joint_yaw, base.lock_yaw, SCALAR))
     rates, cond = ((0.0, 0.0), math.nan)
     if pointing.reachable:
-        rates, cond = _rates(rig, base, state, (pointing.joint_yaw, pointing.joint_pitch), t, v)
-    final = state.replace(gimbal_yaw=yaw, gimbal_pitch=pointing.joint_pitch,
-                          gimbal_yaw_rate=rates[0], gimbal_pitch_rate=rates[1])
+        rates, cond = _rates(rig, zero, (pointing.joint_yaw, pointing.joint_pitch),
+                             pointing.range, t, v)
+    final = aimed_state(state, yaw, pointing.joint_pitch, rates[0], rates[1])
     joints = solver.gimbal(base.level, yaw, pointing.joint_pitch, rates[0], rates[1],
                            base.lock_yaw, SCALAR, limits="ignore" if clamp else None)
-    q, qd = solver.pack(base.p_b_w, base.R_wb, final.v_b_w.tolist(),
-                        final.omega_b_b.tolist(), joints.angles, joints.rates)
-    m = reference_motion(rig, np.array(q), np.array(qd))  # the verification
-    P = point_position(m, t, "optical")
-    Pd = point_velocity(m, t, v, "optical")
-    axis_error = math.hypot(P[0], P[1]) / max(1.0, float(np.linalg.norm(P)))
-    cross = math.hypot(Pd[0], Pd[1]) / max(1.0, float(np.linalg.norm(Pd)))
+    q, qd = solver.pack(base.p_b_w, base.R_wb, state.v_b_w.tolist(),
+                        state.omega_b_b.tolist(), joints.angles, joints.rates)
+    q, qd = np.array(q), np.array(qd)
+    P, Pd = _verified(rig, q, qd, t, v)
+    axis_error = math.hypot(P[0], P[1]) / max(1.0, math.sqrt(P[0] ** 2 + P[1] ** 2 + P[2] ** 2))
+    cross = math.hypot(Pd[0], Pd[1]) / max(1.0, math.sqrt(Pd[0] ** 2 + Pd[1] ** 2
+                                                          + Pd[2] ** 2))
     if pointing.reachable and not (axis_error <= AIM_TOL and cross <= AIM_TOL and P[2] > 0):
         raise AimError(f"the aim at {t.tolist()} failed its verification through "
-                       f"camera_motion: off-axis {axis_error:.3g}, cross-axis velocity "
+                       f"the reference path: off-axis {axis_error:.3g}, cross-axis velocity "
                        f"{cross:.3g} (tolerance {AIM_TOL:g}); please report it")
     joint_rates = joints.rates
     return AimResult(
-        state=final, motion=m, target_w=t, target_velocity_w=v,
+        state=final, q=q, v=qd, rig=rig, target_w=t, target_velocity_w=v,
         joint_yaw=pointing.joint_yaw, joint_pitch=pointing.joint_pitch,
         joint_yaw_rate=float(joint_rates[2]), joint_pitch_rate=float(joint_rates[3]),
         reachable=pointing.reachable, alternative=pointing.alternative, range=float(P[2]),
         axis_error=axis_error, cross_axis_velocity=cross, conditioning=cond,
         iterations=pointing.iterations)
+
+
+def aimed_state(state: State, yaw: float, pitch: float, yaw_rate: float,
+                pitch_rate: float) -> State:
+    """``state.replace(gimbal_yaw=yaw, ...)`` without validating again what was validated.
+
+    The body's fields are the given state's (already checked and read-only); the four gimbal
+    values [rad, rad/s] come from the solve and must be finite floats.
+
+    Raises:
+        InvalidInputError: a gimbal value that is not finite (a rate overflowing).
+    """
+    values = (float(yaw), float(pitch), float(yaw_rate), float(pitch_rate))
+    if not all(math.isfinite(x) for x in values):
+        return state.replace(gimbal_yaw=values[0], gimbal_pitch=values[1],
+                             gimbal_yaw_rate=values[2], gimbal_pitch_rate=values[3])
+    out = object.__new__(State)
+    set_ = object.__setattr__
+    for name in ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "lock_yaw"):
+        set_(out, name, getattr(state, name))
+    for name, x in zip(("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate"),
+                       values, strict=True):
+        set_(out, name, x)
+    return out
+
+
+def _verified(rig: Rig, q: np.ndarray, v: np.ndarray, t: np.ndarray, vt: np.ndarray
+              ) -> tuple[list[float], list[float]]:
+    """The target's position P [m] and velocity Pdot [m/s] relative to O, in O (floats).
+
+    O's placement and LOCAL twist [v_o; omega_o] from Pinocchio at (q, v) (the reference
+    path's calls, on the engine's Data), then eq. (18): P = R_wo^T (t - p_o),
+    Pdot = R_wo^T vt - v_o - omega_o x P.
+    """
+    model, data, fid = rig.model, rig.engine.data, rig.frame_ids["optical_frame"]
+    pin.forwardKinematics(model, data, q, v)
+    M = pin.updateFramePlacement(model, data, fid)
+    tw = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.tolist()
+    P = (M.rotation.T @ (t - M.translation)).tolist()
+    a = (M.rotation.T @ vt).tolist()
+    w = tw[3:]
+    Pd = [a[0] - tw[0] - (w[1] * P[2] - w[2] * P[1]),
+          a[1] - tw[1] - (w[2] * P[0] - w[0] * P[2]),
+          a[2] - tw[2] - (w[0] * P[1] - w[1] * P[0])]
+    return P, Pd
 
 
 def _previous(previous: Any) -> tuple[float, float] | None:
@@ -198,31 +257,29 @@ def _previous(previous: Any) -> tuple[float, float] | None:
     return float(a[0]), float(a[1])
 
 
-def _rates(rig: Rig, base: Base, state: State, joints: tuple[float, float], t: np.ndarray,
+def _rates(rig: Rig, zero: Zero, joints: tuple[float, float], Z: float, t: np.ndarray,
            v: np.ndarray) -> tuple[tuple[float, float], float]:
     """The state rates zeroing the target's cross-axis velocity in O (module docstring).
 
-    O's twist at zero gimbal rates is Pinocchio's LOCAL frame Jacobian times the core's v
-    (the body's motion and the stabilizer's rates, lock mode's yaw joint rate included); the
-    joint rates per unit state rate are the core's ``rate_gain``. The result is then verified
-    by :func:`aim` through the reference path, which shares neither.
+    The gimbal's base moves as Q does at zero joint rates, plus the core's rate offsets (in Q's
+    twist already); the joint rates per unit state rate are the core's ``rate_gain``. The
+    result is then verified by :func:`aim` through the reference path, which shares neither.
     """
-    solver, chain = rig.engine.solver, rig.engine.gimbal
-    R_wo, p_o, J = chain.frame_jacobian(base.p_b_w, base.R_wb, base.stabilizer, joints)
-    P = R_wo.T @ (t - p_o)
-    yaw = solver.state_yaw(base.level, joints[0], base.lock_yaw, SCALAR)
-    j0 = solver.gimbal(base.level, yaw, joints[1], 0.0, 0.0, base.lock_yaw, SCALAR,
-                       limits="ignore")
-    _, v0 = solver.pack(base.p_b_w, base.R_wb, state.v_b_w.tolist(), state.omega_b_b.tolist(),
-                        j0.angles, j0.rates)
-    twist = J @ np.array(v0)  # [v; omega] of O in O, gimbal rates zero
-    Pd0 = R_wo.T @ v - twist[:3] - cross(twist[3:], P)
-    Jg = J[:, chain.iv]
-    A = -(Jg[:3] + cross(Jg[3:], P))[:2] * np.array(solver.rate_gain)  # dPdot_xy / d(state rates)
-    cond = abs(A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) / float(P[2] * P[2])
+    sc = zero.screws
+    t_q = zero.local(t)
+    tw = zero.twist_q.tolist()
+    vq = (zero.R_wq.T @ v).tolist()
+    w = tw[3:]
+    base = (tw[0] + w[1] * t_q[2] - w[2] * t_q[1], tw[1] + w[2] * t_q[0] - w[0] * t_q[2],
+            tw[2] + w[0] * t_q[1] - w[1] * t_q[0])  # the velocity of Q's point at t
+    dv = (vq[0] - base[0], vq[1] - base[1], vq[2] - base[2])
+    gain = rig.engine.solver.rate_gain
+    th = joints if sc.yaw_outer else (joints[1], joints[0])
+    g = gain if sc.yaw_outer else (gain[1], gain[0])
+    x, cond = rate_system(sc, t_q, th[0], th[1], Z, g, dv, SCALAR)
     if cond < AIM_SINGULARITY_TOL:
         raise SingularityError(
             "the aim's rates", cond, AIM_SINGULARITY_TOL,
             "the target lies (almost) straight along the gimbal's yaw axis, where the yaw is "
             "undefined; move the target or the vehicle", kind="aim")
-    return solve2(A, -Pd0[:2]), cond
+    return (x[0], x[1]) if sc.yaw_outer else (x[1], x[0]), cond

@@ -4,37 +4,28 @@ With the body's pose given, the configuration core fixes S (levelled in follow a
 rigid on the body in none mode), and the optical frame O depends on the two gimbal joint angles
 alone::
 
-    W_M_O(theta_1, theta_2) = W_M_1 Rot(a_1, theta_1) M_12 Rot(a_2, theta_2) M_2O
+    W_M_O(theta_1, theta_2) = W_M_Q exp(xi_1 theta_1) exp(xi_2 theta_2)
 
 (joint 1 the outer gimbal joint, nearer S: gimbal_yaw on every rig a config describes so far;
-M_12 and M_2O the model's fixed placements, with mount offsets and rotations and held joints).
-The target p_t_w is on the optical axis when its O coordinates P = R_wo^T (p_t_w - p_o_w) have
-X = Y = 0 and Z > 0: two equations in the two angles, solved in two steps.
+Q is O with both joints at zero, xi_k the joints' screws in Q, with mount offsets and rotations
+and held joints). The target p_t_w is on the optical axis when its O coordinates
+P = R_wo^T (p_t_w - p_o_w) have X = Y = 0 and Z > 0: two equations in the two angles.
 
-1. **Seed, closed form** (Paden and Kahan's subproblem 2,
-   :mod:`gimbalpin.configuration.subproblems`, the stabilizer's too). Ignoring the offsets
-   between the joint axes and the optical centre, turning the optical axis z_O onto the target's
-   direction u (both in W, at a reference configuration) is exp(w_1 d_1) exp(w_2 d_2) z_O = u, with
-   w_1, w_2 the joints' world axes there and d the angle changes: c = exp(w_2 d_2) z_O =
-   exp(-w_1 d_1) u lies on a cone about each axis, c = alpha w_1 + beta w_2 + gamma (w_1 x w_2)
-   with gamma = +-sqrt(...): the gimbal's two ways to a target, (alpha, beta) and
-   (alpha +- pi, pi - beta) on a yaw-pitch gimbal.
-2. **Newton on the exact equations**, from each seed (and from the previous command along a
-   track): theta <- theta - A^-1 (X, Y), where A is the 2x2 of dP_xy/dtheta from Pinocchio's
-   frame Jacobian of O (a joint k with LOCAL column [v_k; w_k] gives dP/dtheta_k =
-   -(v_k + w_k x P)), each step limited to :data:`NEWTON_MAX_STEP`, until a step is below
-   :data:`NEWTON_STEP_TOL` (or, below 1e-10 rad, stops shrinking: round-off where A is
-   ill-conditioned). Convergence is quadratic (the seed's error is of the order of the
-   offsets over the range). Measured on the general rigs of the tests in every mode, 2592 aims
-   at targets 1-100 m away: 1 iteration (2 in 3% of them) where the optical centre is on the
-   gimbal's axes (the seed is then exact), 3-9 with the tests' mount offset and rotation; the
-   target then on the axis within 1e-12 (relative), by the reference path.
+1. **One Pinocchio pass** at the state with both gimbal joints at zero
+   (:func:`at_zero`: ``forwardKinematics(q, v)`` on the engine's Data) gives W_M_Q, the screws
+   and Q's twist (the aim's rates use it).
+2. **The roots, exactly** (:mod:`.pointing`: Paden and Kahan's reduction to equations in
+   cos and sin of the outer angle, subproblem 1 for the inner one): a closed form where the
+   optical axis is square to the inner joint's axis (the bundled rig), else its seed polished
+   by Newton in (theta_1, Z) on the exact equations (2-4 steps with the tests' tilted mount).
+   Measured on the general rigs of the tests in every mode: the target then on the axis within
+   1e-14 (relative) by the reference path.
 
 Solutions behind the camera (Z <= 0) are dropped; each solution's 2 pi representatives within
 the joint limits are candidates (lock mode: only the joint angle in [-pi, pi], as the core wraps
 it). A single aim prefers the upright image (|pitch joint| <= 90 deg), then the smallest angles;
 along a track, the candidate nearest the previous command (so passing over the target pitches
-through the nadir instead of flipping the yaw, where the limits allow it).
+through the nadir instead of flipping the yaw, where the limits allow it) (:func:`choose`).
 
 **Singularity**: a target straight along the outer (yaw) axis leaves the yaw undefined. The
 measure is sin of the angle between that axis and the line from its origin to the target, and
@@ -50,33 +41,38 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pinocchio as pin
 
 from ..backend import SCALAR
 from ..configuration import LIMIT_TOL
 from ..configuration.levelling import LevelSolution
-from ..configuration.subproblems import angle_about, two_cones
 from ..conventions import STATE_FIELDS
 from ..errors import InvalidInputError, JointLimitError, SingularityError
 from ..motion.gimbal import GimbalChain
-from ..motion.soa import cross, solve2
 from ..state import State
+from .pointing import (
+    NEWTON_MAX_STEP,
+    NEWTON_STEP_TOL,
+    Branch,
+    Screws,
+    axis_sine,
+    optical_origin,
+    roots,
+    screws_of,
+)
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
 
 __all__ = ["AIM_SINGULARITY_TOL", "NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "Base", "Pointing",
-           "base_of", "placement", "solve_pointing"]
+           "Zero", "at_zero", "base_of", "choose", "merged", "solve_pointing"]
 
 #: Smallest accepted sin(angle between the outer (yaw) axis and the target's direction).
 AIM_SINGULARITY_TOL = 1e-6
-#: Newton stops when a step is below this [rad].
-NEWTON_STEP_TOL = 1e-14
-#: Largest Newton step [rad] (each joint).
-NEWTON_MAX_STEP = 0.5
-_MAX_ITER = 40
-_STALL = 1e-10  # [rad]: a step this small that stops shrinking is round-off
 _TWO_PI = 2.0 * math.pi
 _UPRIGHT = 0.5 * math.pi + 1e-12
+#: Two roots closer than this [rad] (each joint, modulo 2 pi) are one solution.
+_SAME = 1e-9
 
 
 @dataclass(frozen=True)
@@ -88,6 +84,9 @@ class Base:
         R_wb: R_WB as rows of floats.
         level: the stabilizer's levelling solution (None in ``none`` mode).
         stabilizer: the stabilizer joints' (roll, pitch) angles [rad].
+        stabilizer_rates: their rates [rad/s].
+        yaw_rate_offset: the yaw joint's rate at zero state gimbal rates [rad/s] (lock mode's
+            make-up of S's yaw rate; else 0).
         lock_yaw: the state's held heading (None: the config's).
     """
 
@@ -95,6 +94,8 @@ class Base:
     R_wb: Any
     level: LevelSolution | None
     stabilizer: tuple[float, float]
+    stabilizer_rates: tuple[float, float]
+    yaw_rate_offset: float
     lock_yaw: float | None
 
 
@@ -109,13 +110,44 @@ def base_of(rig: Rig, state: State) -> Base:
     lev = solver.level(R, state.omega_b_b.tolist(), SCALAR)
     j = solver.gimbal(lev, 0.0, 0.0, 0.0, 0.0, state.lock_yaw, SCALAR, limits="ignore")
     return Base(tuple(state.p_b_w.tolist()), R, lev, (j.angles[0], j.angles[1]),
-                state.lock_yaw)
+                (j.rates[0], j.rates[1]), float(j.rates[2]), state.lock_yaw)
 
 
-def placement(chain: GimbalChain, base: Base, theta: Any) -> tuple[np.ndarray, ...]:
-    """(R_wo, p_o_w, J (6, 2)): O at the gimbal joint angles ``theta``, the gimbal's columns."""
-    R, p, J = chain.frame_jacobian(base.p_b_w, base.R_wb, base.stabilizer, theta)
-    return R, p, J[:, chain.iv]
+@dataclass(frozen=True)
+class Zero:
+    """The state with both gimbal joints at zero: Q (O there), the screws, Q's motion.
+
+    Attributes:
+        screws: the joints' :class:`~gimbalpin.sensor.pointing.Screws` in Q.
+        R_wq: (3, 3) Q's rotation to W; p_q_w: (3,) its origin in W [m].
+        twist_q: (6,) [v; omega] of Q in Q (``pin.LOCAL``) at the body's motion, the core's
+            stabilizer rates and the gimbal joints' rates at zero state gimbal rates.
+    """
+
+    screws: Screws
+    R_wq: np.ndarray
+    p_q_w: np.ndarray
+    twist_q: np.ndarray
+
+    def local(self, p_w: np.ndarray) -> tuple[float, float, float]:
+        """A point of W [m] in Q's coordinates, as floats."""
+        x = (self.R_wq.T @ (p_w - self.p_q_w)).tolist()
+        return x[0], x[1], x[2]
+
+
+def at_zero(rig: Rig, base: Base, state: State) -> Zero:
+    """:class:`Zero` of a state: one ``forwardKinematics(q, v)`` on the engine's Data."""
+    engine = rig.engine
+    q, v = engine.solver.pack(base.p_b_w, base.R_wb, state.v_b_w.tolist(),
+                              state.omega_b_b.tolist(),
+                              (base.stabilizer[0], base.stabilizer[1], 0.0, 0.0),
+                              (base.stabilizer_rates[0], base.stabilizer_rates[1],
+                               base.yaw_rate_offset, 0.0))
+    model, data, fid = engine.model, engine.data, rig.frame_ids["optical_frame"]
+    pin.forwardKinematics(model, data, np.array(q), np.array(v))
+    M = pin.updateFramePlacement(model, data, fid)
+    twist = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.copy()
+    return Zero(screws_of(rig), M.rotation.copy(), M.translation.copy(), twist)
 
 
 @dataclass(frozen=True)
@@ -126,7 +158,8 @@ class Pointing:
         joint_yaw, joint_pitch: the chosen gimbal joint angles [rad].
         reachable: within the joint limits (False only with ``clamp``: then clamped to them).
         alternative: the other solution's joint angles within the limits, or None.
-        iterations: Newton iterations of the chosen solution.
+        iterations: Newton steps of the chosen solution (1: the closed form was exact).
+        range: the target's depth Z in O at the solution [m] (before any clamp).
     """
 
     joint_yaw: float
@@ -134,48 +167,7 @@ class Pointing:
     reachable: bool
     alternative: tuple[float, float] | None
     iterations: int
-
-
-def _seeds(w1: np.ndarray, w2: np.ndarray, p: np.ndarray, q: np.ndarray
-           ) -> list[tuple[float, float]]:
-    """Subproblem 2: (d1, d2) with exp(w1 d1) exp(w2 d2) p = q (unit vectors, module docstring).
-
-    c = exp(w2 d2) p = exp(-w1 d1) q lies on the cone about w1 through q and about w2 through
-    p; each c gives d1 (subproblem 1 about w1, c onto q) and d2 (about w2, p onto c).
-    """
-    a, b = tuple(w1.tolist()), tuple(w2.tolist())
-    pp, qq = tuple(p.tolist()), tuple(q.tolist())
-    c0, n, g2 = two_cones(a, b, float(w1 @ q), float(w2 @ p))
-    out = []
-    for gamma in {math.sqrt(max(g2, 0.0)), -math.sqrt(max(g2, 0.0))}:
-        c = (c0[0] + gamma * n[0], c0[1] + gamma * n[1], c0[2] + gamma * n[2])
-        out.append((angle_about(a, c, qq, SCALAR)[0], angle_about(b, pp, c, SCALAR)[0]))
-    return out
-
-
-def _newton(chain: GimbalChain, base: Base, t: np.ndarray, theta: np.ndarray
-            ) -> tuple[np.ndarray, float, int] | None:
-    """Newton from ``theta``: (joint angles, Z of the target in O, iterations), or None."""
-    theta = np.array(theta, dtype=float)
-    last = math.inf
-    for it in range(1, _MAX_ITER + 1):
-        R, p, J = placement(chain, base, theta)
-        P = R.T @ (t - p)
-        A = -(J[:3] + cross(J[3:], P))[:2]
-        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-        if det == 0.0 or not math.isfinite(det):
-            return None
-        step = -np.array(solve2(A, P[:2]))
-        size = float(np.max(np.abs(step)))
-        if size > NEWTON_MAX_STEP:
-            step *= NEWTON_MAX_STEP / size
-        theta += step
-        # done: a step below the tolerance, or one that no longer shrinks at round-off level
-        # (an ill-conditioned A floors the step above NEWTON_STEP_TOL)
-        if size <= NEWTON_STEP_TOL or (size < _STALL and size > 0.5 * last):
-            return theta, float(P[2]), it
-        last = size
-    return None
+    range: float
 
 
 def _shifts(x: float, lo: float, hi: float, near: float) -> list[float]:
@@ -190,21 +182,23 @@ def _shifts(x: float, lo: float, hi: float, near: float) -> list[float]:
     return [below if lo - below < above - hi else above]
 
 
-def _representatives(chain: GimbalChain, sol: np.ndarray, previous: tuple[float, float] | None
-                     ) -> list[tuple[float, float]]:
+def _representatives(chain: GimbalChain, sol: tuple[float, float],
+                     previous: tuple[float, float] | None) -> list[tuple[float, float]]:
     """The solution's 2 pi shifts worth comparing (lock mode: the yaw joint in [-pi, pi])."""
     near = (0.0, 0.0) if previous is None else previous
-    y = float(sol[0])
+    y = sol[0]
     if chain.lock:
         yaws = [y - _TWO_PI * round(y / _TWO_PI)]
     else:
         yaws = _shifts(y, *chain.limits[0], near[0])
-    pitches = _shifts(float(sol[1]), *chain.limits[1], near[1])
+    pitches = _shifts(sol[1], *chain.limits[1], near[1])
     return [(a, b) for a in yaws for b in pitches]
 
 
 def _excess(chain: GimbalChain, c: tuple[float, float]) -> float:
-    return sum(max(0.0, lo - x, x - hi) for x, (lo, hi) in zip(c, chain.limits, strict=True))
+    """How far [rad] the joint angles ``c`` are beyond the limits (summed over both)."""
+    (ly, hy), (lp, hp) = chain.limits
+    return max(0.0, ly - c[0], c[0] - hy) + max(0.0, lp - c[1], c[1] - hp)
 
 
 def _preference(c: tuple[float, float], previous: tuple[float, float] | None) -> tuple[Any, ...]:
@@ -213,67 +207,42 @@ def _preference(c: tuple[float, float], previous: tuple[float, float] | None) ->
     return (abs(c[1]) > _UPRIGHT, abs(c[0]) + abs(c[1]))
 
 
-def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
-                   previous: tuple[float, float] | None = None, clamp: bool = False,
-                   base: Base | None = None) -> Pointing:
-    """The gimbal joint angles that put ``target_w`` on the optical axis (module docstring).
+def merged(branches: list[Branch], yaw_outer: bool, i: int | None = None
+           ) -> list[tuple[float, float, int, float]]:
+    """The distinct converged roots: (yaw, pitch) joint angles [rad], Newton steps, Z [m].
 
     Args:
-        rig: the rig (its mode, limits and geometry).
-        state: the body's pose (its gimbal angles and rates are ignored).
-        target_w: (3,) the target in W [m].
-        previous: the previous command's (yaw, pitch) *joint* angles [rad] along a track: the
-            nearest candidate is taken; None: the upright image, then the smallest angles.
-        clamp: a target out of the joints' reach gives the least-violating solution clamped to
-            the limits (``reachable`` False) instead of an error.
-        base: the state's :func:`base_of`, if the caller has it.
+        branches: :func:`~gimbalpin.sensor.pointing.roots` (floats, or (N,) arrays).
+        yaw_outer: the yaw joint is the outer one.
+        i: for arrays, the state to read.
+    """
+    out: list[tuple[float, float, int, float]] = []
+    for b in branches:
+        ok, th1, th2, it, Z = ((b.ok, b.theta1, b.theta2, b.iterations, b.Z) if i is None else
+                               (b.ok[i], b.theta1[i], b.theta2[i], b.iterations[i], b.Z[i]))
+        if not ok:
+            continue
+        y, p = (float(th1), float(th2)) if yaw_outer else (float(th2), float(th1))
+        if not any(abs(math.remainder(y - s[0], _TWO_PI)) < _SAME
+                   and abs(math.remainder(p - s[1], _TWO_PI)) < _SAME for s in out):
+            out.append((y, p, int(it), float(Z)))
+    return out
+
+
+def choose(chain: GimbalChain, solutions: list[tuple[float, float, int, float]],
+           previous: tuple[float, float] | None, clamp: bool, t: np.ndarray) -> Pointing:
+    """The candidate to command among the solutions (module docstring), limits applied.
 
     Raises:
-        SingularityError: the target straight along the outer (yaw) axis, or the stabilizer's
-            singularity.
-        JointLimitError: no solution within the joint limits (without ``clamp``).
-        InvalidInputError: the target at the optical centre, or beyond the gimbal's reach
-            (no angles put it on the axis, e.g. a mount tilting the axis out of the pitch
-            plane).
+        InvalidInputError: no solution.
+        JointLimitError: none within the joint limits (without ``clamp``).
     """
-    chain = rig.engine.gimbal
-    base = base_of(rig, state) if base is None else base
-    t = np.asarray(target_w, dtype=float)
-    ref = np.array(chain.mid if previous is None else previous, dtype=float)
-    R, p, J = placement(chain, base, ref)
-    line = t - chain.outer_origin()
-    dist = float(np.linalg.norm(t - p))
-    if dist < 1e-9 or np.linalg.norm(line) < 1e-9:
-        raise InvalidInputError("target.position", "a point away from the camera's optical "
-                                "centre and the gimbal's axes", f"{t.tolist()}")
-    w_yaw, w_pitch = R @ J[3:, 0], R @ J[3:, 1]  # the joints' world axes (unit)
-    w1, w2 = (w_yaw, w_pitch) if chain.yaw_outer else (w_pitch, w_yaw)
-    sin_axis = float(np.linalg.norm(cross(w1, line / np.linalg.norm(line))))
-    if sin_axis < AIM_SINGULARITY_TOL:
-        raise SingularityError(
-            "the aim", sin_axis, AIM_SINGULARITY_TOL,
-            "the target lies straight along the gimbal's yaw axis (e.g. straight below a level "
-            "gimbal), where the yaw angle is undefined; move the target or the vehicle",
-            kind="aim")
-    starts = [ref] if previous is not None else []
-    for d1, d2 in _seeds(w1, w2, R[:, 2], (t - p) / dist):
-        d = (d1, d2) if chain.yaw_outer else (d2, d1)
-        starts.append(ref + np.array(d))
-    solutions: list[tuple[np.ndarray, int]] = []
-    for start in starts:
-        found = _newton(chain, base, t, start)
-        if found is None or found[1] <= 0.0:
-            continue
-        sol, _, it = found
-        if not any(np.all(np.abs(np.remainder(sol - s + math.pi, _TWO_PI) - math.pi) < 1e-9)
-                   for s, _ in solutions):
-            solutions.append((sol, it))
     if not solutions:
         raise InvalidInputError("target.position", "a point the gimbal's two axes can turn the "
                                 "optical axis onto", f"{t.tolist()} (no joint angles put it on "
                                 "the axis in front of the camera)")
-    cands = [(c, k, it) for k, (s, it) in enumerate(solutions)
-             for c in _representatives(chain, s, previous)]
+    cands = [(c, k, it) for k, (y, p, it, _) in enumerate(solutions)
+             for c in _representatives(chain, (y, p), previous)]
     inside = [x for x in cands if _excess(chain, x[0]) <= LIMIT_TOL]
     if inside:
         best = min(inside, key=lambda x: _preference(x[0], previous))
@@ -289,16 +258,81 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
     if not reachable:
         angles = tuple(min(max(x, lo), hi) for x, (lo, hi) in zip(angles, chain.limits,
                                                                    strict=True))
-    return Pointing(float(angles[0]), float(angles[1]), reachable, alt, best[2])
+    return Pointing(float(angles[0]), float(angles[1]), reachable, alt, best[2],
+                    solutions[best[1]][3])
+
+
+def checked_target(chain: GimbalChain, sc: Screws, t_q: Any, ref: tuple[float, float],
+                   t: np.ndarray) -> None:
+    """Refuse a target at the optical centre (at ``ref``) or along the outer (yaw) axis.
+
+    Args:
+        chain: the gimbal's chain (which joint is outer).
+        sc: the screws.
+        t_q: the target in Q (floats) [m].
+        ref: the (yaw, pitch) joint angles [rad] where O's centre is taken.
+        t: the target in W [m] (for the message).
+
+    Raises:
+        InvalidInputError: the target at the optical centre or the outer joint's origin.
+        SingularityError: the target along the outer axis (``kind="aim"``).
+    """
+    th = ref if chain.yaw_outer else (ref[1], ref[0])
+    o = optical_origin(sc, th[0], th[1], SCALAR)
+    dist = math.dist(t_q, o)
+    line, sin_axis = axis_sine(sc, t_q, SCALAR)
+    if dist < 1e-9 or line < 1e-9:
+        raise InvalidInputError("target.position", "a point away from the camera's optical "
+                                "centre and the gimbal's axes", f"{t.tolist()}")
+    if sin_axis < AIM_SINGULARITY_TOL:
+        raise SingularityError(
+            "the aim", sin_axis, AIM_SINGULARITY_TOL,
+            "the target lies straight along the gimbal's yaw axis (e.g. straight below a level "
+            "gimbal), where the yaw angle is undefined; move the target or the vehicle",
+            kind="aim")
+
+
+def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
+                   previous: tuple[float, float] | None = None, clamp: bool = False,
+                   base: Base | None = None, zero: Zero | None = None) -> Pointing:
+    """The gimbal joint angles that put ``target_w`` on the optical axis (module docstring).
+
+    Args:
+        rig: the rig (its mode, limits and geometry).
+        state: the body's pose (its gimbal angles and rates are ignored).
+        target_w: (3,) the target in W [m].
+        previous: the previous command's (yaw, pitch) *joint* angles [rad] along a track: the
+            nearest candidate is taken; None: the upright image, then the smallest angles.
+        clamp: a target out of the joints' reach gives the least-violating solution clamped to
+            the limits (``reachable`` False) instead of an error.
+        base: the state's :func:`base_of`, if the caller has it.
+        zero: the state's :func:`at_zero`, if the caller has it.
+
+    Raises:
+        SingularityError: the target straight along the outer (yaw) axis, or the stabilizer's
+            singularity.
+        JointLimitError: no solution within the joint limits (without ``clamp``).
+        InvalidInputError: the target at the optical centre, or beyond the gimbal's reach
+            (no angles put it on the axis, e.g. a mount tilting the axis out of the pitch
+            plane).
+    """
+    chain = rig.engine.gimbal
+    base = base_of(rig, state) if base is None else base
+    zero = at_zero(rig, base, state) if zero is None else zero
+    t = np.asarray(target_w, dtype=float)
+    t_q = zero.local(t)
+    checked_target(chain, zero.screws, t_q, chain.mid if previous is None else previous, t)
+    solutions = merged(roots(zero.screws, t_q, SCALAR), chain.yaw_outer)
+    return choose(chain, solutions, previous, clamp, t)
 
 
 def _refuse(chain: GimbalChain, c: tuple[float, float], t: np.ndarray,
-            solutions: list[tuple[np.ndarray, int]]) -> None:
+            solutions: list[tuple[float, float, int, float]]) -> None:
     """Raise the JointLimitError of the least-violating candidate ``c``."""
     k = 0 if _excess(chain, (c[0], chain.mid[1])) > 0 else 1
     role = ("gimbal_yaw", "gimbal_pitch")[k]
     lo, hi = chain.limits[k]
-    shown = ", ".join(f"({s[0]:.4g}, {s[1]:.4g})" for s, _ in solutions)
+    shown = ", ".join(f"({s[0]:.4g}, {s[1]:.4g})" for s in solutions)
     note = (f": aiming at {np.round(t, 4).tolist()} needs the joints' (yaw, pitch) at one of "
             f"{shown} rad (or 2 pi away), none within the limits; the target is out of the "
             "gimbal's reach from this state")

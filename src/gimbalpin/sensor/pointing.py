@@ -1,0 +1,309 @@
+"""The pointing solve's exact core: the gimbal's two joints as screws, their roots and rates.
+
+Frames: everything here is in **Q**, the optical frame O of the state with both gimbal joints
+at zero (the body's pose and the core's stabilizer as given), in metres. By the product of
+exponentials, O at the joint angles (theta_1, theta_2) (joint 1 the outer one, nearer S) is::
+
+    Q_M_O(theta) = exp(xi_1 theta_1) exp(xi_2 theta_2)
+
+with xi_k the joint's screw: the unit axis a_k through the point o_k, both constants of the rig in
+Q (:class:`Screws`, read from Pinocchio's placements; mount offsets and rotations and held
+joints included). A target t (Q) is on the optical axis at depth Z > 0 when
+exp(xi_1 theta_1) exp(xi_2 theta_2) (Z e_z) = t. With s = exp(-xi_1 theta_1) t =
+o_1 + Rot(a_1, -theta_1) (t - o_1), the rotation about a_2 keeps the a_2 component and the
+distance from o_2, so::
+
+    (I)   k Z = a_2 . s                          (k = a_2 . e_z)
+    (II)  |Z e_z - o_2|^2 = |s - o_2|^2
+
+each of the form alpha + beta cos(theta_1) + gamma sin(theta_1) in theta_1 (the Paden-Kahan
+reduction); then theta_2 is subproblem 1 about a_2, turning Z e_z - o_2 onto s - o_2
+(:func:`gimbalpin.configuration.subproblems.angle_about`). Where the optical axis is square to
+the inner axis (k = 0: the bundled rig, and any camera not tilted out of the pitch plane) (I)
+gives theta_1 in closed form and (II) then Z: the roots are exact, and the one Newton step on
+(I)-(II) that follows measures a zero step. Otherwise (a tilted mount) that closed form is the
+seed of Newton on (I)-(II) in (theta_1, Z) with the analytic 2x2 Jacobian: quadratic, 2-4
+steps. Each of the two branches of the closed form (the gimbal's two ways to a target) and each
+root Z of (II) is a seed.
+
+**Rates** (:func:`rate_system`): the target's velocity across the axis in O is affine in the
+joint rates; a joint k at (axis w_k, point p_k) moves the target's image point like the body
+point at t, w_k x (t - p_k). With the core's joint rates per unit state rate (``rate_gain``)
+this is the 2x2 system of the aim's feed-forward rates (:mod:`gimbalpin.sensor.aim`).
+
+The same straight-line arithmetic runs on floats (one aim, :data:`~gimbalpin.backend.SCALAR`)
+and on (N,) arrays (N aims along a track, :data:`~gimbalpin.backend.ARRAY`): components are
+floats or (N,) arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..backend import SCALAR, Backend
+from ..configuration.subproblems import angle_about, dot
+
+if TYPE_CHECKING:
+    from ..motion.engine import Rig
+
+__all__ = ["NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "Branch", "Screws", "axis_sine",
+           "optical_origin", "rate_system", "roots", "screws_of"]
+
+#: Newton stops when a step (|d theta_1| [rad], |dZ| / max(1, Z)) is below this.
+NEWTON_STEP_TOL = 1e-14
+#: Largest Newton step of theta_1 [rad].
+NEWTON_MAX_STEP = 0.5
+_MAX_ITER = 40
+_STALL = 1e-10  # a step this small that stops shrinking is round-off
+Vec = tuple[Any, Any, Any]
+
+
+@dataclass(frozen=True)
+class Screws:
+    """The two gimbal joints' screws in Q (module docstring): unit axes, points on them [m].
+
+    Attributes:
+        a1, o1: the outer joint's axis and a point of it (its origin), 3-tuples of floats.
+        a2, o2: the inner joint's.
+        yaw_outer: the yaw joint is the outer one (then (theta_1, theta_2) = (yaw, pitch)).
+    """
+
+    a1: Vec
+    o1: Vec
+    a2: Vec
+    o2: Vec
+    yaw_outer: bool
+
+
+def screws_of(rig: Rig) -> Screws:
+    """The rig's screws in Q (module docstring), read once and kept by its engine.
+
+    Read from Pinocchio's placements at the rig's neutral configuration (both gimbal joints at
+    zero, held joints at their values), on a Data of their own.
+    """
+    return rig.engine.derived("sensor.pointing.screws", lambda: _read_screws(rig))
+
+
+def _read_screws(rig: Rig) -> Screws:
+    model = rig.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, rig.neutral)
+    M = pin.updateFramePlacement(model, data, rig.frame_ids["optical_frame"])
+    Rt, p = M.rotation.T, M.translation
+    yaw, pitch = rig.joints["gimbal_yaw"], rig.joints["gimbal_pitch"]
+    yaw_outer = yaw.joint_id in list(model.supports[pitch.joint_id])
+    out = []
+    for joint in (yaw, pitch) if yaw_outer else (pitch, yaw):
+        J = data.oMi[joint.joint_id]
+        out.append(tuple((Rt @ (J.rotation @ np.array(joint.axis))).tolist()))
+        out.append(tuple((Rt @ (J.translation - p)).tolist()))
+    return Screws(out[0], out[1], out[2], out[3], yaw_outer)
+
+
+def _funcs(xp: Backend) -> tuple[Any, Any, Any]:
+    return (math.cos, math.sin, math.acos) if xp is SCALAR else (np.cos, np.sin, np.arccos)
+
+
+def _clip1(x: Any, xp: Backend) -> Any:
+    return min(max(x, -1.0), 1.0) if xp is SCALAR else np.clip(x, -1.0, 1.0)
+
+
+def _rot(a: Vec, c: Any, s: Any, v: Vec) -> Vec:
+    """Rot(a, theta) v for the unit axis a, given c = cos theta, s = sin theta (Rodrigues)."""
+    d = dot(a, v)
+    x = (a[1] * v[2] - a[2] * v[1], a[2] * v[0] - a[0] * v[2], a[0] * v[1] - a[1] * v[0])
+    return (c * v[0] + s * x[0] + (1.0 - c) * d * a[0], c * v[1] + s * x[1] + (1.0 - c) * d * a[1],
+            c * v[2] + s * x[2] + (1.0 - c) * d * a[2])
+
+
+def _cross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One seed's root (floats, or (N,) arrays): joint angles [rad], depth Z [m], a mask.
+
+    Attributes:
+        theta1, theta2: the outer and inner joint angles [rad].
+        Z: the target's depth in O [m].
+        ok: the root converged with Z > 0 (bool, or (N,) bools).
+        iterations: Newton steps taken (int, or (N,) ints).
+    """
+
+    theta1: Any
+    theta2: Any
+    Z: Any
+    ok: Any
+    iterations: Any
+
+
+def axis_sine(sc: Screws, t: Vec, xp: Backend) -> tuple[Any, Any]:
+    """(|t - o_1| [m], the sine of the angle between the outer axis and t - o_1)."""
+    r = (t[0] - sc.o1[0], t[1] - sc.o1[1], t[2] - sc.o1[2])
+    n = xp.sqrt(dot(r, r))
+    x = _cross(sc.a1, r)
+    return n, xp.sqrt(dot(x, x)) / xp.where(n > 0.0, n, 1.0)
+
+
+def roots(sc: Screws, t: Vec, xp: Backend) -> list[Branch]:
+    """The roots of (I)-(II) from each seed (module docstring), target t in Q [m].
+
+    The caller has checked t away from the outer axis (:func:`axis_sine`). Four seeds: the two
+    branches of (I) times the two roots Z of (II); a seed with Z <= 0 (behind the camera) is
+    not followed (``ok`` False). Roots may repeat (the caller merges them).
+    """
+    cos, sin, acos = _funcs(xp)
+    a1, o1, a2, o2 = sc.a1, sc.o1, sc.a2, sc.o2
+    r = (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2])
+    ar = dot(a1, r)
+    rp = (r[0] - ar * a1[0], r[1] - ar * a1[1], r[2] - ar * a1[2])
+    ax = _cross(a1, r)
+    e = (o1[0] - o2[0], o1[1] - o2[1], o1[2] - o2[2])
+    # (I): A + B c + C s = k Z;  (II): E + F c + G s = Z^2 - 2 h Z + |o2|^2
+    A = dot(a2, o1) + ar * dot(a1, a2)
+    B, C = dot(a2, rp), -dot(a2, ax)
+    E = dot(e, e) + dot(r, r) + 2.0 * ar * dot(a1, e)
+    F, G = 2.0 * dot(e, rp), -2.0 * dot(e, ax)
+    k, h, o2sq = a2[2], o2[2], dot(o2, o2)
+    R = xp.sqrt(B * B + C * C)
+    phi = xp.atan2(C, B)
+    Z0 = h + xp.sqrt(xp.abs(h * h - o2sq + E))
+    out = []
+    for branch in (1.0, -1.0):
+        th = phi + branch * acos(_clip1((k * Z0 - A) / R, xp))
+        D = h * h - o2sq + E + F * cos(th) + G * sin(th)
+        for sign in (1.0, -1.0):
+            Z = h + sign * xp.sqrt(xp.abs(D))
+            if xp is SCALAR and not Z > 0.0:
+                continue  # behind the camera (one float: not followed)
+            b = _newton(th, Z, (A, B, C, E, F, G, k, h, o2sq), Z > 0.0, xp)
+            if xp is not SCALAR or b.ok:
+                out.append(_finish(sc, t, b, xp))
+    return out
+
+
+def _step(th: Any, Z: Any, coef: tuple[Any, ...], cos: Any, sin: Any
+          ) -> tuple[Any, Any, Any]:
+    """One Newton step (d theta_1, dZ) on (I)-(II) at (theta_1, Z), and the Jacobian's det."""
+    A, B, C, E, F, G, k, h, o2sq = coef
+    c, s = cos(th), sin(th)
+    f1 = A + B * c + C * s - k * Z
+    f2 = E + F * c + G * s - Z * Z + 2.0 * h * Z - o2sq
+    j11, j21, j22 = C * c - B * s, G * c - F * s, 2.0 * (h - Z)
+    det = j11 * j22 + k * j21
+    return -(f1 * j22 + k * f2), -(j11 * f2 - j21 * f1), det
+
+
+def _newton(th: Any, Z: Any, coef: tuple[Any, ...], ok: Any, xp: Backend) -> Branch:
+    """Newton on (I)-(II) in (theta_1, Z) from a seed; elements stop where their step does.
+
+    A step's size is max(|d theta_1|, |dZ| / max(1, |Z|)); d theta_1 is limited to
+    :data:`NEWTON_MAX_STEP`. Done: a step below :data:`NEWTON_STEP_TOL`, or one below 1e-10
+    that no longer halves (round-off where the system is ill-conditioned).
+    """
+    cos, sin, _ = _funcs(xp)
+    if xp is SCALAR:
+        last = math.inf
+        for its in range(1, _MAX_ITER + 1):
+            nth, nZ, det = _step(th, Z, coef, cos, sin)
+            if det == 0.0 or not math.isfinite(det):
+                break
+            dth, dZ = nth / det, nZ / det
+            if abs(dth) > NEWTON_MAX_STEP:
+                dZ *= NEWTON_MAX_STEP / abs(dth)
+                dth = math.copysign(NEWTON_MAX_STEP, dth)
+            size = max(abs(dth), abs(dZ) / max(1.0, abs(Z)))
+            th, Z = th + dth, Z + dZ
+            if size <= NEWTON_STEP_TOL or (size < _STALL and size > 0.5 * last):
+                return Branch(th, 0.0, Z, Z > 0.0, its)
+            last = size
+        return Branch(th, 0.0, Z, False, 0)
+    active = ok
+    its = np.zeros(np.shape(th), dtype=int)
+    last = np.full(np.shape(th), math.inf)
+    for _ in range(_MAX_ITER):
+        if not np.any(active):
+            break
+        nth, nZ, det = _step(th, Z, coef, cos, sin)
+        good = (det != 0.0) & np.isfinite(det)
+        det = np.where(good, det, 1.0)
+        dth, dZ = nth / det, nZ / det
+        big = np.abs(dth) > NEWTON_MAX_STEP
+        scale = np.where(big, NEWTON_MAX_STEP / np.where(big, np.abs(dth), 1.0), 1.0)
+        dth, dZ = dth * scale, dZ * scale
+        size = np.maximum(np.abs(dth), np.abs(dZ) / np.maximum(1.0, np.abs(Z)))
+        ok = ok & good
+        active = active & good
+        th = np.where(active, th + dth, th)
+        Z = np.where(active, Z + dZ, Z)
+        its = its + active
+        done = (size <= NEWTON_STEP_TOL) | ((size < _STALL) & (size > 0.5 * last))
+        last = np.where(active, size, last)
+        active = active & ~done
+    return Branch(th, 0.0, Z, ok & ~active & (Z > 0.0), its)
+
+
+def _finish(sc: Screws, t: Vec, b: Branch, xp: Backend) -> Branch:
+    """The inner angle of a root: subproblem 1 about a_2, Z e_z - o_2 onto s - o_2."""
+    cos, sin, _ = _funcs(xp)
+    c, s = cos(b.theta1), sin(b.theta1)
+    o1, o2 = sc.o1, sc.o2
+    back = _rot(sc.a1, c, -s, (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2]))
+    u = (o1[0] + back[0] - o2[0], o1[1] + back[1] - o2[1], o1[2] + back[2] - o2[2])
+    w = (-o2[0], -o2[1], b.Z - o2[2])
+    theta2 = angle_about(sc.a2, w, u, xp)[0]
+    return Branch(b.theta1, theta2, b.Z, b.ok, b.iterations)
+
+
+def optical_origin(sc: Screws, theta1: Any, theta2: Any, xp: Backend) -> Vec:
+    """O's origin in Q [m] at the joint angles (exp(xi_1 theta_1) exp(xi_2 theta_2) 0)."""
+    cos, sin, _ = _funcs(xp)
+    c1, s1 = cos(theta1), sin(theta1)
+    o1, o2 = sc.o1, sc.o2
+    y = _rot(sc.a2, cos(theta2), sin(theta2), (-o2[0], -o2[1], -o2[2]))
+    m = _rot(sc.a1, c1, s1, (o2[0] - o1[0] + y[0], o2[1] - o1[1] + y[1], o2[2] - o1[2] + y[2]))
+    return (o1[0] + m[0], o1[1] + m[1], o1[2] + m[2])
+
+
+def rate_system(sc: Screws, t: Vec, theta1: Any, theta2: Any, Z: Any,
+                gain: tuple[float, float], dv: Vec, xp: Backend) -> tuple[Any, Any]:
+    """The joint-rate system of the aim's feed-forward rates at a root (module docstring).
+
+    Args:
+        sc: the screws (Q).
+        t: the target in Q [m].
+        theta1: the root's outer joint angle [rad].
+        theta2: its inner joint angle [rad].
+        Z: the root's depth of the target in O [m].
+        gain: d(joint rate) / d(state rate) of the (outer, inner) joint (the core's).
+        dv: the target's velocity relative to the gimbal's base at zero state gimbal rates
+            (the base's motion and the core's rate offsets), in Q's axes [m/s].
+        xp: the backend.
+
+    Returns:
+        (state rates (outer, inner) [rad/s] zeroing the target's velocity across O's axis,
+        |det| / Z^2 of the system (the aim's conditioning)). Where |det| is zero the rates
+        are meaningless: the caller checks the conditioning first.
+    """
+    cos, sin, _ = _funcs(xp)
+    c1, s1 = cos(theta1), sin(theta1)
+    c2, s2 = cos(theta2), sin(theta2)
+    a1, o1 = sc.a1, sc.o1
+    w2 = _rot(a1, c1, s1, sc.a2)
+    m = _rot(a1, c1, s1, (sc.o2[0] - o1[0], sc.o2[1] - o1[1], sc.o2[2] - o1[2]))
+    col1 = _cross(a1, (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2]))
+    col2 = _cross(w2, (t[0] - o1[0] - m[0], t[1] - o1[1] - m[1], t[2] - o1[2] - m[2]))
+    x = _rot(a1, c1, s1, _rot(sc.a2, c2, s2, (1.0, 0.0, 0.0)))  # O's x and y axes in Q
+    y = _rot(a1, c1, s1, _rot(sc.a2, c2, s2, (0.0, 1.0, 0.0)))
+    m00, m01 = gain[0] * dot(x, col1), gain[1] * dot(x, col2)
+    m10, m11 = gain[0] * dot(y, col1), gain[1] * dot(y, col2)
+    r0, r1 = dot(x, dv), dot(y, dv)
+    det = m00 * m11 - m01 * m10
+    safe = xp.where(det != 0.0, det, 1.0)
+    return ((r0 * m11 - m01 * r1) / safe, (m00 * r1 - r0 * m10) / safe), xp.abs(det) / (Z * Z)
