@@ -7,7 +7,8 @@ target W_p_t(t) = W_p_t(0) + W_v_t t (W, [m], [m/s]; t from the series' start):
 * **Commands** at ``command_rate`` [Hz]: at the first sample of each command period
   (t_k = the first sample time with floor(t rate) past the previous one), the aim
   (:func:`gimbalpin.aim`: angles and feed-forward rates, the solution nearest the previous
-  command) for that sample's state and the target then. A target beyond the joint limits is
+  command) for that sample's state and the target then (all K at once over arrays,
+  :mod:`.track_commands`, equal to a loop of single aims). A target beyond the joint limits is
   clamped to them (rates zero) and its command counted as out of reach; where the aim is
   singular (the target along the yaw axis) or the target beyond the gimbal's axes, the previous
   command is held (rates zero) and counted as singular.
@@ -35,15 +36,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import GimbalpinError, InvalidInputError, SingularityError
+from ..errors import GimbalpinError, InvalidInputError
 from ..inputs import as_scalar, as_vector
 from ..motion.batch import batch_motion
-from ..motion.kinematics import CameraMotion, camera_motion
 from ..motion.optics import project
 from ..motion.points import point_position
-from ..sensor.aim import aim
-from ..state import StateBatch
 from .series import name_the_row
+from .track_commands import Commands, track_commands, with_gimbal
 
 if TYPE_CHECKING:
     from ..model.camera import Intrinsics
@@ -57,31 +56,6 @@ __all__ = ["STRATEGIES", "Commands", "Simulation", "TrackResult", "track_flight"
 #: The two ways an ideal gimbal follows the commands (module docstring).
 STRATEGIES = ("angles_only", "feedforward")
 _GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
-
-
-@dataclass(frozen=True, eq=False)
-class Commands:
-    """The K gimbal commands (state-file meaning of the gimbal fields, [rad], [rad/s]).
-
-    Attributes:
-        index: (K,) the sample of each command; t: (K,) its time [s].
-        gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: (K,) the command.
-        out_of_reach: (K,) clamped to the joint limits; singular: (K,) the previous one held.
-        motions: the reference path's motion at each command (for the MAVLink commands).
-    """
-
-    index: np.ndarray
-    t: np.ndarray
-    gimbal_yaw: np.ndarray
-    gimbal_pitch: np.ndarray
-    gimbal_yaw_rate: np.ndarray
-    gimbal_pitch_rate: np.ndarray
-    out_of_reach: np.ndarray
-    singular: np.ndarray
-    motions: list[CameraMotion]
-
-    def __len__(self) -> int:
-        return len(self.t)
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,7 +183,7 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
         raise InvalidInputError("command_rate", "a positive rate [Hz]", repr(command_rate))
     t = np.asarray(series.t, dtype=float)
     targets = p0 + t[:, None] * v
-    commands = _commands(rig, series, targets, v, _command_samples(t, rate))
+    commands = track_commands(rig, series, targets, v, _command_samples(t, rate))
     of = np.searchsorted(commands.index, np.arange(len(t)), side="right") - 1
     dt = t - commands.t[of]
     cmd = {k: getattr(commands, k)[of] for k in _GIMBAL}
@@ -227,43 +201,6 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
                        commands=commands, command_of_sample=of, intrinsics=k, **sims)
 
 
-def _commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray,
-              index: np.ndarray) -> Commands:
-    chain = rig.engine.gimbal
-    solver = rig.engine.solver
-    cols: dict[str, list[float]] = {k: [] for k in _GIMBAL}
-    reach, singular, motions = [], [], []
-    previous = None
-    held = tuple(min(max(0.0, lo), hi) for lo, hi in chain.limits)  # before any aim
-    for j in index:
-        state = series.states[int(j)]
-        try:
-            a = aim(rig, state, targets[j], v, previous=previous, clamp=True)
-        except (SingularityError, InvalidInputError) as exc:
-            if isinstance(exc, SingularityError) and exc.kind == "stabilizer":
-                raise name_the_row(series, exc, sample=int(j)) from None
-            yaw = (float(solver.yaw_for_joint(series.states[int(j):int(j) + 1],
-                                              [held[0]])[0])
-                   if previous is None else cols["gimbal_yaw"][-1])
-            pitch = held[1] if previous is None else cols["gimbal_pitch"][-1]
-            st = state.replace(gimbal_yaw=yaw, gimbal_pitch=pitch, gimbal_yaw_rate=0.0,
-                               gimbal_pitch_rate=0.0)
-            values, ok, sing, m = (yaw, pitch, 0.0, 0.0), True, True, camera_motion(rig, st)
-        else:
-            previous = a
-            values = (a.gimbal_yaw, a.gimbal_pitch, a.gimbal_yaw_rate, a.gimbal_pitch_rate)
-            ok, sing, m = a.reachable, False, a.motion
-        for key, x in zip(_GIMBAL, values, strict=True):
-            cols[key].append(float(x))
-        reach.append(not ok)
-        singular.append(sing)
-        motions.append(m)
-    return Commands(index=index, t=np.asarray(series.t)[index],
-                    **{k: np.array(x) for k, x in cols.items()},
-                    out_of_reach=np.array(reach, dtype=bool),
-                    singular=np.array(singular, dtype=bool), motions=motions)
-
-
 def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
               targets: np.ndarray, out_of_reach: np.ndarray, singular: np.ndarray,
               k: Intrinsics) -> Simulation:
@@ -274,8 +211,7 @@ def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
     """
     states = series.states
     yaw, pitch, yaw_rate, pitch_rate = fields
-    batch = StateBatch(states.p_b_w, states.R_wb, states.v_b_w, states.omega_b_b, yaw, pitch,
-                       yaw_rate, pitch_rate, states.lock_yaw)
+    batch = with_gimbal(states, None, yaw, pitch, yaw_rate, pitch_rate)
     policy = "clamp" if rig.settings.enforce_limits else "ignore"
     try:
         motion = batch_motion(rig, batch, frames=("camera", "optical"), limits=policy)

@@ -64,15 +64,16 @@ from .pointing import (
 if TYPE_CHECKING:
     from ..motion.engine import Rig
 
-__all__ = ["AIM_SINGULARITY_TOL", "NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "Base", "Pointing",
-           "Zero", "at_zero", "base_of", "choose", "merged", "solve_pointing"]
+__all__ = ["AIM_SINGULARITY_TOL", "NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "SAME_ROOT", "Base",
+           "Pointing", "Zero", "at_zero", "base_of", "checked_target", "choose", "merged", "pick",
+           "representatives", "solve_pointing"]
 
 #: Smallest accepted sin(angle between the outer (yaw) axis and the target's direction).
 AIM_SINGULARITY_TOL = 1e-6
 _TWO_PI = 2.0 * math.pi
 _UPRIGHT = 0.5 * math.pi + 1e-12
 #: Two roots closer than this [rad] (each joint, modulo 2 pi) are one solution.
-_SAME = 1e-9
+SAME_ROOT = 1e-9
 
 
 @dataclass(frozen=True)
@@ -160,6 +161,7 @@ class Pointing:
         alternative: the other solution's joint angles within the limits, or None.
         iterations: Newton steps of the chosen solution (1: the closed form was exact).
         range: the target's depth Z in O at the solution [m] (before any clamp).
+        branch: which of the roots' seeds gave it (:func:`merged`).
     """
 
     joint_yaw: float
@@ -168,6 +170,7 @@ class Pointing:
     alternative: tuple[float, float] | None
     iterations: int
     range: float
+    branch: int
 
 
 def _shifts(x: float, lo: float, hi: float, near: float) -> list[float]:
@@ -182,54 +185,38 @@ def _shifts(x: float, lo: float, hi: float, near: float) -> list[float]:
     return [below if lo - below < above - hi else above]
 
 
-def _representatives(chain: GimbalChain, sol: tuple[float, float],
-                     previous: tuple[float, float] | None) -> list[tuple[float, float]]:
-    """The solution's 2 pi shifts worth comparing (lock mode: the yaw joint in [-pi, pi])."""
-    near = (0.0, 0.0) if previous is None else previous
-    y = sol[0]
-    if chain.lock:
-        yaws = [y - _TWO_PI * round(y / _TWO_PI)]
-    else:
-        yaws = _shifts(y, *chain.limits[0], near[0])
-    pitches = _shifts(sol[1], *chain.limits[1], near[1])
-    return [(a, b) for a in yaws for b in pitches]
-
-
 def _excess(chain: GimbalChain, c: tuple[float, float]) -> float:
     """How far [rad] the joint angles ``c`` are beyond the limits (summed over both)."""
     (ly, hy), (lp, hp) = chain.limits
     return max(0.0, ly - c[0], c[0] - hy) + max(0.0, lp - c[1], c[1] - hp)
 
 
-def _preference(c: tuple[float, float], previous: tuple[float, float] | None) -> tuple[Any, ...]:
-    if previous is not None:
-        return (math.hypot(c[0] - previous[0], c[1] - previous[1]),)
-    return (abs(c[1]) > _UPRIGHT, abs(c[0]) + abs(c[1]))
-
-
 def merged(branches: list[Branch], yaw_outer: bool, i: int | None = None
-           ) -> list[tuple[float, float, int, float]]:
-    """The distinct converged roots: (yaw, pitch) joint angles [rad], Newton steps, Z [m].
+           ) -> list[tuple[float, float, int, float, int]]:
+    """The distinct converged roots: (yaw, pitch, Newton steps, Z, branch).
+
+    Each: the joint angles [rad], the Newton steps, the target's depth Z in O [m] and which of
+    ``branches`` gave it.
 
     Args:
         branches: :func:`~gimbalpin.sensor.pointing.roots` (floats, or (N,) arrays).
         yaw_outer: the yaw joint is the outer one.
         i: for arrays, the state to read.
     """
-    out: list[tuple[float, float, int, float]] = []
-    for b in branches:
+    out: list[tuple[float, float, int, float, int]] = []
+    for n, b in enumerate(branches):
         ok, th1, th2, it, Z = ((b.ok, b.theta1, b.theta2, b.iterations, b.Z) if i is None else
                                (b.ok[i], b.theta1[i], b.theta2[i], b.iterations[i], b.Z[i]))
         if not ok:
             continue
         y, p = (float(th1), float(th2)) if yaw_outer else (float(th2), float(th1))
-        if not any(abs(math.remainder(y - s[0], _TWO_PI)) < _SAME
-                   and abs(math.remainder(p - s[1], _TWO_PI)) < _SAME for s in out):
-            out.append((y, p, int(it), float(Z)))
+        if not any(abs(math.remainder(y - s[0], _TWO_PI)) < SAME_ROOT
+                   and abs(math.remainder(p - s[1], _TWO_PI)) < SAME_ROOT for s in out):
+            out.append((y, p, int(it), float(Z), n))
     return out
 
 
-def choose(chain: GimbalChain, solutions: list[tuple[float, float, int, float]],
+def choose(chain: GimbalChain, solutions: list[tuple[float, float, int, float, int]],
            previous: tuple[float, float] | None, clamp: bool, t: np.ndarray) -> Pointing:
     """The candidate to command among the solutions (module docstring), limits applied.
 
@@ -241,25 +228,87 @@ def choose(chain: GimbalChain, solutions: list[tuple[float, float, int, float]],
         raise InvalidInputError("target.position", "a point the gimbal's two axes can turn the "
                                 "optical axis onto", f"{t.tolist()} (no joint angles put it on "
                                 "the axis in front of the camera)")
-    cands = [(c, k, it) for k, (y, p, it, _) in enumerate(solutions)
-             for c in _representatives(chain, (y, p), previous)]
-    inside = [x for x in cands if _excess(chain, x[0]) <= LIMIT_TOL]
-    if inside:
-        best = min(inside, key=lambda x: _preference(x[0], previous))
-        reachable = True
-    else:
-        best = min(cands, key=lambda x: (_excess(chain, x[0]), _preference(x[0], previous)))
-        if not clamp:
-            _refuse(chain, best[0], t, solutions)
-        reachable = False
-    others = [x for x in inside if x[1] != best[1]]
-    alt = min(others, key=lambda x: _preference(x[0], previous))[0] if others else None
-    angles = best[0]
+    near = (0.0, 0.0) if previous is None else previous
+    (ly, hy), (lp, hp) = chain.limits
+    cands = []
+    for k, (y, p, _, _, _) in enumerate(solutions):
+        # the solution's 2 pi shifts worth comparing (lock mode: the yaw joint in [-pi, pi])
+        yaws = ([y - _TWO_PI * round(y / _TWO_PI)] if chain.lock else
+                _shifts(y, ly, hy, near[0]))
+        pitches = _shifts(p, lp, hp, near[1])
+        cands += [(a, b, k) for a in yaws for b in pitches]
+    angles, reachable, alt, k = pick(chain, cands, previous)
+    if not reachable and not clamp:
+        _refuse(chain, angles, t, solutions)
     if not reachable:
-        angles = tuple(min(max(x, lo), hi) for x, (lo, hi) in zip(angles, chain.limits,
-                                                                   strict=True))
-    return Pointing(float(angles[0]), float(angles[1]), reachable, alt, best[2],
-                    solutions[best[1]][3])
+        angles = (min(max(angles[0], ly), hy), min(max(angles[1], lp), hp))
+    return Pointing(float(angles[0]), float(angles[1]), reachable, alt, solutions[k][2],
+                    solutions[k][3], solutions[k][4])
+
+
+def pick(chain: GimbalChain, cands: list[tuple[float, float, int]],
+         previous: tuple[float, float] | None
+         ) -> tuple[tuple[float, float], bool, tuple[float, float] | None, int]:
+    """The preferred candidate (module docstring): (angles, within the limits, alternative, k).
+
+    Args:
+        chain: the gimbal's chain (its limits).
+        cands: (yaw, pitch, k) joint angles [rad] of the candidates, in order (k: which
+            solution each shifts); not empty.
+        previous: the previous command's joint angles [rad], or None.
+
+    Returns:
+        The candidate within the limits preferred (nearest ``previous``; else the upright
+        image, then the smallest angles), or, if none is within them, the least beyond them
+        (unclamped); whether it is within; the preferred candidate of another solution within
+        the limits, or None; its solution k. Ties go to the first candidate.
+    """
+    (ly, hy), (lp, hp) = chain.limits
+    inside: list[tuple[Any, ...]] = []  # (preference, order, angles, solution)
+    outside: list[tuple[Any, ...]] = []  # (excess, preference, order, angles, solution)
+    for n, (a, b, k) in enumerate(cands):
+        pref = ((math.hypot(a - previous[0], b - previous[1]),) if previous is not None
+                else (abs(b) > _UPRIGHT, abs(a) + abs(b)))
+        ex = max(0.0, ly - a, a - hy) + max(0.0, lp - b, b - hp)
+        if ex <= LIMIT_TOL:
+            inside.append((pref, n, (a, b), k))
+        else:
+            outside.append((ex, pref, n, (a, b), k))
+    if not inside:
+        _, _, _, angles, k = min(outside)
+        return angles, False, None, k
+    _, _, angles, k = min(inside)
+    others = [x for x in inside if x[3] != k]
+    return angles, True, (min(others)[2] if others else None), k
+
+
+def representatives(chain: GimbalChain, yaw: np.ndarray, pitch: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`choose`'s one candidate per solution, over arrays, where the limits give one.
+
+    Args:
+        chain: the gimbal's chain (its limits and mode).
+        yaw: (N,) a solution's yaw joint angles [rad].
+        pitch: (N,) its pitch joint angles [rad].
+
+    Returns:
+        (yaw, pitch) (N,) the 2 pi shifts :func:`choose` compares (the same arithmetic), or
+        None where a joint's range is 2 pi or more (several shifts, or one nearest the
+        previous command: :func:`choose` decides one state at a time).
+    """
+    out = []
+    for x, (lo, hi), wrap in ((yaw, chain.limits[0], chain.lock), (pitch, chain.limits[1],
+                                                                    False)):
+        if wrap:
+            out.append(x - _TWO_PI * np.rint(x / _TWO_PI))
+            continue
+        if not (hi - lo + 2 * LIMIT_TOL < _TWO_PI):  # also infinite limits
+            return None
+        first = np.ceil((lo - LIMIT_TOL - x) / _TWO_PI)
+        last = np.floor((hi + LIMIT_TOL - x) / _TWO_PI)
+        below, above = x + _TWO_PI * last, x + _TWO_PI * first
+        out.append(np.where((first <= last) | ~(lo - below < above - hi), above, below))
+    return out[0], out[1]
 
 
 def checked_target(chain: GimbalChain, sc: Screws, t_q: Any, ref: tuple[float, float],
@@ -327,7 +376,7 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
 
 
 def _refuse(chain: GimbalChain, c: tuple[float, float], t: np.ndarray,
-            solutions: list[tuple[float, float, int, float]]) -> None:
+            solutions: list[tuple[float, float, int, float, int]]) -> None:
     """Raise the JointLimitError of the least-violating candidate ``c``."""
     k = 0 if _excess(chain, (c[0], chain.mid[1])) > 0 else 1
     role = ("gimbal_yaw", "gimbal_pitch")[k]

@@ -1,0 +1,311 @@
+"""The commands of a track, K aims at once: the pointing solve over arrays, the choice in order.
+
+:func:`gimbalpin.flight.track.track_flight` commands the gimbal at K samples; each command is
+what :func:`gimbalpin.sensor.aim.aim` gives for that sample's state and the target then
+(``clamp=True``, the solution nearest the previous command), or the previous command held
+where the aim is singular or the target beyond the gimbal's axes. Here the same solve runs on
+(K,) arrays (:mod:`gimbalpin.sensor.pointing` on the array backend):
+
+1. Q (O at zero gimbal joint angles) and its twist for the K states: one pass of the batch
+   path (:func:`gimbalpin.batch_motion`), the stabilizer's singularity raised as the aim does.
+2. The roots of the pointing equations from every seed, and the rates' 2x2 system (rates and
+   conditioning) at each root, as arrays.
+3. In order (the choice depends on the previous command): the candidates, the limits and the
+   preference of :func:`gimbalpin.sensor.aim_solve.choose`, the one shared code; a command
+   whose decision sits within a factor 2 of a threshold (the yaw axis, the rates'
+   conditioning, a target near the optical centre's reach) is the single aim itself.
+4. The state-file angles (lock mode's inverse over arrays) and the verification, as the aim's:
+   the aimed states through the batch path (tested equal to the reference path), the target on
+   the axis and still within :data:`~gimbalpin.sensor.aim.AIM_TOL`, else
+   :class:`~gimbalpin.errors.AimError`.
+
+The answer equals a loop of single aims to round-off (1e-12 rad here; tests/flight check it).
+Frames: targets in W [m] (one per command), their velocity in W [m/s]; angles [rad], rates
+[rad/s] in the state file's meaning.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..backend import ARRAY
+from ..conventions import STATE_FIELDS
+from ..errors import AimError, InvalidInputError, SingularityError
+from ..motion.batch import batch_motion
+from ..motion.kinematics import CameraMotion, reference_motion
+from ..sensor.aim import AIM_TOL, aim
+from ..sensor.aim_solve import (
+    AIM_SINGULARITY_TOL,
+    SAME_ROOT,
+    choose,
+    merged,
+    pick,
+    representatives,
+)
+from ..sensor.pointing import Branch, axis_sine, rate_system, roots, screws_of
+from ..state import State, StateBatch
+from .series import name_the_row
+
+if TYPE_CHECKING:
+    from ..motion.engine import Rig
+    from ..motion.gimbal import GimbalChain
+    from .replay import FlightSeries
+
+__all__ = ["Commands", "track_commands"]
+
+_TWO_PI = 2.0 * math.pi
+_GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
+#: A decision this close (a factor) to its threshold is left to the single aim.
+_MARGIN = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class Commands:
+    """The K gimbal commands (state-file meaning of the gimbal fields, [rad], [rad/s]).
+
+    Attributes:
+        index: (K,) the sample of each command; t: (K,) its time [s].
+        gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: (K,) the command.
+        out_of_reach: (K,) clamped to the joint limits; singular: (K,) the previous one held.
+        states: the K commanded states (the samples' states with the command's gimbal fields).
+        motions: the reference path's motion at each command (for the MAVLink commands),
+            built when first read.
+    """
+
+    index: np.ndarray
+    t: np.ndarray
+    gimbal_yaw: np.ndarray
+    gimbal_pitch: np.ndarray
+    gimbal_yaw_rate: np.ndarray
+    gimbal_pitch_rate: np.ndarray
+    out_of_reach: np.ndarray
+    singular: np.ndarray
+    states: StateBatch
+    rig: Rig = field(repr=False, kw_only=True)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @cached_property
+    def motions(self) -> list[CameraMotion]:
+        """The reference path's motion of each commanded state (built once).
+
+        The limits are ignored: a command is within them, or clamped to them.
+        """
+        solver = self.rig.engine.solver
+        return [reference_motion(self.rig, *solver.qv(s, limits="ignore")) for s in self.states]
+
+
+def _aimed(rig: Rig, st: State, target: np.ndarray, v: np.ndarray,
+           previous: tuple[float, float] | None, series: FlightSeries, j: int
+           ) -> tuple[tuple[float, ...], bool, tuple[float, float]] | None:
+    """The single aim of one command: (fields, out of reach, joints), or None where singular."""
+    try:
+        a = aim(rig, st, target, v, previous=previous, clamp=True)
+    except (SingularityError, InvalidInputError) as exc:
+        if isinstance(exc, SingularityError) and exc.kind == "stabilizer":
+            raise name_the_row(series, exc, sample=j) from None
+        return None
+    return ((a.gimbal_yaw, a.gimbal_pitch, a.gimbal_yaw_rate, a.gimbal_pitch_rate),
+            not a.reachable, (a.joint_yaw, a.joint_pitch))
+
+
+def with_gimbal(states: StateBatch, index: np.ndarray | None, yaw: Any = 0.0,
+                pitch: Any = 0.0, yaw_rate: Any = 0.0, pitch_rate: Any = 0.0) -> StateBatch:
+    """The states at ``index`` (None: all) with these gimbal fields, without validating again.
+
+    The body's fields are the validated batch's; the gimbal fields ((K,) arrays or numbers,
+    [rad], [rad/s]) are what the track computed, checked finite here.
+
+    Raises:
+        InvalidInputError: a gimbal field that is not finite (naming the command's index).
+    """
+    pick = (lambda a: a) if index is None else (lambda a: a[index])
+    n = len(states) if index is None else len(index)
+    fields: dict[str, Any] = {k: None if getattr(states, k) is None else
+                              pick(getattr(states, k)) for k in StateBatch.__slots__}
+    for name, value in zip(_GIMBAL, (yaw, pitch, yaw_rate, pitch_rate), strict=True):
+        a = np.broadcast_to(np.asarray(value, dtype=float), (n,))
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise InvalidInputError(STATE_FIELDS[name], "finite numbers",
+                                    repr(float(a[bad[0]])), index=int(bad[0]))
+        fields[name] = a
+    return StateBatch._trusted(**fields)
+
+
+def _candidates(chain: GimbalChain, yaw_outer: bool, found: list[Branch]
+                ) -> list[tuple[list[float], list[float], list[bool]]] | None:
+    """Each root's one candidate (yaw, pitch) [rad] and whether it is a new solution, as lists.
+
+    A root equal (within :data:`~gimbalpin.sensor.aim_solve.SAME_ROOT`, modulo 2 pi) to an
+    earlier one is not new, as in :func:`~gimbalpin.sensor.aim_solve.merged`. None where the
+    limits do not give one candidate per root
+    (:func:`~gimbalpin.sensor.aim_solve.representatives`).
+    """
+    out, seen = [], []
+    for b in found:
+        y, p = (b.theta1, b.theta2) if yaw_outer else (b.theta2, b.theta1)
+        new = np.asarray(b.ok, dtype=bool).copy()
+        for y0, p0, ok0 in seen:
+            same = (ok0 & (np.abs(_wrapped(y - y0)) < SAME_ROOT)
+                    & (np.abs(_wrapped(p - p0)) < SAME_ROOT))
+            new &= ~same
+        seen.append((y, p, np.asarray(b.ok, dtype=bool)))
+        rep = representatives(chain, y, p)
+        if rep is None:
+            return None
+        out.append((rep[0].tolist(), rep[1].tolist(), new.tolist()))
+    return out
+
+
+def _wrapped(x: np.ndarray) -> np.ndarray:
+    return x - _TWO_PI * np.rint(x / _TWO_PI)
+
+
+def _in_optical(motion: Any, targets: np.ndarray, v: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(P (K, 3) [m], Pdot (K, 3) [m/s]): the targets relative to O, in O (eq. (18))."""
+    o = motion.optical
+    R = o.R_wf
+    P = np.einsum("nji,nj->ni", R, targets - o.p_f_w)
+    tw = o.twist_local
+    Pd = np.einsum("nji,j->ni", R, v) - tw[:, :3] - np.cross(tw[:, 3:], P)
+    return P, Pd
+
+
+def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray,
+                   index: np.ndarray) -> Commands:
+    """The commands at the samples ``index`` (module docstring).
+
+    Args:
+        rig: the rig.
+        series: the flight (its gimbal columns are ignored).
+        targets: (N, 3) the target at every sample, in W [m].
+        v: (3,) its velocity in W [m/s].
+        index: (K,) the command samples, increasing.
+
+    Raises:
+        SingularityError: the stabilizer's singularity at a command's sample (naming it).
+        AimError: an aim that fails its verification (a bug, never expected).
+    """
+    engine = rig.engine
+    solver, chain = engine.solver, engine.gimbal
+    sc = screws_of(rig)
+    states = series.states
+    K = len(index)
+    sub = with_gimbal(states, index)
+    t_w = targets[index]
+    try:
+        zero = batch_motion(rig, with_gimbal(states, index, solver.yaw_for_joint(sub, np.zeros(K))),
+                            frames=("optical",), limits="ignore").optical
+    except SingularityError as exc:  # the single aim raises it, naming the sample
+        j = int(index[exc.index])
+        _aimed(rig, states[j], targets[j], v, None, series, j)
+        raise  # pragma: no cover - the single aim raised
+    R, tw = zero.R_wf, zero.twist_local
+    t_q = np.einsum("nji,nj->in", R, t_w - zero.p_f_w)
+    w = tw[:, 3:].T
+    dv = np.einsum("nji,j->in", R, v) - tw[:, :3].T - np.array(
+        (w[1] * t_q[2] - w[2] * t_q[1], w[2] * t_q[0] - w[0] * t_q[2],
+         w[0] * t_q[1] - w[1] * t_q[0]))
+    tq, dvq = (t_q[0], t_q[1], t_q[2]), (dv[0], dv[1], dv[2])
+    gain = solver.rate_gain if sc.yaw_outer else solver.rate_gain[::-1]
+    with np.errstate(all="ignore"):
+        line, sine = axis_sine(sc, tq, ARRAY)
+        found = roots(sc, tq, ARRAY)
+        systems = [rate_system(sc, tq, b.theta1, b.theta2, b.Z, gain, dvq, ARRAY)
+                   for b in found]
+    # the loop below reads one element at a time: Python lists
+    branches = [Branch(*(np.asarray(x).tolist() for x in (b.theta1, b.theta2, b.Z, b.ok,
+                                                           b.iterations))) for b in found]
+    rates = [(x[0].tolist(), x[1].tolist(), c.tolist()) for x, c in systems]
+    o1 = np.array(sc.o1)
+    reach = np.linalg.norm(np.array(sc.o2) - o1) + np.linalg.norm(sc.o2)
+    unsure = ((line < reach + 1e-6) | ((sine > AIM_SINGULARITY_TOL / _MARGIN)
+                                         & (sine < AIM_SINGULARITY_TOL * _MARGIN))).tolist()
+    singular_axis = (sine < AIM_SINGULARITY_TOL).tolist()
+    out = np.zeros((4, K))
+    joint = np.zeros((2, K))
+    aimed = np.zeros(K, dtype=bool)  # by this module (the rest: single aims or held)
+    done = np.zeros(K, dtype=bool)  # fields final (single aims)
+    reach_out, sing = np.zeros(K, dtype=bool), np.zeros(K, dtype=bool)
+    previous = None
+    fast = _candidates(chain, sc.yaw_outer, found)
+    (ly, hy), (lp, hp) = chain.limits
+    for i in range(K):
+        j = int(index[i])
+        chosen = None
+        if unsure[i] or singular_axis[i]:
+            pass
+        elif fast is not None:
+            cands = [(c[0][i], c[1][i], k) for k, c in enumerate(fast) if c[2][i]]
+            if cands:
+                angles, reachable, _, k = pick(chain, cands, previous)
+                if not reachable:
+                    angles = (min(max(angles[0], ly), hy), min(max(angles[1], lp), hp))
+                chosen = (angles, reachable, k)
+        else:
+            sols = merged(branches, sc.yaw_outer, i)
+            if sols:
+                p = choose(chain, sols, previous, True, t_w[i])
+                chosen = ((p.joint_yaw, p.joint_pitch), p.reachable, p.branch)
+        if chosen is not None:
+            angles, reachable, k = chosen
+            r1, r2, conds = rates[k]
+            c = conds[i]
+            if reachable and c < AIM_SINGULARITY_TOL / _MARGIN:
+                sing[i] = True  # the aim's rates are singular: the previous command held
+                continue
+            if not (reachable and not (c < AIM_SINGULARITY_TOL / _MARGIN
+                                       or c > AIM_SINGULARITY_TOL * _MARGIN)):
+                x = (r1[i], r2[i]) if reachable else (0.0, 0.0)
+                joint[:, i] = angles
+                out[2:, i] = x if sc.yaw_outer else x[::-1]
+                reach_out[i], aimed[i] = not reachable, True
+                previous = (float(angles[0]), float(angles[1]))
+                continue
+        one = _aimed(rig, states[j], targets[j], v, previous, series, j)  # the single aim
+        if one is None:
+            sing[i] = True
+            continue
+        out[:, i], reach_out[i], previous = one[0], one[1], one[2]
+        done[i] = True
+    out[0] = np.where(aimed, solver.yaw_for_joint(sub, joint[0]), out[0])
+    out[1] = np.where(aimed, joint[1], out[1])
+    held = tuple(min(max(0.0, lo), hi) for lo, hi in chain.limits)  # before any aim
+    for i in np.flatnonzero(sing):
+        if not (aimed[:i] | done[:i]).any():
+            one_state = with_gimbal(states, index[i:i + 1])
+            out[0, i] = float(solver.yaw_for_joint(one_state, [held[0]])[0])
+            out[1, i] = held[1]
+        else:
+            out[:2, i] = out[:2, i - 1]
+        out[2:, i] = 0.0
+    commanded = with_gimbal(states, index, *out)
+    _verify(rig, commanded, t_w, v, aimed & ~reach_out)
+    return Commands(index=index, t=np.asarray(series.t)[index],
+                    **{k: out[n].copy() for n, k in enumerate(_GIMBAL)},
+                    out_of_reach=reach_out, singular=sing, states=commanded, rig=rig)
+
+
+def _verify(rig: Rig, commanded: StateBatch, t_w: np.ndarray, v: np.ndarray,
+            which: np.ndarray) -> None:
+    """The aim's verification of the aimed commands, through the batch path."""
+    if not which.any():
+        return
+    m = batch_motion(rig, commanded, frames=("optical",), limits="ignore")
+    P, Pd = _in_optical(m, t_w, v)
+    axis = np.hypot(P[:, 0], P[:, 1]) / np.maximum(1.0, np.linalg.norm(P, axis=1))
+    cross = np.hypot(Pd[:, 0], Pd[:, 1]) / np.maximum(1.0, np.linalg.norm(Pd, axis=1))
+    bad = which & ~((axis <= AIM_TOL) & (cross <= AIM_TOL) & (P[:, 2] > 0))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise AimError(f"the aim at {t_w[i].tolist()} failed its verification through the "
+                       f"batch path: off-axis {axis[i]:.3g}, cross-axis velocity "
+                       f"{cross[i]:.3g} (tolerance {AIM_TOL:g}); please report it")
