@@ -168,12 +168,13 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     solver = rig.engine.solver
     base = base_of(rig, state)  # the one levelling solve of this aim
     zero = at_zero(rig, base, state)  # the one Pinocchio pass of the solve
-    pointing = solve_pointing(rig, state, t, prev, clamp, base, zero)
+    t_q = zero.local(t)
+    pointing = solve_pointing(rig, state, t, prev, clamp, base, zero, t_q)
     yaw = float(solver.state_yaw(base.level, pointing.joint_yaw, base.lock_yaw, SCALAR))
     rates, cond = ((0.0, 0.0), math.nan)
     if pointing.reachable:
         rates, cond = _rates(rig, zero, (pointing.joint_yaw, pointing.joint_pitch),
-                             pointing.range, t, v)
+                             pointing.range, t_q, v)
     final = aimed_state(state, yaw, pointing.joint_pitch, rates[0], rates[1])
     joints = solver.gimbal(base.level, yaw, pointing.joint_pitch, rates[0], rates[1],
                            base.lock_yaw, SCALAR, limits="ignore" if clamp else None)
@@ -257,8 +258,8 @@ def _previous(previous: Any) -> tuple[float, float] | None:
     return float(a[0]), float(a[1])
 
 
-def _rates(rig: Rig, zero: Zero, joints: tuple[float, float], Z: float, t: np.ndarray,
-           v: np.ndarray) -> tuple[tuple[float, float], float]:
+def _rates(rig: Rig, zero: Zero, joints: tuple[float, float], Z: float,
+           t_q: tuple[float, float, float], v: np.ndarray) -> tuple[tuple[float, float], float]:
     """The state rates zeroing the target's cross-axis velocity in O (module docstring).
 
     The gimbal's base moves as Q does at zero joint rates, plus the core's rate offsets (in Q's
@@ -266,13 +267,12 @@ def _rates(rig: Rig, zero: Zero, joints: tuple[float, float], Z: float, t: np.nd
     result is then verified by :func:`aim` through the reference path, which shares neither.
     """
     sc = zero.screws
-    t_q = zero.local(t)
     tw = zero.twist_q.tolist()
     vq = (zero.R_wq.T @ v).tolist()
     w = tw[3:]
-    base = (tw[0] + w[1] * t_q[2] - w[2] * t_q[1], tw[1] + w[2] * t_q[0] - w[0] * t_q[2],
-            tw[2] + w[0] * t_q[1] - w[1] * t_q[0])  # the velocity of Q's point at t
-    dv = (vq[0] - base[0], vq[1] - base[1], vq[2] - base[2])
+    dv = (vq[0] - tw[0] - w[1] * t_q[2] + w[2] * t_q[1],  # v minus the velocity of Q's point
+          vq[1] - tw[1] - w[2] * t_q[0] + w[0] * t_q[2],  # at the target
+          vq[2] - tw[2] - w[0] * t_q[1] + w[1] * t_q[0])
     gain = rig.engine.solver.rate_gain
     th = joints if sc.yaw_outer else (joints[1], joints[0])
     g = gain if sc.yaw_outer else (gain[1], gain[0])

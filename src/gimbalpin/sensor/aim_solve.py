@@ -37,8 +37,7 @@ is raised. Near it the angles are exact and the rates large but finite.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -76,8 +75,7 @@ _UPRIGHT = 0.5 * math.pi + 1e-12
 SAME_ROOT = 1e-9
 
 
-@dataclass(frozen=True)
-class Base:
+class Base(NamedTuple):
     """What the aim needs of the body at one state, solved once (one levelling per attitude).
 
     Attributes:
@@ -114,8 +112,7 @@ def base_of(rig: Rig, state: State) -> Base:
                 (j.rates[0], j.rates[1]), float(j.rates[2]), state.lock_yaw)
 
 
-@dataclass(frozen=True)
-class Zero:
+class Zero(NamedTuple):
     """The state with both gimbal joints at zero: Q (O there), the screws, Q's motion.
 
     Attributes:
@@ -151,8 +148,7 @@ def at_zero(rig: Rig, base: Base, state: State) -> Zero:
     return Zero(screws_of(rig), M.rotation.copy(), M.translation.copy(), twist)
 
 
-@dataclass(frozen=True)
-class Pointing:
+class Pointing(NamedTuple):
     """The solve's answer: joint angles [rad] (not the state file's, in lock mode).
 
     Attributes:
@@ -327,7 +323,7 @@ def checked_target(chain: GimbalChain, sc: Screws, t_q: Any, ref: tuple[float, f
         SingularityError: the target along the outer axis (``kind="aim"``).
     """
     th = ref if chain.yaw_outer else (ref[1], ref[0])
-    o = optical_origin(sc, th[0], th[1], SCALAR)
+    o = (0.0, 0.0, 0.0) if sc.fixed_centre else optical_origin(sc, th[0], th[1], SCALAR)
     dist = math.dist(t_q, o)
     line, sin_axis = axis_sine(sc, t_q, SCALAR)
     if dist < 1e-9 or line < 1e-9:
@@ -343,7 +339,8 @@ def checked_target(chain: GimbalChain, sc: Screws, t_q: Any, ref: tuple[float, f
 
 def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
                    previous: tuple[float, float] | None = None, clamp: bool = False,
-                   base: Base | None = None, zero: Zero | None = None) -> Pointing:
+                   base: Base | None = None, zero: Zero | None = None,
+                   t_q: tuple[float, float, float] | None = None) -> Pointing:
     """The gimbal joint angles that put ``target_w`` on the optical axis (module docstring).
 
     Args:
@@ -356,6 +353,7 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
             the limits (``reachable`` False) instead of an error.
         base: the state's :func:`base_of`, if the caller has it.
         zero: the state's :func:`at_zero`, if the caller has it.
+        t_q: ``target_w`` in Q (``zero.local(target_w)``), if the caller has it.
 
     Raises:
         SingularityError: the target straight along the outer (yaw) axis, or the stabilizer's
@@ -369,7 +367,7 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
     base = base_of(rig, state) if base is None else base
     zero = at_zero(rig, base, state) if zero is None else zero
     t = np.asarray(target_w, dtype=float)
-    t_q = zero.local(t)
+    t_q = zero.local(t) if t_q is None else t_q
     checked_target(chain, zero.screws, t_q, chain.mid if previous is None else previous, t)
     solutions = merged(roots(zero.screws, t_q, SCALAR), chain.yaw_outer)
     return choose(chain, solutions, previous, clamp, t)

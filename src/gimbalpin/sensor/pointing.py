@@ -40,7 +40,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from functools import cached_property
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -52,7 +53,7 @@ if TYPE_CHECKING:
     from ..motion.engine import Rig
 
 __all__ = ["NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "Branch", "Screws", "axis_sine",
-           "optical_origin", "rate_system", "roots", "screws_of"]
+           "closed_form", "optical_origin", "rate_system", "roots", "screws_of"]
 
 #: Newton stops when a step (|d theta_1| [rad], |dZ| / max(1, Z)) is below this.
 NEWTON_STEP_TOL = 1e-14
@@ -63,7 +64,7 @@ _STALL = 1e-10  # a step this small that stops shrinking is round-off
 Vec = tuple[Any, Any, Any]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Screws:
     """The two gimbal joints' screws in Q (module docstring): unit axes, points on them [m].
 
@@ -71,6 +72,7 @@ class Screws:
         a1, o1: the outer joint's axis and a point of it (its origin), 3-tuples of floats.
         a2, o2: the inner joint's.
         yaw_outer: the yaw joint is the outer one (then (theta_1, theta_2) = (yaw, pitch)).
+        closed: the roots are exact in closed form (:func:`closed_form`).
     """
 
     a1: Vec
@@ -78,6 +80,19 @@ class Screws:
     a2: Vec
     o2: Vec
     yaw_outer: bool
+    closed: bool = False
+
+    @cached_property
+    def fixed_centre(self) -> bool:
+        """O's origin is on both axes (within 1e-14 m): it does not move with the joints."""
+        return math.hypot(*self.o1) < 1e-14 and math.hypot(*self.o2) < 1e-14
+
+    @cached_property
+    def constants(self) -> tuple[Any, ...]:
+        """(e = o1 - o2, a2.o1, a1.a2, |e|^2, a1.e, |o2|^2, h = o2_z, k = a2_z) of the roots."""
+        a1, o1, a2, o2 = self.a1, self.o1, self.a2, self.o2
+        e = (o1[0] - o2[0], o1[1] - o2[1], o1[2] - o2[2])
+        return (e, dot(a2, o1), dot(a1, a2), dot(e, e), dot(a1, e), dot(o2, o2), o2[2], a2[2])
 
 
 def screws_of(rig: Rig) -> Screws:
@@ -102,7 +117,8 @@ def _read_screws(rig: Rig) -> Screws:
         J = data.oMi[joint.joint_id]
         out.append(tuple((Rt @ (J.rotation @ np.array(joint.axis))).tolist()))
         out.append(tuple((Rt @ (J.translation - p)).tolist()))
-    return Screws(out[0], out[1], out[2], out[3], yaw_outer)
+    sc = Screws(out[0], out[1], out[2], out[3], yaw_outer)
+    return Screws(*out, yaw_outer, closed_form(sc))
 
 
 def _funcs(xp: Backend) -> tuple[Any, Any, Any]:
@@ -125,8 +141,7 @@ def _cross(a: Vec, b: Vec) -> Vec:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@dataclass(frozen=True)
-class Branch:
+class Branch(NamedTuple):
     """One seed's root (floats, or (N,) arrays): joint angles [rad], depth Z [m], a mask.
 
     Attributes:
@@ -159,22 +174,39 @@ def roots(sc: Screws, t: Vec, xp: Backend) -> list[Branch]:
     not followed (``ok`` False). Roots may repeat (the caller merges them).
     """
     cos, sin, acos = _funcs(xp)
-    a1, o1, a2, o2 = sc.a1, sc.o1, sc.a2, sc.o2
-    r = (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2])
-    ar = dot(a1, r)
-    rp = (r[0] - ar * a1[0], r[1] - ar * a1[1], r[2] - ar * a1[2])
-    ax = _cross(a1, r)
-    e = (o1[0] - o2[0], o1[1] - o2[1], o1[2] - o2[2])
+    a1, o1, a2 = sc.a1, sc.o1, sc.a2
+    e, a2o1, a1a2, ee, a1e, o2sq, h, k = sc.constants
+    r0, r1, r2 = t[0] - o1[0], t[1] - o1[1], t[2] - o1[2]
+    ar = a1[0] * r0 + a1[1] * r1 + a1[2] * r2
+    rp = (r0 - ar * a1[0], r1 - ar * a1[1], r2 - ar * a1[2])
+    ax = (a1[1] * r2 - a1[2] * r1, a1[2] * r0 - a1[0] * r2, a1[0] * r1 - a1[1] * r0)
     # (I): A + B c + C s = k Z;  (II): E + F c + G s = Z^2 - 2 h Z + |o2|^2
-    A = dot(a2, o1) + ar * dot(a1, a2)
+    A = a2o1 + ar * a1a2
     B, C = dot(a2, rp), -dot(a2, ax)
-    E = dot(e, e) + dot(r, r) + 2.0 * ar * dot(a1, e)
+    E = ee + r0 * r0 + r1 * r1 + r2 * r2 + 2.0 * ar * a1e
     F, G = 2.0 * dot(e, rp), -2.0 * dot(e, ax)
-    k, h, o2sq = a2[2], o2[2], dot(o2, o2)
     R = xp.sqrt(B * B + C * C)
     phi = xp.atan2(C, B)
-    Z0 = h + xp.sqrt(xp.abs(h * h - o2sq + E))
+    coef = (A, B, C, E, F, G, k, h, o2sq)
     out = []
+    scalar = xp is SCALAR
+    if sc.closed:
+        meet = _meet(sc)
+        for Z, zok in _depths(h * h - o2sq + E, h, xp) if meet else [(None, True)]:
+            if scalar and meet and not Z > 0.0:
+                continue  # behind the camera
+            for branch in (1.0, -1.0):
+                x = ((0.0 if Z is None else k * Z) - A) / R
+                th = phi + branch * acos(_clip1(x, xp))
+                roots_z = ([(Z, zok)] if Z is not None else
+                           _depths(h * h - o2sq + E + F * cos(th) + G * sin(th), h, xp))
+                for z, ok in roots_z:
+                    ok = ok & (xp.abs(x) <= 1.0 + 1e-12) & (z > 0.0)
+                    if not scalar or ok:
+                        one = 1 if scalar else np.ones(np.shape(th), dtype=int)
+                        out.append(_finish(sc, t, Branch(th, 0.0, z, ok, one), xp))
+        return out
+    Z0 = h + xp.sqrt(xp.abs(h * h - o2sq + E))
     for branch in (1.0, -1.0):
         th = phi + branch * acos(_clip1((k * Z0 - A) / R, xp))
         D = h * h - o2sq + E + F * cos(th) + G * sin(th)
@@ -182,10 +214,31 @@ def roots(sc: Screws, t: Vec, xp: Backend) -> list[Branch]:
             Z = h + sign * xp.sqrt(xp.abs(D))
             if xp is SCALAR and not Z > 0.0:
                 continue  # behind the camera (one float: not followed)
-            b = _newton(th, Z, (A, B, C, E, F, G, k, h, o2sq), Z > 0.0, xp)
+            b = _newton(th, Z, coef, Z > 0.0, xp)
             if xp is not SCALAR or b.ok:
                 out.append(_finish(sc, t, b, xp))
     return out
+
+
+def _meet(sc: Screws) -> bool:
+    """The two joint axes meet at o_1 = o_2 (within 1e-14 m): (II) does not involve theta_1."""
+    return math.dist(sc.o1, sc.o2) < 1e-14
+
+
+def closed_form(sc: Screws) -> bool:
+    """The roots are exact in closed form: (I) and (II) decouple (module docstring).
+
+    They do where the axes meet (o_1 = o_2), or the optical axis is square to the inner one
+    (|k| < 1e-14).
+    """
+    return _meet(sc) or abs(sc.a2[2]) < 1e-14
+
+
+def _depths(D: Any, h: Any, xp: Backend) -> list[tuple[Any, Any]]:
+    """Z = h +- sqrt(D), the roots of (II) in Z, each with whether it is real."""
+    ok = D >= -1e-12 * (1.0 + xp.abs(h * h))
+    r = xp.sqrt(xp.abs(D))
+    return [(h + r, ok), (h - r, ok)]
 
 
 def _step(th: Any, Z: Any, coef: tuple[Any, ...], cos: Any, sin: Any
@@ -293,17 +346,15 @@ def rate_system(sc: Screws, t: Vec, theta1: Any, theta2: Any, Z: Any,
     """
     cos, sin, _ = _funcs(xp)
     c1, s1 = cos(theta1), sin(theta1)
-    c2, s2 = cos(theta2), sin(theta2)
     a1, o1 = sc.a1, sc.o1
     w2 = _rot(a1, c1, s1, sc.a2)
     m = _rot(a1, c1, s1, (sc.o2[0] - o1[0], sc.o2[1] - o1[1], sc.o2[2] - o1[2]))
-    col1 = _cross(a1, (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2]))
-    col2 = _cross(w2, (t[0] - o1[0] - m[0], t[1] - o1[1] - m[1], t[2] - o1[2] - m[2]))
-    x = _rot(a1, c1, s1, _rot(sc.a2, c2, s2, (1.0, 0.0, 0.0)))  # O's x and y axes in Q
-    y = _rot(a1, c1, s1, _rot(sc.a2, c2, s2, (0.0, 1.0, 0.0)))
-    m00, m01 = gain[0] * dot(x, col1), gain[1] * dot(x, col2)
-    m10, m11 = gain[0] * dot(y, col1), gain[1] * dot(y, col2)
-    r0, r1 = dot(x, dv), dot(y, dv)
-    det = m00 * m11 - m01 * m10
+    c1v = _cross(a1, (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2]))
+    c2v = _cross(w2, (t[0] - o1[0] - m[0], t[1] - o1[1] - m[1], t[2] - o1[2] - m[2]))
+    z = _rot(a1, c1, s1, _rot(sc.a2, cos(theta2), sin(theta2), (0.0, 0.0, 1.0)))  # O's axis
+    # in the plane across the axis: dv = x1 c1v + x2 c2v (Cramer; z . (a x b) is the 2x2 det
+    # of a, b in any orthonormal basis (x, y) of that plane)
+    det = dot(z, _cross(c1v, c2v))
     safe = xp.where(det != 0.0, det, 1.0)
-    return ((r0 * m11 - m01 * r1) / safe, (m00 * r1 - r0 * m10) / safe), xp.abs(det) / (Z * Z)
+    x1, x2 = dot(z, _cross(dv, c2v)) / safe, dot(z, _cross(c1v, dv)) / safe
+    return (x1 / gain[0], x2 / gain[1]), xp.abs(gain[0] * gain[1] * det) / (Z * Z)
