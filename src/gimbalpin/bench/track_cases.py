@@ -1,10 +1,12 @@
 """Case (h): the camera as a sensor. ``track`` per sample against the batch path per sample.
 
-* ``f-aim``: one :func:`gimbalpin.aim` (angles by Newton, feed-forward rates, verification)
-  against one :func:`gimbalpin.camera_motion` of the same state (the reference path it calls).
-* ``f-track``: :func:`gimbalpin.flight.track.track_flight` (commands at 10 Hz on 50 Hz samples
+* ``h-aim``: one :func:`gimbalpin.aim` (exact angles, feed-forward rates, the verification
+  through Pinocchio's kinematics of O) against one :func:`gimbalpin.camera_motion` of the same
+  state; issue 16's target: within 3x. ``h-aim-motion``: the same aim with its ``motion``
+  (every frame of the reference path, built when first read) read too.
+* ``h-track``: :func:`gimbalpin.flight.track.track_flight` (commands at 10 Hz on 50 Hz samples
   and both simulated gimbals) per sample, against :func:`gimbalpin.batch_motion` of the same
-  states per sample.
+  states per sample; issue 16's target: within 10x.
 
 Both check first that the candidate agrees with the reference path: the aimed target on the
 principal point at every command sample (1e-6 px), and the simulated gimbal's pixel of a few
@@ -73,14 +75,20 @@ def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
     c, b = pair(lambda: track_flight(rig, series, TARGET),
                 lambda: batch_motion(rig, states, frames=("camera", "optical")), 1, repeats)
     st = states[n // 2]
-    ca, cb = pair(lambda: aim(rig, st, TARGET), lambda: camera_motion(rig, st),
-                  20 if quick else 100, repeats)
+    inner = 20 if quick else 100
+    ca, cb = pair(lambda: aim(rig, st, TARGET), lambda: camera_motion(rig, st), inner, repeats)
+    cm, cb2 = pair(lambda: aim(rig, st, TARGET).motion, lambda: camera_motion(rig, st), inner,
+                   repeats)
     k = len(result.commands)
     return [
         {"case": "h", "key": "h-aim", "what": "one aim (angles, rates, verified) vs one "
-         "camera_motion", "candidate_us": ca * 1e6, "baseline_us": cb * 1e6, "ratio": ca / cb},
+         "camera_motion", "candidate_us": ca * 1e6, "baseline_us": cb * 1e6, "ratio": ca / cb,
+         "target": 3.0},
+        {"case": "h", "key": "h-aim-motion", "what": "one aim with its motion (every frame) "
+         "read vs one camera_motion", "candidate_us": cm * 1e6, "baseline_us": cb2 * 1e6,
+         "ratio": cm / cb2},
         {"case": "h", "key": "h-track", "n": n, "commands": k,
          "what": f"track, {n} samples ({k} commands) vs the batch path, per sample",
          "candidate_us_per_state": c / n * 1e6, "baseline_us_per_state": b / n * 1e6,
-         "ratio": c / b},
+         "ratio": c / b, "target": 10.0},
     ]
