@@ -55,7 +55,7 @@ def orbit_flight(n: int, rate: float = 50.0) -> FlightSeries:
 def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
     """(h) the aim and the track (module docstring)."""
     rig = Rig.default()
-    n = 1000 if quick else 5000
+    n = 5000  # the N of the target (issue 16), in the quick run too
     series = orbit_flight(n)
     result = track_flight(rig, series, TARGET)
     for name in ("angles_only", "feedforward"):

@@ -230,16 +230,15 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
     unsure = ((line < reach + 1e-6) | ((sine > AIM_SINGULARITY_TOL / _MARGIN)
                                          & (sine < AIM_SINGULARITY_TOL * _MARGIN))).tolist()
     singular_axis = (sine < AIM_SINGULARITY_TOL).tolist()
-    out = np.zeros((4, K))
-    joint = np.zeros((2, K))
-    aimed = np.zeros(K, dtype=bool)  # by this module (the rest: single aims or held)
-    done = np.zeros(K, dtype=bool)  # fields final (single aims)
-    reach_out, sing = np.zeros(K, dtype=bool), np.zeros(K, dtype=bool)
+    # per command: its fields (yaw: the joint's where aimed here), how it was decided
+    rows: list[tuple[float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0)] * K
+    kind = [""] * K  # "aimed" here, "single" (the single aim), "held" (singular)
+    reach_out = [False] * K
     previous = None
     fast = _candidates(chain, sc.yaw_outer, found)
     (ly, hy), (lp, hp) = chain.limits
-    for i in range(K):
-        j = int(index[i])
+    low, high = AIM_SINGULARITY_TOL / _MARGIN, AIM_SINGULARITY_TOL * _MARGIN
+    for i, j in enumerate(index.tolist()):
         chosen = None
         if unsure[i] or singular_axis[i]:
             pass
@@ -259,34 +258,36 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
             angles, reachable, k = chosen
             r1, r2, conds = rates[k]
             c = conds[i]
-            if reachable and c < AIM_SINGULARITY_TOL / _MARGIN:
-                sing[i] = True  # the aim's rates are singular: the previous command held
+            if reachable and c < low:
+                kind[i] = "held"  # the aim's rates are singular: the previous command held
                 continue
-            if not (reachable and not (c < AIM_SINGULARITY_TOL / _MARGIN
-                                       or c > AIM_SINGULARITY_TOL * _MARGIN)):
+            if not reachable or c > high:  # (else near the threshold, or NaN: single aim)
                 x = (r1[i], r2[i]) if reachable else (0.0, 0.0)
-                joint[:, i] = angles
-                out[2:, i] = x if sc.yaw_outer else x[::-1]
-                reach_out[i], aimed[i] = not reachable, True
+                if not sc.yaw_outer:
+                    x = (x[1], x[0])
+                rows[i] = (angles[0], angles[1], x[0], x[1])
+                kind[i], reach_out[i] = "aimed", not reachable
                 previous = (float(angles[0]), float(angles[1]))
                 continue
         one = _aimed(rig, states[j], targets[j], v, previous, series, j)  # the single aim
         if one is None:
-            sing[i] = True
+            kind[i] = "held"
             continue
-        out[:, i], reach_out[i], previous = one[0], one[1], one[2]
-        done[i] = True
-    out[0] = np.where(aimed, solver.yaw_for_joint(sub, joint[0]), out[0])
-    out[1] = np.where(aimed, joint[1], out[1])
+        rows[i], reach_out[i], previous, kind[i] = one[0], one[1], one[2], "single"
+    out = np.array(rows, dtype=float).T.copy()
+    aimed = np.array([x == "aimed" for x in kind])
+    sing = np.array([x == "held" for x in kind])
+    out[0] = np.where(aimed, solver.yaw_for_joint(sub, out[0]), out[0])
     held = tuple(min(max(0.0, lo), hi) for lo, hi in chain.limits)  # before any aim
     for i in np.flatnonzero(sing):
-        if not (aimed[:i] | done[:i]).any():
+        if not (~sing[:i]).any():
             one_state = with_gimbal(states, index[i:i + 1])
             out[0, i] = float(solver.yaw_for_joint(one_state, [held[0]])[0])
             out[1, i] = held[1]
         else:
             out[:2, i] = out[:2, i - 1]
         out[2:, i] = 0.0
+    reach_out = np.array(reach_out, dtype=bool)
     commanded = with_gimbal(states, index, *out)
     _verify(rig, commanded, t_w, v, aimed & ~reach_out)
     return Commands(index=index, t=np.asarray(series.t)[index],
