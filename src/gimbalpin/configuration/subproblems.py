@@ -18,7 +18,7 @@ from typing import Any
 
 from ..backend import Backend
 
-__all__ = ["angle_about", "dot", "two_cones"]
+__all__ = ["angle_about", "cross", "dot", "two_cones"]
 
 Vec = tuple[Any, Any, Any]
 
@@ -26,6 +26,11 @@ Vec = tuple[Any, Any, Any]
 def dot(a: Vec, b: Vec) -> Any:
     """A . b on components."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a: Vec, b: Vec) -> Vec:
+    """A x b on components (floats, or (N,) arrays: the aim's pointing solve)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def angle_about(w: Vec, u: Vec, v: Vec, xp: Backend) -> tuple[Any, Any, Any]:

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..backend import ARRAY
+from ..configuration.subproblems import cross
 from ..conventions import STATE_FIELDS
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..motion.batch import batch_motion
@@ -211,9 +212,7 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
     R, tw = zero.R_wf, zero.twist_local
     t_q = np.einsum("nji,nj->in", R, t_w - zero.p_f_w)
     w = tw[:, 3:].T
-    dv = np.einsum("nji,j->in", R, v) - tw[:, :3].T - np.array(
-        (w[1] * t_q[2] - w[2] * t_q[1], w[2] * t_q[0] - w[0] * t_q[2],
-         w[0] * t_q[1] - w[1] * t_q[0]))
+    dv = np.einsum("nji,j->in", R, v) - tw[:, :3].T - np.array(cross(w, t_q))
     tq, dvq = (t_q[0], t_q[1], t_q[2]), (dv[0], dv[1], dv[2])
     gain = solver.rate_gain if sc.yaw_outer else solver.rate_gain[::-1]
     with np.errstate(all="ignore"):

@@ -43,6 +43,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..backend import SCALAR
+from ..configuration.subproblems import cross
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..inputs import as_vector
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
@@ -183,19 +184,19 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     q, qd = np.array(q), np.array(qd)
     P, Pd = _verified(rig, q, qd, t, v)
     axis_error = math.hypot(P[0], P[1]) / max(1.0, math.sqrt(P[0] ** 2 + P[1] ** 2 + P[2] ** 2))
-    cross = math.hypot(Pd[0], Pd[1]) / max(1.0, math.sqrt(Pd[0] ** 2 + Pd[1] ** 2
+    across = math.hypot(Pd[0], Pd[1]) / max(1.0, math.sqrt(Pd[0] ** 2 + Pd[1] ** 2
                                                           + Pd[2] ** 2))
-    if pointing.reachable and not (axis_error <= AIM_TOL and cross <= AIM_TOL and P[2] > 0):
+    if pointing.reachable and not (axis_error <= AIM_TOL and across <= AIM_TOL and P[2] > 0):
         raise AimError(f"the aim at {t.tolist()} failed its verification through "
                        f"the reference path: off-axis {axis_error:.3g}, cross-axis velocity "
-                       f"{cross:.3g} (tolerance {AIM_TOL:g}); please report it")
+                       f"{across:.3g} (tolerance {AIM_TOL:g}); please report it")
     joint_rates = joints.rates
     return AimResult(
         state=final, q=q, v=qd, rig=rig, target_w=t, target_velocity_w=v,
         joint_yaw=pointing.joint_yaw, joint_pitch=pointing.joint_pitch,
         joint_yaw_rate=float(joint_rates[2]), joint_pitch_rate=float(joint_rates[3]),
         reachable=pointing.reachable, alternative=pointing.alternative, range=float(P[2]),
-        axis_error=axis_error, cross_axis_velocity=cross, conditioning=cond,
+        axis_error=axis_error, cross_axis_velocity=across, conditioning=cond,
         iterations=pointing.iterations)
 
 
@@ -237,11 +238,8 @@ def _verified(rig: Rig, q: np.ndarray, v: np.ndarray, t: np.ndarray, vt: np.ndar
     tw = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.tolist()
     P = (M.rotation.T @ (t - M.translation)).tolist()
     a = (M.rotation.T @ vt).tolist()
-    w = tw[3:]
-    Pd = [a[0] - tw[0] - (w[1] * P[2] - w[2] * P[1]),
-          a[1] - tw[1] - (w[2] * P[0] - w[0] * P[2]),
-          a[2] - tw[2] - (w[0] * P[1] - w[1] * P[0])]
-    return P, Pd
+    wp = cross(tw[3:], P)
+    return P, [a[0] - tw[0] - wp[0], a[1] - tw[1] - wp[1], a[2] - tw[2] - wp[2]]
 
 
 def _previous(previous: Any) -> tuple[float, float] | None:
@@ -269,10 +267,8 @@ def _rates(rig: Rig, zero: Zero, joints: tuple[float, float], Z: float,
     sc = zero.screws
     tw = zero.twist_q.tolist()
     vq = (zero.R_wq.T @ v).tolist()
-    w = tw[3:]
-    dv = (vq[0] - tw[0] - w[1] * t_q[2] + w[2] * t_q[1],  # v minus the velocity of Q's point
-          vq[1] - tw[1] - w[2] * t_q[0] + w[0] * t_q[2],  # at the target
-          vq[2] - tw[2] - w[0] * t_q[1] + w[1] * t_q[0])
+    wt = cross(tw[3:], t_q)  # v minus the velocity of Q's point at the target:
+    dv = (vq[0] - tw[0] - wt[0], vq[1] - tw[1] - wt[1], vq[2] - tw[2] - wt[2])
     gain = rig.engine.solver.rate_gain
     th = joints if sc.yaw_outer else (joints[1], joints[0])
     g = gain if sc.yaw_outer else (gain[1], gain[0])

@@ -47,7 +47,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..backend import SCALAR, Backend
-from ..configuration.subproblems import angle_about, dot
+from ..configuration.subproblems import angle_about, cross, dot
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
@@ -132,13 +132,9 @@ def _clip1(x: Any, xp: Backend) -> Any:
 def _rot(a: Vec, c: Any, s: Any, v: Vec) -> Vec:
     """Rot(a, theta) v for the unit axis a, given c = cos theta, s = sin theta (Rodrigues)."""
     d = dot(a, v)
-    x = (a[1] * v[2] - a[2] * v[1], a[2] * v[0] - a[0] * v[2], a[0] * v[1] - a[1] * v[0])
+    x = cross(a, v)
     return (c * v[0] + s * x[0] + (1.0 - c) * d * a[0], c * v[1] + s * x[1] + (1.0 - c) * d * a[1],
             c * v[2] + s * x[2] + (1.0 - c) * d * a[2])
-
-
-def _cross(a: Vec, b: Vec) -> Vec:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 class Branch(NamedTuple):
@@ -162,7 +158,7 @@ def axis_sine(sc: Screws, t: Vec, xp: Backend) -> tuple[Any, Any]:
     """(|t - o_1| [m], the sine of the angle between the outer axis and t - o_1)."""
     r = (t[0] - sc.o1[0], t[1] - sc.o1[1], t[2] - sc.o1[2])
     n = xp.sqrt(dot(r, r))
-    x = _cross(sc.a1, r)
+    x = cross(sc.a1, r)
     return n, xp.sqrt(dot(x, x)) / xp.where(n > 0.0, n, 1.0)
 
 
@@ -349,12 +345,12 @@ def rate_system(sc: Screws, t: Vec, theta1: Any, theta2: Any, Z: Any,
     a1, o1 = sc.a1, sc.o1
     w2 = _rot(a1, c1, s1, sc.a2)
     m = _rot(a1, c1, s1, (sc.o2[0] - o1[0], sc.o2[1] - o1[1], sc.o2[2] - o1[2]))
-    c1v = _cross(a1, (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2]))
-    c2v = _cross(w2, (t[0] - o1[0] - m[0], t[1] - o1[1] - m[1], t[2] - o1[2] - m[2]))
+    c1v = cross(a1, (t[0] - o1[0], t[1] - o1[1], t[2] - o1[2]))
+    c2v = cross(w2, (t[0] - o1[0] - m[0], t[1] - o1[1] - m[1], t[2] - o1[2] - m[2]))
     z = _rot(a1, c1, s1, _rot(sc.a2, cos(theta2), sin(theta2), (0.0, 0.0, 1.0)))  # O's axis
     # in the plane across the axis: dv = x1 c1v + x2 c2v (Cramer; z . (a x b) is the 2x2 det
     # of a, b in any orthonormal basis (x, y) of that plane)
-    det = dot(z, _cross(c1v, c2v))
+    det = dot(z, cross(c1v, c2v))
     safe = xp.where(det != 0.0, det, 1.0)
-    x1, x2 = dot(z, _cross(dv, c2v)) / safe, dot(z, _cross(c1v, dv)) / safe
+    x1, x2 = dot(z, cross(dv, c2v)) / safe, dot(z, cross(c1v, dv)) / safe
     return (x1 / gain[0], x2 / gain[1]), xp.abs(gain[0] * gain[1] * det) / (Z * Z)
