@@ -1,11 +1,11 @@
 """The camera as a sensor: what the rig's camera sees move, and where it must look.
 
-:mod:`.aim` (with :mod:`.aim_solve`) the gimbal angles and rates that put a world target on the
-optical axis and keep it there; :mod:`.locate` the world point a pixel sees on a ground plane,
-and its velocity from the pixel's. :mod:`.flow` is the image velocity of every pixel of a depth
-image (the flow field, split into its rotational and translational parts), :mod:`.ground` the
-depth image of a ground plane, :mod:`.blur` the motion blur of an exposure, :mod:`.depth_files`
-the depth images of depth cameras (a float ``.npy`` in metres, a 16-bit PNG in millimetres),
-:mod:`.flow_plot` their picture. Frames and units: README, "Frames and conventions", "The
-camera as a sensor" and "Image motion over the whole frame".
+:mod:`.aim` (with :mod:`.aim_solve` and :mod:`.pointing`) the gimbal angles and rates that put a
+world target on the optical axis and keep it there; :mod:`.locate` the world point a pixel sees
+on a ground plane, and its velocity from the pixel's. :mod:`.flow` is the image velocity of
+every pixel of a depth image (the flow field, split into its rotational and translational
+parts), :mod:`.ground` the depth image of a ground plane, :mod:`.blur` the motion blur of an
+exposure, :mod:`.depth_files` the depth images of depth cameras (a float ``.npy`` in metres, a
+16-bit PNG in millimetres), :mod:`.flow_plot` their picture. Frames and units: README, "Frames
+and conventions", "The camera as a sensor" and "Image motion over the whole frame".
 """
