@@ -100,6 +100,17 @@ class AimResult:
     iterations: int
     rig: Rig = field(repr=False, compare=False, kw_only=True)
 
+    @classmethod
+    def _of(cls, **fields: Any) -> AimResult:
+        """An AimResult of every field at once (the aim's own, complete and checked).
+
+        A frozen dataclass's ``__init__`` sets its 17 fields one ``object.__setattr__`` at a
+        time (2.5 us here, 3% of an aim).
+        """
+        out = object.__new__(cls)
+        out.__dict__.update(fields)
+        return out
+
     @cached_property
     def motion(self) -> CameraMotion:
         """The reference path's motion of every frame at the aimed (q, v) (built once)."""
@@ -191,7 +202,7 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
                        f"the reference path: off-axis {axis_error:.3g}, cross-axis velocity "
                        f"{across:.3g} (tolerance {AIM_TOL:g}); please report it")
     joint_rates = joints.rates
-    return AimResult(
+    return AimResult._of(
         state=final, q=q, v=qd, rig=rig, target_w=t, target_velocity_w=v,
         joint_yaw=pointing.joint_yaw, joint_pitch=pointing.joint_pitch,
         joint_yaw_rate=float(joint_rates[2]), joint_pitch_rate=float(joint_rates[3]),
@@ -236,8 +247,8 @@ def _verified(rig: Rig, q: np.ndarray, v: np.ndarray, t: np.ndarray, vt: np.ndar
     pin.forwardKinematics(model, data, q, v)
     M = pin.updateFramePlacement(model, data, fid)
     tw = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.tolist()
-    P = (M.rotation.T @ (t - M.translation)).tolist()
-    a = (M.rotation.T @ vt).tolist()
+    P = M.actInv(t).tolist()  # R_wo^T (t - p_o)
+    a = (vt @ M.rotation).tolist()  # R_wo^T vt
     wp = cross(tw[3:], P)
     return P, [a[0] - tw[0] - wp[0], a[1] - tw[1] - wp[1], a[2] - tw[2] - wp[2]]
 
@@ -266,7 +277,7 @@ def _rates(rig: Rig, zero: Zero, joints: tuple[float, float], Z: float,
     """
     sc = zero.screws
     tw = zero.twist_q.tolist()
-    vq = (zero.R_wq.T @ v).tolist()
+    vq = (v @ zero.M_wq.rotation).tolist()  # R_wq^T v
     wt = cross(tw[3:], t_q)  # v minus the velocity of Q's point at the target:
     dv = (vq[0] - tw[0] - wt[0], vq[1] - tw[1] - wt[1], vq[2] - tw[2] - wt[2])
     gain = rig.engine.solver.rate_gain

@@ -117,19 +117,18 @@ class Zero(NamedTuple):
 
     Attributes:
         screws: the joints' :class:`~gimbalpin.sensor.pointing.Screws` in Q.
-        R_wq: (3, 3) Q's rotation to W; p_q_w: (3,) its origin in W [m].
+        M_wq: ``pin.SE3`` W_M_Q: Q's rotation to W and its origin in W [m].
         twist_q: (6,) [v; omega] of Q in Q (``pin.LOCAL``) at the body's motion, the core's
             stabilizer rates and the gimbal joints' rates at zero state gimbal rates.
     """
 
     screws: Screws
-    R_wq: np.ndarray
-    p_q_w: np.ndarray
+    M_wq: Any
     twist_q: np.ndarray
 
     def local(self, p_w: np.ndarray) -> tuple[float, float, float]:
         """A point of W [m] in Q's coordinates, as floats."""
-        x = (self.R_wq.T @ (p_w - self.p_q_w)).tolist()
+        x = self.M_wq.actInv(p_w).tolist()
         return x[0], x[1], x[2]
 
 
@@ -145,7 +144,7 @@ def at_zero(rig: Rig, base: Base, state: State) -> Zero:
     pin.forwardKinematics(model, data, np.array(q), np.array(v))
     M = pin.updateFramePlacement(model, data, fid)
     twist = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.copy()
-    return Zero(screws_of(rig), M.rotation.copy(), M.translation.copy(), twist)
+    return Zero(screws_of(rig), M.copy(), twist)
 
 
 class Pointing(NamedTuple):
