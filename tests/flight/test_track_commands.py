@@ -14,7 +14,7 @@ import pytest
 import gimbalpin as gp
 import gimbalpin.flight.track_commands as tc
 from gimbalpin.bench.track_cases import TARGET, orbit_flight
-from gimbalpin.errors import InvalidInputError, SingularityError
+from gimbalpin.errors import AimError, InvalidInputError, SingularityError
 from gimbalpin.flight.replay import FlightSeries
 from gimbalpin.flight.track import _command_samples
 from gimbalpin.flight.track_commands import track_commands
@@ -162,3 +162,23 @@ def test_a_stabilizer_singularity_at_a_command_names_its_sample():
     with pytest.raises(gp.SingularityError) as err:
         gp.track_flight(gp.Rig.default(), series, [5.0, 5.0, 0.0], command_rate=10.0)
     assert err.value.index == 4 and err.value.kind == "stabilizer"
+
+
+@pytest.mark.parametrize("standalone", [True, False])
+def test_a_wrong_command_fails_the_verification(orbit, monkeypatch, standalone):
+    """The aims decided over arrays are verified (alone, or on track's feedforward gimbal)."""
+    real = tc.rate_system
+
+    def wrong(*args):
+        (x1, x2), cond = real(*args)
+        return (x1 + 1e-3, x2), cond
+
+    monkeypatch.setattr(tc, "rate_system", wrong)
+    rig = gp.Rig.default()
+    with pytest.raises(AimError, match="verification"):
+        if standalone:
+            t = np.asarray(orbit.t)
+            track_commands(rig, orbit, np.asarray(TARGET) + 0 * t[:, None], np.zeros(3),
+                           _command_samples(t, 10.0))
+        else:
+            gp.track_flight(rig, orbit, TARGET)

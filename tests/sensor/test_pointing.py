@@ -260,3 +260,20 @@ def test_the_roots_over_arrays_equal_the_roots_of_each(name):
         for x, y in zip(one, many, strict=True):
             assert abs(x[0] - y[0]) < 1e-12 and abs(x[1] - y[1]) < 1e-12
             assert abs(x[3] - y[3]) < 1e-12 * max(1.0, abs(x[3]))
+
+
+def test_a_wrong_solve_fails_the_aims_verification(monkeypatch):
+    """The verification shares neither the screws nor the roots: a wrong rate is caught."""
+    import gimbalpin.sensor.aim as aim_module
+    from gimbalpin.errors import AimError
+
+    real = aim_module.rate_system
+
+    def wrong(*args):
+        (x1, x2), cond = real(*args)
+        return (x1, x2 + 1e-4), cond
+
+    monkeypatch.setattr(aim_module, "rate_system", wrong)
+    state = gp.State.from_rpy([0, 0, 20], [0.1, -0.05, 0.4], [2, 1, 0])
+    with pytest.raises(AimError, match="verification"):
+        gp.aim(gp.Rig.default(), state, [3.0, 2.0, 0.0])

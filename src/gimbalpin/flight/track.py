@@ -42,7 +42,7 @@ from ..motion.batch import batch_motion
 from ..motion.optics import project
 from ..motion.points import point_position
 from .series import name_the_row
-from .track_commands import Commands, track_commands, with_gimbal
+from .track_commands import Commands, track_commands, verify_commands, with_gimbal
 
 if TYPE_CHECKING:
     from ..model.camera import Intrinsics
@@ -183,7 +183,7 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
         raise InvalidInputError("command_rate", "a positive rate [Hz]", repr(command_rate))
     t = np.asarray(series.t, dtype=float)
     targets = p0 + t[:, None] * v
-    commands = track_commands(rig, series, targets, v, _command_samples(t, rate))
+    commands = track_commands(rig, series, targets, v, _command_samples(t, rate), verify=False)
     of = np.searchsorted(commands.index, np.arange(len(t)), side="right") - 1
     dt = t - commands.t[of]
     cmd = {k: getattr(commands, k)[of] for k in _GIMBAL}
@@ -195,19 +195,25 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
                         cmd["gimbal_yaw_rate"], cmd["gimbal_pitch_rate"]),
     }
     k = rig.intrinsics
-    sims = {name: _simulate(rig, series, f, targets, commands.out_of_reach[of],
-                            commands.singular[of], k) for name, f in fields.items()}
+    sims, optical = {}, {}
+    for name, f in fields.items():
+        sims[name], optical[name] = _simulate(rig, series, f, targets,
+                                              commands.out_of_reach[of], commands.singular[of], k)
+    # the feedforward gimbal at a command's sample is the commanded state: the aims' check
+    verify_commands(commands, optical["feedforward"], commands.index, targets[commands.index],
+                    v)
     return TrackResult(series=series, target_w=targets, target_velocity_w=v, command_rate=rate,
                        commands=commands, command_of_sample=of, intrinsics=k, **sims)
 
 
 def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
               targets: np.ndarray, out_of_reach: np.ndarray, singular: np.ndarray,
-              k: Intrinsics) -> Simulation:
-    """One strategy's gimbal at every sample, clamped to the limits, and its pixel error.
+              k: Intrinsics) -> tuple[Simulation, Any]:
+    """One strategy's gimbal at every sample, clamped to the limits, its pixel error, and O.
 
-    The limits are the configuration core's ``"clamp"`` policy where the rig enforces them
-    (the joints' angles clipped, which ones reported), else ignored.
+    Returns (the :class:`Simulation`, the batch path's O at every sample). The limits are the
+    configuration core's ``"clamp"`` policy where the rig enforces them (the joints' angles
+    clipped, which ones reported), else ignored.
     """
     states = series.states
     yaw, pitch, yaw_rate, pitch_rate = fields
@@ -231,7 +237,7 @@ def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
     return Simulation(gimbal_yaw=np.asarray(yaw, dtype=float), gimbal_pitch=np.asarray(pitch),
                       gimbal_yaw_rate=np.asarray(yaw_rate), gimbal_pitch_rate=pitch_rate,
                       pixel=uv, pixel_error=err, behind=behind, outside=~behind & ~inside,
-                      out_of_reach=out_of_reach | clamped, singular=singular)
+                      out_of_reach=out_of_reach | clamped, singular=singular), motion.optical
 
 
 def write_track_csv(path: str | os.PathLike[str], result: TrackResult) -> Path:

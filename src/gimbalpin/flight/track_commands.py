@@ -57,7 +57,7 @@ if TYPE_CHECKING:
     from ..motion.gimbal import GimbalChain
     from .replay import FlightSeries
 
-__all__ = ["Commands", "track_commands"]
+__all__ = ["Commands", "track_commands", "verify_commands", "with_gimbal"]
 
 _TWO_PI = 2.0 * math.pi
 _GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
@@ -74,6 +74,8 @@ class Commands:
         gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: (K,) the command.
         out_of_reach: (K,) clamped to the joint limits; singular: (K,) the previous one held.
         states: the K commanded states (the samples' states with the command's gimbal fields).
+        unverified: (K,) the commands decided over arrays within the limits, whose aim's
+            verification is :func:`verify_commands`'s (done unless ``verify=False``).
         motions: the reference path's motion at each command (for the MAVLink commands),
             built when first read.
     """
@@ -87,6 +89,7 @@ class Commands:
     out_of_reach: np.ndarray
     singular: np.ndarray
     states: StateBatch
+    unverified: np.ndarray
     rig: Rig = field(repr=False, kw_only=True)
 
     def __len__(self) -> int:
@@ -169,19 +172,25 @@ def _wrapped(x: np.ndarray) -> np.ndarray:
     return x - _TWO_PI * np.rint(x / _TWO_PI)
 
 
-def _in_optical(motion: Any, targets: np.ndarray, v: np.ndarray
+def _in_optical(o: Any, at: Any, targets: np.ndarray, v: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """(P (K, 3) [m], Pdot (K, 3) [m/s]): the targets relative to O, in O (eq. (18))."""
-    o = motion.optical
-    R = o.R_wf
-    P = np.einsum("nji,nj->ni", R, targets - o.p_f_w)
-    tw = o.twist_local
-    Pd = np.einsum("nji,j->ni", R, v) - tw[:, :3] - np.cross(tw[:, 3:], P)
+    """(P (K, 3) [m], Pdot (K, 3) [m/s]): the targets relative to O, in O (eq. (18)).
+
+    Args:
+        o: the batch path's O (a ``BatchFrame``).
+        at: which of its states (an index array).
+        targets: (K, 3) the targets in W [m].
+        v: (3,) their velocity in W [m/s].
+    """
+    R = o.R_wf[at]
+    P = np.einsum("nji,nj->ni", R, targets - o.p_f_w[at])
+    w = np.einsum("nji,nj->ni", R, o.omega_f_w[at])
+    Pd = np.einsum("nji,j->ni", R, v) - np.einsum("nji,nj->ni", R, o.v_f_w[at]) - np.cross(w, P)
     return P, Pd
 
 
 def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray,
-                   index: np.ndarray) -> Commands:
+                   index: np.ndarray, verify: bool = True) -> Commands:
     """The commands at the samples ``index`` (module docstring).
 
     Args:
@@ -190,6 +199,9 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
         targets: (N, 3) the target at every sample, in W [m].
         v: (3,) its velocity in W [m/s].
         index: (K,) the command samples, increasing.
+        verify: verify the commands decided over arrays here, through the batch path; False:
+            the caller does (:func:`verify_commands`, e.g. on its own batch pass over the
+            commanded states), the commands to verify in ``Commands.unverified``.
 
     Raises:
         SingularityError: the stabilizer's singularity at a command's sample (naming it).
@@ -288,24 +300,41 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
         out[2:, i] = 0.0
     reach_out = np.array(reach_out, dtype=bool)
     commanded = with_gimbal(states, index, *out)
-    _verify(rig, commanded, t_w, v, aimed & ~reach_out)
-    return Commands(index=index, t=np.asarray(series.t)[index],
-                    **{k: out[n].copy() for n, k in enumerate(_GIMBAL)},
-                    out_of_reach=reach_out, singular=sing, states=commanded, rig=rig)
+    result = Commands(index=index, t=np.asarray(series.t)[index],
+                      **{k: out[n].copy() for n, k in enumerate(_GIMBAL)},
+                      out_of_reach=reach_out, singular=sing, states=commanded,
+                      unverified=aimed & ~reach_out, rig=rig)
+    if verify and result.unverified.any():
+        o = batch_motion(rig, commanded, frames=("optical",), limits="ignore").optical
+        verify_commands(result, o, np.arange(K), t_w, v)
+    return result
 
 
-def _verify(rig: Rig, commanded: StateBatch, t_w: np.ndarray, v: np.ndarray,
-            which: np.ndarray) -> None:
-    """The aim's verification of the aimed commands, through the batch path."""
+def verify_commands(commands: Commands, optical: Any, at: np.ndarray, targets: np.ndarray,
+                    v: np.ndarray) -> None:
+    """The aim's verification of the commands decided over arrays (``commands.unverified``).
+
+    Args:
+        commands: the commands.
+        optical: the batch path's O (a ``BatchFrame``) at the commanded states (their joint
+            angles within the limits), e.g. a simulation's at the command samples.
+        at: (K,) which states of ``optical`` are the K commands'.
+        targets: (K, 3) the targets at the commands in W [m].
+        v: (3,) their velocity in W [m/s].
+
+    Raises:
+        AimError: a command off the axis or moving across it beyond
+            :data:`~gimbalpin.sensor.aim.AIM_TOL` (a bug, never expected).
+    """
+    which = commands.unverified
     if not which.any():
         return
-    m = batch_motion(rig, commanded, frames=("optical",), limits="ignore")
-    P, Pd = _in_optical(m, t_w, v)
+    P, Pd = _in_optical(optical, at, targets, v)
     axis = np.hypot(P[:, 0], P[:, 1]) / np.maximum(1.0, np.linalg.norm(P, axis=1))
-    cross = np.hypot(Pd[:, 0], Pd[:, 1]) / np.maximum(1.0, np.linalg.norm(Pd, axis=1))
-    bad = which & ~((axis <= AIM_TOL) & (cross <= AIM_TOL) & (P[:, 2] > 0))
+    cross_v = np.hypot(Pd[:, 0], Pd[:, 1]) / np.maximum(1.0, np.linalg.norm(Pd, axis=1))
+    bad = which & ~((axis <= AIM_TOL) & (cross_v <= AIM_TOL) & (P[:, 2] > 0))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise AimError(f"the aim at {t_w[i].tolist()} failed its verification through the "
-                       f"batch path: off-axis {axis[i]:.3g}, cross-axis velocity "
-                       f"{cross[i]:.3g} (tolerance {AIM_TOL:g}); please report it")
+        raise AimError(f"the aim at {targets[i].tolist()} failed its verification through "
+                       f"the batch path: off-axis {axis[i]:.3g}, cross-axis velocity "
+                       f"{cross_v[i]:.3g} (tolerance {AIM_TOL:g}); please report it")
