@@ -277,3 +277,29 @@ def test_a_wrong_solve_fails_the_aims_verification(monkeypatch):
     state = gp.State.from_rpy([0, 0, 20], [0.1, -0.05, 0.4], [2, 1, 0])
     with pytest.raises(AimError, match="verification"):
         gp.aim(gp.Rig.default(), state, [3.0, 2.0, 0.0])
+
+
+@pytest.mark.parametrize("name", ["default-follow", "default-lock", "free"])
+def test_the_choice_over_arrays_is_the_choice_of_each(name):
+    """aim_choice.pick_arrays (the track) = pick (the single aim) on random candidates, ties
+    included (repeated candidates), with and without a previous command."""
+    from gimbalpin.sensor.aim_choice import pick, pick_arrays
+
+    chain = rig_named(name).engine.gimbal
+    rng = np.random.default_rng(3)
+    n = 400
+    cands = []
+    for _ in range(4):
+        y, p = rng.uniform(-3.5, 3.5, n), rng.uniform(-1.2, 2.5, n)
+        cands.append((y, p, rng.uniform(size=n) < 0.8))
+    cands[2] = (cands[0][0].copy(), cands[0][1].copy(), cands[2][2])  # ties with the first
+    for previous in (None, (rng.uniform(-3, 3, n), rng.uniform(-1, 2, n))):
+        got, inside = pick_arrays(chain, cands, previous)
+        for i in range(n):
+            one = [(float(c[0][i]), float(c[1][i]), k) for k, c in enumerate(cands) if c[2][i]]
+            if not one:
+                assert got[i] == -1
+                continue
+            prev = None if previous is None else (float(previous[0][i]), float(previous[1][i]))
+            angles, within, _, k = pick(chain, one, prev)
+            assert got[i] == k and inside[i] == within, (i, got[i], k)

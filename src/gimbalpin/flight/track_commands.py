@@ -40,14 +40,8 @@ from ..errors import AimError, InvalidInputError, SingularityError
 from ..motion.batch import batch_motion
 from ..motion.kinematics import CameraMotion, reference_motion
 from ..sensor.aim import AIM_TOL, aim
-from ..sensor.aim_solve import (
-    AIM_SINGULARITY_TOL,
-    SAME_ROOT,
-    choose,
-    merged,
-    pick,
-    representatives,
-)
+from ..sensor.aim_choice import SAME_ROOT, choose, merged, pick, pick_arrays, representatives
+from ..sensor.aim_solve import AIM_SINGULARITY_TOL
 from ..sensor.pointing import Branch, axis_sine, rate_system, roots, screws_of
 from ..state import State, StateBatch
 from .series import name_the_row
@@ -144,8 +138,8 @@ def with_gimbal(states: StateBatch, index: np.ndarray | None, yaw: Any = 0.0,
 
 
 def _candidates(chain: GimbalChain, yaw_outer: bool, found: list[Branch]
-                ) -> list[tuple[list[float], list[float], list[bool]]] | None:
-    """Each root's one candidate (yaw, pitch) [rad] and whether it is a new solution, as lists.
+                ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None:
+    """Each root's one candidate (yaw, pitch) [rad] and whether it is a new solution, (K,).
 
     A root equal (within :data:`~gimbalpin.sensor.aim_solve.SAME_ROOT`, modulo 2 pi) to an
     earlier one is not new, as in :func:`~gimbalpin.sensor.aim_solve.merged`. None where the
@@ -164,8 +158,26 @@ def _candidates(chain: GimbalChain, yaw_outer: bool, found: list[Branch]
         rep = representatives(chain, y, p)
         if rep is None:
             return None
-        out.append((rep[0].tolist(), rep[1].tolist(), new.tolist()))
+        out.append((rep[0], rep[1], new))
     return out
+
+
+def _choices(chain: GimbalChain, fast: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+             ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """The choice at every command for each possible previous one, by the aim's own rule.
+
+    Returns (the root chosen with no previous command (K,), whether the choice is within the
+    limits (K,) (whatever the previous), and for each root r the root chosen when the previous
+    command was root r's candidate at the sample before (clamped where none was within)).
+    """
+    first, inside = pick_arrays(chain, fast, None)
+    (ly, hy), (lp, hp) = chain.limits
+    table = []
+    for y, p, _ in fast:
+        was = (np.where(inside, y, np.clip(y, ly, hy)), np.where(inside, p, np.clip(p, lp, hp)))
+        before = tuple(np.concatenate([[np.nan], x[:-1]]) for x in was)
+        table.append(pick_arrays(chain, fast, before)[0].tolist())
+    return first, inside, table
 
 
 def _wrapped(x: np.ndarray) -> np.ndarray:
@@ -249,22 +261,36 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
     fast = _candidates(chain, sc.yaw_outer, found)
     (ly, hy), (lp, hp) = chain.limits
     low, high = AIM_SINGULARITY_TOL / _MARGIN, AIM_SINGULARITY_TOL * _MARGIN
+    if fast is not None:  # the choice for every previous candidate at once (module docstring)
+        first, inside, table = _choices(chain, fast)
+        lists = [(y.tolist(), p.tolist(), ok.tolist()) for y, p, ok in fast]
+        inside_l = inside.tolist()
+    last = -1  # the root of the previous command, where it is a candidate at i - 1
     for i, j in enumerate(index.tolist()):
         chosen = None
+        n = -1
         if unsure[i] or singular_axis[i]:
             pass
         elif fast is not None:
-            cands = [(c[0][i], c[1][i], k) for k, c in enumerate(fast) if c[2][i]]
-            if cands:
-                angles, reachable, _, k = pick(chain, cands, previous)
-                if not reachable:
+            if previous is None:
+                n = int(first[i])
+            elif last >= 0:
+                n = int(table[last][i])
+            else:
+                cands = [(c[0][i], c[1][i], k) for k, c in enumerate(lists) if c[2][i]]
+                if cands:
+                    n = pick(chain, cands, previous)[3]
+            if n >= 0:
+                angles = (lists[n][0][i], lists[n][1][i])
+                if not inside_l[i]:
                     angles = (min(max(angles[0], ly), hy), min(max(angles[1], lp), hp))
-                chosen = (angles, reachable, k)
+                chosen = (angles, inside_l[i], n)
         else:
             sols = merged(branches, sc.yaw_outer, i)
             if sols:
                 p = choose(chain, sols, previous, True, t_w[i])
                 chosen = ((p.joint_yaw, p.joint_pitch), p.reachable, p.branch)
+        last = -1
         if chosen is not None:
             angles, reachable, k = chosen
             r1, r2, conds = rates[k]
@@ -279,6 +305,7 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
                 rows[i] = (angles[0], angles[1], x[0], x[1])
                 kind[i], reach_out[i] = "aimed", not reachable
                 previous = (float(angles[0]), float(angles[1]))
+                last = n
                 continue
         one = _aimed(rig, states[j], targets[j], v, previous, series, j)  # the single aim
         if one is None:

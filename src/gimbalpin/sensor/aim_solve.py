@@ -25,7 +25,8 @@ Solutions behind the camera (Z <= 0) are dropped; each solution's 2 pi represent
 the joint limits are candidates (lock mode: only the joint angle in [-pi, pi], as the core wraps
 it). A single aim prefers the upright image (|pitch joint| <= 90 deg), then the smallest angles;
 along a track, the candidate nearest the previous command (so passing over the target pitches
-through the nadir instead of flipping the yaw, where the limits allow it) (:func:`choose`).
+through the nadir instead of flipping the yaw, where the limits allow it)
+(:mod:`.aim_choice`).
 
 **Singularity**: a target straight along the outer (yaw) axis leaves the yaw undefined. The
 measure is sin of the angle between that axis and the line from its origin to the target, and
@@ -43,16 +44,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..backend import SCALAR
-from ..configuration import LIMIT_TOL
 from ..configuration.levelling import LevelSolution
-from ..conventions import STATE_FIELDS
-from ..errors import InvalidInputError, JointLimitError, SingularityError
+from ..errors import InvalidInputError, SingularityError
 from ..motion.gimbal import GimbalChain
 from ..state import State
+from .aim_choice import SAME_ROOT, Pointing, choose, merged
 from .pointing import (
     NEWTON_MAX_STEP,
     NEWTON_STEP_TOL,
-    Branch,
     Screws,
     axis_sine,
     optical_origin,
@@ -64,15 +63,11 @@ if TYPE_CHECKING:
     from ..motion.engine import Rig
 
 __all__ = ["AIM_SINGULARITY_TOL", "NEWTON_MAX_STEP", "NEWTON_STEP_TOL", "SAME_ROOT", "Base",
-           "Pointing", "Zero", "at_zero", "base_of", "checked_target", "choose", "merged", "pick",
-           "representatives", "solve_pointing"]
+           "Pointing", "Zero", "at_zero", "base_of", "checked_target", "choose", "merged",
+           "solve_pointing"]
 
 #: Smallest accepted sin(angle between the outer (yaw) axis and the target's direction).
 AIM_SINGULARITY_TOL = 1e-6
-_TWO_PI = 2.0 * math.pi
-_UPRIGHT = 0.5 * math.pi + 1e-12
-#: Two roots closer than this [rad] (each joint, modulo 2 pi) are one solution.
-SAME_ROOT = 1e-9
 
 
 class Base(NamedTuple):
@@ -147,165 +142,6 @@ def at_zero(rig: Rig, base: Base, state: State) -> Zero:
     return Zero(screws_of(rig), M.copy(), twist)
 
 
-class Pointing(NamedTuple):
-    """The solve's answer: joint angles [rad] (not the state file's, in lock mode).
-
-    Attributes:
-        joint_yaw, joint_pitch: the chosen gimbal joint angles [rad].
-        reachable: within the joint limits (False only with ``clamp``: then clamped to them).
-        alternative: the other solution's joint angles within the limits, or None.
-        iterations: Newton steps of the chosen solution (1: the closed form was exact).
-        range: the target's depth Z in O at the solution [m] (before any clamp).
-        branch: which of the roots' seeds gave it (:func:`merged`).
-    """
-
-    joint_yaw: float
-    joint_pitch: float
-    reachable: bool
-    alternative: tuple[float, float] | None
-    iterations: int
-    range: float
-    branch: int
-
-
-def _shifts(x: float, lo: float, hi: float, near: float) -> list[float]:
-    """The 2 pi shifts of x within [lo, hi], else the one nearest inside (or nearest ``near``)."""
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        return [x - _TWO_PI * round((x - near) / _TWO_PI)]
-    first, last = math.ceil((lo - LIMIT_TOL - x) / _TWO_PI), math.floor((hi + LIMIT_TOL - x)
-                                                                        / _TWO_PI)
-    if first <= last:
-        return [x + _TWO_PI * k for k in range(first, last + 1)]
-    below, above = x + _TWO_PI * last, x + _TWO_PI * first  # on each side of the range
-    return [below if lo - below < above - hi else above]
-
-
-def _excess(chain: GimbalChain, c: tuple[float, float]) -> float:
-    """How far [rad] the joint angles ``c`` are beyond the limits (summed over both)."""
-    (ly, hy), (lp, hp) = chain.limits
-    return max(0.0, ly - c[0], c[0] - hy) + max(0.0, lp - c[1], c[1] - hp)
-
-
-def merged(branches: list[Branch], yaw_outer: bool, i: int | None = None
-           ) -> list[tuple[float, float, int, float, int]]:
-    """The distinct converged roots: (yaw, pitch, Newton steps, Z, branch).
-
-    Each: the joint angles [rad], the Newton steps, the target's depth Z in O [m] and which of
-    ``branches`` gave it.
-
-    Args:
-        branches: :func:`~gimbalpin.sensor.pointing.roots` (floats, or (N,) arrays).
-        yaw_outer: the yaw joint is the outer one.
-        i: for arrays, the state to read.
-    """
-    out: list[tuple[float, float, int, float, int]] = []
-    for n, b in enumerate(branches):
-        ok, th1, th2, it, Z = ((b.ok, b.theta1, b.theta2, b.iterations, b.Z) if i is None else
-                               (b.ok[i], b.theta1[i], b.theta2[i], b.iterations[i], b.Z[i]))
-        if not ok:
-            continue
-        y, p = (float(th1), float(th2)) if yaw_outer else (float(th2), float(th1))
-        if not any(abs(math.remainder(y - s[0], _TWO_PI)) < SAME_ROOT
-                   and abs(math.remainder(p - s[1], _TWO_PI)) < SAME_ROOT for s in out):
-            out.append((y, p, int(it), float(Z), n))
-    return out
-
-
-def choose(chain: GimbalChain, solutions: list[tuple[float, float, int, float, int]],
-           previous: tuple[float, float] | None, clamp: bool, t: np.ndarray) -> Pointing:
-    """The candidate to command among the solutions (module docstring), limits applied.
-
-    Raises:
-        InvalidInputError: no solution.
-        JointLimitError: none within the joint limits (without ``clamp``).
-    """
-    if not solutions:
-        raise InvalidInputError("target.position", "a point the gimbal's two axes can turn the "
-                                "optical axis onto", f"{t.tolist()} (no joint angles put it on "
-                                "the axis in front of the camera)")
-    near = (0.0, 0.0) if previous is None else previous
-    (ly, hy), (lp, hp) = chain.limits
-    cands = []
-    for k, (y, p, _, _, _) in enumerate(solutions):
-        # the solution's 2 pi shifts worth comparing (lock mode: the yaw joint in [-pi, pi])
-        yaws = ([y - _TWO_PI * round(y / _TWO_PI)] if chain.lock else
-                _shifts(y, ly, hy, near[0]))
-        pitches = _shifts(p, lp, hp, near[1])
-        cands += [(a, b, k) for a in yaws for b in pitches]
-    angles, reachable, alt, k = pick(chain, cands, previous)
-    if not reachable and not clamp:
-        _refuse(chain, angles, t, solutions)
-    if not reachable:
-        angles = (min(max(angles[0], ly), hy), min(max(angles[1], lp), hp))
-    return Pointing(float(angles[0]), float(angles[1]), reachable, alt, solutions[k][2],
-                    solutions[k][3], solutions[k][4])
-
-
-def pick(chain: GimbalChain, cands: list[tuple[float, float, int]],
-         previous: tuple[float, float] | None
-         ) -> tuple[tuple[float, float], bool, tuple[float, float] | None, int]:
-    """The preferred candidate (module docstring): (angles, within the limits, alternative, k).
-
-    Args:
-        chain: the gimbal's chain (its limits).
-        cands: (yaw, pitch, k) joint angles [rad] of the candidates, in order (k: which
-            solution each shifts); not empty.
-        previous: the previous command's joint angles [rad], or None.
-
-    Returns:
-        The candidate within the limits preferred (nearest ``previous``; else the upright
-        image, then the smallest angles), or, if none is within them, the least beyond them
-        (unclamped); whether it is within; the preferred candidate of another solution within
-        the limits, or None; its solution k. Ties go to the first candidate.
-    """
-    (ly, hy), (lp, hp) = chain.limits
-    inside: list[tuple[Any, ...]] = []  # (preference, order, angles, solution)
-    outside: list[tuple[Any, ...]] = []  # (excess, preference, order, angles, solution)
-    for n, (a, b, k) in enumerate(cands):
-        pref = ((math.hypot(a - previous[0], b - previous[1]),) if previous is not None
-                else (abs(b) > _UPRIGHT, abs(a) + abs(b)))
-        ex = max(0.0, ly - a, a - hy) + max(0.0, lp - b, b - hp)
-        if ex <= LIMIT_TOL:
-            inside.append((pref, n, (a, b), k))
-        else:
-            outside.append((ex, pref, n, (a, b), k))
-    if not inside:
-        _, _, _, angles, k = min(outside)
-        return angles, False, None, k
-    _, _, angles, k = min(inside)
-    others = [x for x in inside if x[3] != k]
-    return angles, True, (min(others)[2] if others else None), k
-
-
-def representatives(chain: GimbalChain, yaw: np.ndarray, pitch: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`choose`'s one candidate per solution, over arrays, where the limits give one.
-
-    Args:
-        chain: the gimbal's chain (its limits and mode).
-        yaw: (N,) a solution's yaw joint angles [rad].
-        pitch: (N,) its pitch joint angles [rad].
-
-    Returns:
-        (yaw, pitch) (N,) the 2 pi shifts :func:`choose` compares (the same arithmetic), or
-        None where a joint's range is 2 pi or more (several shifts, or one nearest the
-        previous command: :func:`choose` decides one state at a time).
-    """
-    out = []
-    for x, (lo, hi), wrap in ((yaw, chain.limits[0], chain.lock), (pitch, chain.limits[1],
-                                                                    False)):
-        if wrap:
-            out.append(x - _TWO_PI * np.rint(x / _TWO_PI))
-            continue
-        if not (hi - lo + 2 * LIMIT_TOL < _TWO_PI):  # also infinite limits
-            return None
-        first = np.ceil((lo - LIMIT_TOL - x) / _TWO_PI)
-        last = np.floor((hi + LIMIT_TOL - x) / _TWO_PI)
-        below, above = x + _TWO_PI * last, x + _TWO_PI * first
-        out.append(np.where((first <= last) | ~(lo - below < above - hi), above, below))
-    return out[0], out[1]
-
-
 def checked_target(chain: GimbalChain, sc: Screws, t_q: Any, ref: tuple[float, float],
                    t: np.ndarray) -> None:
     """Refuse a target at the optical centre (at ``ref``) or along the outer (yaw) axis.
@@ -370,16 +206,3 @@ def solve_pointing(rig: Rig, state: State, target_w: np.ndarray,
     checked_target(chain, zero.screws, t_q, chain.mid if previous is None else previous, t)
     solutions = merged(roots(zero.screws, t_q, SCALAR), chain.yaw_outer)
     return choose(chain, solutions, previous, clamp, t)
-
-
-def _refuse(chain: GimbalChain, c: tuple[float, float], t: np.ndarray,
-            solutions: list[tuple[float, float, int, float, int]]) -> None:
-    """Raise the JointLimitError of the least-violating candidate ``c``."""
-    k = 0 if _excess(chain, (c[0], chain.mid[1])) > 0 else 1
-    role = ("gimbal_yaw", "gimbal_pitch")[k]
-    lo, hi = chain.limits[k]
-    shown = ", ".join(f"({s[0]:.4g}, {s[1]:.4g})" for s in solutions)
-    note = (f": aiming at {np.round(t, 4).tolist()} needs the joints' (yaw, pitch) at one of "
-            f"{shown} rad (or 2 pi away), none within the limits; the target is out of the "
-            "gimbal's reach from this state")
-    raise JointLimitError(STATE_FIELDS[role], chain.joint_names[k], c[k], lo, hi, note)
