@@ -8,13 +8,16 @@
   and both simulated gimbals) per sample, against :func:`gimbalpin.batch_motion` of the same
   states per sample; issue 16's target: within 10x.
 
-Both check first that the candidate agrees with the reference path: the aimed target on the
-principal point at every command sample (1e-6 px), and the simulated gimbal's pixel of a few
-samples equal to the reference path's through the same state (1e-9 px).
+Each repeat times the baseline as many times over as makes it as long as the candidate's
+(:func:`matched_pair`). Both check first that the candidate agrees with the reference path:
+the aimed target on the principal point at every command sample (1e-6 px), and the simulated
+gimbal's pixel of a few samples equal to the reference path's through the same state (1e-9
+px).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,9 +33,9 @@ from ..motion.kinematics import camera_motion
 from ..motion.optics import image_motion
 from ..sensor.aim import aim
 from ..state import StateBatch
-from .timing import check_equal, pair
+from .timing import check_equal, pair, time_per_call
 
-__all__ = ["TARGET", "case_track", "orbit_flight"]
+__all__ = ["TARGET", "case_track", "matched_pair", "orbit_flight"]
 
 #: The tracked target of the synthetic flight, W [m].
 TARGET = (2.0, 3.0, 0.0)
@@ -50,6 +53,27 @@ def orbit_flight(n: int, rate: float = 50.0) -> FlightSeries:
     R = np.array([pin.rpy.rpyToMatrix(*a) for a in rpy])
     w = np.array([body_rates_from_rpy_rates(a, d) for a, d in zip(rpy, rpy_dot, strict=True)])
     return FlightSeries(t, StateBatch(p, R, v, w))
+
+
+def matched_pair(candidate: Callable[[], Any], baseline: Callable[[], Any], inner: int,
+                 repeats: int) -> tuple[float, float]:
+    """:func:`~gimbalpin.bench.timing.pair` with each repeat as long for both: seconds per call.
+
+    The baseline is called m times where the candidate is called once, m the ratio of their
+    times measured first, so that a repeat of each is exposed to the machine's other work for
+    about the same time (with one call each, a candidate 5-10x longer is 5-10x likelier to be
+    preempted in a repeat, and its median with it, on a shared machine).
+    """
+    candidate()
+    baseline()
+    m = max(1, round(time_per_call(candidate, inner) / time_per_call(baseline, inner)))
+
+    def baselines() -> None:
+        for _ in range(m):
+            baseline()
+
+    c, b = pair(candidate, baselines, inner, repeats)
+    return c, b / m
 
 
 def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
@@ -72,13 +96,15 @@ def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
         ref = image_motion(camera_motion(rig, st), result.target_w[j]).uv[0]
         check_equal("(h) track pixel vs the reference path", sim.pixel[j], ref, tol=1e-12)
     states = series.states
-    c, b = pair(lambda: track_flight(rig, series, TARGET),
-                lambda: batch_motion(rig, states, frames=("camera", "optical")), 1, repeats)
+    c, b = matched_pair(lambda: track_flight(rig, series, TARGET),
+                        lambda: batch_motion(rig, states, frames=("camera", "optical")), 1,
+                        repeats)
     st = states[n // 2]
     inner = 20 if quick else 100
-    ca, cb = pair(lambda: aim(rig, st, TARGET), lambda: camera_motion(rig, st), inner, repeats)
-    cm, cb2 = pair(lambda: aim(rig, st, TARGET).motion, lambda: camera_motion(rig, st), inner,
-                   repeats)
+    ca, cb = matched_pair(lambda: aim(rig, st, TARGET), lambda: camera_motion(rig, st), inner,
+                          repeats)
+    cm, cb2 = matched_pair(lambda: aim(rig, st, TARGET).motion,
+                           lambda: camera_motion(rig, st), inner, repeats)
     k = len(result.commands)
     return [
         {"case": "h", "key": "h-aim", "what": "one aim (angles, rates, verified) vs one "
