@@ -11,6 +11,9 @@ import sys
 import numpy as np
 
 import gimbalpin as gp
+from gimbalpin.sensor.blur import motion_blur
+from gimbalpin.sensor.flow import flow_field, flow_parts
+from gimbalpin.sensor.ground import ground_depth
 
 rig = gp.Rig.default()
 state = gp.State.from_rpy(position=[0, 0, 30], rpy=np.radians([10, 5, 40]),
@@ -18,10 +21,10 @@ state = gp.State.from_rpy(position=[0, 0, 30], rpy=np.radians([10, 5, 40]),
                           gimbal_yaw=np.radians(20), gimbal_pitch=np.radians(12),
                           gimbal_yaw_rate=0.3, gimbal_pitch_rate=-0.1)
 motion = gp.camera_motion(rig, state)
-depth = gp.ground_depth(motion, height=0.0)   # (1080, 1920) z-depth [m]; NaN above the horizon
-flow = gp.flow_field(motion, depth)           # (1080, 1920, 2) [udot, vdot] px/s
-parts = gp.flow_parts(motion, depth)          # rotational (gyro) + translational (1/Z) parts
-blur = gp.motion_blur(parts, exposure=1 / 2000)
+depth = ground_depth(motion, height=0.0)   # (1080, 1920) z-depth [m]; NaN above the horizon
+flow = flow_field(motion, depth)           # (1080, 1920, 2) [udot, vdot] px/s
+parts = flow_parts(motion, depth)          # rotational (gyro) + translational (1/Z) parts
+blur = motion_blur(parts, exposure=1 / 2000)
 
 valid = np.isfinite(flow).all(axis=-1)
 speed = np.linalg.norm(flow[valid], axis=-1)
@@ -30,10 +33,10 @@ print(f"flow of the ground pixels: max {speed.max():.0f} px/s, median {np.median
 for name in ("rotational", "translational"):
     s = np.linalg.norm(getattr(parts, name)[valid], axis=-1)
     print(f"  {name} part: max {s.max():.0f} px/s, median {np.median(s):.0f} px/s")
-one = "undefined" if blur.speed_for_one_pixel is None else f"{blur.speed_for_one_pixel:.2f} m/s"
+one = ("at no camera speed (the rotation alone blurs more)" if blur.speed_for_one_pixel is None
+       else f"at a camera speed of {blur.speed_for_one_pixel:.2f} m/s")
 print(f"blur at 1/2000 s: max {blur.max:.2f} px at pixel {blur.worst_pixel}, median "
-      f"{blur.median:.2f} px; one pixel at {blur.exposure_for_one_pixel * 1e3:.2f} ms, or at "
-      f"a camera speed of {one}")
+      f"{blur.median:.2f} px; one pixel at {blur.exposure_for_one_pixel * 1e3:.2f} ms, or {one}")
 if len(sys.argv) > 1:
     from gimbalpin.sensor.flow_plot import plot_flow
 

@@ -15,12 +15,12 @@ import numpy as np
 __all__ = [
     "DEFAULT_RIG_NAMES",
     "FRAME_ROLES",
-    "GIMBAL_ALIASES",
     "JOINT_ROLES",
     "RESULT_FIELDS",
     "STABILIZER_MODES",
     "STATE_FIELDS",
     "TWIST_REFERENCES",
+    "ANGLE_IN_DEGREES_ABOVE",
     "QUATERNION_NORM_TOLERANCE",
     "ROTATION_TOLERANCE",
     "R_CO_OPTICAL",
@@ -50,6 +50,10 @@ R_FLU_FRD.setflags(write=False)
 
 #: A quaternion whose norm differs from 1 by at most this is normalised; beyond it, refused.
 QUATERNION_NORM_TOLERANCE = 1e-6
+
+#: An attitude or gimbal angle beyond this magnitude [rad] (2 pi) is surely in degrees: warned
+#: (:class:`~gimbalpin.errors.GimbalpinWarning`), not refused (it is a valid angle).
+ANGLE_IN_DEGREES_ABOVE = 2 * 3.141592653589793
 
 #: A matrix M with max|M^T M - I| at most this (and det M > 0) is accepted as a rotation and
 #: projected onto SO(3); beyond it, refused.
@@ -92,10 +96,6 @@ STATE_FIELDS = {
     "gimbal_pitch_rate": "gimbal.pitch_rate", # [rad/s]
     "lock_yaw": "gimbal.lock_yaw",        # lock mode's held world heading [rad]
 }
-
-#: gimbalpin 0.1's names of the gimbal fields (the note's symbols), accepted with a warning.
-GIMBAL_ALIASES = {"alpha": "gimbal_yaw", "beta": "gimbal_pitch",
-                  "alpha_dot": "gimbal_yaw_rate", "beta_dot": "gimbal_pitch_rate"}
 
 #: The three reference frames of a twist: name -> (Pinocchio's enum name, meaning). The bare
 #: word "world" is refused: Pinocchio's WORLD is ``spatial`` here, not the frame origin's

@@ -17,7 +17,6 @@ __all__ = [
     "AimError",
     "BenchError",
     "BrowserError",
-    "GimbalpinDeprecationWarning",
     "GimbalpinError",
     "GimbalpinWarning",
     "InputFileError",
@@ -26,9 +25,12 @@ __all__ = [
     "MissingDependencyError",
     "MissingMeshWarning",
     "MissingNameError",
+    "RemoteViewerWarning",
+    "RepairedLogWarning",
     "RigError",
     "ServerError",
     "SingularityError",
+    "Terminated",
 ]
 
 
@@ -47,11 +49,32 @@ class GimbalpinWarning(UserWarning):
     """Root of the warnings gimbalpin gives (a value surely in the wrong convention, ...)."""
 
 
-class GimbalpinDeprecationWarning(DeprecationWarning):
-    """A name of gimbalpin 0.1 that still works in this version.
+class RepairedLogWarning(GimbalpinWarning):
+    """A flight log's data was repaired as documented (once per log, saying how much).
 
-    The message names its replacement.
+    E.g. attitude quaternions off unit norm by more than round-off, normalised.
     """
+
+
+class RemoteViewerWarning(GimbalpinWarning):
+    """The viewer's server listens on an address other hosts can reach (not loopback)."""
+
+
+class Terminated(SystemExit):
+    """The process was asked to stop by a signal (SIGTERM, SIGHUP) while writing outputs.
+
+    Raised by the handler :class:`gimbalpin.output_files.OutputFiles` installs while it holds
+    temporary files, so that they are removed on the way out; a ``SystemExit`` (no traceback,
+    ``except Exception`` does not catch it) whose code is 128 + the signal's number, as a
+    shell reports a process the signal ended.
+
+    Attributes:
+        signum: the signal's number.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        super().__init__(128 + self.signum)
 
 
 class InvalidInputError(GimbalpinError, ValueError):
@@ -107,14 +130,17 @@ class MissingDependencyError(GimbalpinError, ImportError):
     """An optional part of gimbalpin needs a package that is not installed.
 
     Attributes:
-        package: the missing package; extra: the gimbalpin extra that brings it.
+        package: the missing package; extra: the gimbalpin extra that brings it, or None for a
+            package of the default install (a broken environment: the hint installs it).
     """
 
-    def __init__(self, what: str, package: str, extra: str) -> None:
+    def __init__(self, what: str, package: str, extra: str | None) -> None:
         self.package = package
         self.extra = extra
+        hint = (f"pip install \"gimbalpin[{extra}]\"" if extra is not None else
+                f"pip install \"{package}\" (part of gimbalpin's default install)")
         super().__init__(f"{what} needs the package {package!r}, which is not installed: "
-                         f"pip install \"gimbalpin[{extra}]\"")
+                         f"{hint}")
 
 
 class InputFileError(GimbalpinError, OSError):

@@ -12,7 +12,7 @@ names the file and says what it should be.
 Limits [bytes] (real files are far smaller): :data:`MAX_CONFIG_BYTES` for rig configs,
 :data:`MAX_JSON_BYTES` for state files and reports, :data:`MAX_CSV_BYTES` for states CSVs,
 :data:`MAX_ULOG_BYTES` for PX4 logs (which pyulog streams; only their size is checked), and
-``gimbalpin.urdfio.MAX_URDF_BYTES`` for URDFs.
+``MAX_URDF_BYTES`` for URDFs, all stated in :mod:`gimbalpin.budgets` (and importable here).
 
 A JSON file is parsed by :func:`parse_json`: a key given twice in one object is an error naming
 it (never last-wins), an integer or a float beyond float range stays too large to pass the
@@ -31,6 +31,7 @@ import os
 import stat
 from typing import Any, BinaryIO
 
+from .budgets import MAX_CONFIG_BYTES, MAX_CSV_BYTES, MAX_JSON_BYTES, MAX_ULOG_BYTES
 from .errors import InputFileError, InvalidInputError
 
 __all__ = [
@@ -41,19 +42,11 @@ __all__ = [
     "decode_text",
     "open_input_file",
     "parse_json",
+    "path_name",
     "read_input_bytes",
     "read_input_text",
     "shown_path",
 ]
-
-#: Largest rig config (TOML) accepted [bytes].
-MAX_CONFIG_BYTES = 1 << 20
-#: Largest state file or JSON report accepted [bytes].
-MAX_JSON_BYTES = 1 << 20
-#: Largest states CSV accepted [bytes] (about a million rows).
-MAX_CSV_BYTES = 200 << 20
-#: Largest PX4 ULog accepted [bytes] (pyulog streams it; hours of flight are far smaller).
-MAX_ULOG_BYTES = 2 << 30
 
 _CHUNK = 1 << 20
 _OPEN_FLAGS = (os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
@@ -69,6 +62,30 @@ def shown_path(path: str | os.PathLike[str]) -> str:
     if isinstance(name, bytes):
         name = os.fsdecode(name)
     return name.replace("\0", "\\0")
+
+
+def path_name(path: str | os.PathLike[str], give: str) -> tuple[str, str]:
+    """(the path as shown in messages, its name as a str) of a path the user gave.
+
+    Args:
+        path: the path (str, bytes or os.PathLike).
+        give: what to give instead, for the messages (``"the path of the state file"``).
+
+    Raises:
+        InputFileError: not a path, a NUL byte in it, or empty.
+    """
+    shown = shown_path(path)
+    try:
+        name = os.fspath(path)
+    except TypeError:
+        raise InputFileError(shown, f"is not a file path; give {give}") from None
+    if isinstance(name, bytes):
+        name = os.fsdecode(name)
+    if "\0" in name:
+        raise InputFileError(shown, f"the path contains a NUL byte; give {give}")
+    if not name:
+        raise InputFileError("''", f"the path is empty; give {give}")
+    return shown, name
 
 
 def _not_regular(mode: int) -> str | None:
@@ -118,17 +135,7 @@ def open_input_file(path: str | os.PathLike[str], what: str, limit: int) -> Bina
         InputFileError: a NUL byte in the path, no such file, not a regular file, larger than
             ``limit``, or unreadable.
     """
-    shown = shown_path(path)
-    try:
-        name = os.fspath(path)
-    except TypeError:
-        raise InputFileError(shown, f"is not a file path; give the path of {what}") from None
-    if isinstance(name, bytes):
-        name = os.fsdecode(name)
-    if "\0" in name:
-        raise InputFileError(shown, f"the path contains a NUL byte; give the path of {what}")
-    if not name:
-        raise InputFileError("''", f"the path is empty; give the path of {what}")
+    shown, name = path_name(path, f"the path of {what}")
     try:
         st = os.stat(name)
     except OSError as exc:

@@ -13,15 +13,13 @@ names are :data:`gimbalpin.conventions.STATE_FIELDS`.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-from .conventions import GIMBAL_ALIASES, STATE_FIELDS
-from .errors import GimbalpinDeprecationWarning, InvalidInputError
+from .conventions import STATE_FIELDS
+from .errors import InvalidInputError
 from .inputs import (
     as_array,
     as_mapping,
@@ -31,13 +29,17 @@ from .inputs import (
     no_unknown_keys,
     rotation_from_quaternion,
     rotation_from_rpy,
+    warn_if_degrees,
 )
+from .rotations import quaternion_xyzw, rpy_from_matrix
 
 __all__ = ["State", "StateBatch"]
 
 _ZERO3 = (0.0, 0.0, 0.0)
 _GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
 _VECTORS = ("p_b_w", "v_b_w", "omega_b_b")
+#: The angles [rad] a value beyond 2 pi of is warned as surely degrees (inputs.warn_if_degrees).
+_ANGLES = ("gimbal_yaw", "gimbal_pitch", "lock_yaw")
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
@@ -46,29 +48,8 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def _renamed(where: str, old: dict[str, Any], *given: Any) -> tuple[Any, ...]:
-    """The four gimbal fields, taking gimbalpin 0.1's keywords (alpha, beta, ...) with a warning."""
-    unknown = sorted(set(old) - set(GIMBAL_ALIASES))
-    if unknown:
-        raise TypeError(f"{where}() got an unexpected keyword argument {unknown[0]!r}")
-    fields = dict(zip(_GIMBAL, given, strict=True))
-    for name, value in old.items():
-        new = GIMBAL_ALIASES[name]
-        warnings.warn(f"{where}({name}=...) is deprecated; use {new}=...",
-                      GimbalpinDeprecationWarning, stacklevel=3)
-        fields[new] = value
-    return tuple(fields[k] for k in _GIMBAL)
-
-
 class _Common:
-    """What State and StateBatch share: the 0.1 gimbal names, the attitude constructors."""
-
-    def __getattr__(self, name: str) -> Any:
-        if name in GIMBAL_ALIASES:
-            warnings.warn(f"{type(self).__name__}.{name} is deprecated; use "
-                          f".{GIMBAL_ALIASES[name]}", GimbalpinDeprecationWarning, stacklevel=2)
-            return getattr(self, GIMBAL_ALIASES[name])
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+    """What State and StateBatch share: the attitude constructors."""
 
     @classmethod
     def from_matrix(cls, position: Any, rotation: Any, linear_velocity: Any = _ZERO3,
@@ -137,11 +118,7 @@ class State(_Common):
 
     def __init__(self, p_b_w: Any, R_wb: Any, v_b_w: Any = _ZERO3, omega_b_b: Any = _ZERO3,
                  gimbal_yaw: Any = 0.0, gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
-                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None, **old: Any) -> None:
-        if old:
-            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate = _renamed(
-                type(self).__name__, old, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
-                gimbal_pitch_rate)
+                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None) -> None:
         set_ = object.__setattr__
         set_(self, "p_b_w", _frozen(as_vector(p_b_w, STATE_FIELDS["p_b_w"])))
         set_(self, "R_wb", _frozen(as_rotation(R_wb, STATE_FIELDS["R_wb"])))
@@ -155,6 +132,9 @@ class State(_Common):
             set_(self, name, as_scalar(value, STATE_FIELDS[name]))
         set_(self, "lock_yaw", None if lock_yaw is None
              else as_scalar(lock_yaw, STATE_FIELDS["lock_yaw"]))
+        for name in _ANGLES:
+            if getattr(self, name) is not None:
+                warn_if_degrees(getattr(self, name), STATE_FIELDS[name])
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"State is immutable; build a new one (cannot set {name!r})")
@@ -217,13 +197,13 @@ class State(_Common):
     # ------------------------------------------------------------------ views
     @property
     def rpy(self) -> np.ndarray:
-        """Body roll, pitch, yaw [rad], shape (3,), pitch in [-pi/2, pi/2] (pin.rpy.matrixToRpy)."""
-        return np.array(pin.rpy.matrixToRpy(self.R_wb))
+        """Body roll, pitch, yaw [rad], shape (3,), pitch in [-pi/2, pi/2] (eq. (1), ZYX)."""
+        return rpy_from_matrix(self.R_wb)
 
     @property
     def quaternion(self) -> np.ndarray:
         """Body attitude quaternion [x, y, z, w] (B to W), shape (4,)."""
-        return np.array(pin.Quaternion(self.R_wb).coeffs())
+        return np.array(quaternion_xyzw(self.R_wb))
 
     def replace(self, **changes: Any) -> State:
         """A copy with some fields changed (field names as the attributes)."""
@@ -274,11 +254,7 @@ class StateBatch(_Common):
 
     def __init__(self, p_b_w: Any, R_wb: Any, v_b_w: Any = _ZERO3, omega_b_b: Any = _ZERO3,
                  gimbal_yaw: Any = 0.0, gimbal_pitch: Any = 0.0, gimbal_yaw_rate: Any = 0.0,
-                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None, **old: Any) -> None:
-        if old:
-            gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate = _renamed(
-                type(self).__name__, old, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
-                gimbal_pitch_rate)
+                 gimbal_pitch_rate: Any = 0.0, lock_yaw: Any = None) -> None:
         set_ = object.__setattr__
         R = as_rotation(R_wb, STATE_FIELDS["R_wb"]) if np.ndim(R_wb) == 3 else None
         n = _batch_size(p_b_w, R, v_b_w, omega_b_b, gimbal_yaw, gimbal_pitch,
@@ -295,6 +271,9 @@ class StateBatch(_Common):
                                          gimbal_pitch_rate), strict=True):
             set_(self, name, _frozen(as_array(value, STATE_FIELDS[name], (), n)))
         set_(self, "lock_yaw", None if lock_yaw is None else _lock_array(lock_yaw, n))
+        for name in _ANGLES:
+            if getattr(self, name) is not None:
+                warn_if_degrees(getattr(self, name), STATE_FIELDS[name])
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"StateBatch is immutable; build a new one (cannot set {name!r})")

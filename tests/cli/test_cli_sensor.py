@@ -127,7 +127,7 @@ def states_csv(tmp_path, n=120):
         w.writerow(STATE_COLUMNS)
         for k in range(n):
             w.writerow([series.t[k], *s.p_b_w[k], *q[k], *s.v_b_w[k], *s.omega_b_b[k],
-                        9.0, 9.0, 0.0, 0.0])  # gimbal columns: ignored
+                        1.7, -1.3, 0.0, 0.0])  # gimbal columns: ignored
     return str(path)
 
 
@@ -152,7 +152,7 @@ def test_track_errors_write_nothing(tmp_path, capsys):
     out = tmp_path / "t.csv"
     path = states_csv(tmp_path)
     one_line_error(capsys, ["track", path, "--target", "1", "nan", "0", "--out", str(out)],
-                   "target.position")
+                   "argument --target")  # checked where it is parsed, named as typed
     assert main(["track", path, "--target", "1", "1", "0", "--out", str(out),
                  "--command-rate", "0"]) == 2
     assert "positive number" in capsys.readouterr().err

@@ -16,8 +16,9 @@ import gimbalpin.flight.track_commands as tc
 from gimbalpin.bench.track_cases import TARGET, orbit_flight
 from gimbalpin.errors import AimError, InvalidInputError, SingularityError
 from gimbalpin.flight.replay import FlightSeries
-from gimbalpin.flight.track import _command_samples
+from gimbalpin.flight.track import _command_samples, track_flight
 from gimbalpin.flight.track_commands import track_commands
+from gimbalpin.sensor.aim import aim
 from rigs import general_rigs, mode_rig
 
 from conftest import assert_close
@@ -36,7 +37,7 @@ def single_aims(rig, series, targets, v, index):
     for j in index:
         state = series.states[int(j)]
         try:
-            a = gp.aim(rig, state, targets[j], v, previous=previous, clamp=True)
+            a = aim(rig, state, targets[j], v, previous=previous, clamp=True)
         except (SingularityError, InvalidInputError) as exc:
             if isinstance(exc, SingularityError) and exc.kind == "stabilizer":
                 raise
@@ -55,7 +56,7 @@ def single_aims(rig, series, targets, v, index):
     return ({k: np.array(x) for k, x in cols.items()}, np.array(reach), np.array(singular))
 
 
-def assert_same(rig, series, target, vel=(0.0, 0.0, 0.0), rate=10.0, what=""):
+def assert_same(rig, series, target, vel=(0.0, 0.0, 0.0), rate=10.0, what="", singles=None):
     t = np.asarray(series.t)
     v = np.asarray(vel, dtype=float)
     targets = np.asarray(target, dtype=float) + t[:, None] * v
@@ -73,7 +74,8 @@ def assert_same(rig, series, target, vel=(0.0, 0.0, 0.0), rate=10.0, what=""):
     finally:
         tc._aimed = real
     # the arrays decide (a single aim only where a decision sits near a threshold)
-    assert len(calls) <= max(2, len(index) // 10), (what, len(calls), len(index))
+    most = max(2, len(index) // 10) if singles is None else singles
+    assert len(calls) <= most, (what, len(calls), len(index))
     want, reach, singular = single_aims(rig, series, targets, v, index)
     assert np.array_equal(got.out_of_reach, reach), what
     assert np.array_equal(got.singular, singular), what
@@ -160,7 +162,7 @@ def test_a_stabilizer_singularity_at_a_command_names_its_sample():
     rpy[4, 1] = np.pi / 2
     series = FlightSeries(t, gp.StateBatch.from_rpy(np.tile([0, 0, 20.0], (n, 1)), rpy))
     with pytest.raises(gp.SingularityError) as err:
-        gp.track_flight(gp.Rig.default(), series, [5.0, 5.0, 0.0], command_rate=10.0)
+        track_flight(gp.Rig.default(), series, [5.0, 5.0, 0.0], command_rate=10.0)
     assert err.value.index == 4 and err.value.kind == "stabilizer"
 
 
@@ -181,4 +183,14 @@ def test_a_wrong_command_fails_the_verification(orbit, monkeypatch, standalone):
             track_commands(rig, orbit, np.asarray(TARGET) + 0 * t[:, None], np.zeros(3),
                            _command_samples(t, 10.0))
         else:
-            gp.track_flight(rig, orbit, TARGET)
+            track_flight(rig, orbit, TARGET)
+
+
+def test_equal_where_the_target_leaves_the_distance_budget(orbit):
+    """A target beyond gimbalpin.budgets.MAX_TARGET_DISTANCE: the single aim refuses it (held)."""
+    from gimbalpin.budgets import MAX_TARGET_DISTANCE
+
+    speed = 2.0 * MAX_TARGET_DISTANCE / float(orbit.t[-1])  # leaves the budget half-way
+    got = assert_same(gp.Rig.default(enforce_limits=False), orbit, [0.0, 0.0, -1.0],
+                      [speed, 0.0, 0.0], rate=1.0, what="far", singles=3)  # the 3 far ones
+    assert got.singular.tolist() == [False, False, False, True, True, True]

@@ -25,7 +25,9 @@ from gimbalpin.configuration import LIMIT_TOL
 from gimbalpin.configuration.subproblems import angle_about, two_cones
 from gimbalpin.model.settings import RigSettings
 from gimbalpin.motion.soa import cross, solve2
-from gimbalpin.sensor.aim_solve import at_zero, base_of, merged
+from gimbalpin.sensor.aim import AIM_SINGULARITY_TOL, aim
+from gimbalpin.sensor.aim_choice import merged
+from gimbalpin.sensor.aim_solve import at_zero, base_of
 from gimbalpin.sensor.pointing import closed_form, roots, screws_of
 from rigs import edited_default, general_rigs
 
@@ -63,8 +65,8 @@ def _ref_roots(rig, base, t, previous):
         raise gp.InvalidInputError("target.position", "away", "")
     w_yaw, w_pitch = R @ Jg[3:, 0], R @ Jg[3:, 1]
     w1, w2 = (w_yaw, w_pitch) if chain.yaw_outer else (w_pitch, w_yaw)
-    if float(np.linalg.norm(cross(w1, line / np.linalg.norm(line)))) < gp.AIM_SINGULARITY_TOL:
-        raise gp.SingularityError("the aim", 0.0, gp.AIM_SINGULARITY_TOL, "", kind="aim")
+    if float(np.linalg.norm(cross(w1, line / np.linalg.norm(line)))) < AIM_SINGULARITY_TOL:
+        raise gp.SingularityError("the aim", 0.0, AIM_SINGULARITY_TOL, "", kind="aim")
     a, b = tuple(w1.tolist()), tuple(w2.tolist())
     zq, u = tuple(R[:, 2].tolist()), tuple(((t - p) / dist).tolist())
     c0, n, g2 = two_cones(a, b, float(w1 @ np.array(u)), float(w2 @ R[:, 2]))
@@ -156,8 +158,8 @@ def reference_aim(rig, state, t, v, previous=None, clamp=False):
     Jg = J[:, chain.iv]
     A = -(Jg[:3] + cross(Jg[3:], P))[:2] * np.array(solver.rate_gain)
     cond = abs(A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) / float(P[2] * P[2])
-    if cond < gp.AIM_SINGULARITY_TOL:
-        raise gp.SingularityError("the aim's rates", cond, gp.AIM_SINGULARITY_TOL, "",
+    if cond < AIM_SINGULARITY_TOL:
+        raise gp.SingularityError("the aim's rates", cond, AIM_SINGULARITY_TOL, "",
                                   kind="aim")
     rates = solve2(A, -Pd0[:2])
     return angles[0], angles[1], rates[0], rates[1], True
@@ -169,9 +171,9 @@ def assert_as_reference(rig, state, t, v, previous=None, clamp=False, what=""):
         want = reference_aim(rig, state, t, v, previous, clamp)
     except gp.GimbalpinError as exc:
         with pytest.raises(type(exc)):
-            gp.aim(rig, state, t, v, previous=previous, clamp=clamp)
+            aim(rig, state, t, v, previous=previous, clamp=clamp)
         return None
-    a = gp.aim(rig, state, t, v, previous=previous, clamp=clamp)
+    a = aim(rig, state, t, v, previous=previous, clamp=clamp)
     assert a.reachable == want[4], what
     assert abs(a.joint_yaw - want[0]) <= 1e-11 and abs(a.joint_pitch - want[1]) <= 1e-11, (
         what, a.joint_yaw - want[0], a.joint_pitch - want[1])
@@ -207,8 +209,8 @@ def test_the_test_rigs_take_both_roads():
     assert closed_form(screws_of(general_rigs()["mounted"]))
     assert not closed_form(screws_of(skewed_rig()))
     state = gp.State.from_rpy([0, 0, 20], [0.1, -0.05, 0.4])
-    assert gp.aim(skewed_rig(), state, [3.0, 2.0, 0.0]).iterations >= 2
-    assert gp.aim(gp.Rig.default(), state, [3.0, 2.0, 0.0]).iterations == 1
+    assert aim(skewed_rig(), state, [3.0, 2.0, 0.0]).iterations >= 2
+    assert aim(gp.Rig.default(), state, [3.0, 2.0, 0.0]).iterations == 1
 
 
 @settings(max_examples=300, deadline=None, derandomize=True,
@@ -276,7 +278,7 @@ def test_a_wrong_solve_fails_the_aims_verification(monkeypatch):
     monkeypatch.setattr(aim_module, "rate_system", wrong)
     state = gp.State.from_rpy([0, 0, 20], [0.1, -0.05, 0.4], [2, 1, 0])
     with pytest.raises(AimError, match="verification"):
-        gp.aim(gp.Rig.default(), state, [3.0, 2.0, 0.0])
+        aim(gp.Rig.default(), state, [3.0, 2.0, 0.0])
 
 
 @pytest.mark.parametrize("name", ["default-follow", "default-lock", "free"])

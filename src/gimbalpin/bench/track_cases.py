@@ -1,9 +1,9 @@
 """Case (h): the camera as a sensor. ``track`` per sample against the batch path per sample.
 
-* ``h-aim``: one :func:`gimbalpin.aim` (exact angles, feed-forward rates, the verification
-  through Pinocchio's kinematics of O) against one :func:`gimbalpin.camera_motion` of the same
-  state; issue 16's target: within 3x. ``h-aim-motion``: the same aim with its ``motion``
-  (every frame of the reference path, built when first read) read too.
+* ``h-aim``: one :func:`gimbalpin.sensor.aim.aim` (exact angles, feed-forward rates, the
+  verification through Pinocchio's kinematics of O) against one :func:`gimbalpin.camera_motion`
+  of the same state; issue 16's target: within 3x. ``h-aim-motion``: the same aim with its
+  ``motion`` (every frame of the reference path, built when first read) read too.
 * ``h-track``: :func:`gimbalpin.flight.track.track_flight` (commands at 10 Hz on 50 Hz samples
   and both simulated gimbals) per sample, against :func:`gimbalpin.batch_motion` of the same
   states per sample; issue 16's target: within 10x.

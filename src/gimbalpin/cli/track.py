@@ -14,19 +14,19 @@ from typing import Any
 
 import numpy as np
 
-from .common import FMT, FRAMES_HELP, add_rig_options, load_rig
+from .common import (
+    FMT,
+    FRAMES_HELP,
+    add_rig_inputs,
+    add_rig_options,
+    load_rig,
+    number,
+    outputs_for,
+    positive,
+    read_log,
+)
 
 __all__ = ["register", "run"]
-
-
-def _positive(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (x > 0 and x < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return x
 
 
 def register(sub: Any) -> None:
@@ -46,14 +46,14 @@ def register(sub: Any) -> None:
         "{...}}, \"excluded\": {...}, ...} in px.", formatter_class=FMT,
     )
     p.add_argument("flight", metavar="LOG.ulg|STATES.csv", help="a PX4 ULog or a states CSV")
-    p.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True,
+    p.add_argument("--target", type=number("m"), nargs=3, metavar=("X", "Y", "Z"), required=True,
                    help="the target W_p_t [m] at the flight's start (W: z up; a log's x east, y "
                         "north of its origin)")
-    p.add_argument("--target-velocity", type=float, nargs=3, metavar=("VX", "VY", "VZ"),
+    p.add_argument("--target-velocity", type=number("m/s"), nargs=3, metavar=("VX", "VY", "VZ"),
                    help="its constant velocity in W [m/s] (default: static)")
-    p.add_argument("--command-rate", type=_positive, default=10.0, metavar="HZ",
+    p.add_argument("--command-rate", type=positive("Hz"), default=10.0, metavar="HZ",
                    help="gimbal commands per second (default 10)")
-    p.add_argument("--rate", type=_positive, default=50.0, metavar="HZ",
+    p.add_argument("--rate", type=positive("Hz", high=float("inf")), default=50.0, metavar="HZ",
                    help="a log's resampling rate [Hz] (default 50; a CSV keeps its samples)")
     p.add_argument("--allow-invalid", action="store_true",
                    help="track along samples a log's validity flags mark invalid (as replay "
@@ -74,11 +74,11 @@ def register(sub: Any) -> None:
 
 def _read(args: argparse.Namespace) -> Any:
     from ..errors import InputFileError
-    from ..flight.replay import read_px4_log, read_states_csv
+    from ..flight.replay import read_states_csv
 
     suffix = Path(args.flight).suffix.lower()
     if suffix == ".ulg":
-        return read_px4_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid)
+        return read_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid)
     if suffix == ".csv":
         return read_states_csv(args.flight, require_gimbal=False)  # the gimbal is computed
     raise InputFileError(args.flight, "expected a PX4 log (.ulg) or a states CSV (.csv)")
@@ -87,9 +87,8 @@ def _read(args: argparse.Namespace) -> Any:
 def _plan(args: argparse.Namespace) -> Any:
     """Every output checked, and every optional package imported, before anything is computed."""
     from ..optional import require
-    from ..output_files import OutputFiles
 
-    out = OutputFiles()
+    out = outputs_for(args)  # the flight and the rig's files are inputs: never overwritten
     out.check(args.out, "the per-sample CSV (--out)")
     if args.plot:
         from ..flight.plots import plot_format
@@ -104,6 +103,58 @@ def _plan(args: argparse.Namespace) -> Any:
     return out
 
 
+def _targets_inputs(series: Any, args: argparse.Namespace) -> tuple[dict, dict]:
+    """The inputs the per-sample CSV's rows come from (its gimbal columns are ignored)."""
+    from ..flight.series import state_columns
+
+    inputs = {c: v for c, v in state_columns(series).items() if not c.startswith("gimbal_")}
+    velocity = [0.0, 0.0, 0.0] if args.target_velocity is None else args.target_velocity
+    return inputs, {"--target": args.target, "--target-velocity": velocity}
+
+
+def _guard_targets(series: Any, args: argparse.Namespace) -> None:
+    """The moving target W_p_t(0) + W_v_t t finite at every sample, before any is aimed at.
+
+    A time of 1e300 s at 1e9 m/s is named (the row and its column ``t``), not reported as
+    ``point.position[k]``.
+    """
+    from ..outputs import ensure_finite_rows
+
+    inputs, constants = _targets_inputs(series, args)
+    with np.errstate(over="ignore", invalid="ignore"):
+        targets = (np.asarray(args.target) + np.asarray(series.t, dtype=float)[:, None]
+                   * np.asarray(constants["--target-velocity"]))
+    ensure_finite_rows({f"target_{c}": targets[:, i] for i, c in enumerate("xyz")}, inputs,
+                       series.row_label, constants=constants)
+
+
+def _guard_rows(result: Any, series: Any, args: argparse.Namespace) -> None:
+    """The per-sample CSV's output guard, as every other writer's (:mod:`gimbalpin.outputs`).
+
+    Every number cell of ``write_track_csv`` must be finite, except the pixel (u, v and its
+    error) of a sample whose target is behind the camera, an empty cell by design: a sample's
+    time of 1e300 s with a target moving at 1e9 m/s is named (``STATES.csv line 7, column
+    't'``), never written as an empty cell.
+    """
+    from ..flight.track import STRATEGIES
+    from ..outputs import ensure_finite_rows
+
+    of = result.command_of_sample
+    cols: dict[str, Any] = {f"target_{c}": result.target_w[:, i] for i, c in enumerate("xyz")}
+    for key in ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate"):
+        cols[f"command_{key}"] = getattr(result.commands, key)[of]
+    undefined = {}
+    for name in STRATEGIES:
+        sim = getattr(result, name)
+        cols.update({f"{name}_gimbal_yaw": sim.gimbal_yaw,
+                     f"{name}_gimbal_pitch": sim.gimbal_pitch, f"{name}_pixel_u": sim.pixel[:, 0],
+                     f"{name}_pixel_v": sim.pixel[:, 1], f"{name}_pixel_error": sim.pixel_error})
+        undefined.update({f"{name}_{c}": sim.behind for c in ("pixel_u", "pixel_v",
+                                                              "pixel_error")})
+    inputs, constants = _targets_inputs(series, args)
+    ensure_finite_rows(cols, inputs, series.row_label, undefined=undefined, constants=constants)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``track``: every output written together, or none."""
     from ..flight.track import track_flight, write_track_csv
@@ -111,22 +162,26 @@ def run(args: argparse.Namespace) -> int:
 
     out = _plan(args)
     rig = load_rig(args)
+    add_rig_inputs(out, rig)
     series = _read(args)
+    _guard_targets(series, args)
     result = track_flight(rig, series, args.target, args.target_velocity, args.command_rate)
     summary = result.summary()
     invalid = getattr(series, "invalid", None)
     summary["log_invalid_samples"] = 0 if invalid is None else int(np.sum(invalid))
     ensure_finite(summary, {"--target": args.target, "--target-velocity": args.target_velocity},
                   "the tracking summary")
+    _guard_rows(result, series, args)
     written = [args.out]
     with out:
-        write_track_csv(out.temp_path(args.out, "the per-sample CSV (--out)"), result)
+        out.write_with(args.out, lambda tmp: write_track_csv(tmp, result),
+                       "the per-sample CSV (--out)")
         if args.mavlink_out:
             from ..flight.mavlink_command import write_tlog
 
             cmds = result.mavlink_commands("earth" if args.earth_frame else "vehicle")
-            write_tlog(out.temp_path(args.mavlink_out, "the telemetry log (--mavlink-out)"),
-                       cmds, result.commands.t + series.t0)
+            out.write_with(args.mavlink_out, lambda tmp: write_tlog(
+                tmp, cmds, result.commands.t + series.t0), "the telemetry log (--mavlink-out)")
             written.append(f"{args.mavlink_out}: {len(cmds)} GIMBAL_MANAGER_SET_ATTITUDE "
                            "commands")
         if args.plot:
@@ -134,12 +189,14 @@ def run(args: argparse.Namespace) -> int:
 
             title = (f"{Path(args.flight).name}: target {list(args.target)} m, rig "
                      f"{rig.settings.stabilizer_mode} mode")
-            plot_tracking(result, out.temp_path(args.plot, "the plot (--plot)"), title)
+            out.write_with(args.plot, lambda tmp: plot_tracking(result, tmp, title),
+                           "the plot (--plot)")
             written.append(args.plot)
         if args.html:
             from ..viz.track_view import write_track_html
 
-            write_track_html(rig, result, out.temp_path(args.html, "the animation (--html)"))
+            out.write_with(args.html, lambda tmp: write_track_html(rig, result, tmp),
+                           "the animation (--html)")
             written.append(f"{args.html} (self-contained)")
     say = (lambda m: print(m, file=sys.stderr)) if args.json else print
     for line in written:

@@ -7,11 +7,15 @@ resampled attitude) and ``vehicle_local_position`` (x, y, z, vx, vy, vz in NED [
 Resampling onto one time base (documented choice): uniform at ``rate`` Hz over the span that
 all three topics cover; positions, velocities and angular velocities are interpolated linearly
 between their two neighbouring samples; attitudes by spherical linear interpolation (slerp)
-between theirs (``pin.Quaternion.slerp``).
+between theirs (:func:`gimbalpin.rotations.slerp_xyzw`).
 
 Frames: PX4's world NED and body FRD become gimbalpin's z-up frames exactly (README "Frames and
 conventions"): ``p_w = R_ENU_NED p_ned``, ``v_b = R_FLU_FRD v_frd``, and the attitude
 ``R_wb = R_ENU_NED R_ned_frd R_FLU_FRD`` (both matrices are their own inverses).
+
+The log's samples are checked first (:mod:`gimbalpin.flight.log_checks`): times that do not
+increase, a NaN sample, a zero quaternion are refused naming the topic and the sample's time;
+quaternions off unit norm beyond round-off are normalised and said once per log.
 
 The log is not trusted blindly: PX4 marks local position estimates it does not trust
 (``vehicle_local_position``: ``xy_valid`` for x, y; ``z_valid`` for z; ``v_xy_valid`` for vx, vy;
@@ -36,16 +40,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ..budgets import MAX_REPLAY_SAMPLES  # stated in gimbalpin.budgets; importable here
 from ..conventions import R_ENU_NED, R_FLU_FRD
 from ..errors import (
-    GimbalpinDeprecationWarning,
     GimbalpinError,
     InputFileError,
     InvalidInputError,
 )
 from ..files import shown_path
 from ..inputs import as_scalar
+from ..rotations import matrices_from_quaternions, quaternions_xyzw, slerp_xyzw, wxyz, xyzw
 from ..state import StateBatch
+from .log_checks import checked_times, finite_samples, unit_quaternions, used_samples
 from .series import (
     RESULT_COLUMNS,
     STATE_COLUMNS,
@@ -71,7 +77,6 @@ __all__ = [
     "read_px4_log",
     "evaluate_series",
     "read_states_csv",
-    "track",
     "write_results_csv",
     "zup_to_frd_ned",
 ]
@@ -80,8 +85,6 @@ _TOPICS = ("vehicle_attitude", "vehicle_local_position")
 #: PX4's validity flags of ``vehicle_local_position`` -> the fields each one vouches for.
 VALIDITY_FLAGS = {"xy_valid": ("x", "y"), "z_valid": ("z",), "v_xy_valid": ("vx", "vy"),
                   "v_z_valid": ("vz",)}
-#: Most samples a replay makes (about 5.5 hours at 50 Hz).
-MAX_REPLAY_SAMPLES = 1_000_000
 
 
 def frd_ned_to_zup(q_wxyz_ned_frd: np.ndarray, p_ned: np.ndarray, v_ned: np.ndarray,
@@ -98,7 +101,7 @@ def frd_ned_to_zup(q_wxyz_ned_frd: np.ndarray, p_ned: np.ndarray, v_ned: np.ndar
         (R_wb (N, 3, 3), p_b_w (N, 3), v_b_w (N, 3), omega_b_b (N, 3)).
     """
     q = np.asarray(q_wxyz_ned_frd, dtype=float)
-    R_ned = np.array([pin.Quaternion(*qi).normalized().toRotationMatrix() for qi in q])
+    R_ned = matrices_from_quaternions(xyzw(q))
     R_wb = R_ENU_NED @ R_ned @ R_FLU_FRD
     return (R_wb, np.asarray(p_ned) @ R_ENU_NED.T, np.asarray(v_ned) @ R_ENU_NED.T,
             np.asarray(omega_frd) @ R_FLU_FRD.T)
@@ -108,27 +111,18 @@ def zup_to_frd_ned(R_wb: np.ndarray, p_b_w: np.ndarray, v_b_w: np.ndarray,
                    omega_b_b: np.ndarray) -> tuple[np.ndarray, ...]:
     """The inverse of :func:`frd_ned_to_zup`: (q_wxyz (N, 4), p_ned, v_ned, omega_frd)."""
     R_ned = R_ENU_NED @ np.asarray(R_wb) @ R_FLU_FRD
-    q = np.array([[c[3], c[0], c[1], c[2]] for c in
-                  (pin.Quaternion(R).coeffs() for R in R_ned)])
+    q = wxyz(quaternions_xyzw(R_ned))
     return (q, np.asarray(p_b_w) @ R_ENU_NED.T, np.asarray(v_b_w) @ R_ENU_NED.T,
             np.asarray(omega_b_b) @ R_FLU_FRD.T)
 
 
 def _slerp(t_src: np.ndarray, q_src: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Slerp of w-first quaternions q_src (M, 4) at times t (N,)."""
-    q_src = np.asarray(q_src, dtype=float)
+    q_src = xyzw(q_src)
+    t_src = np.asarray(t_src, dtype=float)
     idx = np.clip(np.searchsorted(t_src, t, side="right") - 1, 0, len(t_src) - 2)
-    out = np.empty((len(t), 4))
-    for k, (i, tk) in enumerate(zip(idx, t, strict=True)):
-        a, b = q_src[i], q_src[i + 1]
-        u = (tk - t_src[i]) / (t_src[i + 1] - t_src[i])
-        qa = pin.Quaternion(a[0], a[1], a[2], a[3]).normalized()
-        qb = pin.Quaternion(b[0], b[1], b[2], b[3]).normalized()
-        if qa.dot(qb) < 0:  # q and -q are one rotation: take the short way
-            qb = pin.Quaternion(-b[0], -b[1], -b[2], -b[3]).normalized()
-        qs = qa.slerp(float(np.clip(u, 0.0, 1.0)), qb)
-        out[k] = (qs.w, qs.x, qs.y, qs.z)
-    return out
+    u = (np.asarray(t, dtype=float) - t_src[idx]) / (t_src[idx + 1] - t_src[idx])
+    return wxyz(slerp_xyzw(q_src[idx], q_src[idx + 1], u))
 
 
 def _topic(ulog: Any, name: str, path: str) -> dict[str, np.ndarray]:
@@ -170,11 +164,11 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
         gyro: dict[str, np.ndarray] | None = _topic(ulog, "vehicle_angular_velocity", shown)
     except InputFileError:
         gyro = None
-    t_att = att["timestamp"] * 1e-6
-    t_pos = pos["timestamp"] * 1e-6
+    t_att = checked_times(att["timestamp"], "vehicle_attitude", shown)  # increasing
+    t_pos = checked_times(pos["timestamp"], "vehicle_local_position", shown)
     spans = [(t_att[0], t_att[-1]), (t_pos[0], t_pos[-1])]
     if gyro is not None:
-        t_gyr = gyro["timestamp"] * 1e-6
+        t_gyr = checked_times(gyro["timestamp"], "vehicle_angular_velocity", shown)
         spans.append((t_gyr[0], t_gyr[-1]))
     t0, t1 = max(s[0] for s in spans), min(s[1] for s in spans)
     if not t1 > t0:
@@ -185,13 +179,21 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
                                 f"{MAX_REPLAY_SAMPLES} samples)", f"{rate:g} Hz")
     t = np.arange(t0, t1, 1.0 / rate)
     invalid = _invalid_samples(pos, t_pos, t, shown, allow_invalid)
-    q = _slerp(t_att, np.column_stack([att[f"q[{i}]"] for i in range(4)]), t)
+    used = used_samples(t_pos, t)  # what the replay reads: finite numbers, or refused
+    finite_samples(pos, ["x", "y", "z", "vx", "vy", "vz"], t_pos, used,
+                   "vehicle_local_position", shown)
+    if gyro is not None:
+        finite_samples(gyro, [f"xyz[{i}]" for i in range(3)], t_gyr, used_samples(t_gyr, t),
+                       "vehicle_angular_velocity", shown)
+    q_log = unit_quaternions(np.column_stack([att[f"q[{i}]"] for i in range(4)]), t_att,
+                             used_samples(t_att, t), "vehicle_attitude", shown)
+    q = _slerp(t_att, q_log, t)
     p_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("x", "y", "z")])
     v_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("vx", "vy", "vz")])
     if gyro is not None:
         w_frd = np.column_stack([np.interp(t, t_gyr, gyro[f"xyz[{i}]"]) for i in range(3)])
     else:  # the attitude's own rates: omega_b = vee(R^T Rdot), central differences
-        R = np.array([pin.Quaternion(*qi).toRotationMatrix() for qi in q])
+        R = matrices_from_quaternions(xyzw(q))
         w_frd = np.zeros((len(t), 3))
         for k in range(len(t)):
             a, b = max(k - 1, 0), min(k + 1, len(t) - 1)
@@ -286,15 +288,6 @@ def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
     return {c: table[:, i] for i, c in enumerate(RESULT_COLUMNS)}
 
 
-def track(*args: Any, **kwargs: Any) -> dict[str, np.ndarray]:
-    """Deprecated name (gimbalpin 0.1) of :func:`evaluate_series`."""
-    import warnings
-
-    warnings.warn("gimbalpin.flight.replay.track is deprecated; use evaluate_series",
-                  GimbalpinDeprecationWarning, stacklevel=2)
-    return evaluate_series(*args, **kwargs)
-
-
 def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> FlightSeries:
     """The series with its gimbal angles and rates from the log's gimbal attitude reports.
 
@@ -315,10 +308,13 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
         raise InputFileError(str(path), "--gimbal-from-log: the log has no topic "
                                         f"'gimbal_device_attitude_status'; it has: "
                                         f"{', '.join(names)}; give --gimbal YAW,PITCH")
-    g = _topic(ulog, "gimbal_device_attitude_status", str(path))
-    t_log = g["timestamp"] * 1e-6
+    topic = "gimbal_device_attitude_status"
+    g = _topic(ulog, topic, str(path))
+    t_log = checked_times(g["timestamp"], topic, shown_path(path))
     t_abs = series.t + getattr(series, "t0", 0.0)
-    q = _slerp(t_log, np.column_stack([g[f"q[{i}]"] for i in range(4)]), t_abs)
+    q_log = unit_quaternions(np.column_stack([g[f"q[{i}]"] for i in range(4)]), t_log,
+                             used_samples(t_log, t_abs), topic, shown_path(path))
+    q = _slerp(t_log, q_log, t_abs) if len(t_log) > 1 else np.repeat(q_log, len(t_abs), 0)
     flags = g.get("device_flags", np.zeros_like(t_log))
     idx = np.clip(np.searchsorted(t_log, t_abs), 0, len(t_log) - 1)
     s = series.states

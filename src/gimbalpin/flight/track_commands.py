@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..backend import ARRAY
+from ..budgets import MAX_TARGET_DISTANCE
 from ..configuration.subproblems import cross
 from ..conventions import STATE_FIELDS
 from ..errors import AimError, InvalidInputError, SingularityError
@@ -250,8 +251,10 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
     rates = [(x[0].tolist(), x[1].tolist(), c.tolist()) for x, c in systems]
     o1 = np.array(sc.o1)
     reach = np.linalg.norm(np.array(sc.o2) - o1) + np.linalg.norm(sc.o2)
+    far = np.linalg.norm(t_w - sub.p_b_w, axis=1) > MAX_TARGET_DISTANCE * (1.0 - 1e-9)
     unsure = ((line < reach + 1e-6) | ((sine > AIM_SINGULARITY_TOL / _MARGIN)
-                                         & (sine < AIM_SINGULARITY_TOL * _MARGIN))).tolist()
+                                         & (sine < AIM_SINGULARITY_TOL * _MARGIN))
+              | far).tolist()  # the single aim decides (refuses a target beyond the budget)
     singular_axis = (sine < AIM_SINGULARITY_TOL).tolist()
     # per command: its fields (yaw: the joint's where aimed here), how it was decided
     rows: list[tuple[float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0)] * K
@@ -298,8 +301,9 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
             if reachable and c < low:
                 kind[i] = "held"  # the aim's rates are singular: the previous command held
                 continue
-            if not reachable or c > high:  # (else near the threshold, or NaN: single aim)
-                x = (r1[i], r2[i]) if reachable else (0.0, 0.0)
+            x = (r1[i], r2[i]) if reachable else (0.0, 0.0)
+            if not reachable or (c > high and math.isfinite(x[0]) and math.isfinite(x[1])):
+                # (else near the threshold, NaN, or rates that overflow: the single aim)
                 if not sc.yaw_outer:
                     x = (x[1], x[0])
                 rows[i] = (angles[0], angles[1], x[0], x[1])

@@ -43,10 +43,12 @@ import numpy as np
 import pinocchio as pin
 
 from ..backend import SCALAR
+from ..budgets import MAX_TARGET_DISTANCE
 from ..configuration.subproblems import cross
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..inputs import as_vector
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
+from ..outputs import ensure_finite
 from ..state import State
 from .aim_solve import AIM_SINGULARITY_TOL, Zero, at_zero, base_of, solve_pointing
 from .pointing import rate_system
@@ -176,6 +178,10 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     t = as_vector(target_w, "target.position")
     v = np.zeros(3) if target_velocity_w is None else as_vector(target_velocity_w,
                                                                 "target.velocity")
+    if not math.hypot(*(a - b for a, b in zip(t.tolist(), state.p_b_w.tolist(),
+                                              strict=True))) <= MAX_TARGET_DISTANCE:  # issue 22
+        raise InvalidInputError("target.position", f"a target within {MAX_TARGET_DISTANCE:g} m "
+                                "of the body (gimbalpin.budgets)", f"{t.tolist()}")
     prev = _previous(previous)
     solver = rig.engine.solver
     base = base_of(rig, state)  # the one levelling solve of this aim
@@ -187,6 +193,9 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     if pointing.reachable:
         rates, cond = _rates(rig, zero, (pointing.joint_yaw, pointing.joint_pitch),
                              pointing.range, t_q, v)
+        ensure_finite({"gimbal.yaw_rate": rates[0], "gimbal.pitch_rate": rates[1]},  # issue 22
+                      {"target.velocity": v, "body.linear_velocity": state.v_b_w,
+                       "body.angular_velocity": state.omega_b_b}, "the aim's rates")
     final = aimed_state(state, yaw, pointing.joint_pitch, rates[0], rates[1])
     joints = solver.gimbal(base.level, yaw, pointing.joint_pitch, rates[0], rates[1],
                            base.lock_yaw, SCALAR, limits="ignore" if clamp else None)
@@ -194,9 +203,8 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
                         state.omega_b_b.tolist(), joints.angles, joints.rates)
     q, qd = np.array(q), np.array(qd)
     P, Pd = _verified(rig, q, qd, t, v)
-    axis_error = math.hypot(P[0], P[1]) / max(1.0, math.sqrt(P[0] ** 2 + P[1] ** 2 + P[2] ** 2))
-    across = math.hypot(Pd[0], Pd[1]) / max(1.0, math.sqrt(Pd[0] ** 2 + Pd[1] ** 2
-                                                          + Pd[2] ** 2))
+    axis_error = math.hypot(P[0], P[1]) / max(1.0, math.hypot(*P))
+    across = math.hypot(Pd[0], Pd[1]) / max(1.0, math.hypot(*Pd))  # (hypot: no overflow)
     if pointing.reachable and not (axis_error <= AIM_TOL and across <= AIM_TOL and P[2] > 0):
         raise AimError(f"the aim at {t.tolist()} failed its verification through "
                        f"the reference path: off-axis {axis_error:.3g}, cross-axis velocity "

@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..inputs import as_scalar
 from ..model.camera import Intrinsics
-from .flow import optical_motion, resolve_intrinsics
+from .flow import image_memory, optical_motion, resolve_intrinsics
 
 __all__ = ["ground_depth"]
 
@@ -36,13 +36,13 @@ def ground_depth(motion: Any, height: float = 0.0,
         motion: one state's :func:`gimbalpin.camera_motion` (only the optical frame's pose is
             used), or the optical frame's FrameMotion.
         height: the plane's height H in W [m] (z up; 0 for the ground of a log's origin).
-        intrinsics: the camera, as for :func:`gimbalpin.flow_field` (default the rig's).
+        intrinsics: the camera, as for :func:`gimbalpin.sensor.flow.flow_field` (default the rig's).
         dtype: float32 or float64, the result's.
 
     Returns:
         (height, width) z-depth in O [m], ``depth[i, j]`` of pixel u = j, v = i; NaN where the
         pixel's ray does not meet the plane in front of the camera. Give it to
-        :func:`gimbalpin.flow_field` for the flow of the ground.
+        :func:`gimbalpin.sensor.flow.flow_field` for the flow of the ground.
     """
     h = as_scalar(height, "ground_height")
     k = resolve_intrinsics(motion, intrinsics)
@@ -50,6 +50,7 @@ def ground_depth(motion: Any, height: float = 0.0,
     if dt not in (np.float32, np.float64):
         raise InvalidInputError("dtype", "float32 or float64", str(dt))
     f = optical_motion(motion)
+    image_memory(k, 8 + dt.itemsize, "the ground's depth image")
     r = np.asarray(f.R_wf, dtype=float)[2]
     x = (np.arange(k.width, dtype=np.float64) - k.cx) / k.fx
     y = (np.arange(k.height, dtype=np.float64) - k.cy) / k.fy
