@@ -181,6 +181,28 @@ def _choices(chain: GimbalChain, fast: list[tuple[np.ndarray, np.ndarray, np.nda
     return first, inside, table
 
 
+def _fill(out: np.ndarray, reach_out: Any, choice: np.ndarray,
+          fast: list[tuple[np.ndarray, np.ndarray, np.ndarray]], inside: np.ndarray,
+          systems: list[Any], chain: GimbalChain, yaw_outer: bool) -> None:
+    """The fields (joint yaw, pitch, state rates) of the commands whose root ``choice`` chose.
+
+    Beyond the limits: clamped to them, rates zero, out of reach (the single aim's ``clamp``).
+    """
+    at = np.flatnonzero(choice >= 0)
+    b = choice[at]
+    (ly, hy), (lp, hp) = chain.limits
+    ins = inside[at]
+    y = np.stack([f[0] for f in fast])[b, at]
+    p = np.stack([f[1] for f in fast])[b, at]
+    r = [np.where(ins, np.stack([x[k] for x, _ in systems])[b, at], 0.0) for k in (0, 1)]
+    if not yaw_outer:
+        r = r[::-1]
+    out[0, at] = np.where(ins, y, np.clip(y, ly, hy))
+    out[1, at] = np.where(ins, p, np.clip(p, lp, hp))
+    out[2, at], out[3, at] = r
+    reach_out[at] = ~ins
+
+
 def _wrapped(x: np.ndarray) -> np.ndarray:
     return x - _TWO_PI * np.rint(x / _TWO_PI)
 
@@ -228,7 +250,7 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
     sub = with_gimbal(states, index)
     t_w = targets[index]
     try:
-        zero = batch_motion(rig, with_gimbal(states, index, solver.yaw_for_joint(sub, np.zeros(K))),
+        zero = batch_motion(rig, with_gimbal(sub, None, solver.yaw_for_joint(sub, np.zeros(K))),
                             frames=("optical",), limits="ignore").optical
     except SingularityError as exc:  # the single aim raises it, naming the sample
         j = int(index[exc.index])
@@ -245,92 +267,110 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
         found = roots(sc, tq, ARRAY)
         systems = [rate_system(sc, tq, b.theta1, b.theta2, b.Z, gain, dvq, ARRAY)
                    for b in found]
-    # the loop below reads one element at a time: Python lists
-    branches = [Branch(*(np.asarray(x).tolist() for x in (b.theta1, b.theta2, b.Z, b.ok,
-                                                           b.iterations))) for b in found]
-    rates = [(x[0].tolist(), x[1].tolist(), c.tolist()) for x, c in systems]
     o1 = np.array(sc.o1)
     reach = np.linalg.norm(np.array(sc.o2) - o1) + np.linalg.norm(sc.o2)
     far = np.linalg.norm(t_w - sub.p_b_w, axis=1) > MAX_TARGET_DISTANCE * (1.0 - 1e-9)
     unsure = ((line < reach + 1e-6) | ((sine > AIM_SINGULARITY_TOL / _MARGIN)
                                          & (sine < AIM_SINGULARITY_TOL * _MARGIN))
-              | far).tolist()  # the single aim decides (refuses a target beyond the budget)
-    singular_axis = (sine < AIM_SINGULARITY_TOL).tolist()
+              | far)  # the single aim decides (it also refuses a target beyond the budget)
+    regular = ~unsure & ~(sine < AIM_SINGULARITY_TOL)
     # per command: its fields (yaw: the joint's where aimed here), how it was decided
     rows: list[tuple[float, float, float, float]] = [(0.0, 0.0, 0.0, 0.0)] * K
     kind = [""] * K  # "aimed" here, "single" (the single aim), "held" (singular)
     reach_out = [False] * K
-    previous = None
     fast = _candidates(chain, sc.yaw_outer, found)
     (ly, hy), (lp, hp) = chain.limits
     low, high = AIM_SINGULARITY_TOL / _MARGIN, AIM_SINGULARITY_TOL * _MARGIN
-    if fast is not None:  # the choice for every previous candidate at once (module docstring)
-        first, inside, table = _choices(chain, fast)
-        lists = [(y.tolist(), p.tolist(), ok.tolist()) for y, p, ok in fast]
-        inside_l = inside.tolist()
-    last = -1  # the root of the previous command, where it is a candidate at i - 1
-    for i, j in enumerate(index.tolist()):
-        chosen = None
-        n = -1
-        if unsure[i] or singular_axis[i]:
-            pass
-        elif fast is not None:
-            if previous is None:
-                n = int(first[i])
-            elif last >= 0:
-                n = int(table[last][i])
-            else:
-                cands = [(c[0][i], c[1][i], k) for k, c in enumerate(lists) if c[2][i]]
-                if cands:
-                    n = pick(chain, cands, previous)[3]
-            if n >= 0:
-                angles = (lists[n][0][i], lists[n][1][i])
-                if not inside_l[i]:
-                    angles = (min(max(angles[0], ly), hy), min(max(angles[1], lp), hp))
-                chosen = (angles, inside_l[i], n)
-        else:
-            sols = merged(branches, sc.yaw_outer, i)
-            if sols:
-                p = choose(chain, sols, previous, True, t_w[i])
-                chosen = ((p.joint_yaw, p.joint_pitch), p.reachable, p.branch)
-        last = -1
-        if chosen is not None:
-            angles, reachable, k = chosen
-            r1, r2, conds = rates[k]
-            c = conds[i]
-            if reachable and c < low:
-                kind[i] = "held"  # the aim's rates are singular: the previous command held
-                continue
-            x = (r1[i], r2[i]) if reachable else (0.0, 0.0)
-            if not reachable or (c > high and math.isfinite(x[0]) and math.isfinite(x[1])):
-                # (else near the threshold, NaN, or rates that overflow: the single aim)
-                if not sc.yaw_outer:
-                    x = (x[1], x[0])
-                rows[i] = (angles[0], angles[1], x[0], x[1])
-                kind[i], reach_out[i] = "aimed", not reachable
-                previous = (float(angles[0]), float(angles[1]))
-                last = n
-                continue
-        one = _aimed(rig, states[j], targets[j], v, previous, series, j)  # the single aim
+
+    def single(i: int, j: int, previous: tuple[float, float] | None) -> Any:
+        """The single aim of command i (sample j): its joint angles, or None where held."""
+        one = _aimed(rig, states[j], targets[j], v, previous, series, j)
         if one is None:
             kind[i] = "held"
-            continue
-        rows[i], reach_out[i], previous, kind[i] = one[0], one[1], one[2], "single"
+            return None
+        rows[i], reach_out[i], kind[i] = one[0], one[1], "single"
+        return one[2]
+
+    choice = np.full(K, -1)  # the root chosen here (fast path)
+    if fast is not None:  # the choice for every previous root at once (module docstring)
+        first, inside, table = _choices(chain, fast)
+        inside_l = inside.tolist()
+        lists = [(y.tolist(), p.tolist(), ok.tolist()) for y, p, ok in fast]
+        # the aim's rates at each root: singular (held), decided here, or the single aim's
+        held_b = [(inside & (c < low)).tolist() for _, c in systems]
+        here_b = [(~inside | ((c > high) & np.isfinite(x[0]) & np.isfinite(x[1]))).tolist()
+                  for x, c in systems]
+        first_l, reg, picked = first.tolist(), regular.tolist(), [-1] * K
+        last = -1  # the previous command's root, where it was the command at i - 1
+        prev: tuple[Any, ...] | None = None  # ("root", i, n) or ("joints", (yaw, pitch))
+
+        def previous() -> tuple[float, float] | None:
+            if prev is None or prev[0] == "joints":
+                return None if prev is None else prev[1]
+            _, i0, n0 = prev
+            a = (lists[n0][0][i0], lists[n0][1][i0])
+            return a if inside_l[i0] else (min(max(a[0], ly), hy), min(max(a[1], lp), hp))
+
+        for i, j in enumerate(index.tolist()):
+            n = -1
+            if reg[i]:
+                if prev is None:
+                    n = first_l[i]
+                elif last >= 0:
+                    n = table[last][i]
+                else:
+                    cands = [(c[0][i], c[1][i], k) for k, c in enumerate(lists) if c[2][i]]
+                    n = pick(chain, cands, previous())[3] if cands else -1
+            last = -1
+            if n >= 0 and held_b[n][i]:
+                kind[i] = "held"  # the aim's rates are singular: the previous command held
+            elif n >= 0 and here_b[n][i]:
+                picked[i], kind[i], last, prev = n, "aimed", n, ("root", i, n)
+            else:  # near a threshold: the single aim
+                got = single(i, j, previous())
+                prev = prev if got is None else ("joints", got)
+        choice = np.array(picked)
+    else:
+        branches = [Branch(*(np.asarray(x).tolist() for x in (b.theta1, b.theta2, b.Z, b.ok,
+                                                               b.iterations))) for b in found]
+        rates = [(x[0].tolist(), x[1].tolist(), c.tolist()) for x, c in systems]
+        previous = None
+        for i, j in enumerate(index.tolist()):
+            sols = merged(branches, sc.yaw_outer, i) if regular[i] else []
+            if sols:
+                p = choose(chain, sols, previous, True, t_w[i])
+                r1, r2, conds = rates[p.branch]
+                c, x = conds[i], ((r1[i], r2[i]) if p.reachable else (0.0, 0.0))
+                if p.reachable and c < low:
+                    kind[i] = "held"  # the aim's rates are singular: the previous command held
+                    continue
+                if not p.reachable or (c > high and math.isfinite(x[0])
+                                       and math.isfinite(x[1])):
+                    if not sc.yaw_outer:
+                        x = (x[1], x[0])
+                    rows[i] = (p.joint_yaw, p.joint_pitch, x[0], x[1])
+                    kind[i], reach_out[i] = "aimed", not p.reachable
+                    previous = (p.joint_yaw, p.joint_pitch)
+                    continue
+            got = single(i, j, previous)  # near a threshold: the single aim
+            previous = got if got is not None else previous
     out = np.array(rows, dtype=float).T.copy()
+    reach_out = np.asarray(reach_out, dtype=bool)
+    if fast is not None and (choice >= 0).any():
+        _fill(out, reach_out, choice, fast, inside, systems, chain, sc.yaw_outer)
     aimed = np.array([x == "aimed" for x in kind])
     sing = np.array([x == "held" for x in kind])
     out[0] = np.where(aimed, solver.yaw_for_joint(sub, out[0]), out[0])
     held = tuple(min(max(0.0, lo), hi) for lo, hi in chain.limits)  # before any aim
     for i in np.flatnonzero(sing):
         if not (~sing[:i]).any():
-            one_state = with_gimbal(states, index[i:i + 1])
+            one_state = sub[int(i):int(i) + 1]
             out[0, i] = float(solver.yaw_for_joint(one_state, [held[0]])[0])
             out[1, i] = held[1]
         else:
             out[:2, i] = out[:2, i - 1]
         out[2:, i] = 0.0
-    reach_out = np.array(reach_out, dtype=bool)
-    commanded = with_gimbal(states, index, *out)
+    commanded = with_gimbal(sub, None, *out)
     result = Commands(index=index, t=np.asarray(series.t)[index],
                       **{k: out[n].copy() for n, k in enumerate(_GIMBAL)},
                       out_of_reach=reach_out, singular=sing, states=commanded,

@@ -193,9 +193,10 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     if pointing.reachable:
         rates, cond = _rates(rig, zero, (pointing.joint_yaw, pointing.joint_pitch),
                              pointing.range, t_q, v)
-        ensure_finite({"gimbal.yaw_rate": rates[0], "gimbal.pitch_rate": rates[1]},  # issue 22
-                      {"target.velocity": v, "body.linear_velocity": state.v_b_w,
-                       "body.angular_velocity": state.omega_b_b}, "the aim's rates")
+        if not (math.isfinite(rates[0]) and math.isfinite(rates[1])):  # issue 22: the guard
+            ensure_finite({"gimbal.yaw_rate": rates[0], "gimbal.pitch_rate": rates[1]},
+                          {"target.velocity": v, "body.linear_velocity": state.v_b_w,
+                           "body.angular_velocity": state.omega_b_b}, "the aim's rates")
     final = aimed_state(state, yaw, pointing.joint_pitch, rates[0], rates[1])
     joints = solver.gimbal(base.level, yaw, pointing.joint_pitch, rates[0], rates[1],
                            base.lock_yaw, SCALAR, limits="ignore" if clamp else None)

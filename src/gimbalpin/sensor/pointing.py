@@ -198,7 +198,7 @@ def roots(sc: Screws, t: Vec, xp: Backend) -> list[Branch]:
                            _depths(h * h - o2sq + E + F * cos(th) + G * sin(th), h, xp))
                 for z, ok in roots_z:
                     ok = ok & (xp.abs(x) <= 1.0 + 1e-12) & (z > 0.0)
-                    if not scalar or ok:
+                    if ok if scalar else np.any(ok):  # (a seed behind every camera: dropped)
                         one = 1 if scalar else np.ones(np.shape(th), dtype=int)
                         out.append(_finish(sc, t, Branch(th, 0.0, z, ok, one), xp))
         return out
@@ -211,7 +211,7 @@ def roots(sc: Screws, t: Vec, xp: Backend) -> list[Branch]:
             if xp is SCALAR and not Z > 0.0:
                 continue  # behind the camera (one float: not followed)
             b = _newton(th, Z, coef, Z > 0.0, xp)
-            if xp is not SCALAR or b.ok:
+            if b.ok if xp is SCALAR else np.any(b.ok):
                 out.append(_finish(sc, t, b, xp))
     return out
 
