@@ -42,7 +42,8 @@ from ..motion.batch import batch_motion
 from ..motion.optics import project
 from ..motion.points import point_position
 from .series import name_the_row
-from .track_commands import Commands, track_commands, verify_commands, with_gimbal
+from .track_commands import track_commands
+from .track_states import Commands, verify_commands, with_gimbal
 
 if TYPE_CHECKING:
     from ..model.camera import Intrinsics

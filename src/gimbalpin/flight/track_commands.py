@@ -10,14 +10,18 @@ where the aim is singular or the target beyond the gimbal's axes. Here the same 
    path (:func:`gimbalpin.batch_motion`), the stabilizer's singularity raised as the aim does.
 2. The roots of the pointing equations from every seed, and the rates' 2x2 system (rates and
    conditioning) at each root, as arrays.
-3. In order (the choice depends on the previous command): the candidates, the limits and the
-   preference of :func:`gimbalpin.sensor.aim_solve.choose`, the one shared code; a command
-   whose decision sits within a factor 2 of a threshold (the yaw axis, the rates'
-   conditioning, a target near the optical centre's reach) is the single aim itself.
-4. The state-file angles (lock mode's inverse over arrays) and the verification, as the aim's:
-   the aimed states through the batch path (tested equal to the reference path), the target on
-   the axis and still within :data:`~gimbalpin.sensor.aim.AIM_TOL`, else
-   :class:`~gimbalpin.errors.AimError`.
+3. The choice (:mod:`gimbalpin.sensor.aim_choice`, the aim's own key): over arrays, the
+   candidates and, for every root the previous command may have taken, the root chosen at each
+   command; then in order (the choice depends on the previous command) the loop follows that
+   table. A command whose decision sits within a factor 2 of a threshold (the yaw axis, the
+   rates' conditioning, a target near the optical centre's reach), beyond the distance budget,
+   or with rates that overflow is the single aim itself; where each joint's range is 2 pi or
+   more, the candidates are chosen one command at a time (``aim_choice.choose``).
+4. The state-file angles (lock mode's inverse over arrays) and the verification, as the aim's
+   (:func:`~gimbalpin.flight.track_states.verify_commands`: the target on the axis and still
+   within :data:`~gimbalpin.sensor.aim.AIM_TOL` on the batch path's O, tested equal to the
+   reference path), else :class:`~gimbalpin.errors.AimError`; ``track_flight`` runs it on its
+   feedforward gimbal's batch pass.
 
 The answer equals a loop of single aims to round-off (1e-12 rad here; tests/flight check it).
 Frames: targets in W [m] (one per command), their velocity in W [m/s]; angles [rad], rates
@@ -27,8 +31,6 @@ Frames: targets in W [m] (one per command), their velocity in W [m/s]; angles [r
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -36,68 +38,27 @@ import numpy as np
 from ..backend import ARRAY
 from ..budgets import MAX_TARGET_DISTANCE
 from ..configuration.subproblems import cross
-from ..conventions import STATE_FIELDS
-from ..errors import AimError, InvalidInputError, SingularityError
+from ..errors import InvalidInputError, SingularityError
 from ..motion.batch import batch_motion
-from ..motion.kinematics import CameraMotion, reference_motion
-from ..sensor.aim import AIM_TOL, aim
+from ..sensor.aim import aim
 from ..sensor.aim_choice import SAME_ROOT, choose, merged, pick, pick_arrays, representatives
 from ..sensor.aim_solve import AIM_SINGULARITY_TOL
 from ..sensor.pointing import Branch, axis_sine, rate_system, roots, screws_of
-from ..state import State, StateBatch
+from ..state import State
 from .series import name_the_row
+from .track_states import Commands, verify_commands, with_gimbal
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
     from ..motion.gimbal import GimbalChain
     from .replay import FlightSeries
 
-__all__ = ["Commands", "track_commands", "verify_commands", "with_gimbal"]
+__all__ = ["track_commands"]
 
 _TWO_PI = 2.0 * math.pi
 _GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
 #: A decision this close (a factor) to its threshold is left to the single aim.
 _MARGIN = 2.0
-
-
-@dataclass(frozen=True, eq=False)
-class Commands:
-    """The K gimbal commands (state-file meaning of the gimbal fields, [rad], [rad/s]).
-
-    Attributes:
-        index: (K,) the sample of each command; t: (K,) its time [s].
-        gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: (K,) the command.
-        out_of_reach: (K,) clamped to the joint limits; singular: (K,) the previous one held.
-        states: the K commanded states (the samples' states with the command's gimbal fields).
-        unverified: (K,) the commands decided over arrays within the limits, whose aim's
-            verification is :func:`verify_commands`'s (done unless ``verify=False``).
-        motions: the reference path's motion at each command (for the MAVLink commands),
-            built when first read.
-    """
-
-    index: np.ndarray
-    t: np.ndarray
-    gimbal_yaw: np.ndarray
-    gimbal_pitch: np.ndarray
-    gimbal_yaw_rate: np.ndarray
-    gimbal_pitch_rate: np.ndarray
-    out_of_reach: np.ndarray
-    singular: np.ndarray
-    states: StateBatch
-    unverified: np.ndarray
-    rig: Rig = field(repr=False, kw_only=True)
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    @cached_property
-    def motions(self) -> list[CameraMotion]:
-        """The reference path's motion of each commanded state (built once).
-
-        The limits are ignored: a command is within them, or clamped to them.
-        """
-        solver = self.rig.engine.solver
-        return [reference_motion(self.rig, *solver.qv(s, limits="ignore")) for s in self.states]
 
 
 def _aimed(rig: Rig, st: State, target: np.ndarray, v: np.ndarray,
@@ -112,30 +73,6 @@ def _aimed(rig: Rig, st: State, target: np.ndarray, v: np.ndarray,
         return None
     return ((a.gimbal_yaw, a.gimbal_pitch, a.gimbal_yaw_rate, a.gimbal_pitch_rate),
             not a.reachable, (a.joint_yaw, a.joint_pitch))
-
-
-def with_gimbal(states: StateBatch, index: np.ndarray | None, yaw: Any = 0.0,
-                pitch: Any = 0.0, yaw_rate: Any = 0.0, pitch_rate: Any = 0.0) -> StateBatch:
-    """The states at ``index`` (None: all) with these gimbal fields, without validating again.
-
-    The body's fields are the validated batch's; the gimbal fields ((K,) arrays or numbers,
-    [rad], [rad/s]) are what the track computed, checked finite here.
-
-    Raises:
-        InvalidInputError: a gimbal field that is not finite (naming the command's index).
-    """
-    pick = (lambda a: a) if index is None else (lambda a: a[index])
-    n = len(states) if index is None else len(index)
-    fields: dict[str, Any] = {k: None if getattr(states, k) is None else
-                              pick(getattr(states, k)) for k in StateBatch.__slots__}
-    for name, value in zip(_GIMBAL, (yaw, pitch, yaw_rate, pitch_rate), strict=True):
-        a = np.broadcast_to(np.asarray(value, dtype=float), (n,))
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise InvalidInputError(STATE_FIELDS[name], "finite numbers",
-                                    repr(float(a[bad[0]])), index=int(bad[0]))
-        fields[name] = a
-    return StateBatch._trusted(**fields)
 
 
 def _candidates(chain: GimbalChain, yaw_outer: bool, found: list[Branch]
@@ -205,23 +142,6 @@ def _fill(out: np.ndarray, reach_out: Any, choice: np.ndarray,
 
 def _wrapped(x: np.ndarray) -> np.ndarray:
     return x - _TWO_PI * np.rint(x / _TWO_PI)
-
-
-def _in_optical(o: Any, at: Any, targets: np.ndarray, v: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """(P (K, 3) [m], Pdot (K, 3) [m/s]): the targets relative to O, in O (eq. (18)).
-
-    Args:
-        o: the batch path's O (a ``BatchFrame``).
-        at: which of its states (an index array).
-        targets: (K, 3) the targets in W [m].
-        v: (3,) their velocity in W [m/s].
-    """
-    R = o.R_wf[at]
-    P = np.einsum("nji,nj->ni", R, targets - o.p_f_w[at])
-    w = np.einsum("nji,nj->ni", R, o.omega_f_w[at])
-    Pd = np.einsum("nji,j->ni", R, v) - np.einsum("nji,nj->ni", R, o.v_f_w[at]) - np.cross(w, P)
-    return P, Pd
 
 
 def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray,
@@ -381,31 +301,3 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
     return result
 
 
-def verify_commands(commands: Commands, optical: Any, at: np.ndarray, targets: np.ndarray,
-                    v: np.ndarray) -> None:
-    """The aim's verification of the commands decided over arrays (``commands.unverified``).
-
-    Args:
-        commands: the commands.
-        optical: the batch path's O (a ``BatchFrame``) at the commanded states (their joint
-            angles within the limits), e.g. a simulation's at the command samples.
-        at: (K,) which states of ``optical`` are the K commands'.
-        targets: (K, 3) the targets at the commands in W [m].
-        v: (3,) their velocity in W [m/s].
-
-    Raises:
-        AimError: a command off the axis or moving across it beyond
-            :data:`~gimbalpin.sensor.aim.AIM_TOL` (a bug, never expected).
-    """
-    which = commands.unverified
-    if not which.any():
-        return
-    P, Pd = _in_optical(optical, at, targets, v)
-    axis = np.hypot(P[:, 0], P[:, 1]) / np.maximum(1.0, np.linalg.norm(P, axis=1))
-    cross_v = np.hypot(Pd[:, 0], Pd[:, 1]) / np.maximum(1.0, np.linalg.norm(Pd, axis=1))
-    bad = which & ~((axis <= AIM_TOL) & (cross_v <= AIM_TOL) & (P[:, 2] > 0))
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise AimError(f"the aim at {targets[i].tolist()} failed its verification through "
-                       f"the batch path: off-axis {axis[i]:.3g}, cross-axis velocity "
-                       f"{cross_v[i]:.3g} (tolerance {AIM_TOL:g}); please report it")
