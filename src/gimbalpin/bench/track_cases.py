@@ -1,19 +1,23 @@
 """Case (h): the camera as a sensor. ``track`` per sample against the batch path per sample.
 
-* ``f-aim``: one :func:`gimbalpin.sensor.aim.aim` (angles by Newton, feed-forward rates,
-  verification)
-  against one :func:`gimbalpin.camera_motion` of the same state (the reference path it calls).
-* ``f-track``: :func:`gimbalpin.flight.track.track_flight` (commands at 10 Hz on 50 Hz samples
+* ``h-aim``: one :func:`gimbalpin.sensor.aim.aim` (exact angles, feed-forward rates, the
+  verification through Pinocchio's kinematics of O) against one :func:`gimbalpin.camera_motion`
+  of the same state; issue 16's target: within 3x. ``h-aim-motion``: the same aim with its
+  ``motion`` (every frame of the reference path, built when first read) read too.
+* ``h-track``: :func:`gimbalpin.flight.track.track_flight` (commands at 10 Hz on 50 Hz samples
   and both simulated gimbals) per sample, against :func:`gimbalpin.batch_motion` of the same
-  states per sample.
+  states per sample; issue 16's target: within 10x.
 
-Both check first that the candidate agrees with the reference path: the aimed target on the
-principal point at every command sample (1e-6 px), and the simulated gimbal's pixel of a few
-samples equal to the reference path's through the same state (1e-9 px).
+Each repeat times the baseline as many times over as makes it as long as the candidate's
+(:func:`matched_pair`). Both check first that the candidate agrees with the reference path:
+the aimed target on the principal point at every command sample (1e-6 px), and the simulated
+gimbal's pixel of a few samples equal to the reference path's through the same state (1e-9
+px).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -29,9 +33,9 @@ from ..motion.kinematics import camera_motion
 from ..motion.optics import image_motion
 from ..sensor.aim import aim
 from ..state import StateBatch
-from .timing import check_equal, pair
+from .timing import check_equal, pair, time_per_call
 
-__all__ = ["TARGET", "case_track", "orbit_flight"]
+__all__ = ["TARGET", "case_track", "matched_pair", "orbit_flight"]
 
 #: The tracked target of the synthetic flight, W [m].
 TARGET = (2.0, 3.0, 0.0)
@@ -51,10 +55,31 @@ def orbit_flight(n: int, rate: float = 50.0) -> FlightSeries:
     return FlightSeries(t, StateBatch(p, R, v, w))
 
 
+def matched_pair(candidate: Callable[[], Any], baseline: Callable[[], Any], inner: int,
+                 repeats: int) -> tuple[float, float]:
+    """:func:`~gimbalpin.bench.timing.pair` with each repeat as long for both: seconds per call.
+
+    The baseline is called m times where the candidate is called once, m the ratio of their
+    times measured first, so that a repeat of each is exposed to the machine's other work for
+    about the same time (with one call each, a candidate 5-10x longer is 5-10x likelier to be
+    preempted in a repeat, and its median with it, on a shared machine).
+    """
+    candidate()
+    baseline()
+    m = max(1, round(time_per_call(candidate, inner) / time_per_call(baseline, inner)))
+
+    def baselines() -> None:
+        for _ in range(m):
+            baseline()
+
+    c, b = pair(candidate, baselines, inner, repeats)
+    return c, b / m
+
+
 def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
     """(h) the aim and the track (module docstring)."""
     rig = Rig.default()
-    n = 1000 if quick else 5000
+    n = 5000  # the N of the target (issue 16), in the quick run too
     series = orbit_flight(n)
     result = track_flight(rig, series, TARGET)
     for name in ("angles_only", "feedforward"):
@@ -71,17 +96,25 @@ def case_track(repeats: int, quick: bool) -> list[dict[str, Any]]:
         ref = image_motion(camera_motion(rig, st), result.target_w[j]).uv[0]
         check_equal("(h) track pixel vs the reference path", sim.pixel[j], ref, tol=1e-12)
     states = series.states
-    c, b = pair(lambda: track_flight(rig, series, TARGET),
-                lambda: batch_motion(rig, states, frames=("camera", "optical")), 1, repeats)
+    c, b = matched_pair(lambda: track_flight(rig, series, TARGET),
+                        lambda: batch_motion(rig, states, frames=("camera", "optical")), 1,
+                        repeats)
     st = states[n // 2]
-    ca, cb = pair(lambda: aim(rig, st, TARGET), lambda: camera_motion(rig, st),
-                  20 if quick else 100, repeats)
+    inner = 20 if quick else 100
+    ca, cb = matched_pair(lambda: aim(rig, st, TARGET), lambda: camera_motion(rig, st), inner,
+                          repeats)
+    cm, cb2 = matched_pair(lambda: aim(rig, st, TARGET).motion,
+                           lambda: camera_motion(rig, st), inner, repeats)
     k = len(result.commands)
     return [
         {"case": "h", "key": "h-aim", "what": "one aim (angles, rates, verified) vs one "
-         "camera_motion", "candidate_us": ca * 1e6, "baseline_us": cb * 1e6, "ratio": ca / cb},
+         "camera_motion", "candidate_us": ca * 1e6, "baseline_us": cb * 1e6, "ratio": ca / cb,
+         "target": 3.0},
+        {"case": "h", "key": "h-aim-motion", "what": "one aim with its motion (every frame) "
+         "read vs one camera_motion", "candidate_us": cm * 1e6, "baseline_us": cb2 * 1e6,
+         "ratio": cm / cb2},
         {"case": "h", "key": "h-track", "n": n, "commands": k,
          "what": f"track, {n} samples ({k} commands) vs the batch path, per sample",
          "candidate_us_per_state": c / n * 1e6, "baseline_us_per_state": b / n * 1e6,
-         "ratio": c / b},
+         "ratio": c / b, "target": 10.0},
     ]
