@@ -3,7 +3,8 @@
 Generated (seeded) flights whose times, with a target's velocity, put the moving target past
 the float range (W_p_t(0) + W_v_t t): refused in one line naming the sample's line and its
 column ``t`` (was ``point.position[k]``, a name the user never typed), exit 2, nothing written;
-where the truth (computed here in Python floats) says it stays finite, the CSV is written with
+a target that stays finite but leaves the aim's distance budget is refused naming
+``target.position`` at its line (it used to be held as if singular); where the truth (computed here in Python floats) says it stays finite, the CSV is written with
 an empty cell only where the design says (the pixel of a target behind the camera). The guard
 of the rows after the tracking: an infinity injected into any result column is refused naming
 the row, a NaN in a behind-camera pixel is not.
@@ -41,11 +42,20 @@ def _flight(path, times):
 
 def _cases(rng, n=16):
     out = []
-    for _ in range(n):
-        times = [0.0, 0.1, 0.2, 0.3, 10.0 ** rng.uniform(290, 308.2)]
+    for k in range(n):  # the last sample far in time (past the float range, or only far), or not
+        times = [0.0, 0.1, 0.2, 0.3, 10.0 ** (rng.uniform(290, 308.2) if k % 4 else
+                                               rng.uniform(0, 2))]
         v = [float(rng.choice([-1.0, 1.0]) * 10.0 ** rng.uniform(-1, 9)) for _ in range(3)]
         out.append((times, v))
     return out
+
+
+def _far(times, v):
+    """The target leaves the aim's distance budget from the body (at (0, 0, 30)) somewhere."""
+    from gimbalpin.checks.costs import MAX_TARGET_DISTANCE
+
+    return any(math.dist([p + t * vi for p, vi in zip(TARGET, v, strict=True)], [0, 0, 30])
+               > MAX_TARGET_DISTANCE for t in times)
 
 
 def _overflows(times, v):
@@ -56,7 +66,7 @@ def _overflows(times, v):
 
 def test_a_moving_target_past_the_float_range_names_the_row(tmp_path, capsys):
     rng = np.random.default_rng(2204)
-    refused = written = 0
+    refused = far = written = 0
     for k, (times, v) in enumerate(_cases(rng)):
         src = _flight(tmp_path / f"f{k}.csv", times)
         out = tmp_path / f"o{k}.csv"
@@ -71,11 +81,16 @@ def test_a_moving_target_past_the_float_range_names_the_row(tmp_path, capsys):
                                   "values small enough for the results to stay finite"), err
             assert len(err.strip().splitlines()) == 1
             refused += 1
+        elif _far(times, v):  # finite, but farther than any aim: an input to fix, line 6
+            assert code == 2 and not out.exists(), err
+            assert err.startswith(f"gimbalpin track: error: {src} line 6, target.position: "
+                                  "expected a target within"), err
+            far += 1
         else:
             assert code == 0, err
             _only_behind_cells_empty(out)
             written += 1
-    assert refused and written, (refused, written)  # both kinds generated
+    assert refused and far and written, (refused, far, written)  # every kind generated
 
 
 def _only_behind_cells_empty(path):

@@ -186,11 +186,16 @@ def test_a_wrong_command_fails_the_verification(orbit, monkeypatch, standalone):
             track_flight(rig, orbit, TARGET)
 
 
-def test_equal_where_the_target_leaves_the_distance_budget(orbit):
-    """A target beyond checks.costs.MAX_TARGET_DISTANCE: the single aim refuses it (held)."""
+def test_a_target_that_leaves_the_distance_budget_is_an_error_naming_the_sample(orbit):
+    """A target beyond checks.costs.MAX_TARGET_DISTANCE is an input to fix, not a pose to hold:
+    the track stops with the aim's error, naming the target and the sample it left at."""
     from gimbalpin.checks.costs import MAX_TARGET_DISTANCE
 
     speed = 2.0 * MAX_TARGET_DISTANCE / float(orbit.t[-1])  # leaves the budget half-way
-    got = assert_same(gp.Rig.default(enforce_limits=False), orbit, [0.0, 0.0, -1.0],
-                      [speed, 0.0, 0.0], rate=1.0, what="far", singles=3)  # the 3 far ones
-    assert got.singular.tolist() == [False, False, False, True, True, True]
+    rig = gp.Rig.default(enforce_limits=False)
+    with pytest.raises(gp.InvalidInputError, match="target.position") as err:
+        track_flight(rig, orbit, [0.0, 0.0, -1.0], [speed, 0.0, 0.0], command_rate=1.0)
+    t = orbit.t[err.value.index]
+    assert speed * t > MAX_TARGET_DISTANCE * 0.99, (t, err.value)  # where it left, not before
+    near = track_flight(rig, orbit, [0.0, 0.0, -1.0], [speed / 4, 0.0, 0.0], command_rate=1.0)
+    assert not near.commands.singular.any()  # within the budget throughout: tracked

@@ -64,11 +64,20 @@ _MARGIN = 2.0
 def _aimed(rig: Rig, st: State, target: np.ndarray, v: np.ndarray,
            previous: tuple[float, float] | None, series: FlightSeries, j: int
            ) -> tuple[tuple[float, ...], bool, tuple[float, float]] | None:
-    """The single aim of one command: (fields, out of reach, joints), or None where singular."""
+    """The single aim of one command: (fields, out of reach, joints), or None where singular.
+
+    Raises:
+        SingularityError: the stabilizer's singularity at the sample (naming its row).
+        InvalidInputError: the target there is beyond what the aim takes (farther than
+            :data:`~gimbalpin.checks.costs.MAX_TARGET_DISTANCE`, or rates that overflow),
+            naming the row: an input to fix, not a pose where the gimbal may hold.
+    """
     try:
         a = aim(rig, st, target, v, previous=previous, clamp=True)
-    except (SingularityError, InvalidInputError) as exc:
-        if isinstance(exc, SingularityError) and exc.kind == "stabilizer":
+    except InvalidInputError as exc:
+        raise name_the_row(series, exc, sample=j) from None
+    except SingularityError as exc:
+        if exc.kind == "stabilizer":
             raise name_the_row(series, exc, sample=j) from None
         return None
     return ((a.gimbal_yaw, a.gimbal_pitch, a.gimbal_yaw_rate, a.gimbal_pitch_rate),
