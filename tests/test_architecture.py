@@ -195,7 +195,7 @@ def test_import_gimbalpin_is_light_and_every_module_imports():
 FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("0.0", ("conventions", "errors", "numerics", "rotations")),
     ("0.1", ("optional", "checks")),
-    ("0.2", ("io", "euler", "state")),
+    ("0.2", ("io", "euler", "state", "plotting")),
     ("0.3", ("scenario",)),
     ("1", ("model",)),
     ("2", ("configuration",)),

@@ -4,8 +4,9 @@ Generated (seeded) flights whose times, with a target's velocity, put the moving
 the float range (W_p_t(0) + W_v_t t): refused in one line naming the sample's line and its
 column ``t`` (was ``point.position[k]``, a name the user never typed), exit 2, nothing written;
 a target that stays finite but leaves the aim's distance budget is refused naming
-``target.position`` at its line (it used to be held as if singular); where the truth (computed here in Python floats) says it stays finite, the CSV is written with
-an empty cell only where the design says (the pixel of a target behind the camera). The guard
+``target.position`` at its line (it used to be held as if singular); where the truth
+(computed here in Python floats) says it stays finite, the CSV is written with an empty cell
+only where the design says (the pixel of a target behind the camera). The guard
 of the rows after the tracking: an infinity injected into any result column is refused naming
 the row, a NaN in a behind-camera pixel is not.
 """

@@ -170,12 +170,10 @@ def format_report(report: dict[str, Any], recorded: dict[str, Any] | None = None
 
 def plot(report: dict[str, Any], path: str) -> str:
     """A log-log plot of time per call against N for (b) and (c) (needs matplotlib)."""
-    from ..flight.plots import plot_format
-    from ..optional import require
+    from ..plotting import plot_format, pyplot, save
 
     fmt = plot_format(path)
-    require("matplotlib", "the benchmark plot").use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot("the benchmark plot")
 
     pts = [r for r in report["results"] if r["case"] == "b" and r["key"] == f"b-{r['n']}"]
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -195,8 +193,7 @@ def plot(report: dict[str, Any], path: str) -> str:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format=fmt)
-    plt.close(fig)
+    save(fig, path, dpi=110, fmt=fmt)
     return path
 
 
@@ -221,7 +218,7 @@ def run(a: argparse.Namespace) -> int:
     if a.json:
         out.check(a.json, "the report (--json)")
     if a.plot:
-        from ..flight.plots import plot_format
+        from ..plotting import plot_format
 
         plot_format(a.plot)
         out.check(a.plot, "the plot (--plot)")

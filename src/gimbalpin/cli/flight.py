@@ -26,7 +26,7 @@ def plan_outputs(args: argparse.Namespace, rig: Any = None) -> Any:
     out = outputs_for(args, rig)
     out.check(args.out, "the results CSV (--out)")
     if args.plot:
-        from ..flight.plots import plot_format
+        from ..plotting import plot_format
 
         plot_format(args.plot)  # matplotlib installed, the format known
         out.check(args.plot, "the plot (--plot)")

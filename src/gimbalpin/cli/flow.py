@@ -155,8 +155,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``flow``: every output checked first, written together (or none) at the end."""
     from ..checks.costs import FLOW_BYTES_PER_PIXEL
     from ..checks.results import ensure_finite, ensure_finite_arrays
-    from ..io.writing import plot_format
     from ..motion.kinematics import camera_motion
+    from ..plotting import plot_format
     from ..scenario import load_scenario
     from ..sensor.blur import motion_blur
     from ..sensor.depth_files import load_depth

@@ -91,7 +91,7 @@ def _plan(args: argparse.Namespace) -> Any:
     out = outputs_for(args)  # the flight and the rig's files are inputs: never overwritten
     out.check(args.out, "the per-sample CSV (--out)")
     if args.plot:
-        from ..flight.plots import plot_format
+        from ..plotting import plot_format
 
         plot_format(args.plot)  # matplotlib installed, the format known
         out.check(args.plot, "the plot (--plot)")

@@ -1,9 +1,7 @@
 """Plots of a replayed flight (matplotlib, optional: ``pip install "gimbalpin[plot]"``).
 
-:func:`plot_format` (:mod:`gimbalpin.io.writing`) checks, before anything is computed, that
-matplotlib is installed and can write a path's format (its suffix: ``.png``, ``.pdf``,
-``.svg``, ...; none: PNG); the plot is then written in that format to exactly the path given
-(never with a suffix appended).
+Drawn and saved as every figure is (:mod:`gimbalpin.plotting`): in the format the path's name
+says, to exactly the path given (never with a suffix appended).
 """
 
 from __future__ import annotations
@@ -14,14 +12,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..io.writing import plot_format  # the one check of a plot's format; importable here
-from ..optional import require
+from ..plotting import plot_format, pyplot, save
 
 if TYPE_CHECKING:
     from ..motion.optics import Intrinsics
     from .replay import FlightSeries
 
-__all__ = ["plot_format", "plot_track"]
+__all__ = ["plot_track"]
 
 
 def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics: Intrinsics,
@@ -32,9 +29,7 @@ def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics:
     gimbal and stabilizer angles over time.
     """
     fmt = plot_format(path)
-    matplotlib = require("matplotlib", "a plot")
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot("a plot")
 
     t = series.t
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -71,6 +66,4 @@ def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=100, format=fmt)
-    plt.close(fig)
-    return Path(path)
+    return save(fig, path, fmt=fmt)

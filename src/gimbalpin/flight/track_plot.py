@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import MissingDependencyError
+from ..plotting import pyplot, save
 
 if TYPE_CHECKING:
     from .track import TrackResult
@@ -28,12 +28,7 @@ def plot_tracking(result: TrackResult, path: str | os.PathLike[str], title: str 
     offset (u - cx, v - cy) [px]. Excluded samples (out of reach, singular, behind, outside)
     are not drawn; their counts are in the legend.
     """
-    try:
-        import matplotlib
-    except ImportError:
-        raise MissingDependencyError("the track plot", "matplotlib", "plot") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot("the track plot")
 
     t = result.series.t
     k = result.intrinsics
@@ -77,6 +72,4 @@ def plot_tracking(result: TrackResult, path: str | os.PathLike[str], title: str 
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return Path(path)
+    return save(fig, path)

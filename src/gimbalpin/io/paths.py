@@ -2,7 +2,7 @@
 
 Only a regular file is ever replaced: a folder, a device (``/dev/null``), a FIFO, a socket or a
 symbolic link named as an output is refused, and so is a target whose folder is missing or
-cannot be written. A plot's format is the one its name says (:func:`plot_format`).
+cannot be written.
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import os
 import stat
 from pathlib import Path
 
-from ..errors import InputFileError, InvalidInputError
+from ..errors import InputFileError
 from .reading import path_name, shown_path
 
-__all__ = ["ANY_OUTPUT", "check_output_path", "identity", "key", "not_writable", "plot_format",
+__all__ = ["ANY_OUTPUT", "check_output_path", "identity", "key", "not_writable",
            "refuse_special"]
 
 #: What an output is called where its command does not say.
@@ -98,25 +98,3 @@ def check_output_path(path: str | os.PathLike[str], what: str = ANY_OUTPUT,
                                     f"folder {shown_path(existing)})")
     return p
 
-
-def plot_format(path: str | os.PathLike[str], what: str = "--plot") -> str:
-    """The format matplotlib writes ``path`` in (its suffix, else ``"png"``), checked first.
-
-    Every plot is written in the format its name says (``.pdf`` a PDF), to exactly that name.
-
-    Raises:
-        MissingDependencyError: matplotlib is not installed (``gimbalpin[plot]``).
-        InvalidInputError: matplotlib cannot write that format (the message lists those it
-            can).
-    """
-    from ..optional import require
-
-    require("matplotlib", what)
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    fmt = Path(path).suffix[1:].lower() or "png"
-    formats = FigureCanvasBase.get_supported_filetypes()
-    if fmt not in formats:
-        raise InvalidInputError(what, f"a file name ending in one of {sorted(formats)}",
-                                repr(os.fspath(path)))
-    return fmt

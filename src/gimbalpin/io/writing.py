@@ -50,13 +50,12 @@ from .paths import (
     check_output_path,
     identity,
     not_writable,
-    plot_format,
     refuse_special,
 )
 from .paths import key as _key
 from .reading import shown_path
 
-__all__ = ["OutputFiles", "atomic_write", "check_output_path", "plot_format"]
+__all__ = ["OutputFiles", "atomic_write", "check_output_path"]
 
 _ANY = ANY_OUTPUT
 _SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP", "SIGINT") if hasattr(signal, n))

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..plotting import plot_format, pyplot, save
+
 if TYPE_CHECKING:
     from .flow import FlowParts
 
@@ -77,17 +79,12 @@ def plot_flow(parts: FlowParts, path: str | os.PathLike[str], *, title: str = ""
         The path written.
     """
     from ..errors import InvalidInputError
-    from ..io.writing import plot_format
-
     if fmt is None:
         try:
             fmt = plot_format(path)
         except InvalidInputError:  # a name without a known format: PNG, as before
             fmt = "png"
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot("the flow's picture")
 
     flow = parts.total if total is None else total
     H, W = flow.shape[:2]
@@ -120,7 +117,4 @@ def plot_flow(parts: FlowParts, path: str | os.PathLike[str], *, title: str = ""
                  f"arrows: {0.9 * step:.0f} px per {scale:.0f} px/s", fontsize=9)
     fig.tight_layout(rect=(0.03, 0, 1, 1))
     _wheel(fig.add_axes((0.005, 0.02, 0.05, 0.05 * 16 / (16 / 3 * H / W + 1.3))))
-    out = Path(path)
-    fig.savefig(out, dpi=100, format=fmt)
-    plt.close(fig)
-    return out
+    return save(fig, path, fmt=fmt)
