@@ -193,7 +193,7 @@ def test_import_gimbalpin_is_light_and_every_module_imports():
 #: subpackage is one package, whole. Where two packages share a floor, neither imports the other
 #: (today: routes and sensor; viz and bench). cli, the top, imports bench and viz.
 FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("0.0", ("conventions", "errors", "numerics", "rotations")),
+    ("0.0", ("conventions", "errors", "numerics", "rotations", "vectors")),
     ("0.1", ("optional", "checks")),
     ("0.2", ("io", "euler", "state", "plotting")),
     ("0.3", ("scenario",)),

@@ -35,7 +35,8 @@ import numpy as np
 
 from ..model.chain import StabilizerGeometry
 from ..numerics import Numerics
-from .subproblems import angle_about, dot, two_cones
+from ..vectors import dot
+from .subproblems import angle_about, two_cones
 
 __all__ = ["LevelSolution", "Levelling"]
 

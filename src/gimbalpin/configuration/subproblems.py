@@ -17,20 +17,9 @@ from __future__ import annotations
 from typing import Any
 
 from ..numerics import Numerics
+from ..vectors import Vec, dot
 
-__all__ = ["angle_about", "cross", "dot", "two_cones"]
-
-Vec = tuple[Any, Any, Any]
-
-
-def dot(a: Vec, b: Vec) -> Any:
-    """A . b on components."""
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def cross(a: Vec, b: Vec) -> Vec:
-    """A x b on components (floats, or (N,) arrays: the aim's pointing solve)."""
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+__all__ = ["angle_about", "two_cones"]
 
 
 def angle_about(w: Vec, u: Vec, v: Vec, xp: Numerics) -> tuple[Any, Any, Any]:

@@ -36,7 +36,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..checks.costs import MAX_TARGET_DISTANCE
-from ..configuration.subproblems import cross
 from ..errors import InvalidInputError, SingularityError
 from ..motion.batch import batch_motion
 from ..numerics import ARRAY
@@ -45,6 +44,7 @@ from ..sensor.aim_choice import SAME_ROOT, choose, merged, pick, pick_arrays, re
 from ..sensor.aim_solve import AIM_SINGULARITY_TOL
 from ..sensor.pointing import Branch, axis_sine, rate_system, roots, screws_of
 from ..state import State
+from ..vectors import cross
 from .series import name_the_row
 from .track_states import Commands, verify_commands, with_gimbal
 

@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .. import vectors
+
 __all__ = ["Cols", "apply_const", "cross", "dot", "rotate", "solve2", "vec_const"]
 
 Cols = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -66,11 +68,9 @@ def rotate(cols: Cols, axis: np.ndarray, c: Any, s: Any) -> Cols:
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross product a x b of (3, N) arrays, a (3,) with a (3, N), or two (3,).
 
-    The one hand-written cross product of the package (numpy's ``cross`` costs microseconds of
-    set-up on these small shapes).
+    :func:`gimbalpin.vectors.cross` (the one hand-written cross product) as an array.
     """
-    return np.array((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]))
+    return np.array(vectors.cross(a, b))
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

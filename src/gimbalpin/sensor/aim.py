@@ -45,11 +45,11 @@ import pinocchio as pin
 from ..checks.costs import MAX_TARGET_DISTANCE
 from ..checks.results import ensure_finite
 from ..checks.values import as_vector
-from ..configuration.subproblems import cross
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
 from ..numerics import SCALAR
 from ..state import State
+from ..vectors import cross
 from .aim_solve import AIM_SINGULARITY_TOL, Zero, at_zero, base_of, solve_pointing
 from .pointing import rate_system
 

@@ -46,8 +46,9 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..configuration.subproblems import angle_about, cross, dot
+from ..configuration.subproblems import angle_about
 from ..numerics import SCALAR, Numerics
+from ..vectors import cross, dot
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
