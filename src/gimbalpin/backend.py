@@ -4,7 +4,9 @@ The configuration core (:mod:`gimbalpin.configuration`) is written once as strai
 arithmetic on vector components; each component is a float for one state (run with
 :data:`SCALAR`: Python's :mod:`math`, no numpy call per operation, fast for the single-state
 paths) or an (N,) array for N states (run with :data:`ARRAY`: numpy, fast for many). A
-:class:`Backend` supplies the few functions that differ.
+:class:`Backend` supplies the few functions that differ. The batch path's compiled pass runs
+the same functions once more, on one state's floats inside a numba loop, with a namespace of
+compiled functions of these names (:mod:`gimbalpin.motion._numba_batch`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ class Backend:
         sqrt, atan2, abs: the elementwise functions.
         where: ``where(cond, a, b)``: a where cond is true, else b.
         rint: round half to even.
+        isnan: true where NaN.
+        clip: ``clip(x, lo, hi)``: x limited to [lo, hi].
         first_true: index of the first true element of a condition (0 for a true scalar),
             or None.
     """
@@ -36,6 +40,8 @@ class Backend:
     abs: Callable[[Any], Any]
     where: Callable[[Any, Any, Any], Any]
     rint: Callable[[Any], Any]
+    isnan: Callable[[Any], Any]
+    clip: Callable[[Any, Any, Any], Any]
     first_true: Callable[[Any], int | None]
 
 
@@ -52,7 +58,11 @@ def _where_scalar(cond: Any, a: Any, b: Any) -> Any:
     return a if cond else b
 
 
+def _clip_scalar(x: Any, lo: Any, hi: Any) -> Any:
+    return min(max(x, lo), hi)
+
+
 SCALAR = Backend(sqrt=math.sqrt, atan2=math.atan2, abs=abs, where=_where_scalar, rint=round,
-                 first_true=_first_scalar)
+                 isnan=math.isnan, clip=_clip_scalar, first_true=_first_scalar)
 ARRAY = Backend(sqrt=np.sqrt, atan2=np.arctan2, abs=np.abs, where=np.where, rint=np.rint,
-                first_true=_first_array)
+                isnan=np.isnan, clip=np.clip, first_true=_first_array)

@@ -47,8 +47,11 @@ def _check(rig, label):
                          TOL_EXACT, f"{label} {frame} {attr}: compiled vs numpy")
     for attr in ("p_i_c", "pdot_i_c"):
         assert_close(getattr(got, attr), getattr(ref, attr), TOL_EXACT, f"{label} {attr}")
-    for role in got.configuration.angles:
-        assert_close(got.configuration.angles[role], ref.configuration.angles[role], 0, role)
+    for role in got.configuration.angles:  # the compiled core's atan2: within 2 ulp
+        assert_close(got.configuration.angles[role], ref.configuration.angles[role], TOL_EXACT,
+                     role)
+        assert_close(got.configuration.rates[role], ref.configuration.rates[role], TOL_EXACT,
+                     f"{role} rate")
     for i in range(0, N, 97):  # independent truth: Pinocchio on each state
         m = gp.camera_motion(rig, states[i])
         for frame in ("stabilizer", "camera", "optical"):

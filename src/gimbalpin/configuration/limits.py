@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from ..backend import SCALAR, Backend
+from ..backend import Backend
 from ..conventions import STATE_FIELDS
 from ..errors import JointLimitError
 
-__all__ = ["LIMIT_POLICIES", "LIMIT_TOL", "check_limits", "clamp", "pick"]
+__all__ = ["LIMIT_POLICIES", "LIMIT_TOL", "beyond", "check_limits", "clamp", "clip_flag", "pick"]
 
 #: A gimbal angle this far [rad] outside its limits still counts as inside (round-off).
 LIMIT_TOL = 1e-12
@@ -35,16 +35,24 @@ def pick(a: Any, i: int | None) -> Any:
     return a if i is None or a is None or np.ndim(a) == 0 else a[i]
 
 
+def beyond(value: Any, lo: float, hi: float) -> Any:
+    """True where an angle [rad] is outside [lo, hi] by more than :data:`LIMIT_TOL`."""
+    return (value < lo - LIMIT_TOL) | (value > hi + LIMIT_TOL)
+
+
+def clip_flag(value: Any, lo: float, hi: float, xp: Backend) -> tuple[Any, Any]:
+    """(the angle [rad] clipped to [lo, hi], whether that moved it by more than LIMIT_TOL)."""
+    c = xp.clip(value, lo, hi)
+    return c, xp.abs(c - value) > LIMIT_TOL
+
+
 def clamp(limits: Limits, angles: tuple[Any, ...], xp: Backend
           ) -> tuple[tuple[Any, ...], tuple[Any, Any]]:
     """(angles with the gimbal joints clipped to their limits, (yaw clipped, pitch clipped))."""
     out, flags = list(angles), []
     for k, role in _GIMBAL:
-        lo, hi = limits[role]
-        value = angles[k]
-        c = min(max(value, lo), hi) if xp is SCALAR else np.clip(value, lo, hi)
-        flags.append(xp.abs(c - value) > LIMIT_TOL)
-        out[k] = c
+        out[k], flag = clip_flag(angles[k], *limits[role], xp)
+        flags.append(flag)
     return tuple(out), (flags[0], flags[1])
 
 
@@ -68,7 +76,7 @@ def check_limits(limits: Limits, joint_names: Mapping[str, str], angles: tuple[A
     for k, role in _GIMBAL:
         lo, hi = limits[role]
         value = angles[k]
-        i = xp.first_true((value < lo - LIMIT_TOL) | (value > hi + LIMIT_TOL))
+        i = xp.first_true(beyond(value, lo, hi))
         if i is None:
             continue
         at = None if offset is None else i

@@ -44,8 +44,9 @@ from ..backend import ARRAY, SCALAR, Backend
 from ..errors import InvalidInputError, RigError, SingularityError
 from ..rotations import quaternion_xyzw, quaternions_xyzw
 from ..state import State, StateBatch
-from .levelling import Levelling, LevelSolution
+from .levelling import STABILIZER_SINGULARITY_TOL, Levelling, LevelSolution, omega_world, singular
 from .limits import LIMIT_POLICIES, check_limits, clamp, pick
+from .lock import held_heading, lock_joint, lock_state_yaw
 from .result import ROLES, JointSolution
 
 if TYPE_CHECKING:
@@ -53,10 +54,6 @@ if TYPE_CHECKING:
 
 __all__ = ["ConfigurationSolver", "RoleJoints", "STABILIZER_SINGULARITY_TOL"]
 
-#: Smallest accepted levelling margin and |det| of the rates' 2x2 system (both equal
-#: |cos(pitch)| on the default rig): pitch within 5.7e-5 deg of +-90 deg is refused.
-STABILIZER_SINGULARITY_TOL = 1e-6
-_TWO_PI = 2.0 * math.pi
 _ZERO3 = (0.0, 0.0, 0.0)
 
 
@@ -164,25 +161,13 @@ class ConfigurationSolver:
         """
         if self.mode == "none":
             return None
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
-        wx, wy, wz = omega_b_b
-        omega_w = (r00 * wx + r01 * wy + r02 * wz, r10 * wx + r11 * wy + r12 * wz,
-                   r20 * wx + r21 * wy + r22 * wz)
-        lev = self.levelling.solve(R, omega_w, xp)
+        lev = self.levelling.solve(R, omega_world(R, omega_b_b), xp)
         self._check_singular(lev.margin, lev.det, xp, offset)
         return lev
 
     def _held(self, lock_yaw: Any, xp: Backend) -> Any:
         """The held heading [rad]: the state's, or the config's (None; NaN in a batch)."""
-        if lock_yaw is None:
-            return self.lock_yaw
-        if xp is SCALAR:
-            return self.lock_yaw if math.isnan(lock_yaw) else lock_yaw
-        return np.where(np.isnan(lock_yaw), self.lock_yaw, lock_yaw)
-
-    def _heading(self, lev: LevelSolution, xp: Backend) -> Any:
-        """Lock mode: the world heading of the yaw joint's zero [rad]."""
-        return xp.atan2(lev.x_s_y, lev.x_s_x) + self.lock_h0
+        return self.lock_yaw if lock_yaw is None else held_heading(self.lock_yaw, lock_yaw, xp)
 
     def gimbal(self, lev: LevelSolution | None, yaw: Any, pitch: Any, yaw_rate: Any,
                pitch_rate: Any, lock_yaw: Any, xp: Backend, offset: int | None = None,
@@ -210,10 +195,9 @@ class ConfigurationSolver:
             trig: tuple[Any, ...] = ((1.0, 0.0), (1.0, 0.0))
         else:
             if self.mode == "lock":
-                target = self.lock_sign * (self._held(lock_yaw, xp) + yaw
-                                           - self._heading(lev, xp))
-                joint_yaw = target - _TWO_PI * xp.rint(target / _TWO_PI)
-                joint_rate = self.lock_sign * (yaw_rate - lev.omega_s_z)
+                joint_yaw, joint_rate = lock_joint(
+                    self.lock_sign, self.lock_h0, self._held(lock_yaw, xp), yaw, yaw_rate,
+                    lev.x_s_x, lev.x_s_y, lev.omega_s_z, xp)
             else:
                 joint_yaw, joint_rate = yaw, yaw_rate
             outer = ((lev.q_outer, lev.rate_outer), (lev.cos_outer, lev.sin_outer))
@@ -253,12 +237,14 @@ class ConfigurationSolver:
         """
         if self.mode != "lock" or lev is None:
             return joint_yaw
-        alpha = self.lock_sign * joint_yaw + self._heading(lev, xp) - self._held(lock_yaw, xp)
-        return alpha - _TWO_PI * xp.rint(alpha / _TWO_PI)
+        return lock_state_yaw(self.lock_sign, self.lock_h0, self._held(lock_yaw, xp), joint_yaw,
+                              lev.x_s_x, lev.x_s_y, xp)
 
     def _check_singular(self, margin: Any, det: Any, xp: Backend, offset: int | None) -> None:
-        for measure, what in ((margin, "levelling"), (det, "levelling constraint")):
-            i = xp.first_true(xp.abs(measure) < STABILIZER_SINGULARITY_TOL)
+        bad = singular(margin, det, xp)
+        for measure, what, low in ((margin, "levelling", bad[0]),
+                                   (det, "levelling constraint", bad[1])):
+            i = xp.first_true(low)
             if i is not None:
                 value = float(measure if offset is None else measure[i])
                 raise SingularityError(

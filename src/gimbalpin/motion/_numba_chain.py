@@ -1,7 +1,8 @@
-"""The batch path's compiled chain (numba; imported by :mod:`.batch_kernel` once numba runs).
+"""The batch path's compiled chain stages (numba; for :mod:`._numba_batch`'s one pass).
 
-:func:`chain_pass` walks one rig's chain (:class:`~gimbalpin.motion.batch_kernel.ChainArrays`)
-for a block of states. It is vectorised *across the states*: the block is cut into chunks of
+:func:`gimbalpin.motion._numba_batch.batch_pass` walks one rig's chain
+(:class:`~gimbalpin.motion.batch_kernel.ChainArrays`) with these stages. It is vectorised
+*across the states*: the block is cut into chunks of
 :data:`CH` states, and every stage (the body, each joint, each frame) is one loop over a chunk,
 on buffers of 18 rows of :data:`CH` numbers each (a structure of arrays that stays in L1/L2).
 The rows are read and written at constant offsets of one flat buffer, so that the compiler can
@@ -21,9 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._numba import _kernel
-
-__all__ = ["CH", "chain_pass"]
+__all__ = ["CH"]
 
 #: States per chunk: 256 states x 18 rows of float64 (36 KiB per buffer) stay in cache.
 CH = 256
@@ -141,80 +140,3 @@ def _add_joint(fb, step, rate, m):  # noqa: D417
         fb[15 * CH + k] += a1 * d2 - a2 * d1
         fb[16 * CH + k] += a2 * d0 - a0 * d2
         fb[17 * CH + k] += a0 * d1 - a1 * d0
-
-
-@_kernel(**_OPT)
-def chain_pass(R_wb, p_b, v_b, w_b, q, qd, cs, start, parent, Rs, ts, role, axis, fparent,
-               fR, ft, support, want, RT, P, W, V):  # noqa: D417
-    """The batch path's chain for the n states of one block (:mod:`.batch_kernel`).
-
-    Inputs, per state k < n: R_wb (n, 3, 3), p_b, v_b (n, 3) in W, w_b (n, 3) omega_B in B;
-    q, qd (4, n) the role joints' angles [rad] and rates [rad/s]; cs (2, 2, n) the cosines
-    and sines of the two stabilizer joints (the levelling's). The chain: the arrays of
-    :class:`~gimbalpin.motion.batch_kernel.ChainArrays`. Per state: the body's pose, then
-    each step from its parent's (parent -1: the body): its fixed placement, and
-    for a role joint r its world axis a_r and origin o_r, then the rotation about its axis;
-    each frame f with want[f] >= 0: its placement on its parent step, omega_F = omega_B +
-    sum a_r qd_r and v_F = v_B + omega_B x (p_F - p_B) + sum (a_r qd_r) x (p_F - o_r) over
-    the roles with support[f, r], written at column start + k of slot want[f] of RT
-    (M, 3, 3, N) (RT[m, c, i] = R_wf[i, c]), P, W, V (M, 3, N).
-    """
-    n = q.shape[1]
-    S = parent.shape[0]
-    buf = np.empty((S + 2) * _ROWS * CH)  # steps 0..S-1, the body (S), a frame (S + 1)
-    trig = np.empty(12 * CH)  # rows 2r, 2r + 1: cos, sin of role r; 8 + r: its rate
-    body = buf[S * _ROWS * CH:(S + 1) * _ROWS * CH]
-    fb = buf[(S + 1) * _ROWS * CH:]
-    for c0 in range(0, n, CH):
-        m = min(CH, n - c0)
-        for k in range(m):
-            g = c0 + k
-            wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
-            for i in range(3):
-                r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
-                body[3 * i * CH + k], body[(3 * i + 1) * CH + k] = r0, r1
-                body[(3 * i + 2) * CH + k] = r2
-                body[(9 + i) * CH + k] = p_b[g, i]
-                body[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
-                body[(15 + i) * CH + k] = v_b[g, i]
-        for r in range(4):
-            if r < 2:
-                for k in range(m):
-                    trig[2 * r * CH + k] = cs[r, 0, c0 + k]
-                    trig[(2 * r + 1) * CH + k] = cs[r, 1, c0 + k]
-            else:
-                _sincos(q[r, c0:c0 + m], m, trig[2 * r * CH:(2 * r + 1) * CH],
-                        trig[(2 * r + 1) * CH:(2 * r + 2) * CH])
-            for k in range(m):
-                trig[(8 + r) * CH + k] = qd[r, c0 + k]
-        for s in range(S):
-            a = parent[s] if parent[s] >= 0 else S
-            src = buf[a * _ROWS * CH:(a + 1) * _ROWS * CH]
-            dst = buf[s * _ROWS * CH:(s + 1) * _ROWS * CH]
-            _place(src, dst, m, Rs[s], ts[s])
-            r = role[s]
-            if r >= 0:
-                _turn(dst, trig[2 * r * CH:(2 * r + 1) * CH],
-                      trig[(2 * r + 1) * CH:(2 * r + 2) * CH], m, axis[s])
-        for f in range(fparent.shape[0]):
-            slot = want[f]
-            if slot < 0:
-                continue
-            a = fparent[f] if fparent[f] >= 0 else S
-            _place(buf[a * _ROWS * CH:(a + 1) * _ROWS * CH], fb, m, fR[f], ft[f])
-            _twist(fb, body, m)
-            for s in range(S):
-                r = role[s]
-                if r >= 0 and support[f, r]:
-                    _add_joint(fb, buf[s * _ROWS * CH:(s + 1) * _ROWS * CH],
-                               trig[(8 + r) * CH:(9 + r) * CH], m)
-            col = start + c0
-            for i in range(3):
-                for c in range(3):
-                    out = RT[slot, c, i]
-                    for k in range(m):
-                        out[col + k] = fb[(3 * i + c) * CH + k]
-                for dst2, row in ((P, 9), (W, 12), (V, 15)):
-                    out = dst2[slot, i]
-                    for k in range(m):
-                        out[col + k] = fb[(row + i) * CH + k]

@@ -30,7 +30,7 @@ from ..errors import InvalidInputError
 from ..inputs import as_points
 from ..model.camera import Intrinsics
 from ..state import StateBatch
-from .batch_kernel import FRAMES, ChainArrays, run_block
+from .batch_kernel import ChainArrays, run_batch
 from .frames import TwistViews
 from .kernels import kernels
 from .relative import eq14, eq18, soa_points
@@ -224,52 +224,44 @@ class BatchChain:
         if v_i_w is not None:
             v_i_w = _points(v_i_w, n, "point.velocity")
         names = ["camera"] + [f for f in ("stabilizer", "optical") if f in frames]
+        K = kernels(3 * n)
+        if K is not None:  # the one compiled pass (module batch_kernel), then eq. (18) compiled
+            bad, Q, QD, CL, arrays = run_batch(self.arrays, self.solver, batch, names,
+                                               self.solver._policy(limits))
+            if bad < 0:
+                out = {f: BatchFrame(*(a[i] for a in arrays)) for i, f in enumerate(names)}
+                pc = pv = None
+                if p_i_w is not None:
+                    f = out["camera"]
+                    pc, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, None, False)
+                    pv, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, v_i_w, True)
+                conf = JointSolution(batch, dict(zip(_ROLES, Q, strict=True)),
+                                     dict(zip(_ROLES, QD, strict=True)), self.solver,
+                                     dict(zip(("gimbal_yaw", "gimbal_pitch"), CL, strict=True)))
+                return BatchMotion(configuration=conf, camera=out["camera"],
+                                   optical=out.get("optical"), stabilizer=out.get("stabilizer"),
+                                   p_i_c=pc, pdot_i_c=pv, intrinsics=self.intrinsics)
+            # a state fails a check: the numpy code below raises its error (error.index)
         angles = {r: np.empty(n) for r in _ROLES}
         rates = {r: np.empty(n) for r in _ROLES}
         clamped = {r: np.zeros(n, dtype=bool) for r in ("gimbal_yaw", "gimbal_pitch")}
         joints_out = (angles, rates, clamped)
-        K = kernels(3 * n)
-        if K is not None:  # the compiled pass (module batch_kernel), then eq. (18) compiled
-            out = self._run_compiled(K, batch, names, joints_out, limits)
-            pc = pv = None
-            if p_i_w is not None:
-                f = out["camera"]
-                pc, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, None, False)
-                pv, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, v_i_w, True)
-        else:
-            out = {f: BatchFrame(np.empty((3, 3, n)), np.empty((3, n)), np.empty((3, n)),
-                                 np.empty((3, n))) for f in names}
-            pcols = None if p_i_w is None else (np.empty((3, n)), np.empty((3, n)))
-            for start in range(0, n, BLOCK):
-                sl = slice(start, start + BLOCK)
+        out = {f: BatchFrame(np.empty((3, 3, n)), np.empty((3, n)), np.empty((3, n)),
+                             np.empty((3, n))) for f in names}
+        pcols = None if p_i_w is None else (np.empty((3, n)), np.empty((3, n)))
+        for start in range(0, n, BLOCK):
+            sl = slice(start, start + BLOCK)
 
-                def part(x: Any, sl: slice = sl) -> Any:
-                    return x[sl] if x is not None and np.ndim(x) == 2 else x
+            def part(x: Any, sl: slice = sl) -> Any:
+                return x[sl] if x is not None and np.ndim(x) == 2 else x
 
-                self._run_block(batch[sl], part(p_i_w), part(v_i_w), names, start, sl, out,
-                                joints_out, pcols, limits)
-            pc, pv = (None, None) if pcols is None else (pcols[0].T, pcols[1].T)
+            self._run_block(batch[sl], part(p_i_w), part(v_i_w), names, start, sl, out,
+                            joints_out, pcols, limits)
+        pc, pv = (None, None) if pcols is None else (pcols[0].T, pcols[1].T)
         conf = JointSolution(batch, angles, rates, self.solver, clamped)
         return BatchMotion(configuration=conf, camera=out["camera"], optical=out.get("optical"),
                            stabilizer=out.get("stabilizer"), p_i_c=pc, pdot_i_c=pv,
                            intrinsics=self.intrinsics)
-
-    def _run_compiled(self, K: Any, batch: StateBatch, names: list[str],
-                      joints_out: tuple[dict[str, np.ndarray], ...], limits: str | None
-                      ) -> dict[str, BatchFrame]:
-        """The frames by the compiled pass, block by block after the configuration core."""
-        n = len(batch)
-        m = len(names)
-        arrays = (np.empty((m, 3, 3, n)), np.empty((m, 3, n)), np.empty((m, 3, n)),
-                  np.empty((m, 3, n)))
-        want = np.array([names.index(f) if f in names else -1 for f in FRAMES], dtype=np.int64)
-        for start in range(0, n, BLOCK):
-            sl = slice(start, start + BLOCK)
-            block = batch[sl]
-            joints = self.solver.block(block, start, limits)
-            self._store(joints, sl, joints_out)
-            run_block(K, self.arrays, block, joints, start, want, arrays)
-        return {f: BatchFrame(*(a[i] for a in arrays)) for i, f in enumerate(names)}
 
     @staticmethod
     def _store(joints: Any, sl: slice, joints_out: tuple[dict[str, np.ndarray], ...]) -> None:

@@ -2,25 +2,27 @@
 
 :class:`~gimbalpin.motion.batch.BatchChain` walks the chain with numpy passes over the states
 (its ``_run_block``: the reference and the fallback). Where the accelerator runs
-(:mod:`gimbalpin.motion.kernels`: numba, the default install), the same walk is one compiled
-loop over the states (:func:`gimbalpin.motion._numba.chain_pass`) on the chain as arrays: the
-joints' fixed placements, axes and roles and the frames' placements, read from the rig's
-Pinocchio model when its engine builds the chain (:class:`ChainArrays`; nothing specific to the
-bundled rig). The configuration core (levelling, gimbal angles, limits) stays numpy: it runs
-first, per block, and hands the kernel the role joints' angles, rates and the stabilizer's
-cosines and sines. Tested equal to the numpy walk and to the reference path
-(``tests/motion/test_batch_kernel.py``).
+(:mod:`gimbalpin.motion.kernels`: numba, the default install), the whole batch path is one
+compiled loop over the states (:func:`gimbalpin.motion._numba_batch.batch_pass`): the
+configuration core (levelling, lock yaw, limits: the functions of
+:mod:`gimbalpin.configuration` themselves, compiled) and the chain as arrays: the joints'
+fixed placements, axes and roles and the frames' placements, read from the rig's Pinocchio
+model when its engine builds the chain (:class:`ChainArrays`; nothing specific to the bundled
+rig). Every result is written once, into one allocation (:func:`run_batch`). A state at the
+singularity or beyond a limit (policy ``"raise"``) stops the pass; the caller then runs the
+numpy code, which raises the error with its index. Tested equal to the numpy walk and to the
+reference path (``tests/motion/test_batch_kernel.py``).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-__all__ = ["FRAMES", "ChainArrays", "run_block"]
+__all__ = ["FRAMES", "ChainArrays", "run_batch"]
 
 #: The frames the kernel writes, in its order (the F axis of its outputs).
 FRAMES = ("stabilizer", "camera", "optical")
@@ -80,36 +82,63 @@ class ChainArrays:
                             dtype=np.int64))
 
 
-def _rows(values: tuple[Any, ...], n: int) -> np.ndarray:
-    """(len(values), n) array of per-state values (a float is broadcast)."""
-    out = np.empty((len(values), n))
-    for i, x in enumerate(values):
-        out[i] = x
-    return out
+_MODES = {"follow": 0, "lock": 1, "none": 2}
+_POLICIES = {"raise": 0, "clamp": 1, "ignore": 2}
 
 
-def run_block(K: ModuleType, chain: ChainArrays, batch: Any, joints: Any, start: int,
-              want: np.ndarray, out: tuple[np.ndarray, ...]) -> None:
-    """The compiled chain over one block of states, written at columns ``start ..``.
+def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], policy: str
+              ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+    """The whole batch by the one compiled pass (:func:`gimbalpin.motion._numba_batch.batch_pass`).
 
     Args:
-        K: the accelerator's kernels (:func:`gimbalpin.motion.kernels.kernels`).
         chain: the rig's :class:`ChainArrays`.
-        batch: the block's :class:`~gimbalpin.state.StateBatch`.
-        joints: the configuration core's :class:`~gimbalpin.configuration.solver.RoleJoints`
-            for the block.
-        start: the block's first state in the whole batch.
-        want: (F,) int64: for each frame of :data:`FRAMES` its slot in ``out``, -1 to skip it.
-        out: (RT (M, 3, 3, N), p (M, 3, N), omega (M, 3, N), v (M, 3, N)): the whole batch's
-            outputs for the M frames asked (world axes, [m], [rad/s], [m/s]).
-    """
-    n = len(batch)
-    (c0, s0), (c1, s1) = joints.trig
-    from . import _numba_chain  # numba runs (K is its kernels): never imported otherwise
+        solver: its :class:`~gimbalpin.configuration.ConfigurationSolver` (its constants).
+        batch: the :class:`~gimbalpin.state.StateBatch` of N states.
+        names: the M frames asked, in the outputs' slot order (names of :data:`FRAMES`).
+        policy: the limit policy (``"raise"``, ``"clamp"``, ``"ignore"``).
 
-    c = np.ascontiguousarray
-    _numba_chain.chain_pass(c(batch.R_wb), c(batch.p_b_w), c(batch.v_b_w), c(batch.omega_b_b),
-                            _rows(joints.angles, n), _rows(joints.rates, n),
-                            _rows((c0, s0, c1, s1), n).reshape(2, 2, n), start, chain.parent,
-                            chain.R, chain.t, chain.role, chain.axis, chain.fparent, chain.fR,
-                            chain.ft, chain.support, want, *out)
+    Returns:
+        (the first state failing a check with policy ``"raise"`` or at the singularity, else
+        -1; then the outputs are incomplete and the caller lets the numpy code raise),
+        Q (4, N) the role joints' angles [rad], QD (4, N) their rates [rad/s], CL (2, N) bool
+        the clamp flags, and (RT (M, 3, 3, N), P, W, V (M, 3, N)) the frames (world axes; RT[m,
+        c, i] = R_wf[i, c]). The floats are views of one allocation, written once.
+    """
+    from . import _numba_batch  # numba runs (the caller checked): never imported otherwise
+
+    n, m = len(batch), len(names)
+    slab = np.empty((8 + 18 * m) * n)
+    Q, QD = slab[:4 * n].reshape(4, n), slab[4 * n:8 * n].reshape(4, n)
+    off = [8 * n + k * m * n for k in (0, 9, 12, 15, 18)]
+    RT = slab[off[0]:off[1]].reshape(m, 3, 3, n)
+    P, W, V = (slab[off[k]:off[k + 1]].reshape(m, 3, n) for k in (1, 2, 3))
+    CL = np.zeros((2, n), dtype=bool)
+    want = np.array([names.index(f) if f in names else -1 for f in FRAMES], dtype=np.int64)
+    gim = np.empty((4, n))
+    gim[0], gim[1] = batch.gimbal_yaw, batch.gimbal_pitch
+    gim[2], gim[3] = batch.gimbal_yaw_rate, batch.gimbal_pitch_rate
+    lock_yaw = _EMPTY if batch.lock_yaw is None else _ro(batch.lock_yaw)
+    lim = solver.limits
+    c = _ro
+    with warnings.catch_warnings():
+        # numba's pedantic SSA check warns when it inlines the core's conditional expressions
+        # (NumbaIRAssumptionWarning, while compiling only; the results are tested)
+        warnings.simplefilter("ignore", _numba_batch.NumbaIRAssumptionWarning)
+        bad = _numba_batch.batch_pass(
+            c(batch.R_wb), c(batch.p_b_w), c(batch.v_b_w), c(batch.omega_b_b), gim, lock_yaw,
+            _MODES[solver.mode], solver.note_order, solver.levelling.constants,
+            solver.outer_is_roll, (solver.lock_sign, solver.lock_h0, solver.lock_yaw),
+            (*lim["gimbal_yaw"], *lim["gimbal_pitch"]), _POLICIES[policy], chain.parent, chain.R,
+            chain.t, chain.role, chain.axis, chain.fparent, chain.fR, chain.ft, chain.support,
+            want, Q, QD, CL, RT, P, W, V)
+    return int(bad), Q, QD, CL, (RT, P, W, V)
+
+
+def _ro(a: Any) -> np.ndarray:
+    """A contiguous float read-only view: the kernel's inputs are of one type (one compile)."""
+    view = np.ascontiguousarray(a, dtype=float).view()
+    view.flags.writeable = False
+    return view
+
+
+_EMPTY = _ro(np.empty(0))
