@@ -35,7 +35,7 @@ from numba.core.imputils import lower_constant
 from numba.extending import models, overload_method, register_model, typeof_impl
 
 from ..configuration import levelling, limits, lock, subproblems
-from ._numba import _kernel
+from ._numba import _kernel, batch_points
 from ._numba_chain import _ROWS, CH, _add_joint, _place, _sincos, _turn, _twist
 from ._numba_math import atan2
 
@@ -135,6 +135,7 @@ _lock_joint = _twin(lock.lock_joint)
 _beyond = _twin(limits.beyond)
 _clip_flag = _twin(limits.clip_flag)
 
+_batch_points = batch_points._compiled  # eq. (18)'s one compiled kernel (called per chunk)
 #: Modes and policies as the kernel's integers.
 FOLLOW, LOCK, NONE = 0, 1, 2
 RAISE, CLAMP, IGNORE = 0, 1, 2
@@ -255,20 +256,25 @@ def _joints(Z, m, mode, roll_outer, lk, lim, policy):  # noqa: D417
 
 
 @_kernel(nogil=True, fastmath={"contract"})
-def batch_pass(R_wb, p_b, v_b, w_b, gim, lock_yaw, mode, note, K, roll_outer, lk, lim, policy,
-               parent, Rs, ts, role, axis, fparent, fR, ft, support, want, Q, QD, CL, RT, P,
-               W, V):  # noqa: D417
+def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, mode, note, K,
+               roll_outer, lk, lim, policy, parent, Rs, ts, role, axis, fparent, fR, ft,
+               support, want, x, u, Q, QD, CL, RT, P, W, V, PC, PV):  # noqa: D417
     """The batch path for N states: the configuration core, then the chain (module doc).
 
     Inputs, per state: R_wb (N, 3, 3), p_b, v_b (N, 3) in W [m, m/s], w_b (N, 3) omega_B in
-    B [rad/s], gim and lock_yaw as :func:`_core`; the core's constants (mode, note: the
+    B [rad/s], the gimbal fields (N,) [rad, rad/s], lock_yaw (N,) or empty (the config's
+    heading for all); the core's constants (mode, note: the
     note's chain, K: :class:`~gimbalpin.configuration.levelling.LevelConstants`, roll_outer,
     lk, lim, policy) and the chain's arrays
     (:class:`~gimbalpin.motion.batch_kernel.ChainArrays`). Writes Q, QD, CL as :func:`_core`
     and, for each frame f of :data:`~gimbalpin.motion.batch_kernel.FRAMES` with want[f] >= 0,
     its pose and twist in slot want[f] of RT (M, 3, 3, N) (RT[m, c, i] = R_wf[i, c]), P, W,
-    V (M, 3, N) (world axes). Stops at the first chunk with a state failing a check and
-    returns that state's index, else -1.
+    V (M, 3, N) (world axes). Where x is not empty (points in W [m], flat: one (3,) for all
+    states or 3N; u their velocities, flat likewise, or empty), eq. (18)'s one compiled kernel
+    (:func:`gimbalpin.motion._numba.batch_points`) gives each state's point in C and its
+    velocity relative to C, in C (PC, PV, flat 3N), on the chunk's camera frame while it is
+    in cache. Stops at the first chunk with a state failing a check and returns that state's
+    index, else -1.
     """
     n = R_wb.shape[0]
     S = parent.shape[0]
@@ -290,10 +296,10 @@ def batch_pass(R_wb, p_b, v_b, w_b, gim, lock_yaw, mode, note, K, roll_outer, lk
                 body[(9 + i) * CH + k] = p_b[g, i]
                 body[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
                 body[(15 + i) * CH + k] = v_b[g, i]
-        for r in range(4):
-            row = gim[r]
-            for k in range(m):
-                Z[(_GIM + r) * CH + k] = row[c0 + k]
+        for k in range(m):
+            g = c0 + k
+            Z[_GIM * CH + k], Z[(_GIM + 1) * CH + k] = yaw[g], pitch[g]
+            Z[(_GIM + 2) * CH + k], Z[(_GIM + 3) * CH + k] = yaw_rate[g], pitch_rate[g]
         for k in range(m):
             Z[_LOCK * CH + k] = lock_yaw[c0 + k] if has_lock else np.nan
         if mode != NONE:
@@ -349,4 +355,12 @@ def batch_pass(R_wb, p_b, v_b, w_b, gim, lock_yaw, mode, note, K, roll_outer, lk
                     out = dst2[slot, i]
                     for k in range(m):
                         out[c0 + k] = fb[(row + i) * CH + k]
+            if f == 1 and x.shape[0] > 0:  # the camera's points: eq. (14), (18)
+                e = c0 + m
+                xs = x[3 * c0:3 * e] if x.shape[0] > 3 else x
+                us = u[3 * c0:3 * e] if u.shape[0] > 3 else u
+                frame = (RT[slot, :, :, c0:e], P[slot, :, c0:e], W[slot, :, c0:e],
+                         V[slot, :, c0:e])
+                _batch_points(*frame, xs, us, False, PC[3 * c0:3 * e])
+                _batch_points(*frame, xs, us, True, PV[3 * c0:3 * e])
     return -1

@@ -33,7 +33,7 @@ from ..state import StateBatch
 from .batch_kernel import ChainArrays, run_batch
 from .frames import TwistViews
 from .kernels import kernels
-from .relative import eq14, eq18, soa_points
+from .relative import eq14, eq18
 from .soa import Cols, apply_const, cross, rotate, vec_const
 
 if TYPE_CHECKING:
@@ -225,16 +225,11 @@ class BatchChain:
             v_i_w = _points(v_i_w, n, "point.velocity")
         names = ["camera"] + [f for f in ("stabilizer", "optical") if f in frames]
         K = kernels(3 * n)
-        if K is not None:  # the one compiled pass (module batch_kernel), then eq. (18) compiled
-            bad, Q, QD, CL, arrays = run_batch(self.arrays, self.solver, batch, names,
-                                               self.solver._policy(limits))
+        if K is not None:  # the one compiled pass (module batch_kernel), eq. (18) in it
+            bad, Q, QD, CL, arrays, pc, pv = run_batch(
+                self.arrays, self.solver, batch, names, self.solver._policy(limits), p_i_w, v_i_w)
             if bad < 0:
                 out = {f: BatchFrame(*(a[i] for a in arrays)) for i, f in enumerate(names)}
-                pc = pv = None
-                if p_i_w is not None:
-                    f = out["camera"]
-                    pc, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, None, False)
-                    pv, _ = soa_points(f.RT, f.p, f.omega, f.v, p_i_w, v_i_w, True)
                 conf = JointSolution(batch, dict(zip(_ROLES, Q, strict=True)),
                                      dict(zip(_ROLES, QD, strict=True)), self.solver,
                                      dict(zip(("gimbal_yaw", "gimbal_pitch"), CL, strict=True)))

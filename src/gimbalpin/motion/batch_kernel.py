@@ -86,8 +86,10 @@ _MODES = {"follow": 0, "lock": 1, "none": 2}
 _POLICIES = {"raise": 0, "clamp": 1, "ignore": 2}
 
 
-def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], policy: str
-              ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], policy: str,
+              p_i_w: np.ndarray | None = None, v_i_w: np.ndarray | None = None
+              ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...],
+                         np.ndarray | None, np.ndarray | None]:
     """The whole batch by the one compiled pass (:func:`gimbalpin.motion._numba_batch.batch_pass`).
 
     Args:
@@ -96,27 +98,32 @@ def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], pol
         batch: the :class:`~gimbalpin.state.StateBatch` of N states.
         names: the M frames asked, in the outputs' slot order (names of :data:`FRAMES`).
         policy: the limit policy (``"raise"``, ``"clamp"``, ``"ignore"``).
+        p_i_w: None, or points in W [m], (3,) one for all states or (N, 3) (checked finite).
+        v_i_w: None, or their velocities in W [m/s], (3,) or (N, 3).
 
     Returns:
         (the first state failing a check with policy ``"raise"`` or at the singularity, else
         -1; then the outputs are incomplete and the caller lets the numpy code raise),
         Q (4, N) the role joints' angles [rad], QD (4, N) their rates [rad/s], CL (2, N) bool
         the clamp flags, and (RT (M, 3, 3, N), P, W, V (M, 3, N)) the frames (world axes; RT[m,
-        c, i] = R_wf[i, c]). The floats are views of one allocation, written once.
+        c, i] = R_wf[i, c]), then with points their positions in C [m] and velocities
+        relative to C, in C [m/s] (N, 3 each; else None). The floats are views of one
+        allocation, written once.
     """
     from . import _numba_batch  # numba runs (the caller checked): never imported otherwise
 
     n, m = len(batch), len(names)
-    slab = np.empty((8 + 18 * m) * n)
+    rows = 8 + 18 * m + (0 if p_i_w is None else 6)  # joints, frames, points
+    slab = np.empty(rows * n)
     Q, QD = slab[:4 * n].reshape(4, n), slab[4 * n:8 * n].reshape(4, n)
     off = [8 * n + k * m * n for k in (0, 9, 12, 15, 18)]
     RT = slab[off[0]:off[1]].reshape(m, 3, 3, n)
     P, W, V = (slab[off[k]:off[k + 1]].reshape(m, 3, n) for k in (1, 2, 3))
+    PC, PV = slab[off[4]:off[4] + 3 * n], slab[off[4] + 3 * n:rows * n]
     CL = np.zeros((2, n), dtype=bool)
     want = np.array([names.index(f) if f in names else -1 for f in FRAMES], dtype=np.int64)
-    gim = np.empty((4, n))
-    gim[0], gim[1] = batch.gimbal_yaw, batch.gimbal_pitch
-    gim[2], gim[3] = batch.gimbal_yaw_rate, batch.gimbal_pitch_rate
+    x = _EMPTY if p_i_w is None else _ro(p_i_w).reshape(-1)
+    u = _EMPTY if v_i_w is None else _ro(v_i_w).reshape(-1)
     lock_yaw = _EMPTY if batch.lock_yaw is None else _ro(batch.lock_yaw)
     lim = solver.limits
     c = _ro
@@ -125,13 +132,16 @@ def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], pol
         # (NumbaIRAssumptionWarning, while compiling only; the results are tested)
         warnings.simplefilter("ignore", _numba_batch.NumbaIRAssumptionWarning)
         bad = _numba_batch.batch_pass(
-            c(batch.R_wb), c(batch.p_b_w), c(batch.v_b_w), c(batch.omega_b_b), gim, lock_yaw,
+            c(batch.R_wb), c(batch.p_b_w), c(batch.v_b_w), c(batch.omega_b_b), c(batch.gimbal_yaw),
+            c(batch.gimbal_pitch), c(batch.gimbal_yaw_rate), c(batch.gimbal_pitch_rate), lock_yaw,
             _MODES[solver.mode], solver.note_order, solver.levelling.constants,
             solver.outer_is_roll, (solver.lock_sign, solver.lock_h0, solver.lock_yaw),
             (*lim["gimbal_yaw"], *lim["gimbal_pitch"]), _POLICIES[policy], chain.parent, chain.R,
             chain.t, chain.role, chain.axis, chain.fparent, chain.fR, chain.ft, chain.support,
-            want, Q, QD, CL, RT, P, W, V)
-    return int(bad), Q, QD, CL, (RT, P, W, V)
+            want, x, u, Q, QD, CL, RT, P, W, V, PC, PV)
+    if p_i_w is None:
+        return int(bad), Q, QD, CL, (RT, P, W, V), None, None
+    return int(bad), Q, QD, CL, (RT, P, W, V), PC.reshape(n, 3), PV.reshape(n, 3)
 
 
 def _ro(a: Any) -> np.ndarray:
