@@ -36,7 +36,7 @@ from numba.extending import models, overload_method, register_model, typeof_impl
 
 from ..configuration import levelling, limits, lock, subproblems
 from ._numba import _kernel, batch_points
-from ._numba_chain import _ROWS, CH, _add_joint, _place, _sincos, _turn, _twist
+from ._numba_chain import _ROWS, CH, _add_joint, _place, _sincos, _turn, _twist, plain
 from ._numba_math import atan2
 
 __all__ = ["XP", "NumbaIRAssumptionWarning", "batch_pass"]
@@ -278,11 +278,12 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
     """
     n = R_wb.shape[0]
     S = parent.shape[0]
-    buf = np.empty((S + 1) * _ROWS * CH)  # steps 0..S-1, a frame (S)
+    buf = np.empty((S + 2) * _ROWS * CH)  # steps 0..S-1, a frame (S), a placement (S + 1)
     Z = np.empty(_ZROWS * CH)  # the chunk's states (rows: _GIM ..), its body the first 18
     body = Z[:_ROWS * CH]
     trig = Z[_TRIG * CH:(_TRIG + 12) * CH]
-    fb = buf[S * _ROWS * CH:]
+    fb = buf[S * _ROWS * CH:(S + 1) * _ROWS * CH]
+    tmp = buf[(S + 1) * _ROWS * CH:]
     has_lock = lock_yaw.shape[0] > 0
     for c0 in range(0, n, CH):
         m = min(CH, n - c0)
@@ -300,8 +301,9 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
             g = c0 + k
             Z[_GIM * CH + k], Z[(_GIM + 1) * CH + k] = yaw[g], pitch[g]
             Z[(_GIM + 2) * CH + k], Z[(_GIM + 3) * CH + k] = yaw_rate[g], pitch_rate[g]
-        for k in range(m):
-            Z[_LOCK * CH + k] = lock_yaw[c0 + k] if has_lock else np.nan
+        if mode == LOCK:
+            for k in range(m):
+                Z[_LOCK * CH + k] = lock_yaw[c0 + k] if has_lock else np.nan
         if mode != NONE:
             _level(Z, m, note, K)
         _joints(Z, m, mode, roll_outer, lk, lim, policy)
@@ -317,10 +319,11 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
             for k in range(m):
                 q[c0 + k] = Z[zq + k]
                 qd[c0 + k] = Z[zd + k]
-        for r in range(2):
-            cl = CL[r]
-            for k in range(m):
-                cl[c0 + k] = Z[(_CLAMP + r) * CH + k] != 0.0
+        if policy == CLAMP:  # (else CL stays all False, as the caller allocated it)
+            for r in range(2):
+                cl = CL[r]
+                for k in range(m):
+                    cl[c0 + k] = Z[(_CLAMP + r) * CH + k] != 0.0
         for r in range(2, 4):
             _sincos(Z[(_Q + r) * CH:(_Q + r) * CH + m], m, trig[2 * r * CH:(2 * r + 1) * CH],
                     trig[(2 * r + 1) * CH:(2 * r + 2) * CH])
@@ -328,11 +331,15 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
             src = buf[parent[s] * _ROWS * CH:(parent[s] + 1) * _ROWS * CH] if parent[s] >= 0 \
                 else body
             dst = buf[s * _ROWS * CH:(s + 1) * _ROWS * CH]
-            _place(src, dst, m, Rs[s], ts[s])
             r = role[s]
-            if r >= 0:
-                _turn(dst, trig[2 * r * CH:(2 * r + 1) * CH],
-                      trig[(2 * r + 1) * CH:(2 * r + 2) * CH], m, axis[s])
+            if r < 0:  # a held joint: its placement only
+                _place(src, dst, m, Rs[s], ts[s])
+                continue
+            if not plain(Rs[s], ts[s]):  # (the identity, three of the bundled rig's four: none)
+                _place(src, tmp, m, Rs[s], ts[s])
+                src = tmp
+            _turn(src, dst, trig[2 * r * CH:(2 * r + 1) * CH],
+                  trig[(2 * r + 1) * CH:(2 * r + 2) * CH], m, axis[s])
         for f in range(fparent.shape[0]):
             slot = want[f]
             if slot < 0:

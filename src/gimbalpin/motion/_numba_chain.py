@@ -85,30 +85,46 @@ def _place(src, dst, m, M, t):  # noqa: D417
 
 
 @njit(**_OPT)
-def _turn(dst, cos, sin, m, e):  # noqa: D417
-    """The joint's world axis and origin into dst (rows 12-17), then R times Rot(e, q).
+def _turn(src, dst, cos, sin, m, e):  # noqa: D417
+    """The joint's world axis and origin into dst (rows 12-17), and dst's pose: src's turned.
 
-    Rodrigues' Rot = c I + s [e]x + (1 - c) e e^T, with c = cos[k], s = sin[k].
+    dst's rows 0-11 are src's pose (rows 0-11 of another buffer: the parent's where the
+    joint's placement is the identity, else the placement's result) times Rot(e, q), with
+    Rodrigues' Rot = c I + s [e]x + (1 - c) e e^T, c = cos[k], s = sin[k].
     """
     e0, e1, e2 = e[0], e[1], e[2]
     for i in range(3):  # one row of R per loop over the states (vectorised)
         o = 3 * i * CH
+        a_0, a_1, a_2 = src[o:o + CH], src[o + CH:o + 2 * CH], src[o + 2 * CH:o + 3 * CH]
         b_0, b_1, b_2 = dst[o:o + CH], dst[o + CH:o + 2 * CH], dst[o + 2 * CH:o + 3 * CH]
         ax, org = dst[(12 + i) * CH:(13 + i) * CH], dst[(15 + i) * CH:(16 + i) * CH]
-        p = dst[(9 + i) * CH:(10 + i) * CH]
+        p_in, p = src[(9 + i) * CH:(10 + i) * CH], dst[(9 + i) * CH:(10 + i) * CH]
         for k in range(m):
             c = cos[k]
             sn = sin[k]
             oc = 1.0 - c
-            b0, b1, b2 = b_0[k], b_1[k], b_2[k]
+            b0, b1, b2, pk = a_0[k], a_1[k], a_2[k], p_in[k]
             ax[k] = b0 * e0 + b1 * e1 + b2 * e2
-            org[k] = p[k]
+            org[k] = pk
+            p[k] = pk
             b_0[k] = b0 * (c + oc * e0 * e0) + b1 * (oc * e1 * e0 + sn * e2) \
                 + b2 * (oc * e2 * e0 - sn * e1)
             b_1[k] = b0 * (oc * e0 * e1 - sn * e2) + b1 * (c + oc * e1 * e1) \
                 + b2 * (oc * e2 * e1 + sn * e0)
             b_2[k] = b0 * (oc * e0 * e2 + sn * e1) + b1 * (oc * e1 * e2 - sn * e0) \
                 + b2 * (c + oc * e2 * e2)
+
+
+@njit
+def plain(M, t):  # noqa: D417
+    """True where the placement (M (3, 3), t (3,)) is exactly the identity."""
+    for i in range(3):
+        if t[i] != 0.0:
+            return False
+        for j in range(3):
+            if M[i, j] != (1.0 if i == j else 0.0):
+                return False
+    return True
 
 
 @njit(**_OPT)
