@@ -119,7 +119,7 @@ def test_singularity_errors_carry_the_index_and_kind_of_numpy(rig, mode):
 def test_the_compiled_core_is_the_core(rig):
     """The pass's levelling rows are level_note's / level_general's on each state's floats."""
     from gimbalpin.backend import SCALAR
-    from gimbalpin.configuration.levelling import level_general, level_note, omega_world
+    from gimbalpin.configuration.levelling import level_general, level_note
     from gimbalpin.motion import _numba_batch as nb
     from gimbalpin.motion._numba_chain import CH
 
@@ -136,7 +136,7 @@ def test_the_compiled_core_is_the_core(rig):
         nb._level(Z, CH, note, K)
         for k, s in enumerate(sc):
             R = s.state.R_wb.tolist()
-            w = omega_world(R, s.state.omega_b_b.tolist())
+            w = (s.state.R_wb @ s.state.omega_b_b).tolist()
             want = level_note(R, w, SCALAR) if note else level_general(K, R, w, SCALAR)
             got = [Z[(nb._LEV + f) * CH + k] for f in range(len(want))]
             assert_close(got, list(want), 1e-14, f"state {k}, note {note}")

@@ -38,7 +38,7 @@ from ..model.chain import StabilizerGeometry
 from .subproblems import angle_about, dot, two_cones
 
 __all__ = ["STABILIZER_SINGULARITY_TOL", "LevelConstants", "LevelSolution", "Levelling",
-           "level_constants", "level_general", "level_note", "omega_world", "singular"]
+           "level_constants", "level_general", "level_note", "singular"]
 
 #: Smallest accepted levelling margin and |det| of the rates' 2x2 system (both equal
 #: |cos(pitch)| on the default rig): pitch within 5.7e-5 deg of +-90 deg is refused.
@@ -122,14 +122,6 @@ def level_constants(g: StabilizerGeometry) -> LevelConstants:
                           _f(g.A1.T), _f(g.A2), _f(g.x_s_b), _f(x3 - par), _f(np.cross(a2, x3)),
                           _f(par), _f(g.A1 @ (b - par_b)), _f(g.A1 @ np.cross(a, b)),
                           _f(g.A1 @ par_b), _f(g.A1 @ a))
-
-
-def omega_world(R: Any, omega_b_b: Any) -> tuple[Any, Any, Any]:
-    """R_WB omega_b_b: the body rate [rad/s] in W, from R's rows and the rate's components."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
-    wx, wy, wz = omega_b_b
-    return (r00 * wx + r01 * wy + r02 * wz, r10 * wx + r11 * wy + r12 * wz,
-            r20 * wx + r21 * wy + r22 * wz)
 
 
 def singular(margin: Any, det: Any, xp: Backend) -> tuple[Any, Any]:

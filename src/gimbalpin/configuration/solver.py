@@ -44,7 +44,7 @@ from ..backend import ARRAY, SCALAR, Backend
 from ..errors import InvalidInputError, RigError, SingularityError
 from ..rotations import quaternion_xyzw, quaternions_xyzw
 from ..state import State, StateBatch
-from .levelling import STABILIZER_SINGULARITY_TOL, Levelling, LevelSolution, omega_world, singular
+from .levelling import STABILIZER_SINGULARITY_TOL, Levelling, LevelSolution, singular
 from .limits import LIMIT_POLICIES, check_limits, clamp, pick
 from .lock import held_heading, lock_joint, lock_state_yaw
 from .result import ROLES, JointSolution
@@ -161,7 +161,11 @@ class ConfigurationSolver:
         """
         if self.mode == "none":
             return None
-        lev = self.levelling.solve(R, omega_world(R, omega_b_b), xp)
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+        wx, wy, wz = omega_b_b
+        omega_w = (r00 * wx + r01 * wy + r02 * wz, r10 * wx + r11 * wy + r12 * wz,
+                   r20 * wx + r21 * wy + r22 * wz)
+        lev = self.levelling.solve(R, omega_w, xp)
         self._check_singular(lev.margin, lev.det, xp, offset)
         return lev
 

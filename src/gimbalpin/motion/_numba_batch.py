@@ -128,7 +128,6 @@ def _twin(fn: Callable[..., Any]) -> Any:
 
 _level_note = _twin(levelling.level_note)
 _level_general = _twin(levelling.level_general)
-_omega_world = _twin(levelling.omega_world)
 _singular = _twin(levelling.singular)
 _held_heading = _twin(lock.held_heading)
 _lock_joint = _twin(lock.lock_joint)
