@@ -24,7 +24,11 @@ floats for one state (:data:`~gimbalpin.backend.SCALAR`) and on (N,) arrays for 
   refused by the caller.
 
 :meth:`Levelling.solve` returns a :class:`LevelSolution` (named fields, floats for one state or
-(N,) arrays for N).
+(N,) arrays for N). The arithmetic is module-level functions of (constants, components,
+``xp``): :func:`level_note`, :func:`level_general` (with :class:`LevelConstants`) and
+:func:`singular`, so that the batch path's compiled pass runs these same functions on one
+state's floats (:mod:`gimbalpin.motion._numba_batch`); keep them straight-line arithmetic on
+components and calls of ``xp`` (no Python objects, no loops over tuples of mixed types).
 """
 
 from __future__ import annotations
