@@ -1,6 +1,6 @@
 """Paden and Kahan's subproblems 1 and 2, once, for the stabilizer and for the aim.
 
-Written on vector components with a backend (:mod:`gimbalpin.numerics`), so that the same
+Written on vector components with numerics (:mod:`gimbalpin.numerics`), so that the same
 arithmetic runs on floats (one state) and on (N,) arrays (N states): the levelling solve
 (:mod:`.levelling`) and the aim's closed-form seed (:mod:`gimbalpin.sensor.aim_solve`) both
 call it. Vectors are 3-tuples of components; axes are unit vectors.

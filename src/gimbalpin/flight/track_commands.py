@@ -4,7 +4,7 @@
 what :func:`gimbalpin.sensor.aim.aim` gives for that sample's state and the target then
 (``clamp=True``, the solution nearest the previous command), or the previous command held
 where the aim is singular or the target beyond the gimbal's axes. Here the same solve runs on
-(K,) arrays (:mod:`gimbalpin.sensor.pointing` on the array backend):
+(K,) arrays (:mod:`gimbalpin.sensor.pointing` on the array numerics):
 
 1. Q (O at zero gimbal joint angles) and its twist for the K states: one pass of the batch
    path (:func:`gimbalpin.batch_motion`), the stabilizer's singularity raised as the aim does.
