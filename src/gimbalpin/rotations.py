@@ -26,27 +26,25 @@ def quaternion_xyzw(R: Any) -> tuple[float, float, float, float]:
     """The unit quaternion (x, y, z, w) of one rotation given as rows of floats, w >= 0.
 
     Shepperd's method: the scalar form of :func:`quaternions_xyzw` (the same branches and
-    formulas), about twice as fast as ``pin.Quaternion(R)`` from Python. Of q and -q (one
-    rotation) the one with w >= 0 is returned, so that equal rotations give equal numbers.
+    formulas), about twice as fast as ``pin.Quaternion(R)`` from Python (it is on the hot
+    path: every state's free-flyer configuration). Of q and -q (one rotation) the one with
+    w >= 0 is returned, so that equal rotations give equal numbers.
     """
-    x, y, z, w = _shepperd(R)
-    return (-x, -y, -z, -w) if w < 0 else (x, y, z, w)
-
-
-def _shepperd(R: Any) -> tuple[float, float, float, float]:
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
     t = r00 + r11 + r22
     if t >= r00 and t >= r11 and t >= r22:
         s = 2.0 * math.sqrt(1.0 + t)
-        return (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s
+        return (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s  # w > 0 here
     if r00 >= r11 and r00 >= r22:
         s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
-        return 0.25 * s, (r10 + r01) / s, (r20 + r02) / s, (r21 - r12) / s
-    if r11 >= r22:
+        q = 0.25 * s, (r10 + r01) / s, (r20 + r02) / s, (r21 - r12) / s
+    elif r11 >= r22:
         s = 2.0 * math.sqrt(1.0 + r11 - r22 - r00)
-        return (r01 + r10) / s, 0.25 * s, (r21 + r12) / s, (r02 - r20) / s
-    s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
-    return (r02 + r20) / s, (r12 + r21) / s, 0.25 * s, (r10 - r01) / s
+        q = (r01 + r10) / s, 0.25 * s, (r21 + r12) / s, (r02 - r20) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        q = (r02 + r20) / s, (r12 + r21) / s, 0.25 * s, (r10 - r01) / s
+    return q if q[3] >= 0.0 else (-q[0], -q[1], -q[2], -q[3])
 
 
 def quaternions_xyzw(R: np.ndarray) -> np.ndarray:

@@ -232,27 +232,9 @@ def _joints(Z, m, mode, roll_outer, lk, lim, policy):  # noqa: D417
             Z[L] = Z[L + CH] = Z[L + 3 * CH] = Z[L + 5 * CH] = 0.0
             Z[L + 6 * CH] = Z[L + 7 * CH] = 0.0
             Z[L + 2 * CH] = Z[L + 4 * CH] = Z[L + 8 * CH] = Z[L + 9 * CH] = 1.0
-    lock = mode == LOCK
-    if policy == RAISE:
-        if lock:
-            for k in range(m):
-                _joint(Z, k, True, roll_outer, lk, lim, True, False)
-        else:
-            for k in range(m):
-                _joint(Z, k, False, roll_outer, lk, lim, True, False)
-    elif policy == CLAMP:
-        if lock:
-            for k in range(m):
-                _joint(Z, k, True, roll_outer, lk, lim, False, True)
-        else:
-            for k in range(m):
-                _joint(Z, k, False, roll_outer, lk, lim, False, True)
-    elif lock:
-        for k in range(m):
-            _joint(Z, k, True, roll_outer, lk, lim, False, False)
-    else:
-        for k in range(m):
-            _joint(Z, k, False, roll_outer, lk, lim, False, False)
+    lock, check, clip = mode == LOCK, policy == RAISE, policy == CLAMP
+    for k in range(m):  # the three flags are the same for every state: the compiler unswitches
+        _joint(Z, k, lock, roll_outer, lk, lim, check, clip)
 
 
 @_kernel(nogil=True, fastmath={"contract"})
