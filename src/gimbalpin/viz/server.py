@@ -142,7 +142,8 @@ class ViewerServer:
         Raises:
             ServerError: the child exited (e.g. the port is in use) or did not answer in time.
         """
-        args = [sys.executable, "-u", "-m", "gimbalpin.viz.server", "--host", self.host]
+        args = [sys.executable, "-u", "-m", "gimbalpin.viz.server", "--host", self.host,
+                "--parent", str(os.getpid())]
         if self.port is not None:
             args += ["--port", str(self.port)]
         self.process = subprocess.Popen(

@@ -136,7 +136,13 @@ def _bridge_class(host: str) -> Any:  # pragma: no cover - runs in the child
     return LoopbackBridge
 
 
-def _serve(host: str, port: int | None) -> int:  # pragma: no cover - runs in the child
+def _serve(host: str, port: int | None, parent: int | None = None
+           ) -> int:  # pragma: no cover - runs in the child
+    # The parent's pid as the parent said it (the command line), not os.getppid() read later:
+    # a parent killed while this child starts would already have handed it to init.
+    parent = os.getppid() if parent is None else parent
+    if os.getppid() != parent:
+        return 0  # the parent is already gone
     _quiet_logging()
     bridge_class = _bridge_class(host)
     try:
@@ -148,11 +154,12 @@ def _serve(host: str, port: int | None) -> int:  # pragma: no cover - runs in th
     print(f"web_url={bridge.web_url}", flush=True)
     signal.signal(signal.SIGTERM, lambda *a: bridge.ioloop.add_callback_from_signal(
         bridge.ioloop.stop))
-    parent = os.getppid()
 
     def watch_parent() -> None:  # a parent killed hard (SIGKILL) must not leave us behind
         if os.getppid() != parent:
-            bridge.ioloop.stop()
+            # Nobody to tell and nothing to keep: leave now. Stopping the loop and returning
+            # could wait on ZMQ's context, which lingers on unsent messages to the dead parent.
+            os._exit(0)
         else:
             bridge.ioloop.call_later(1.0, watch_parent)
 
@@ -166,5 +173,6 @@ def main(argv: list[str] | None = None) -> int:  # pragma: no cover - runs in th
     p = argparse.ArgumentParser(prog="python -m gimbalpin.viz.server")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=None)
+    p.add_argument("--parent", type=int, default=None, help="the parent's pid (exit when gone)")
     a = p.parse_args(argv)
-    return _serve(a.host, a.port)
+    return _serve(a.host, a.port, a.parent)
