@@ -36,8 +36,8 @@ from numba.extending import models, overload_method, register_model, typeof_impl
 
 from .. import vectors
 from ..configuration import levelling, limits, lock, subproblems
-from ._numba import _kernel, batch_points
-from ._numba_chain import _ROWS, CH, _add_joint, _place, _sincos, _turn, _twist, plain
+from ._numba import _kernel
+from ._numba_chain import _ROWS, CH, _add_joints, _frame, _place, _points, _sincos, _turn, plain
 from ._numba_math import atan2
 
 __all__ = ["XP", "NumbaIRAssumptionWarning", "batch_pass"]
@@ -135,7 +135,6 @@ _lock_joint = _twin(lock.lock_joint)
 _beyond = _twin(limits.beyond)
 _clip_flag = _twin(limits.clip_flag)
 
-_batch_points = batch_points._compiled  # eq. (18)'s one compiled kernel (called per chunk)
 #: Modes and policies as the kernel's integers.
 FOLLOW, LOCK, NONE = 0, 1, 2
 RAISE, CLAMP, IGNORE = 0, 1, 2
@@ -327,14 +326,15 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
             if slot < 0:
                 continue
             a = fparent[f]
-            _place(buf[a * _ROWS * CH:(a + 1) * _ROWS * CH] if a >= 0 else body, fb, m, fR[f],
-                   ft[f])
-            _twist(fb, body, m)
-            for s in range(S):
-                r = role[s]
-                if r >= 0 and support[f, r]:
-                    _add_joint(fb, buf[s * _ROWS * CH:(s + 1) * _ROWS * CH],
-                               trig[(8 + r) * CH:(9 + r) * CH], m)
+            _frame(buf[a * _ROWS * CH:(a + 1) * _ROWS * CH] if a >= 0 else body, body, fb, m,
+                   fR[f], ft[f])
+            js = [s for s in range(S) if role[s] >= 0 and support[f, role[s]]]
+            for j in range(0, len(js), 2):  # its joints' twists, two in a pass, in step order
+                sa, sb = js[j], js[min(j + 1, len(js) - 1)]
+                _add_joints(fb, buf[sa * _ROWS * CH:(sa + 1) * _ROWS * CH],
+                            trig[(8 + role[sa]) * CH:(9 + role[sa]) * CH],
+                            buf[sb * _ROWS * CH:(sb + 1) * _ROWS * CH],
+                            trig[(8 + role[sb]) * CH:(9 + role[sb]) * CH], m, j + 1 < len(js))
             for i in range(3):
                 for c in range(3):
                     out = RT[slot, c, i]
@@ -348,8 +348,5 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
                 e = c0 + m
                 xs = x[3 * c0:3 * e] if x.shape[0] > 3 else x
                 us = u[3 * c0:3 * e] if u.shape[0] > 3 else u
-                frame = (RT[slot, :, :, c0:e], P[slot, :, c0:e], W[slot, :, c0:e],
-                         V[slot, :, c0:e])
-                _batch_points(*frame, xs, us, False, PC[3 * c0:3 * e])
-                _batch_points(*frame, xs, us, True, PV[3 * c0:3 * e])
+                _points(fb, xs, us, PC[3 * c0:3 * e], PV[3 * c0:3 * e], m)
     return -1

@@ -12,9 +12,9 @@ slower). A joint's sine and cosine come from :func:`_sincos`, a polynomial the c
 vectorises too (libm's ``cos`` and ``sin`` cost 8 ns each here, a quarter of the pass).
 
 Buffer rows (a step's, the body's, a frame's): 0-8 the rotation R_wf row-major (R[i, j] at row
-3i + j), 9-11 the origin p [m]; then for a step 12-14 its joint's world axis and 15-17 its
-origin [m], for the body 12-14 omega_B and 15-17 v_B (world axes), for a frame 12-14 omega_F
-[rad/s] and 15-17 v_F [m/s].
+3i + j), 9-11 the origin p [m] (for a step also its joint's origin: a turn does not move it);
+then for a step 12-14 its joint's world axis (15-17 unused), for the body 12-14 omega_B and
+15-17 v_B (world axes), for a frame 12-14 omega_F [rad/s] and 15-17 v_F [m/s].
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def _place(src, dst, m, M, t):  # noqa: D417
 
 @njit(**_OPT)
 def _turn(src, dst, cos, sin, m, e):  # noqa: D417
-    """The joint's world axis and origin into dst (rows 12-17), and dst's pose: src's turned.
+    """The joint's world axis into dst (rows 12-14), and dst's pose: src's turned.
 
     dst's rows 0-11 are src's pose (rows 0-11 of another buffer: the parent's where the
     joint's placement is the identity, else the placement's result) times Rot(e, q), with
@@ -97,7 +97,7 @@ def _turn(src, dst, cos, sin, m, e):  # noqa: D417
         o = 3 * i * CH
         a_0, a_1, a_2 = src[o:o + CH], src[o + CH:o + 2 * CH], src[o + 2 * CH:o + 3 * CH]
         b_0, b_1, b_2 = dst[o:o + CH], dst[o + CH:o + 2 * CH], dst[o + 2 * CH:o + 3 * CH]
-        ax, org = dst[(12 + i) * CH:(13 + i) * CH], dst[(15 + i) * CH:(16 + i) * CH]
+        ax = dst[(12 + i) * CH:(13 + i) * CH]
         p_in, p = src[(9 + i) * CH:(10 + i) * CH], dst[(9 + i) * CH:(10 + i) * CH]
         for k in range(m):
             c = cos[k]
@@ -105,7 +105,6 @@ def _turn(src, dst, cos, sin, m, e):  # noqa: D417
             oc = 1.0 - c
             b0, b1, b2, pk = a_0[k], a_1[k], a_2[k], p_in[k]
             ax[k] = b0 * e0 + b1 * e1 + b2 * e2
-            org[k] = pk
             p[k] = pk
             b_0[k] = b0 * (c + oc * e0 * e0) + b1 * (oc * e1 * e0 + sn * e2) \
                 + b2 * (oc * e2 * e0 - sn * e1)
@@ -128,31 +127,93 @@ def plain(M, t):  # noqa: D417
 
 
 @njit(**_OPT)
-def _twist(fb, body, m):  # noqa: D417
-    """A frame's rows 12-17: omega_B and v_B + omega_B x (p_F - p_B)."""
+def _frame(src, body, fb, m, M, t):  # noqa: D417
+    """A frame's 18 rows in one pass: src's pose times (M, t), omega_B, v_B + omega_B x (p_F - p_B).
+
+    (One loop over the states reads the parent's pose and the body's twist once and writes
+    the frame once; its joints' twists are added by :func:`_add_joints`.)
+    """
+    m00, m01, m02, m10, m11, m12 = M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2]
+    m20, m21, m22, t0, t1, t2 = M[2, 0], M[2, 1], M[2, 2], t[0], t[1], t[2]
     for k in range(m):
+        a0, a1, a2 = src[k], src[CH + k], src[2 * CH + k]
+        b0, b1, b2 = src[3 * CH + k], src[4 * CH + k], src[5 * CH + k]
+        c0, c1, c2 = src[6 * CH + k], src[7 * CH + k], src[8 * CH + k]
+        p0 = src[9 * CH + k] + (a0 * t0 + a1 * t1 + a2 * t2)
+        p1 = src[10 * CH + k] + (b0 * t0 + b1 * t1 + b2 * t2)
+        p2 = src[11 * CH + k] + (c0 * t0 + c1 * t1 + c2 * t2)
+        fb[k] = a0 * m00 + a1 * m10 + a2 * m20
+        fb[CH + k] = a0 * m01 + a1 * m11 + a2 * m21
+        fb[2 * CH + k] = a0 * m02 + a1 * m12 + a2 * m22
+        fb[3 * CH + k] = b0 * m00 + b1 * m10 + b2 * m20
+        fb[4 * CH + k] = b0 * m01 + b1 * m11 + b2 * m21
+        fb[5 * CH + k] = b0 * m02 + b1 * m12 + b2 * m22
+        fb[6 * CH + k] = c0 * m00 + c1 * m10 + c2 * m20
+        fb[7 * CH + k] = c0 * m01 + c1 * m11 + c2 * m21
+        fb[8 * CH + k] = c0 * m02 + c1 * m12 + c2 * m22
+        fb[9 * CH + k], fb[10 * CH + k], fb[11 * CH + k] = p0, p1, p2
         w0, w1, w2 = body[12 * CH + k], body[13 * CH + k], body[14 * CH + k]
-        d0 = fb[9 * CH + k] - body[9 * CH + k]
-        d1 = fb[10 * CH + k] - body[10 * CH + k]
-        d2 = fb[11 * CH + k] - body[11 * CH + k]
+        d0, d1, d2 = p0 - body[9 * CH + k], p1 - body[10 * CH + k], p2 - body[11 * CH + k]
         fb[12 * CH + k], fb[13 * CH + k], fb[14 * CH + k] = w0, w1, w2
         fb[15 * CH + k] = body[15 * CH + k] + (w1 * d2 - w2 * d1)
         fb[16 * CH + k] = body[16 * CH + k] + (w2 * d0 - w0 * d2)
         fb[17 * CH + k] = body[17 * CH + k] + (w0 * d1 - w1 * d0)
 
 
+@njit(inline="always")
+def _joint_twist(fb, step, qd, k, w, v):  # noqa: D417
+    """(omega, v) plus the joint's twist at state k: a qdot, (a qdot) x (p_F - o)."""
+    a0, a1, a2 = step[12 * CH + k] * qd, step[13 * CH + k] * qd, step[14 * CH + k] * qd
+    d0 = fb[9 * CH + k] - step[9 * CH + k]
+    d1 = fb[10 * CH + k] - step[10 * CH + k]
+    d2 = fb[11 * CH + k] - step[11 * CH + k]
+    return ((w[0] + a0, w[1] + a1, w[2] + a2),
+            (v[0] + (a1 * d2 - a2 * d1), v[1] + (a2 * d0 - a0 * d2), v[2] + (a0 * d1 - a1 * d0)))
+
+
 @njit(**_OPT)
-def _add_joint(fb, step, rate, m):  # noqa: D417
-    """A frame's twist plus its joint's: a qdot, and (a qdot) x (p_F - o) (step rows 12-17)."""
+def _add_joints(fb, sa, ra, sb, rb, m, two):  # noqa: D417
+    """A frame's twist plus joint sa's (rates ra), and with ``two`` then sb's (rates rb)."""
     for k in range(m):
-        qd = rate[k]
-        a0, a1, a2 = step[12 * CH + k] * qd, step[13 * CH + k] * qd, step[14 * CH + k] * qd
-        d0 = fb[9 * CH + k] - step[15 * CH + k]
-        d1 = fb[10 * CH + k] - step[16 * CH + k]
-        d2 = fb[11 * CH + k] - step[17 * CH + k]
-        fb[12 * CH + k] += a0
-        fb[13 * CH + k] += a1
-        fb[14 * CH + k] += a2
-        fb[15 * CH + k] += a1 * d2 - a2 * d1
-        fb[16 * CH + k] += a2 * d0 - a0 * d2
-        fb[17 * CH + k] += a0 * d1 - a1 * d0
+        w = (fb[12 * CH + k], fb[13 * CH + k], fb[14 * CH + k])
+        v = (fb[15 * CH + k], fb[16 * CH + k], fb[17 * CH + k])
+        w, v = _joint_twist(fb, sa, ra[k], k, w, v)
+        if two:
+            w, v = _joint_twist(fb, sb, rb[k], k, w, v)
+        fb[12 * CH + k], fb[13 * CH + k], fb[14 * CH + k] = w
+        fb[15 * CH + k], fb[16 * CH + k], fb[17 * CH + k] = v
+
+
+@njit(nogil=True)
+def _points(fb, x, u, pc, pv, m):  # noqa: D417
+    """Eq. (14), (18) on a chunk's frame fb: :func:`gimbalpin.motion._numba.batch_points`'s.
+
+    State k's point x[3j:3j+3] (j = k, or 0 for x (3,): one point for all), d = x_j - p_F;
+    pc[3k + i] = (R^T d)_i and pv[3k + i] = (R^T (d x omega - v [+ u_j]))_i (u flat like x,
+    or empty). The same operations in the same order (not contracted): the same bits. Each
+    loop reads fb at constant offsets (one range to check against its one output), so that
+    the compiler vectorises it.
+    """
+    sx = 3 if x.shape[0] > 3 else 0
+    su = 3 if u.shape[0] > 3 else 0
+    moving = u.shape[0] > 0
+    for k in range(m):
+        i = sx * k
+        r0, r1, r2 = x[i] - fb[9 * CH + k], x[i + 1] - fb[10 * CH + k], x[i + 2] - fb[11 * CH + k]
+        o = 3 * k
+        pc[o] = fb[k] * r0 + fb[3 * CH + k] * r1 + fb[6 * CH + k] * r2
+        pc[o + 1] = fb[CH + k] * r0 + fb[4 * CH + k] * r1 + fb[7 * CH + k] * r2
+        pc[o + 2] = fb[2 * CH + k] * r0 + fb[5 * CH + k] * r1 + fb[8 * CH + k] * r2
+    for k in range(m):
+        i = sx * k
+        r0, r1, r2 = x[i] - fb[9 * CH + k], x[i + 1] - fb[10 * CH + k], x[i + 2] - fb[11 * CH + k]
+        w0, w1, w2 = fb[12 * CH + k], fb[13 * CH + k], fb[14 * CH + k]
+        r0, r1, r2 = r1 * w2 - r2 * w1, r2 * w0 - r0 * w2, r0 * w1 - r1 * w0
+        r0, r1, r2 = r0 - fb[15 * CH + k], r1 - fb[16 * CH + k], r2 - fb[17 * CH + k]
+        if moving:
+            j = su * k
+            r0, r1, r2 = r0 + u[j], r1 + u[j + 1], r2 + u[j + 2]
+        o = 3 * k
+        pv[o] = fb[k] * r0 + fb[3 * CH + k] * r1 + fb[6 * CH + k] * r2
+        pv[o + 1] = fb[CH + k] * r0 + fb[4 * CH + k] * r1 + fb[7 * CH + k] * r2
+        pv[o + 2] = fb[2 * CH + k] * r0 + fb[5 * CH + k] * r1 + fb[8 * CH + k] * r2
