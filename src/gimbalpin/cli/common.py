@@ -340,12 +340,15 @@ def add_rig_inputs(out: Any, rig: Any) -> None:
 
 
 def read_log(path: str, rate: float, **kwargs: Any) -> Any:
-    """:func:`gimbalpin.flight.replay.read_px4_log`, its ``rate`` named ``--rate`` as typed."""
+    """:func:`gimbalpin.flight.sources.read_flight` (format by content), ``rate`` as ``--rate``.
+
+    ``kwargs``: read_flight's (``gimbal``, ``allow_invalid``, ``require_gimbal``).
+    """
     from ..errors import InvalidInputError
-    from ..flight.replay import read_px4_log
+    from ..flight.sources import read_flight
 
     try:
-        return read_px4_log(path, rate=rate, **kwargs)
+        return read_flight(path, rate=rate, **kwargs)
     except InvalidInputError as exc:
         if exc.field != "rate":
             raise

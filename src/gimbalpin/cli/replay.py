@@ -1,4 +1,4 @@
-"""``gimbalpin replay LOG.ulg``: a PX4 flight log through the rig, point by point."""
+"""``gimbalpin replay LOG``: a flight log (PX4 .ulg, ArduPilot .bin) through the rig, per sample."""
 
 from __future__ import annotations
 
@@ -23,26 +23,34 @@ __all__ = ["register", "run"]
 def register(sub: Any) -> None:
     """Add the ``replay`` command."""
     p = sub.add_parser(
-        "replay", help="replay a PX4 flight log: the point's camera-frame velocity and pixel track",
-        description="Read a PX4 ULog (vehicle_attitude, vehicle_angular_velocity, "
-        "vehicle_local_position; needs pyulog), resample it onto one time base (linear "
-        "interpolation of positions, velocities and rates, slerp of attitudes), convert NED/FRD "
-        "to gimbalpin's z-up frames, and write per sample the camera twist, the point's "
-        "position and velocity in C and its pixel track (CSV; columns: gimbalpin.flight). "
-        "Samples PX4's validity flags mark (vehicle_local_position xy_valid, z_valid, "
-        "v_xy_valid, v_z_valid) are refused unless --allow-invalid is given; they are then "
-        "marked in the CSV's column log_invalid. Needs pip install \"gimbalpin[replay]\".",
+        "replay", help="replay a flight log (PX4 .ulg, ArduPilot .bin): the point's "
+        "camera-frame velocity and pixel track",
+        description="Read a flight, its format decided by its content (not its name): a PX4 "
+        "ULog (vehicle_attitude, vehicle_angular_velocity, vehicle_local_position; needs "
+        "gimbalpin[replay]), an ArduPilot DataFlash .bin (ATT, IMU, XKF1/NKF1 about ORGN or GPS "
+        "about its first 3-D fix; needs gimbalpin[mavlink]) or a states CSV; resample a log onto "
+        "one time base (linear interpolation of positions, velocities and rates, slerp of "
+        "attitudes), convert NED/FRD to gimbalpin's z-up frames, and write per sample the "
+        "camera twist, the point's position and velocity in C and its pixel track (CSV; "
+        "columns: gimbalpin.flight; log_time: the log's own clock [s]; latitude, longitude, "
+        "altitude_amsl where the log has GPS). Samples the log marks invalid (PX4's "
+        "xy_valid, z_valid, v_xy_valid, v_z_valid; ArduPilot's GPS without a 3-D fix) are "
+        "refused unless --allow-invalid is given; they are then marked in the CSV's column "
+        "log_invalid.",
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
-    p.add_argument("log", metavar="LOG.ulg", help="a PX4 ULog file")
+    p.add_argument("log", metavar="LOG", help="a PX4 ULog (.ulg), an ArduPilot DataFlash log "
+                   "(.bin) or a states CSV: the content decides")
     p.add_argument("--point", type=number("m"), nargs=3, metavar=("X", "Y", "Z"), required=True,
-                   help="the world point W_p_i [m] (z up, x east, y north of the log's origin)")
+                   help="the world point W_p_i [m] (z up, x east, y north of the log's origin: "
+                        "PX4's local origin, the EKF's ORGN or the first 3-D GPS fix)")
     add_rig_options(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--gimbal", type=floats(2), metavar="YAW,PITCH", default=(0.0, 0.6),
                    help="fixed gimbal yaw, pitch [rad] relative to S (default 0,0.6)")
     g.add_argument("--gimbal-from-log", action="store_true",
-                   help="take the gimbal from the log's gimbal_device_attitude_status")
+                   help="take the gimbal from the log's gimbal_device_attitude_status (PX4 "
+                        "ULog only)")
     p.add_argument("--rate", type=positive("Hz", high=float("inf")), default=50.0,
                    help="resampling rate [Hz] (default 50; at most 10^6 samples in all)")
     p.add_argument("--allow-invalid", action="store_true",
@@ -55,14 +63,18 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``replay``."""
+    from ..errors import InputFileError
     from ..flight.replay import gimbal_from_log
-    from ..optional import require
+    from ..flight.sources import detect_format
 
-    require("pyulog", "reading a PX4 log (replay)")
     rig = load_rig(args)
     if not args.gimbal_from_log:
         _check_gimbal(rig, args.gimbal)
     if args.gimbal_from_log:
+        if detect_format(args.log) != "ulog":
+            raise InputFileError(args.log, "--gimbal-from-log reads a PX4 ULog's "
+                                           "gimbal_device_attitude_status; for this log give "
+                                           "--gimbal YAW,PITCH")
         series = gimbal_from_log(args.log, read_log(args.log, rate=args.rate,
                                                         allow_invalid=args.allow_invalid))
     else:

@@ -17,7 +17,8 @@ def register(sub: Any) -> None:
         "series", help="a time series of states (CSV) in, camera twist and pixel track out",
         description="Read states over time from a CSV (columns: t, x, y, z, qx, qy, qz, qw, vx, "
         "vy, vz, wx, wy, wz, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate; "
-        "W z-up, B_omega_B in the body; lines counted from 1; times must increase) and write "
+        "W z-up, B_omega_B in the body; lines counted from 1; times must increase), or a "
+        "flight log as replay reads it (by content: PX4 ULog, ArduPilot .bin; 50 Hz), and write "
         "the replay columns per sample (CSV, and a plot with --plot: both or neither).",
         epilog=FRAMES_HELP, formatter_class=FMT,
     )
@@ -32,9 +33,9 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``series``."""
-    from ..flight.series import read_states_csv
+    from ..flight.sources import read_flight
 
     rig = load_rig(args)
-    series = read_states_csv(args.states)
+    series = read_flight(args.states)  # by content: a states CSV, or a log at 50 Hz
     out = plan_outputs(args, rig)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)

@@ -1,4 +1,4 @@
-"""``gimbalpin track LOG.ulg|STATES.csv --target X Y Z``: hold a target in view along a flight.
+"""``gimbalpin track LOG|STATES.csv --target X Y Z``: hold a target in view along a flight.
 
 Gimbal commands at a command rate and an ideal gimbal following them two ways (angles only;
 angles plus feed-forward rates), the target's pixel error of each (:mod:`gimbalpin.flight.track`).
@@ -34,7 +34,8 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "track", help="aim at a target along a real flight: commands, and the pixel error of "
         "angles-only vs feed-forward tracking",
-        description="Along a PX4 log (.ulg; resampled, NED/FRD converted) or a states CSV "
+        description="Along a flight log (PX4 .ulg, ArduPilot .bin, by content; resampled, "
+        "NED/FRD converted) or a states CSV "
         "(its gimbal columns ignored), aim the gimbal at a world target (optionally moving) "
         "at a command rate, and simulate an ideal gimbal following the commands in the rig's "
         "mode: (a) angles only, held between commands; (b) angles plus the feed-forward rates, "
@@ -45,7 +46,8 @@ def register(sub: Any) -> None:
         "\"pixel_error\": {\"angles_only\": {\"median\", \"p95\", \"max\"}, \"feedforward\": "
         "{...}}, \"excluded\": {...}, ...} in px.", formatter_class=FMT,
     )
-    p.add_argument("flight", metavar="LOG.ulg|STATES.csv", help="a PX4 ULog or a states CSV")
+    p.add_argument("flight", metavar="LOG|STATES.csv", help="a PX4 ULog, an ArduPilot "
+                   "DataFlash log or a states CSV: the content decides")
     p.add_argument("--target", type=number("m"), nargs=3, metavar=("X", "Y", "Z"), required=True,
                    help="the target W_p_t [m] at the flight's start (W: z up; a log's x east, y "
                         "north of its origin)")
@@ -73,15 +75,9 @@ def register(sub: Any) -> None:
 
 
 def _read(args: argparse.Namespace) -> Any:
-    from ..errors import InputFileError
-    from ..flight.replay import read_states_csv
-
-    suffix = Path(args.flight).suffix.lower()
-    if suffix == ".ulg":
-        return read_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid)
-    if suffix == ".csv":
-        return read_states_csv(args.flight, require_gimbal=False)  # the gimbal is computed
-    raise InputFileError(args.flight, "expected a PX4 log (.ulg) or a states CSV (.csv)")
+    """The flight, its format by content (a CSV's gimbal columns are ignored: computed)."""
+    return read_log(args.flight, rate=args.rate, allow_invalid=args.allow_invalid,
+                    require_gimbal=False)
 
 
 def _plan(args: argparse.Namespace) -> Any:

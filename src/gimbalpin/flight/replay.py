@@ -74,9 +74,12 @@ __all__ = [
     "FlightSeries",
     "frd_ned_to_zup",
     "gimbal_from_log",
-    "read_px4_log",
     "evaluate_series",
+    "rates_from_attitude",
+    "read_px4_log",
     "read_states_csv",
+    "slerp_series",
+    "time_base",
     "write_results_csv",
     "zup_to_frd_ned",
 ]
@@ -116,8 +119,12 @@ def zup_to_frd_ned(R_wb: np.ndarray, p_b_w: np.ndarray, v_b_w: np.ndarray,
             np.asarray(omega_b_b) @ R_FLU_FRD.T)
 
 
-def _slerp(t_src: np.ndarray, q_src: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Slerp of w-first quaternions q_src (M, 4) at times t (N,)."""
+def slerp_series(t_src: np.ndarray, q_src: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(N, 4) slerp of w-first quaternions ``q_src`` (M, 4) at times ``t`` (N,) [s].
+
+    ``t_src`` (M,) increasing [s], M >= 2; each time uses its two neighbouring samples (the
+    last two past the end, clipped). Every log reader resamples attitudes with this one.
+    """
     q_src = xyzw(q_src)
     t_src = np.asarray(t_src, dtype=float)
     idx = np.clip(np.searchsorted(t_src, t, side="right") - 1, 0, len(t_src) - 2)
@@ -170,14 +177,7 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
     if gyro is not None:
         t_gyr = checked_times(gyro["timestamp"], "vehicle_angular_velocity", shown)
         spans.append((t_gyr[0], t_gyr[-1]))
-    t0, t1 = max(s[0] for s in spans), min(s[1] for s in spans)
-    if not t1 > t0:
-        raise InputFileError(shown, "its attitude, position and rate topics share no time")
-    if (t1 - t0) * rate >= MAX_REPLAY_SAMPLES:
-        raise InvalidInputError("rate", f"at most {MAX_REPLAY_SAMPLES / (t1 - t0):.6g} Hz for "
-                                f"this log's {t1 - t0:.3f} s (a replay makes at most "
-                                f"{MAX_REPLAY_SAMPLES} samples)", f"{rate:g} Hz")
-    t = np.arange(t0, t1, 1.0 / rate)
+    t = time_base(spans, rate, shown, "topics")
     invalid = _invalid_samples(pos, t_pos, t, shown, allow_invalid)
     used = used_samples(t_pos, t)  # what the replay reads: finite numbers, or refused
     finite_samples(pos, ["x", "y", "z", "vx", "vy", "vz"], t_pos, used,
@@ -187,22 +187,60 @@ def read_px4_log(path: str | os.PathLike[str], rate: float = 50.0,
                        "vehicle_angular_velocity", shown)
     q_log = unit_quaternions(np.column_stack([att[f"q[{i}]"] for i in range(4)]), t_att,
                              used_samples(t_att, t), "vehicle_attitude", shown)
-    q = _slerp(t_att, q_log, t)
+    q = slerp_series(t_att, q_log, t)
     p_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("x", "y", "z")])
     v_ned = np.column_stack([np.interp(t, t_pos, pos[k]) for k in ("vx", "vy", "vz")])
     if gyro is not None:
         w_frd = np.column_stack([np.interp(t, t_gyr, gyro[f"xyz[{i}]"]) for i in range(3)])
-    else:  # the attitude's own rates: omega_b = vee(R^T Rdot), central differences
-        R = matrices_from_quaternions(xyzw(q))
-        w_frd = np.zeros((len(t), 3))
-        for k in range(len(t)):
-            a, b = max(k - 1, 0), min(k + 1, len(t) - 1)
-            w_frd[k] = pin.log3(R[a].T @ R[b]) / (t[b] - t[a]) if b > a else 0.0
+    else:
+        w_frd = rates_from_attitude(t, q)
     R_wb, p, v, w = frd_ned_to_zup(q, p_ned, v_ned, w_frd)
     n = len(t)
     states = StateBatch(p, R_wb, v, w, np.full(n, float(gimbal[0])), np.full(n, float(gimbal[1])),
                         np.zeros(n), np.zeros(n))
-    return FlightSeries(t - t[0], states, float(t[0]), source=shown, invalid=invalid)
+    return FlightSeries(t - t[0], states, float(t[0]), source=shown, invalid=invalid,
+                        clock="vehicle_attitude.timestamp [us] / 1e6 (PX4's boot clock)")
+
+
+def time_base(spans: list[tuple[float, float]], rate: float, source: str,
+              what: str = "messages") -> np.ndarray:
+    """The common time base [s] (N,): uniform at ``rate`` [Hz] over the span all ``spans`` cover.
+
+    Args:
+        spans: (first, last) time [s] of each stream the replay reads.
+        rate: samples per second, > 0 (checked by the caller).
+        source: the log, for messages.
+        what: what the streams are, for messages ("topics", "messages").
+
+    Raises:
+        InputFileError: the streams share no time.
+        InvalidInputError: ``rate`` would make :data:`MAX_REPLAY_SAMPLES` samples or more (the
+            message gives the largest rate for this log).
+    """
+    t0, t1 = max(s[0] for s in spans), min(s[1] for s in spans)
+    if not t1 > t0:
+        raise InputFileError(source, f"its attitude, position and rate {what} share no time")
+    if (t1 - t0) * rate >= MAX_REPLAY_SAMPLES:
+        raise InvalidInputError("rate", f"at most {MAX_REPLAY_SAMPLES / (t1 - t0):.6g} Hz for "
+                                f"this log's {t1 - t0:.3f} s (a replay makes at most "
+                                f"{MAX_REPLAY_SAMPLES} samples)", f"{rate:g} Hz")
+    return np.arange(t0, t1, 1.0 / rate)
+
+
+def rates_from_attitude(t: np.ndarray, q_wxyz: np.ndarray) -> np.ndarray:
+    """(N, 3) the attitude's own body rates [rad/s]: omega_b = vee(R^T Rdot), central differences.
+
+    Args:
+        t: (N,) times [s], increasing.
+        q_wxyz: (N, 4) attitudes at those times, w first, body to world (any one pair of
+            frames: the rates come out in the body's axes of that pair).
+    """
+    R = matrices_from_quaternions(xyzw(q_wxyz))
+    w = np.zeros((len(t), 3))
+    for k in range(len(t)):
+        a, b = max(k - 1, 0), min(k + 1, len(t) - 1)
+        w[k] = pin.log3(R[a].T @ R[b]) / (t[b] - t[a]) if b > a else 0.0
+    return w
 
 
 def _invalid_samples(pos: dict[str, np.ndarray], t_pos: np.ndarray, t: np.ndarray, path: str,
@@ -314,7 +352,7 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
     t_abs = series.t + getattr(series, "t0", 0.0)
     q_log = unit_quaternions(np.column_stack([g[f"q[{i}]"] for i in range(4)]), t_log,
                              used_samples(t_log, t_abs), topic, shown_path(path))
-    q = _slerp(t_log, q_log, t_abs) if len(t_log) > 1 else np.repeat(q_log, len(t_abs), 0)
+    q = slerp_series(t_log, q_log, t_abs) if len(t_log) > 1 else np.repeat(q_log, len(t_abs), 0)
     flags = g.get("device_flags", np.zeros_like(t_log))
     idx = np.clip(np.searchsorted(t_log, t_abs), 0, len(t_log) - 1)
     s = series.states

@@ -15,8 +15,11 @@ dropped (:func:`gimbalpin.io.reading.decode_text`).
 The results CSV (:func:`write_results_csv`) has the state columns, then
 :data:`RESULT_COLUMNS`, then, for a series replayed from a log, ``log_invalid`` (1 where a
 validity flag of the log marks the sample invalid, see :func:`gimbalpin.flight.replay.
-read_px4_log`). A cell is empty only where its value is undefined by design: the pixel columns
-of a sample whose point is behind the camera (``image_behind_camera`` 1). A result that
+read_px4_log`), ``log_time`` (each sample's time on the source's own clock [s]: a log's
+``t0 + t``, a CSV's ``t``) and, where the source has a geodetic position, ``latitude``,
+``longitude`` [deg] and ``altitude_amsl`` or ``altitude_ellipsoid`` [m]. A cell is empty
+only where its value is undefined by design: the pixel columns of a sample whose point is
+behind the camera (``image_behind_camera`` 1). A result that
 overflowed is an error naming the sample and the input (:mod:`gimbalpin.checks.results`), and
 nothing is written.
 """
@@ -45,9 +48,11 @@ from .log_checks import first_time_not_increasing
 __all__ = [
     "FLAG_COLUMNS",
     "LOG_INVALID_COLUMN",
+    "LOG_TIME_COLUMN",
     "RESULT_COLUMNS",
     "STATE_COLUMNS",
     "FlightSeries",
+    "geodetic_columns",
     "name_the_row",
     "read_states_csv",
     "results_csv_text",
@@ -67,6 +72,8 @@ LOG_INVALID_COLUMN = "log_invalid"
 _GIMBAL_COLUMNS = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
 _ALL = (*STATE_COLUMNS, "lock_yaw")
 _COLUMN_INDEX = {c: i for i, c in enumerate(_ALL)}
+#: Each sample's time on the source's own clock [s] (:attr:`FlightSeries.log_time`).
+LOG_TIME_COLUMN = "log_time"
 #: Flag columns: written as 0 / 1.
 FLAG_COLUMNS = ("image_behind_camera", "image_outside_image", LOG_INVALID_COLUMN)
 #: Result columns undefined by design (NaN, an empty cell) where the point is behind the camera.
@@ -86,6 +93,15 @@ class FlightSeries:
         lines: (N,) the line of each sample in a states CSV, or None.
         invalid: (N,) bool, True where the log's validity flags mark the sample (a replayed
             log only; None otherwise).
+        clock: which of the source's clocks ``t0 + t`` is on (a log's, e.g. ArduPilot's
+            ``TimeUS``), or "" for a states CSV (its own ``t``).
+        geodetic: (N, 3) [latitude, longitude [deg], altitude [m]] of the body where the source
+            has a geodetic position (WGS-84 latitude and longitude; the altitude's datum in
+            ``datum``), else None.
+        datum: the altitude's datum of ``geodetic`` and ``origin``: "AMSL" or "ellipsoid".
+        origin: (latitude, longitude [deg], altitude [m]) of W's origin, where known.
+        position_source: where the positions and velocities came from, e.g. "GPS about its
+            first 3-D fix" ("" for a states CSV).
     """
 
     t: np.ndarray
@@ -94,6 +110,16 @@ class FlightSeries:
     source: str = ""
     lines: np.ndarray | None = None
     invalid: np.ndarray | None = None
+    clock: str = ""
+    geodetic: np.ndarray | None = None
+    datum: str = ""
+    origin: tuple[float, float, float] | None = None
+    position_source: str = ""
+
+    @property
+    def log_time(self) -> np.ndarray:
+        """(N,) each sample's time on the source's own clock [s] (``t0 + t``; a CSV's ``t``)."""
+        return np.asarray(self.t, dtype=float) + float(self.t0)
 
     def row_label(self, k: int) -> str:
         """How a user finds sample ``k``: ``"states.csv line 7"`` or ``"log.ulg sample 7 ..."``."""
@@ -101,6 +127,14 @@ class FlightSeries:
         if self.lines is not None:
             return f"{where}line {int(self.lines[k])}"
         return f"{where}sample {k} (t = {float(self.t[k]):.3f} s)"
+
+
+def geodetic_columns(datum: str) -> tuple[str, str, str]:
+    """The results CSV's geodetic columns: latitude, longitude [deg], the altitude [m] by datum.
+
+    ``altitude_amsl`` (above mean sea level) or ``altitude_ellipsoid`` (above WGS-84's).
+    """
+    return ("latitude", "longitude", "altitude_amsl" if datum == "AMSL" else "altitude_ellipsoid")
 
 
 def _copy(exc: GimbalpinError) -> GimbalpinError:
@@ -288,6 +322,13 @@ def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray],
     if series.invalid is not None:
         cols[LOG_INVALID_COLUMN] = np.asarray(series.invalid, dtype=float)
         names.append(LOG_INVALID_COLUMN)
+    cols[LOG_TIME_COLUMN] = series.log_time
+    names.append(LOG_TIME_COLUMN)
+    if series.geodetic is not None:
+        geo = geodetic_columns(series.datum)
+        for j, c in enumerate(geo):
+            cols[c] = series.geodetic[:, j]
+        names.extend(geo)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names)

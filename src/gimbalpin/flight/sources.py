@@ -1,0 +1,138 @@
+"""One way a flight comes in: :func:`read_flight`, the source's format decided by its content.
+
+The first bytes of the file decide, never its name (a ``.bin`` renamed ``.ulg`` is still read
+as DataFlash):
+
+* ``"ulog"``: a PX4 ULog, starting with ``ULog`` 0x01 0x12 0x35
+  (:func:`gimbalpin.flight.replay.read_px4_log`);
+* ``"dataflash"``: an ArduPilot DataFlash log, starting with 0xA3 0x95 0x80 (its first FMT
+  message; :func:`gimbalpin.flight.dataflash.read_dataflash`);
+* ``"csv"``: a states CSV, its first line naming at least t, x, y, z, qx, qy, qz, qw
+  (:func:`gimbalpin.flight.series.read_states_csv`).
+
+Formats of issue 17 not read yet (a later step) are recognised and refused by name: a MAVLink
+telemetry log (``.tlog``: 8-byte timestamps before MAVLink frames), a rosbag2 (a folder with
+``metadata.yaml``, an MCAP file, a sqlite3 ``.db3``) and ArduPilot's text DataFlash log. Any
+other content is refused naming the file and what it starts with.
+"""
+
+from __future__ import annotations
+
+import os
+
+from ..errors import InputFileError, InvalidInputError
+from ..io.reading import MAX_ULOG_BYTES, open_input_file, path_name, shown_path
+from .dataflash import DATAFLASH_MAGIC, read_dataflash
+from .replay import read_px4_log
+from .series import FlightSeries, read_states_csv
+from .ulog_guard import ULOG_MAGIC
+
+__all__ = ["FORMATS", "NOT_YET", "detect_format", "read_flight"]
+
+#: The formats :func:`read_flight` reads.
+FORMATS = ("ulog", "dataflash", "csv")
+#: Formats recognised but not read yet -> what they are.
+NOT_YET = {"tlog": "a MAVLink telemetry log (.tlog)", "rosbag2": "a ROS 2 bag (rosbag2)",
+           "dataflash-text": "an ArduPilot text DataFlash log (.log)"}
+_CSV_COLUMNS = frozenset(("t", "x", "y", "z", "qx", "qy", "qz", "qw"))
+_HEAD = 4096
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _tlog(head: bytes) -> bool:
+    """MAVLink frames (v1 0xFE, v2 0xFD start bytes) each after an 8-byte timestamp."""
+    if len(head) < 9 or head[8] not in (0xFE, 0xFD):
+        return False
+    n = head[9] if len(head) > 9 else 0
+    frame = 8 + (6 + n + 2 if head[8] == 0xFE else 10 + n + 2)
+    return len(head) <= frame + 8 or head[frame + 8] in (0xFE, 0xFD)  # the next frame too
+
+
+def _csv_header(head: bytes) -> bool:
+    line = head.removeprefix(b"\xef\xbb\xbf").split(b"\n", 1)[0]
+    try:
+        names = {c.strip() for c in line.decode("utf-8").strip().split(",")}
+    except UnicodeDecodeError:
+        return False
+    return _CSV_COLUMNS <= names
+
+
+def detect_format(path: str | os.PathLike[str]) -> str:
+    """The flight's format from its content: one of :data:`FORMATS` or a key of :data:`NOT_YET`.
+
+    Raises:
+        InputFileError: missing, not a regular file (a folder without ``metadata.yaml``), or
+            content of no known format (the message says what it starts with).
+    """
+    shown, name = path_name(path, "the path of the flight")
+    if os.path.isdir(name):
+        if os.path.isfile(os.path.join(name, "metadata.yaml")):
+            return "rosbag2"
+        raise InputFileError(shown, "a folder, not a flight (a ROS 2 bag's folder holds "
+                                    "metadata.yaml; other flights are files)")
+    with open_input_file(path, "a flight (a log or a states CSV)", MAX_ULOG_BYTES) as fh:
+        head = fh.read(_HEAD)
+    if head.startswith(ULOG_MAGIC):
+        return "ulog"
+    if head.startswith(DATAFLASH_MAGIC):
+        return "dataflash"
+    if head.startswith((_MCAP_MAGIC, _SQLITE_MAGIC)):
+        return "rosbag2"
+    if head.startswith(b"FMT,"):
+        return "dataflash-text"
+    if _tlog(head):
+        return "tlog"
+    if _csv_header(head):
+        return "csv"
+    shown_head = head[:16]
+    raise InputFileError(shown, f"not a flight gimbalpin reads: it starts with {shown_head!r}; "
+                                "expected a PX4 ULog (starts with b'ULog\\x01\\x12\\x35'), an "
+                                "ArduPilot DataFlash log (b'\\xa3\\x95\\x80') or a states CSV "
+                                "(a header line naming t, x, y, z, qx, qy, qz, qw, ...)")
+
+
+def read_flight(path: str | os.PathLike[str], *, format: str | None = None,  # noqa: A002
+                rate: float = 50.0, gimbal: tuple[float, float] = (0.0, 0.0),
+                allow_invalid: bool = False, require_gimbal: bool = True) -> FlightSeries:
+    """The flight series of a log or a states CSV, its format by content (module docstring).
+
+    Args:
+        path: the flight: a PX4 ULog, an ArduPilot DataFlash log or a states CSV.
+        format: ``"ulog"``, ``"dataflash"`` or ``"csv"`` to read it as that whatever its
+            content says (None: by content).
+        rate: a log's resampling rate [Hz] (a CSV keeps its samples).
+        gimbal: a log's fixed gimbal (yaw, pitch) [rad] (a CSV has its own columns).
+        allow_invalid: replay a log's samples its validity marks invalid (marked in
+            ``FlightSeries.invalid``).
+        require_gimbal: a CSV must have the gimbal's columns (False: they default to 0).
+
+    Returns:
+        The :class:`~gimbalpin.flight.series.FlightSeries`: W z-up (a log's: east-north-up
+        about its origin), B FLU, ``t`` [s] from the start, ``t0`` and ``clock`` the source's.
+
+    Raises:
+        InvalidInputError: ``format`` is not one of :data:`FORMATS` (a format of
+            :data:`NOT_YET` is named as not read yet).
+        InputFileError: the file cannot be read, its content is of no format read here (a
+            format recognised but not read yet is named), or its reader refuses it.
+    """
+    kind = detect_format(path) if format is None else format
+    if kind in NOT_YET:
+        what = NOT_YET[kind]
+        if format is None:
+            raise InputFileError(shown_path(path), f"{what}: gimbalpin does not read this "
+                                                   "format yet (a later step of issue 17); "
+                                                   "give a PX4 ULog, an ArduPilot .bin or a "
+                                                   "states CSV")
+        raise InvalidInputError("format", f"one of {', '.join(FORMATS)} ({what} is not read "
+                                          "yet: a later step of issue 17)", repr(format))
+    if kind == "ulog":
+        return read_px4_log(path, rate=rate, gimbal=gimbal, allow_invalid=allow_invalid)
+    if kind == "dataflash":
+        return read_dataflash(path, rate=rate, gimbal=gimbal, allow_invalid=allow_invalid)
+    if kind == "csv":
+        return read_states_csv(path, require_gimbal=require_gimbal)
+    raise InvalidInputError("format", f"one of {', '.join(FORMATS)}, or None (by content)",
+                            repr(format))
+
