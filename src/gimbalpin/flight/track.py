@@ -248,7 +248,8 @@ def write_track_csv(path: str | os.PathLike[str], result: TrackResult) -> Path:
     ``command`` (1 at a command's sample); ``command_gimbal_yaw``, ... (the command followed,
     state-file meaning [rad, rad/s]); per strategy ``S`` in :data:`STRATEGIES`:
     ``S_gimbal_yaw``, ``S_gimbal_pitch`` [rad], ``S_pixel_u``, ``S_pixel_v``, ``S_pixel_error``
-    [px], ``S_behind_camera``, ``S_outside_image``, ``S_out_of_reach``, ``S_singular`` (1/0).
+    [px], ``S_behind_camera``, ``S_outside_image``, ``S_out_of_reach``, ``S_singular`` (1/0);
+    ``log_time``: the sample's time on the source's own clock [s] (a log's; a CSV's ``t``).
     """
     from ..io.writing import atomic_write
 
@@ -270,6 +271,7 @@ def write_track_csv(path: str | os.PathLike[str], result: TrackResult) -> Path:
                      f"{name}_pixel_v": sim.pixel[:, 1], f"{name}_pixel_error": sim.pixel_error,
                      f"{name}_behind_camera": sim.behind, f"{name}_outside_image": sim.outside,
                      f"{name}_out_of_reach": sim.out_of_reach, f"{name}_singular": sim.singular})
+    cols["log_time"] = s.log_time  # the source's own clock [s]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(list(cols))
