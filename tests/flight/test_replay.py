@@ -155,7 +155,7 @@ def test_real_logs_replay(log, rig, tmp_path):
                      "point velocity")
     out = write_results_csv(tmp_path / "r.csv", series, res)
     header = out.read_text().splitlines()[0].split(",")
-    assert header == list(STATE_COLUMNS) + list(RESULT_COLUMNS) + ["log_invalid"]
+    assert header == list(STATE_COLUMNS) + list(RESULT_COLUMNS) + ["log_invalid", "log_time"]
 
 
 def test_states_csv_round_trip_and_errors(tmp_path, rig):
@@ -195,7 +195,8 @@ def test_replay_cli(tmp_path, capsys):
     notlog = tmp_path / "x.ulg"
     notlog.write_text("hello")
     assert main(["replay", str(notlog), "--point", "0", "0", "0", "--out", str(out)]) == 2
-    assert "not a readable ULog" in capsys.readouterr().err
+    assert "x.ulg: not a flight gimbalpin reads: it starts with b'hello'" in \
+        capsys.readouterr().err  # by content: a .ulg name is not a ULog
 
 
 def test_series_cli(tmp_path, capsys, rig):
