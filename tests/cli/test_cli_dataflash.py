@@ -6,9 +6,9 @@ import csv
 
 import numpy as np
 import pytest
+
 from ardupilot_data import LOG171, needs_log171
 from dataflash_logs import write_log
-
 from gimbalpin.cli.main import main
 
 pytest.importorskip("pymavlink")

@@ -157,7 +157,7 @@ def test_track_errors_write_nothing(tmp_path, capsys):
                  "--command-rate", "0"]) == 2
     assert "positive number" in capsys.readouterr().err
     one_line_error(capsys, ["track", write(tmp_path, STATE), "--target", "1", "1", "0", "--out",
-                            str(out)], "expected a PX4 log (.ulg) or a states CSV (.csv)")
+                            str(out)], "s.json: not a flight gimbalpin reads")
     assert not out.exists()
 
 

@@ -12,9 +12,9 @@ import csv
 import numpy as np
 import pinocchio as pin
 import pytest
+
 from ardupilot_data import LOG171, needs_log171
 from dataflash_logs import motion, write_log
-
 from gimbalpin.errors import InputFileError
 from gimbalpin.flight.dataflash import read_dataflash, read_messages
 from gimbalpin.flight.geodetic import WGS84_A, WGS84_F
@@ -112,7 +112,8 @@ def test_gps_without_fix_refused_then_marked(tmp_path):
 
 @pytest.mark.parametrize(("edit", "words"), [
     ({("ATT", 20, 1): float("nan")}, r"ATT at t = 14\.000000 s \(sample 20\): Roll is nan"),
-    ({("ATT", 20, 0): 13_000_000}, r"ATT sample 20: its time goes back to 13\.000000 s after 13\.900000 s"),
+    ({("ATT", 20, 0): 13_000_000},
+     r"ATT sample 20: its time goes back to 13\.000000 s after 13\.900000 s"),
     ({("GPS", 5, 5): float("inf")}, r"GPS at t = 13\.000000 s \(sample 5\): Alt is inf"),
 ])
 def test_bad_samples_named_by_type_and_time(tmp_path, edit, words):

@@ -6,8 +6,8 @@ import shutil
 
 import numpy as np
 import pytest
-from dataflash_logs import write_log
 
+from dataflash_logs import write_log
 from gimbalpin.errors import InputFileError, InvalidInputError
 from gimbalpin.flight import read_flight
 from gimbalpin.flight.series import STATE_COLUMNS
