@@ -33,9 +33,14 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``series``."""
-    from ..flight.sources import read_flight
+    from ..errors import InputFileError
+    from ..flight.sources import detect_format, read_flight
 
     rig = load_rig(args)
-    series = read_flight(args.states)  # by content: a states CSV, or a log at 50 Hz
+    try:
+        kind = detect_format(args.states)  # by content: a states CSV, or a log at 50 Hz
+    except InputFileError:
+        kind = "csv"  # content of no format: the CSV reader says what is wrong, by line
+    series = read_flight(args.states, format=kind)
     out = plan_outputs(args, rig)  # before any computing: a bad --out or --plot writes nothing
     return finish_series(rig, series, args, out)
