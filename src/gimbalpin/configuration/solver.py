@@ -36,6 +36,7 @@ Pinocchio's own Jacobian.
 from __future__ import annotations
 
 import math
+from operator import itemgetter
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -55,6 +56,9 @@ if TYPE_CHECKING:
 __all__ = ["ConfigurationSolver", "RoleJoints", "STABILIZER_SINGULARITY_TOL"]
 
 _ZERO3 = (0.0, 0.0, 0.0)
+#: A named tuple made from a tuple of its fields in one C call (its class's generated
+#: ``__new__`` parses keywords: a third of the scalar solve's bookkeeping).
+_named = tuple.__new__
 
 
 class RoleJoints(NamedTuple):
@@ -104,6 +108,14 @@ class ConfigurationSolver:
         self.iq = tuple(self.idx_q[r] for r in ROLES)
         self.iv = tuple(self.idx_v[r] for r in ROLES)
         self.q0_list = self.q0.tolist()
+        # pack's joint parts of q and v as one pick each: slot i after the free-flyer's takes
+        # element perm[i] of (the 4 role values, then the held q0 values / zero rates)
+        self._q_fill = tuple(self.q0_list[7:])
+        self._q_pick = itemgetter(*(self.iq.index(i) if i in self.iq else 4 + i - 7
+                                    for i in range(7, self.nq)))
+        self._v_fill = (0.0,) * (self.nv - 6)
+        self._v_pick = itemgetter(*(self.iv.index(i) if i in self.iv else 4 + i - 6
+                                    for i in range(6, self.nv)))
         self.joint_names = {r: rig.joints[r].name for r in ROLES}
         #: (lower, upper) [rad] of the gimbal joints (the URDF's).
         self.limits = {r: (rig.joints[r].lower, rig.joints[r].upper)
@@ -198,19 +210,20 @@ class ConfigurationSolver:
             rates = (0.0, 0.0, yaw_rate, pitch_rate)
             trig: tuple[Any, ...] = ((1.0, 0.0), (1.0, 0.0))
         else:
+            q_o, q_i, c_o, s_o, c_i, s_i, r_o, r_i, _, _, x_s_x, x_s_y, omega_s_z = lev
             if self.mode == "lock":
-                joint_yaw, joint_rate = lock_joint(
-                    self.lock_sign, self.lock_h0, self._held(lock_yaw, xp), yaw, yaw_rate,
-                    lev.x_s_x, lev.x_s_y, lev.omega_s_z, xp)
+                yaw_j, rate_j = lock_joint(self.lock_sign, self.lock_h0,
+                                           self._held(lock_yaw, xp), yaw, yaw_rate, x_s_x,
+                                           x_s_y, omega_s_z, xp)
             else:
-                joint_yaw, joint_rate = yaw, yaw_rate
-            outer = ((lev.q_outer, lev.rate_outer), (lev.cos_outer, lev.sin_outer))
-            inner = ((lev.q_inner, lev.rate_inner), (lev.cos_inner, lev.sin_inner))
-            roll, pitch_s = (outer, inner) if self.outer_is_roll else (inner, outer)
-            angles = (roll[0][0], pitch_s[0][0], joint_yaw, pitch)
-            rates = (roll[0][1], pitch_s[0][1], joint_rate, pitch_rate)
-            trig = (roll[1], pitch_s[1])
-        policy = self._policy(limits)
+                yaw_j, rate_j = yaw, yaw_rate
+            if self.outer_is_roll:
+                angles, rates = (q_o, q_i, yaw_j, pitch), (r_o, r_i, rate_j, pitch_rate)
+                trig = ((c_o, s_o), (c_i, s_i))
+            else:
+                angles, rates = (q_i, q_o, yaw_j, pitch), (r_i, r_o, rate_j, pitch_rate)
+                trig = ((c_i, s_i), (c_o, s_o))
+        policy = self.policy if limits is None else self._policy(limits)
         clamped: tuple[Any, Any] = (False, False)
         if policy == "raise":
             note = None
@@ -223,7 +236,7 @@ class ConfigurationSolver:
             check_limits(self.limits, self.joint_names, angles, xp, offset, note)
         elif policy == "clamp":
             angles, clamped = clamp(self.limits, angles, xp)
-        return RoleJoints(angles, rates, trig, clamped)
+        return _named(RoleJoints, (angles, rates, trig, clamped))
 
     def joints(self, R: Any, omega_b_b: Any, yaw: Any, pitch: Any, yaw_rate: Any,
                pitch_rate: Any, lock_yaw: Any, xp: Numerics, offset: int | None = None,
@@ -245,18 +258,19 @@ class ConfigurationSolver:
                               lev.x_s_x, lev.x_s_y, xp)
 
     def _check_singular(self, margin: Any, det: Any, xp: Numerics, offset: int | None) -> None:
-        bad = singular(margin, det, xp)
-        for measure, what, low in ((margin, "levelling", bad[0]),
-                                   (det, "levelling constraint", bad[1])):
-            i = xp.first_true(low)
-            if i is not None:
-                value = float(measure if offset is None else measure[i])
-                raise SingularityError(
-                    f"the stabilizer's {what}", abs(value), STABILIZER_SINGULARITY_TOL,
-                    f"S's yaw is undefined at this attitude ({self.order} stabilizer: pitch at "
-                    "+-90 deg for the note's roll-pitch order, where the body's x axis is "
-                    "vertical, or the mechanism is at its flip); perturb the attitude",
-                    index=None if offset is None else offset + i, kind="stabilizer")
+        low_margin, low_det = singular(margin, det, xp)
+        i, k = xp.first_true(low_margin), xp.first_true(low_det)
+        if i is None and k is None:
+            return
+        measure, what, i = (margin, "levelling", i) if i is not None else (
+            det, "levelling constraint", k)
+        value = float(measure if offset is None else measure[i])
+        raise SingularityError(
+            f"the stabilizer's {what}", abs(value), STABILIZER_SINGULARITY_TOL,
+            f"S's yaw is undefined at this attitude ({self.order} stabilizer: pitch at "
+            "+-90 deg for the note's roll-pitch order, where the body's x axis is "
+            "vertical, or the mechanism is at its flip); perturb the attitude",
+            index=None if offset is None else offset + i, kind="stabilizer")
 
     # ------------------------------------------------------------------ one state
     def solve_state(self, state: State, limits: str | None = None) -> RoleJoints:
@@ -279,22 +293,17 @@ class ConfigurationSolver:
             angles: the role joints' angles as :meth:`joints` gives them.
             rates: their rates, or None for q only.
         """
-        q = list(self.q0_list)
-        q[0], q[1], q[2] = p_b_w
-        q[3], q[4], q[5], q[6] = quaternion_xyzw(R)
-        for k, i in enumerate(self.iq):
-            q[i] = angles[k]
+        x, y, z = p_b_w
+        q = [x, y, z, *quaternion_xyzw(R), *self._q_pick((*angles, *self._q_fill))]
         if rates is None:
             return q, None
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
         ux, uy, uz = v_b_w
-        v = [0.0] * self.nv
-        v[0] = r00 * ux + r10 * uy + r20 * uz  # R_wb^T v_b_w: the free-flyer's linear
-        v[1] = r01 * ux + r11 * uy + r21 * uz  # velocity is expressed in B
-        v[2] = r02 * ux + r12 * uy + r22 * uz
-        v[3], v[4], v[5] = omega_b_b
-        for k, i in enumerate(self.iv):
-            v[i] = rates[k]
+        wx, wy, wz = omega_b_b
+        v = [r00 * ux + r10 * uy + r20 * uz,  # R_wb^T v_b_w: the free-flyer's linear
+             r01 * ux + r11 * uy + r21 * uz,  # velocity is expressed in B
+             r02 * ux + r12 * uy + r22 * uz, wx, wy, wz,
+             *self._v_pick((*rates, *self._v_fill))]
         return q, v
 
     def pack_arrays(self, states: StateBatch, angles: dict[str, np.ndarray],

@@ -99,8 +99,7 @@ class Pipeline:
         M = pin.updateFramePlacement(model, data, self._fid)
         twist = pin.getFrameVelocity(model, data, self._fid, pin.LOCAL).vector
         vx, vy, vz, wx, wy, wz = twist.tolist()
-        (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = M.rotation.tolist()
-        tx, ty, tz = M.translation.tolist()
+        (c00, c01, c02, tx), (c10, c11, c12, ty), (c20, c21, c22, tz), _ = M.homogeneous.tolist()
         dx, dy, dz = px - tx, py - ty, pz - tz
         x = c00 * dx + c10 * dy + c20 * dz  # p_i_c = R_wc^T (p_i_w - p_c_w)
         y = c01 * dx + c11 * dy + c21 * dz
