@@ -84,6 +84,19 @@ def _rows(R_wb: np.ndarray) -> tuple[tuple[np.ndarray, ...], ...]:
     return tuple(tuple(Rt[i, j] for j in range(3)) for i in range(3))
 
 
+def _picker(idx: tuple[int, ...], fill: list[float], start: int
+            ) -> tuple[tuple[float, ...], itemgetter | None]:
+    """(fill, pick) of :meth:`ConfigurationSolver.pack`'s joint slots (None: in role order)."""
+    perm = tuple(idx.index(i) if i in idx else len(idx) + i - start
+                 for i in range(start, start + len(fill)))
+    return tuple(fill), None if perm == tuple(range(len(idx))) else itemgetter(*perm)
+
+
+def _picked(pick: itemgetter | None, values: tuple[Any, ...], fill: tuple[float, ...]
+            ) -> tuple[Any, ...]:
+    return values if pick is None else pick((*values, *fill))
+
+
 class ConfigurationSolver:
     """What the configuration of one rig needs, read once (module docstring).
 
@@ -108,14 +121,10 @@ class ConfigurationSolver:
         self.iq = tuple(self.idx_q[r] for r in ROLES)
         self.iv = tuple(self.idx_v[r] for r in ROLES)
         self.q0_list = self.q0.tolist()
-        # pack's joint parts of q and v as one pick each: slot i after the free-flyer's takes
-        # element perm[i] of (the 4 role values, then the held q0 values / zero rates)
-        self._q_fill = tuple(self.q0_list[7:])
-        self._q_pick = itemgetter(*(self.iq.index(i) if i in self.iq else 4 + i - 7
-                                    for i in range(7, self.nq)))
-        self._v_fill = (0.0,) * (self.nv - 6)
-        self._v_pick = itemgetter(*(self.iv.index(i) if i in self.iv else 4 + i - 6
-                                    for i in range(6, self.nv)))
+        # pack's joint parts of q and v: slot i after the free-flyer's takes element perm[i]
+        # of (the 4 role values, then the held q0 values / zero rates); None: the role values
+        self._q_fill, self._q_pick = _picker(self.iq, self.q0_list[7:], 7)
+        self._v_fill, self._v_pick = _picker(self.iv, [0.0] * (self.nv - 6), 6)
         self.joint_names = {r: rig.joints[r].name for r in ROLES}
         #: (lower, upper) [rad] of the gimbal joints (the URDF's).
         self.limits = {r: (rig.joints[r].lower, rig.joints[r].upper)
@@ -294,7 +303,7 @@ class ConfigurationSolver:
             rates: their rates, or None for q only.
         """
         x, y, z = p_b_w
-        q = [x, y, z, *quaternion_xyzw(R), *self._q_pick((*angles, *self._q_fill))]
+        q = [x, y, z, *quaternion_xyzw(R), *_picked(self._q_pick, angles, self._q_fill)]
         if rates is None:
             return q, None
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
@@ -303,7 +312,7 @@ class ConfigurationSolver:
         v = [r00 * ux + r10 * uy + r20 * uz,  # R_wb^T v_b_w: the free-flyer's linear
              r01 * ux + r11 * uy + r21 * uz,  # velocity is expressed in B
              r02 * ux + r12 * uy + r22 * uz, wx, wy, wz,
-             *self._v_pick((*rates, *self._v_fill))]
+             *_picked(self._v_pick, rates, self._v_fill)]
         return q, v
 
     def pack_arrays(self, states: StateBatch, angles: dict[str, np.ndarray],
