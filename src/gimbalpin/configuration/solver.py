@@ -92,11 +92,6 @@ def _picker(idx: tuple[int, ...], fill: list[float], start: int
     return tuple(fill), None if perm == tuple(range(len(idx))) else itemgetter(*perm)
 
 
-def _picked(pick: itemgetter | None, values: tuple[Any, ...], fill: tuple[float, ...]
-            ) -> tuple[Any, ...]:
-    return values if pick is None else pick((*values, *fill))
-
-
 class ConfigurationSolver:
     """What the configuration of one rig needs, read once (module docstring).
 
@@ -303,16 +298,19 @@ class ConfigurationSolver:
             rates: their rates, or None for q only.
         """
         x, y, z = p_b_w
-        q = [x, y, z, *quaternion_xyzw(R), *_picked(self._q_pick, angles, self._q_fill)]
+        pick = self._q_pick
+        joints = angles if pick is None else pick((*angles, *self._q_fill))
+        q = [x, y, z, *quaternion_xyzw(R), *joints]
         if rates is None:
             return q, None
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
         ux, uy, uz = v_b_w
         wx, wy, wz = omega_b_b
+        pick = self._v_pick
         v = [r00 * ux + r10 * uy + r20 * uz,  # R_wb^T v_b_w: the free-flyer's linear
              r01 * ux + r11 * uy + r21 * uz,  # velocity is expressed in B
              r02 * ux + r12 * uy + r22 * uz, wx, wy, wz,
-             *_picked(self._v_pick, rates, self._v_fill)]
+             *(rates if pick is None else pick((*rates, *self._v_fill)))]
         return q, v
 
     def pack_arrays(self, states: StateBatch, angles: dict[str, np.ndarray],
