@@ -73,6 +73,9 @@ def check_limits(limits: Limits, joint_names: Mapping[str, str], angles: tuple[A
     Raises:
         JointLimitError: naming the state's field and carrying its index.
     """
+    (y_lo, y_hi), (p_lo, p_hi) = limits["gimbal_yaw"], limits["gimbal_pitch"]
+    if xp.first_true(beyond(angles[2], y_lo, y_hi) | beyond(angles[3], p_lo, p_hi)) is None:
+        return  # (the common case, in one test)
     for k, role in _GIMBAL:
         lo, hi = limits[role]
         value = angles[k]

@@ -263,9 +263,9 @@ class ConfigurationSolver:
 
     def _check_singular(self, margin: Any, det: Any, xp: Numerics, offset: int | None) -> None:
         low_margin, low_det = singular(margin, det, xp)
-        i, k = xp.first_true(low_margin), xp.first_true(low_det)
-        if i is None and k is None:
+        if xp.first_true(low_margin | low_det) is None:
             return
+        i, k = xp.first_true(low_margin), xp.first_true(low_det)
         measure, what, i = (margin, "levelling", i) if i is not None else (
             det, "levelling constraint", k)
         value = float(measure if offset is None else measure[i])

@@ -85,8 +85,8 @@ class Pipeline:
             R = R_wb.tolist()
             w = omega_b_b.tolist()
             solver = self.solver
-            j = solver.joints(R, w, gimbal_yaw, gimbal_pitch, gimbal_yaw_rate,
-                              gimbal_pitch_rate, lock_yaw, SCALAR, None)
+            j = solver.gimbal(solver.level(R, w, SCALAR), gimbal_yaw, gimbal_pitch,
+                              gimbal_yaw_rate, gimbal_pitch_rate, lock_yaw, SCALAR)
             q, v = solver.pack(p_b_w.tolist(), R, v_b_w.tolist(), w, j.angles, j.rates)
             px, py, pz = p_i_w.tolist()
             vel = None if v_i_w is None else v_i_w.tolist()
