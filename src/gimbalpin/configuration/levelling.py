@@ -25,10 +25,11 @@ floats for one state (:data:`~gimbalpin.numerics.SCALAR`) and on (N,) arrays for
 
 :meth:`Levelling.solve` returns a :class:`LevelSolution` (named fields, floats for one state or
 (N,) arrays for N). The arithmetic is module-level functions of (constants, components,
-``xp``): :func:`level_note`, :func:`level_general` (with :class:`LevelConstants`) and
-:func:`singular`, so that the batch path's compiled pass runs these same functions on one
-state's floats (:mod:`gimbalpin.motion._numba_batch`); keep them straight-line arithmetic on
-components and calls of ``xp`` (no Python objects, no loops over tuples of mixed types).
+``xp``), returning its fields as a plain tuple: :func:`level_note`, :func:`level_general`
+(with :class:`LevelConstants`) and :func:`singular`, so that the batch path's compiled pass
+runs these same functions on one state's floats (:mod:`gimbalpin.motion._numba_batch`); keep
+them straight-line arithmetic on components and calls of ``xp`` (no Python objects, no loops
+over tuples of mixed types).
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ __all__ = ["STABILIZER_SINGULARITY_TOL", "LevelConstants", "LevelSolution", "Lev
 #: Smallest accepted levelling margin and |det| of the rates' 2x2 system (both equal
 #: |cos(pitch)| on the default rig): pitch within 5.7e-5 deg of +-90 deg is refused.
 STABILIZER_SINGULARITY_TOL = 1e-6
+#: A named tuple of a tuple of its fields, in one C call.
+_named = tuple.__new__
 
 
 class LevelSolution(NamedTuple):
@@ -135,13 +138,17 @@ def singular(margin: Any, det: Any, xp: Numerics) -> tuple[Any, Any]:
             xp.abs(det) < STABILIZER_SINGULARITY_TOL)
 
 
-def level_note(R: Any, omega_w: Any, xp: Numerics) -> LevelSolution:
+def level_note(R: Any, omega_w: Any, xp: Numerics) -> tuple[Any, ...]:
     """Eq. (3) on the note's chain (the specialisation).
 
     Args:
         R: R_WB as rows of components (``R[i][j]``, floats or (N,) arrays).
         omega_w: the body's angular velocity in W [rad/s], components.
         xp: the numerics of R's components.
+
+    Returns:
+        :class:`LevelSolution`'s fields in its order, a plain tuple (:meth:`Levelling.solve`
+        names them: a named tuple's class call costs as much as this arithmetic on floats).
     """
     (r00, _, _), (r10, _, _), (r20, r21, r22) = R
     cp = xp.sqrt(r21 * r21 + r22 * r22)  # cos(pitch) >= 0
@@ -154,8 +161,8 @@ def level_note(R: Any, omega_w: Any, xp: Numerics) -> LevelSolution:
     bx, by = -omega_w[0], -omega_w[1]
     rate_roll = (c_y * bx + s_y * by) / h_safe
     rate_pitch = (r00 * by - r10 * bx) / h_safe
-    return LevelSolution(-xp.atan2(r21, r22), -xp.atan2(-r20, cp), cr, -sr, cp, r20,
-                         rate_roll, rate_pitch, h, h, c_y, s_y, omega_w[2] + r20 * rate_roll)
+    return (-xp.atan2(r21, r22), -xp.atan2(-r20, cp), cr, -sr, cp, r20, rate_roll, rate_pitch,
+            h, h, c_y, s_y, omega_w[2] + r20 * rate_roll)
 
 
 def _branch(k: LevelConstants, gam: Any, c0: Any, w: Any, R: Any, f0: Any, f1: Any,
@@ -185,8 +192,8 @@ def _branch(k: LevelConstants, gam: Any, c0: Any, w: Any, R: Any, f0: Any, f1: A
     return X * f0 + Y * f1, q1, q2, cq1, sq1, cq2, sq2, X, Y
 
 
-def level_general(k: LevelConstants, R: Any, omega_w: Any, xp: Numerics) -> LevelSolution:
-    """The two-cone solve on any chain that can level S (arguments: :func:`level_note`)."""
+def level_general(k: LevelConstants, R: Any, omega_w: Any, xp: Numerics) -> tuple[Any, ...]:
+    """The two-cone solve on any chain that can level S (arguments, returns: :func:`level_note`)."""
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
     m = k.A1T
     w0 = m[0] * r20 + m[1] * r21 + m[2] * r22  # world up in the outer joint's frame
@@ -220,8 +227,8 @@ def level_general(k: LevelConstants, R: Any, omega_w: Any, xp: Numerics) -> Leve
     bx, by = -omega_w[0], -omega_w[1]
     rate1 = (B1 * bx - B0 * by) / det_safe
     rate2 = (A0 * by - A1_ * bx) / det_safe
-    return LevelSolution(q1, q2, cq1, sq1, cq2, sq2, rate1, rate2, margin, det, X, Y,
-                         omega_w[2] + A2_ * rate1 + B2 * rate2)
+    return (q1, q2, cq1, sq1, cq2, sq2, rate1, rate2, margin, det, X, Y,
+            omega_w[2] + A2_ * rate1 + B2 * rate2)
 
 
 class Levelling:
@@ -240,8 +247,8 @@ class Levelling:
     def solve(self, R: Any, omega_w: Any, xp: Numerics) -> LevelSolution:
         """The levelling solution (module docstring; arguments: :func:`level_note`)."""
         if self.note_order:
-            return level_note(R, omega_w, xp)
-        return level_general(self.constants, R, omega_w, xp)
+            return _named(LevelSolution, level_note(R, omega_w, xp))
+        return _named(LevelSolution, level_general(self.constants, R, omega_w, xp))
 
     def flip_margin(self, R: Any, xp: Numerics) -> Any:
         """The margin alone (module docstring), for samplers that keep away from the flip."""
