@@ -201,3 +201,26 @@ def test_scalar_quaternion_equals_the_vectorised_one_and_pinocchio():
         assert_close(one, many[i], 1e-15, f"rotation {i}")
         ref = pin.Quaternion(M).coeffs()
         assert_close(one * np.sign(one @ ref), ref, 1e-15, f"rotation {i} vs Pinocchio")
+
+
+@pytest.mark.parametrize("name", sorted(RIGS))
+def test_pack_puts_each_value_at_its_joint_index(name):
+    """Q, v by the index tables: role joints at theirs, held joints at q0, other rates zero."""
+    rig = RIGS[name]
+    solver = rig.engine.solver
+    state = sample_scenarios(rig, 1, seed=3)[0].state
+    j = solver.solve_state(state)
+    R = state.R_wb.tolist()
+    q, v = solver.pack(state.p_b_w.tolist(), R, state.v_b_w.tolist(),
+                       state.omega_b_b.tolist(), j.angles, j.rates)
+    want_q = list(solver.q0_list)
+    want_q[0:3] = state.p_b_w.tolist()
+    want_q[3:7] = gp.rotations.quaternion_xyzw(R)
+    want_v = [0.0] * solver.nv
+    want_v[0:3] = (state.R_wb.T @ state.v_b_w).tolist()
+    want_v[3:6] = state.omega_b_b.tolist()
+    for k, (iq, iv) in enumerate(zip(solver.iq, solver.iv, strict=True)):
+        want_q[iq], want_v[iv] = j.angles[k], j.rates[k]
+    assert q == want_q
+    assert_close(v, want_v, 1e-15, name)
+    assert solver.pack(state.p_b_w.tolist(), R, None, None, j.angles, None) == (q, None)
