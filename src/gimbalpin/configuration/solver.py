@@ -56,8 +56,8 @@ if TYPE_CHECKING:
 __all__ = ["ConfigurationSolver", "RoleJoints", "STABILIZER_SINGULARITY_TOL"]
 
 _ZERO3 = (0.0, 0.0, 0.0)
-#: A named tuple made from a tuple of its fields in one C call (its class's generated
-#: ``__new__`` parses keywords: a third of the scalar solve's bookkeeping).
+#: A named tuple made from a tuple of its fields in one C call (calling its class goes through
+#: a Python ``__new__`` by the slow type-call slot: 0.25 us for RoleJoints, 0.43 for 13 fields).
 _named = tuple.__new__
 
 
