@@ -20,6 +20,7 @@ import numpy as np
 from ..conventions import STATE_FIELDS
 from ..errors import AimError, InvalidInputError
 from ..motion.kinematics import CameraMotion, reference_motion
+from ..motion.relative import FrameAt, relative_position, relative_velocity
 from ..sensor.aim import AIM_TOL
 from ..state import StateBatch
 
@@ -105,11 +106,8 @@ def _in_optical(o: Any, at: Any, targets: np.ndarray, v: np.ndarray
         targets: (K, 3) the targets in W [m].
         v: (3,) their velocity in W [m/s].
     """
-    R = o.R_wf[at]
-    P = np.einsum("nji,nj->ni", R, targets - o.p_f_w[at])
-    w = np.einsum("nji,nj->ni", R, o.omega_f_w[at])
-    Pd = np.einsum("nji,j->ni", R, v) - np.einsum("nji,nj->ni", R, o.v_f_w[at]) - np.cross(w, P)
-    return P, Pd
+    f = FrameAt(o.R_wf[at], o.p_f_w[at], o.omega_f_w[at], o.v_f_w[at])
+    return relative_position(f, targets), relative_velocity(f, targets, v)
 
 
 def verify_commands(commands: Commands, optical: Any, at: np.ndarray, targets: np.ndarray,

@@ -47,6 +47,7 @@ from ..checks.results import ensure_finite
 from ..checks.values import as_vector
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..motion.kinematics import CameraMotion, _checked, reference_motion
+from ..motion.relative import eq14, eq18
 from ..numerics import SCALAR
 from ..state import State
 from ..vectors import cross
@@ -248,18 +249,18 @@ def _verified(rig: Rig, q: np.ndarray, v: np.ndarray, t: np.ndarray, vt: np.ndar
               ) -> tuple[list[float], list[float]]:
     """The target's position P [m] and velocity Pdot [m/s] relative to O, in O (floats).
 
-    O's placement and LOCAL twist [v_o; omega_o] from Pinocchio at (q, v) (the reference
-    path's calls, on the engine's Data), then eq. (18): P = R_wo^T (t - p_o),
-    Pdot = R_wo^T vt - v_o - omega_o x P.
+    O's placement and world-axes twist from Pinocchio at (q, v) (the reference path's calls,
+    on the engine's Data), then eq. (14) and (18) as the one kernel writes them
+    (:mod:`gimbalpin.motion.relative`): P = R_wo^T (t - p_o),
+    Pdot = R_wo^T (vt - v_o - omega_o x (t - p_o)).
     """
     model, data, fid = rig.model, rig.engine.data, rig.frame_ids["optical_frame"]
     pin.forwardKinematics(model, data, q, v)
     M = pin.updateFramePlacement(model, data, fid)
-    tw = pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector.tolist()
-    P = M.actInv(t).tolist()  # R_wo^T (t - p_o)
-    a = (vt @ M.rotation).tolist()  # R_wo^T vt
-    wp = cross(tw[3:], P)
-    return P, [a[0] - tw[0] - wp[0], a[1] - tw[1] - wp[1], a[2] - tw[2] - wp[2]]
+    tw = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector.tolist()
+    R = M.rotation.tolist()
+    d = (t - M.translation).tolist()
+    return list(eq14(R, d)), list(eq18(R, d, tw[3:], tw[:3], vt.tolist()))
 
 
 def _previous(previous: Any) -> tuple[float, float] | None:
