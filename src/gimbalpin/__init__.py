@@ -37,7 +37,8 @@ from .errors import (
 from .model.camera import Intrinsics
 from .model.rig_file import RigFile, config_template, load_config
 from .model.settings import RigSettings, default_config_path, default_urdf_path
-from .motion.batch import BatchFrame, BatchMotion, batch_motion
+from .motion.batch import BatchMotion, batch_motion
+from .motion.batch_frames import BatchFrame
 from .motion.engine import Engine, Rig, configure
 from .motion.kinematics import CameraMotion, FrameMotion, camera_motion, frame_pose
 from .motion.pipeline import Pipeline

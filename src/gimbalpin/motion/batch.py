@@ -30,8 +30,8 @@ from ..configuration import ConfigurationSolver, JointSolution
 from ..errors import InvalidInputError
 from ..model.camera import Intrinsics
 from ..state import StateBatch
+from .batch_frames import BatchFrame, OffsetFrame
 from .batch_kernel import ChainArrays, run_batch
-from .frames import TwistViews
 from .kernels import kernels
 from .relative import eq14, eq18
 from .soa import Cols, apply_const, cross, rotate, vec_const
@@ -47,68 +47,6 @@ _FRAMES = {"stabilizer": "stabilizer_frame", "camera": "camera_frame", "optical"
 #: States per block: arrays of this length stay in cache (measured: 8192 is ~1.6x faster
 #: than one pass over 1e5 states, whose temporaries spill to memory).
 BLOCK = 8192
-
-class BatchFrame(TwistViews):
-    """Pose and twist of one rig frame F for N states.
-
-    :class:`~gimbalpin.motion.kinematics.FrameMotion`'s attributes with a leading axis N.
-
-    Stored "structure of arrays" (``RT[k, i, n] = R_wf[n, i, k]``, vectors (3, N)); the
-    attributes are views in the usual layout (the twists are computed when read).
-
-    Attributes:
-        R_wf: (N, 3, 3) rotation F to W.
-        p_f_w: (N, 3) origin of F in W [m].
-        omega_f_w: (N, 3) angular velocity of F in W axes [rad/s].
-        v_f_w: (N, 3) velocity of F's origin in W axes [m/s].
-        twist_local, twist_world_aligned, twist_spatial: (N, 6) (module
-            :mod:`gimbalpin.motion.frames`).
-    """
-
-    def __init__(self, RT: np.ndarray, p: np.ndarray, omega: np.ndarray, v: np.ndarray) -> None:
-        self.RT, self.p, self.omega, self.v = RT, p, omega, v
-
-    def __len__(self) -> int:
-        return int(self.p.shape[1])
-
-    @property
-    def R_wf(self) -> np.ndarray:
-        """(N, 3, 3) rotation F to W (a view)."""
-        return self.RT.transpose(2, 1, 0)
-
-    @property
-    def p_f_w(self) -> np.ndarray:
-        """(N, 3) origin of F in W [m] (a view)."""
-        return self.p.T
-
-    @property
-    def omega_f_w(self) -> np.ndarray:
-        """(N, 3) angular velocity of F in W axes [rad/s] (a view)."""
-        return self.omega.T
-
-    @property
-    def v_f_w(self) -> np.ndarray:
-        """(N, 3) velocity of F's origin in W axes [m/s] (a view)."""
-        return self.v.T
-
-    @property
-    def twist_world_aligned(self) -> np.ndarray:
-        """(N, 6) [v_f_w; omega_f_w] (``pin.LOCAL_WORLD_ALIGNED``)."""
-        return np.concatenate([self.v_f_w, self.omega_f_w], axis=1)
-
-    @property
-    def twist_local(self) -> np.ndarray:
-        """(N, 6) [v_f_f; omega_f_f], both in F's axes (``pin.LOCAL``)."""
-        v = np.einsum("nji,nj->ni", self.R_wf, self.v_f_w)
-        w = np.einsum("nji,nj->ni", self.R_wf, self.omega_f_w)
-        return np.concatenate([v, w], axis=1)
-
-    @property
-    def twist_spatial(self) -> np.ndarray:
-        """(N, 6) spatial twist in W (``pin.WORLD``): [v_f_w + p_f_w x omega_f_w; omega_f_w]."""
-        return np.concatenate([self.v_f_w + np.cross(self.p_f_w, self.omega_f_w),
-                               self.omega_f_w], axis=1)
-
 
 @dataclass(frozen=True, eq=False)
 class BatchMotion:
@@ -197,6 +135,10 @@ class BatchChain:
         self._supports = {name: [role_of[j] for j in model.supports[pj] if j in role_of]
                           for name, (pj, _, _) in self._frames.items()}
         self._joint_of = {r: rig.joints[r].joint_id for r in _ROLES}
+        (jc, Rc, tc), (jo, Ro, to) = self._frames["camera"], self._frames["optical"]
+        #: O's fixed placement in C (R_co, t_co in C [m]) when both hang on one joint: the
+        #: compiled pass then derives O from C when it is read (:class:`OffsetFrame`).
+        self._optical_in_c = (Rc.T @ Ro, Rc.T @ (to - tc)) if jc == jo else None
         self.intrinsics = rig.intrinsics
         #: The same chain as the compiled pass's arrays (:mod:`.batch_kernel`).
         self.arrays = ChainArrays.build(self._steps, self._frames, self._supports)
@@ -226,10 +168,15 @@ class BatchChain:
         names = ["camera"] + [f for f in ("stabilizer", "optical") if f in frames]
         K = kernels(3 * n)
         if K is not None:  # the one compiled pass (module batch_kernel), eq. (18) in it
+            derive = "optical" in names and self._optical_in_c is not None
+            passed = [f for f in names if not (derive and f == "optical")]
             bad, Q, QD, CL, arrays, pc, pv = run_batch(
-                self.arrays, self.solver, batch, names, self.solver._policy(limits), p_i_w, v_i_w)
+                self.arrays, self.solver, batch, passed, self.solver._policy(limits), p_i_w,
+                v_i_w)
             if bad < 0:
-                out = {f: BatchFrame(*(a[i] for a in arrays)) for i, f in enumerate(names)}
+                out = {f: BatchFrame(*(a[i] for a in arrays)) for i, f in enumerate(passed)}
+                if derive:  # O from C, when read: the pass writes less
+                    out["optical"] = OffsetFrame(out["camera"], *self._optical_in_c)
                 conf = JointSolution(batch, dict(zip(_ROLES, Q, strict=True)),
                                      dict(zip(_ROLES, QD, strict=True)), self.solver,
                                      dict(zip(("gimbal_yaw", "gimbal_pitch"), CL, strict=True)))
