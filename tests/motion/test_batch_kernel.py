@@ -140,3 +140,27 @@ def test_sincos_of_the_kernel():
     assert_close(c[ok], np.cos(x[ok]), 2e-16, "cos")
     assert_close(s[ok], np.sin(x[ok]), 2e-16, "sin")
     assert np.isnan(c[~ok]).all() and np.isnan(s[~ok]).all()
+
+
+@pytest.mark.parametrize("limits", ["raise", "clamp", "ignore"])
+@pytest.mark.parametrize("mode", ["follow", "lock", "none"])
+def test_gimbal_joints_taken_from_inputs_equal_numpy(mode, limits):
+    """The joints the pass leaves to the inputs (run_batch) equal the numpy walk's, exactly."""
+    if mode == "lock" and limits == "raise":
+        pytest.skip("lock mode turns some sampled yaws beyond the limits: it raises")
+    rig = RIGS["default"].with_settings(stabilizer_mode=mode, lock_yaw=0.4, enforce_limits=False)
+    sc = sample_scenarios(rig, N, seed=11)
+    states = _mixed_lock(sc) if mode == "lock" else [s.state for s in sc]
+    batch = StateBatch.from_states(states)
+    with using("numpy"):
+        ref = batch_motion(rig, batch, frames=("camera",), limits=limits).configuration
+    with using("numba"):
+        got = batch_motion(rig, batch, frames=("camera",), limits=limits).configuration
+    for role in ("gimbal_yaw", "gimbal_pitch"):
+        np.testing.assert_array_equal(got.clamped[role], ref.clamped[role], f"{mode} {role}")
+        if mode == "lock" and role == "gimbal_yaw":  # computed by the core: its atan2, 2 ulp
+            assert_close(got.angles[role], ref.angles[role], TOL_EXACT, role)
+            assert_close(got.rates[role], ref.rates[role], TOL_EXACT, role)
+            continue
+        np.testing.assert_array_equal(got.angles[role], ref.angles[role], f"{mode} {role}")
+        np.testing.assert_array_equal(got.rates[role], ref.rates[role], f"{mode} {role} rate")

@@ -247,9 +247,10 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
     heading for all); the core's constants (mode, note: the
     note's chain, K: :class:`~gimbalpin.configuration.levelling.LevelConstants`, roll_outer,
     lk, lim, policy) and the chain's arrays
-    (:class:`~gimbalpin.motion.batch_kernel.ChainArrays`). Writes Q, QD, CL as :func:`_core`
-    and, for each frame f of :data:`~gimbalpin.motion.batch_kernel.FRAMES` with want[f] >= 0,
-    its pose and twist in slot want[f] of RT (M, 3, 3, N) (RT[m, c, i] = R_wf[i, c]), P, W,
+    (:class:`~gimbalpin.motion.batch_kernel.ChainArrays`). Writes Q, QD (their first 2 to 4
+    rows), CL as :func:`_core` and, for each frame f of
+    :data:`~gimbalpin.motion.batch_kernel.FRAMES` with want[f] >= 0, its pose and twist in
+    slot want[f] of RT (M, 3, 3, N) (RT[m, c, i] = R_wf[i, c]), P, W,
     V (M, 3, N) (world axes). Where x is not empty (points in W [m], flat: one (3,) for all
     states or 3N; u their velocities, flat likewise, or empty), eq. (18)'s one compiled kernel
     (:func:`gimbalpin.motion._numba.batch_points`) gives each state's point in C and its
@@ -295,10 +296,13 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
             for k in range(m):
                 if Z[_FAIL * CH + k] != 0.0:
                     return c0 + k
-        for r in range(4):
-            q, qd, zq, zd = Q[r], QD[r], (_Q + r) * CH, (_TRIG + 8 + r) * CH
+        for r in range(Q.shape[0]):  # (its first rows: the others are inputs, run_batch)
+            q, zq = Q[r], (_Q + r) * CH
             for k in range(m):
                 q[c0 + k] = Z[zq + k]
+        for r in range(QD.shape[0]):
+            qd, zd = QD[r], (_TRIG + 8 + r) * CH
+            for k in range(m):
                 qd[c0 + k] = Z[zd + k]
         if policy == CLAMP:  # (else CL stays all False, as the caller allocated it)
             for r in range(2):

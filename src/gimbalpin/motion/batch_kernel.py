@@ -104,19 +104,25 @@ def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], pol
     Returns:
         (the first state failing a check with policy ``"raise"`` or at the singularity, else
         -1; then the outputs are incomplete and the caller lets the numpy code raise),
-        Q (4, N) the role joints' angles [rad], QD (4, N) their rates [rad/s], CL (2, N) bool
-        the clamp flags, and (RT (M, 3, 3, N), P, W, V (M, 3, N)) the frames (world axes; RT[m,
-        c, i] = R_wf[i, c]), then with points their positions in C [m] and velocities
+        Q, the role joints' angles [rad], QD their rates [rad/s] (4 rows of N each; the
+        gimbal's, where the core leaves them as given, the batch's own read-only arrays), CL (2,
+        N) bool the clamp flags, and (RT (M, 3, 3, N), P, W, V (M, 3, N)) the frames (world
+        axes; RT[m, c, i] = R_wf[i, c]), then with points their positions in C [m] and velocities
         relative to C, in C [m/s] (N, 3 each; else None). The floats are views of one
         allocation, written once.
     """
     from . import _numba_batch  # numba runs (the caller checked): never imported otherwise
 
     n, m = len(batch), len(names)
-    rows = 8 + 18 * m + (0 if p_i_w is None else 6)  # joints, frames, points
+    # the gimbal joints' angles and rates the core leaves as given are the batch's own
+    # (read-only) arrays, not written: the yaw's unless lock mode or clamping, the pitch's
+    # unless clamping; the yaw rate's unless lock mode, the pitch rate's always
+    lock, clamp = solver.mode == "lock", policy == "clamp"
+    qa, qr = 4 if clamp else 3 if lock else 2, 3 if lock else 2
+    rows = qa + qr + 18 * m + (0 if p_i_w is None else 6)  # joints, frames, points
     slab = np.empty(rows * n)
-    Q, QD = slab[:4 * n].reshape(4, n), slab[4 * n:8 * n].reshape(4, n)
-    off = [8 * n + k * m * n for k in (0, 9, 12, 15, 18)]
+    Q, QD = slab[:qa * n].reshape(qa, n), slab[qa * n:(qa + qr) * n].reshape(qr, n)
+    off = [(qa + qr) * n + k * m * n for k in (0, 9, 12, 15, 18)]
     RT = slab[off[0]:off[1]].reshape(m, 3, 3, n)
     P, W, V = (slab[off[k]:off[k + 1]].reshape(m, 3, n) for k in (1, 2, 3))
     PC, PV = slab[off[4]:off[4] + 3 * n], slab[off[4] + 3 * n:rows * n]
@@ -139,6 +145,8 @@ def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], pol
             (*lim["gimbal_yaw"], *lim["gimbal_pitch"]), _POLICIES[policy], chain.parent, chain.R,
             chain.t, chain.role, chain.axis, chain.fparent, chain.fR, chain.ft, chain.support,
             want, x, u, Q, QD, CL, RT, P, W, V, PC, PV)
+    Q = (*Q, *(batch.gimbal_yaw, batch.gimbal_pitch)[qa - 2:])
+    QD = (*QD, *(batch.gimbal_yaw_rate, batch.gimbal_pitch_rate)[qr - 2:])
     if p_i_w is None:
         return int(bad), Q, QD, CL, (RT, P, W, V), None, None
     return int(bad), Q, QD, CL, (RT, P, W, V), PC.reshape(n, 3), PV.reshape(n, 3)
