@@ -142,12 +142,13 @@ def test_sincos_of_the_kernel():
     assert np.isnan(c[~ok]).all() and np.isnan(s[~ok]).all()
 
 
-@pytest.mark.parametrize("limits", ["raise", "clamp", "ignore"])
-@pytest.mark.parametrize("mode", ["follow", "lock", "none"])
+# lock mode with "raise": the sampled states turn some yaws beyond the limits, so the batch
+# raises (tested with the errors above); the other eight pairs return.
+@pytest.mark.parametrize("mode, limits", [(m, p) for m in ("follow", "lock", "none")
+                                          for p in ("raise", "clamp", "ignore")
+                                          if (m, p) != ("lock", "raise")])
 def test_gimbal_joints_taken_from_inputs_equal_numpy(mode, limits):
     """The joints the pass leaves to the inputs (run_batch) equal the numpy walk's, exactly."""
-    if mode == "lock" and limits == "raise":
-        pytest.skip("lock mode turns some sampled yaws beyond the limits: it raises")
     rig = RIGS["default"].with_settings(stabilizer_mode=mode, lock_yaw=0.4, enforce_limits=False)
     sc = sample_scenarios(rig, N, seed=11)
     states = _mixed_lock(sc) if mode == "lock" else [s.state for s in sc]
