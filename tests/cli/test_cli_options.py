@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
+from cli_options import every_option
 from gimbalpin.cli import main
 from gimbalpin.cli.main import build_parser
 
@@ -17,19 +18,8 @@ from gimbalpin.cli.main import build_parser
 
 def _vector_options():
     """(command argv prefix, option, length) of every comma-separated vector option."""
-    out = []
-    parser = build_parser()
-    sub = next(a for a in parser._actions if a.dest == "command")
-    for name, p in sub.choices.items():
-        groups = [(name, p)]
-        for a in p._actions:
-            if a.dest == "urdf_command":
-                groups = [(f"{name} {k}", q) for k, q in a.choices.items()]
-        for cmd, q in groups:
-            for a in q._actions:
-                if a.type is not None and getattr(a.type, "__name__", "") == "parse":
-                    out.append((cmd, a.option_strings[0], a.dest))
-    return out
+    return [(cmd, a.option_strings[0], a.dest) for cmd, a in every_option()
+            if a.type is not None and getattr(a.type, "__name__", "") == "parse"]
 
 
 def test_every_vector_option_takes_negative_numbers():

@@ -20,6 +20,7 @@ import pytest
 
 import gimbalpin as gp
 from capped import DEADLINE, limit_memory, one_line_refusal, run
+from cli_options import every_option
 from gimbalpin.checks.costs import MAX_CHECK_SAMPLES, MAX_EXPOSURE, MAX_OPTION_VALUE, MIN_EXPOSURE
 from gimbalpin.cli import main
 from gimbalpin.cli.main import build_parser
@@ -40,20 +41,9 @@ NUMBER_TYPES = ("parse_number", "parse_positive", "parse")  # parse: comma-separ
 
 def _number_options():
     """(command, option, nargs, type name, dest) of every option with a number type."""
-    out = []
-    parser = build_parser()
-    sub = next(a for a in parser._actions if a.dest == "command")
-    for name, p in sub.choices.items():
-        groups = [(name, p)]
-        for a in p._actions:
-            if a.dest == "urdf_command":
-                groups = [(f"{name} {k}", q) for k, q in a.choices.items()]
-        for cmd, q in groups:
-            for a in q._actions:
-                kind = getattr(a.type, "__name__", "")
-                if a.option_strings and kind in NUMBER_TYPES:
-                    out.append((cmd, a.option_strings[0], a.nargs, kind, a.dest))
-    return out
+    return [(cmd, a.option_strings[0], a.nargs, getattr(a.type, "__name__", ""), a.dest)
+            for cmd, a in every_option()
+            if a.option_strings and getattr(a.type, "__name__", "") in NUMBER_TYPES]
 
 
 def _vector_length(cmd, required, option, dest):
