@@ -15,7 +15,6 @@ machine) and through the library:
 from __future__ import annotations
 
 import io
-import json
 import struct
 import zlib
 
@@ -29,20 +28,9 @@ from gimbalpin.model.camera import Intrinsics
 from gimbalpin.sensor.depth_files import _ADAM7, load_depth
 from gimbalpin.sensor.flow import flow_field, flow_parts
 from gimbalpin.sensor.ground import ground_depth
+from small_camera import K, small_camera_config
 
-STATE = {"body": {"position": [0.0, 0.0, 30.0], "rpy": [0.1, 0.05, 0.7]},
-         "gimbal": {"yaw": 0.35, "pitch": 0.9}}
-K = Intrinsics(fx=40.0, fy=40.0, cx=32.0, cy=24.0, width=64, height=48)
-CAMERA = "\n[camera]\nfx = 40.0\nfy = 40.0\ncx = 32.0\ncy = 24.0\nwidth = {w}\nheight = {h}\n"
-
-
-def _config(d, w=64, h=48):
-    urdf = d / "rig.urdf"
-    urdf.write_text(gp.default_urdf_path().read_text())
-    cfg = d / "rig.toml"
-    cfg.write_text(gp.config_template(urdf.name) + CAMERA.format(w=w, h=h))
-    (d / "s.json").write_text(json.dumps(STATE))
-    return cfg
+_config = small_camera_config
 
 
 def _npy(shape, descr, version, data_bytes):
