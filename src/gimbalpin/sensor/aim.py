@@ -48,23 +48,21 @@ Frames: the target's position and velocity are in W [m, m/s]; the angles [rad] a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 
 from ..checks.costs import MAX_TARGET_DISTANCE
 from ..checks.results import ensure_finite
 from ..checks.values import as_vector
 from ..errors import AimError, InvalidInputError, SingularityError
-from ..motion.kinematics import CameraMotion, _checked, reference_motion
-from ..motion.relative import eq14, eq18
+from ..motion.kinematics import _checked
 from ..numerics import SCALAR
 from ..state import State
 from ..vectors import cross
 from .aim_solve import AIM_SINGULARITY_TOL, Base, Zero, at_zero, base_of, solve_pointing
+from .aimed import AIM_TOL, AimResult, aimed_state, verified
+from .head_aim import aim_head
 from .held_yaw import held_rates
 from .pointing import rate_system
 from .rate_limits import gimbal_rate_limits, warn_rates, within_limits
@@ -72,102 +70,7 @@ from .rate_limits import gimbal_rate_limits, warn_rates, within_limits
 if TYPE_CHECKING:
     from ..motion.engine import Rig
 
-__all__ = ["AIM_SINGULARITY_TOL", "AIM_TOL", "AimError", "AimResult", "aim"]
-
-#: The aimed target must be on the axis, and its velocity along it, to this (scaled).
-AIM_TOL = 1e-9
-
-
-@dataclass(frozen=True, eq=False)
-class AimResult:
-    """An aim (module docstring).
-
-    Attributes:
-        state: the given state with the aimed gimbal fields (state-file meaning for the mode).
-        motion: the reference path's :class:`~gimbalpin.motion.kinematics.CameraMotion` there
-            (built when first read).
-        q, v: the aimed state's Pinocchio configuration (nq,) and velocity (nv,) (the core's).
-        target_w: (3,) the target in W [m]; target_velocity_w: (3,) its velocity in W [m/s].
-        joint_yaw, joint_pitch: the gimbal joints' angles [rad] (= the state's, except lock
-            mode's yaw); joint_yaw_rate, joint_pitch_rate: their rates [rad/s].
-        reachable: False only for ``aim(..., clamp=True)`` beyond the limits: the angles are
-            then clamped to them and the rates zero.
-        alternative: the other solution's (yaw, pitch) joint angles within the limits, or None.
-        range: the target's depth Z in O [m].
-        axis_error: |(X, Y)| of the target in O over max(1, |P|) (reference path).
-        cross_axis_velocity: |(Xdot, Ydot)| of its velocity in O over max(1, |Pdot|).
-        conditioning: |det A| / Z^2 of the rates' 2x2 system (module docstring).
-        iterations: Newton steps of the angles (1: the closed form was exact).
-        yaw_free: the yaw was held, not aimed (the yaw singularity, or ``hold_yaw``).
-        rates_within_limits: both joint rates within the rig's rate limits.
-        rate_limits: the (yaw, pitch) joint rate limits [rad/s] (``inf``: none).
-    """
-
-    state: State
-    q: np.ndarray
-    v: np.ndarray
-    target_w: np.ndarray
-    target_velocity_w: np.ndarray
-    joint_yaw: float
-    joint_pitch: float
-    joint_yaw_rate: float
-    joint_pitch_rate: float
-    reachable: bool
-    alternative: tuple[float, float] | None
-    range: float
-    axis_error: float
-    cross_axis_velocity: float
-    conditioning: float
-    iterations: int
-    yaw_free: bool
-    rates_within_limits: bool
-    rate_limits: tuple[float, float]
-    rig: Rig = field(repr=False, compare=False, kw_only=True)
-
-    @classmethod
-    def _of(cls, **fields: Any) -> AimResult:
-        """An AimResult of every field at once (the aim's own, complete and checked).
-
-        A frozen dataclass's ``__init__`` sets its 17 fields one ``object.__setattr__`` at a
-        time (2.5 us here, 3% of an aim).
-        """
-        out = object.__new__(cls)
-        out.__dict__.update(fields)
-        return out
-
-    @cached_property
-    def motion(self) -> CameraMotion:
-        """The reference path's motion of every frame at the aimed (q, v) (built once)."""
-        return reference_motion(self.rig, self.q, self.v)
-
-    @property
-    def gimbal_yaw(self) -> float:
-        """The state file's gimbal.yaw [rad] (lock mode: from the held heading)."""
-        return self.state.gimbal_yaw
-
-    @property
-    def gimbal_pitch(self) -> float:
-        """The state file's gimbal.pitch [rad]."""
-        return self.state.gimbal_pitch
-
-    @property
-    def gimbal_yaw_rate(self) -> float:
-        """The state file's gimbal.yaw_rate [rad/s]."""
-        return self.state.gimbal_yaw_rate
-
-    @property
-    def gimbal_pitch_rate(self) -> float:
-        """The state file's gimbal.pitch_rate [rad/s]."""
-        return self.state.gimbal_pitch_rate
-
-    def gimbal_dict(self) -> dict[str, float]:
-        """The state file's ``gimbal`` block of the aim (with ``lock_yaw`` if the state had it)."""
-        out = {"yaw": self.gimbal_yaw, "pitch": self.gimbal_pitch,
-               "yaw_rate": self.gimbal_yaw_rate, "pitch_rate": self.gimbal_pitch_rate}
-        if self.state.lock_yaw is not None:
-            out["lock_yaw"] = self.state.lock_yaw
-        return out
-
+__all__ = ["AIM_SINGULARITY_TOL", "AIM_TOL", "AimError", "AimResult", "aim", "aimed_state"]
 
 def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
         previous: AimResult | tuple[float, float] | None = None,
@@ -213,6 +116,9 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
                                               strict=True))) <= MAX_TARGET_DISTANCE:  # issue 22
         raise InvalidInputError("target.position", f"a target within {MAX_TARGET_DISTANCE:g} m "
                                 "of the body (gimbalpin.checks.costs)", f"{t.tolist()}")
+    if rig.head == "3-axis":
+        return aim_head(rig, state, t, v, previous, clamp, current_yaw, hold_yaw, hold_yaw_rate,
+                        warn)
     prev = _previous(previous)
     solver = rig.engine.solver
     base = base_of(rig, state)  # the one levelling solve of this aim
@@ -240,7 +146,7 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
     q, qd = solver.pack(base.p_b_w, base.R_wb, state.v_b_w.tolist(),
                         state.omega_b_b.tolist(), joints_.angles, joints_.rates)
     q, qd = np.array(q), np.array(qd)
-    P, Pd = _verified(rig, q, qd, t, v)
+    P, Pd = verified(rig, q, qd, t, v)
     scale = max(1.0, math.hypot(*P))
     axis_error = math.hypot(P[0], P[1]) / scale
     across = math.hypot(Pd[0], Pd[1]) / max(1.0, math.hypot(*Pd))  # (hypot: no overflow)
@@ -277,48 +183,6 @@ def _free_yaw(rig: Rig, state: State, base: Base, prev: tuple[float, float] | No
                                      base.lock_yaw, SCALAR, limits="ignore")
         return float(j.angles[2])
     return 0.0  # the vehicle's heading: S is levelled with the body's yaw
-
-
-def aimed_state(state: State, yaw: float, pitch: float, yaw_rate: float,
-                pitch_rate: float) -> State:
-    """``state.replace(gimbal_yaw=yaw, ...)`` without validating again what was validated.
-
-    The body's fields are the given state's (already checked and read-only); the four gimbal
-    values [rad, rad/s] come from the solve and must be finite floats.
-
-    Raises:
-        InvalidInputError: a gimbal value that is not finite (a rate overflowing).
-    """
-    values = (float(yaw), float(pitch), float(yaw_rate), float(pitch_rate))
-    if not all(math.isfinite(x) for x in values):
-        return state.replace(gimbal_yaw=values[0], gimbal_pitch=values[1],
-                             gimbal_yaw_rate=values[2], gimbal_pitch_rate=values[3])
-    out = object.__new__(State)
-    set_ = object.__setattr__
-    for name in ("p_b_w", "R_wb", "v_b_w", "omega_b_b", "lock_yaw"):
-        set_(out, name, getattr(state, name))
-    for name, x in zip(("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate"),
-                       values, strict=True):
-        set_(out, name, x)
-    return out
-
-
-def _verified(rig: Rig, q: np.ndarray, v: np.ndarray, t: np.ndarray, vt: np.ndarray
-              ) -> tuple[list[float], list[float]]:
-    """The target's position P [m] and velocity Pdot [m/s] relative to O, in O (floats).
-
-    O's placement and world-axes twist from Pinocchio at (q, v) (the reference path's calls,
-    on the engine's Data), then eq. (14) and (18) as the one kernel writes them
-    (:mod:`gimbalpin.motion.relative`): P = R_wo^T (t - p_o),
-    Pdot = R_wo^T (vt - v_o - omega_o x (t - p_o)).
-    """
-    model, data, fid = rig.model, rig.engine.data, rig.frame_ids["optical_frame"]
-    pin.forwardKinematics(model, data, q, v)
-    M = pin.updateFramePlacement(model, data, fid)
-    tw = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector.tolist()
-    R = M.rotation.tolist()
-    d = (t - M.translation).tolist()
-    return list(eq14(R, d)), list(eq18(R, d, tw[3:], tw[:3], vt.tolist()))
 
 
 def _previous(previous: Any) -> tuple[float, float] | None:

@@ -15,47 +15,58 @@ import math
 import warnings
 from typing import TYPE_CHECKING
 
+from ..conventions import HEAD3_ROLES
 from ..errors import GimbalRateWarning  # importable from here too
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
 
-__all__ = ["RATE_LIMIT_TOL", "GimbalRateWarning", "gimbal_rate_limits", "warn_rates",
-           "within_limits"]
+__all__ = ["RATE_LIMIT_TOL", "GimbalRateWarning", "gimbal_rate_limits", "gimbal_roles",
+           "warn_rates", "within_limits"]
 
 #: A rate within this (relative) of its limit is within it (a ramp at the limit is).
 RATE_LIMIT_TOL = 1e-9
 
 
-def gimbal_rate_limits(rig: Rig) -> tuple[float, float]:
-    """(yaw joint, pitch joint) rate limits [rad/s] of the rig (module docstring).
+def gimbal_roles(rig: Rig) -> tuple[str, ...]:
+    """The gimbal's joint roles: (yaw, pitch) on a 2-axis gimbal, (yaw, roll, pitch) on a head."""
+    return HEAD3_ROLES if rig.head == "3-axis" else ("gimbal_yaw", "gimbal_pitch")
+
+
+def gimbal_rate_limits(rig: Rig) -> tuple[float, ...]:
+    """The gimbal joints' rate limits [rad/s] (module docstring), in :func:`gimbal_roles` order.
 
     The smaller of the URDF's joint ``velocity`` limit as Pinocchio reads it (``inf`` where a
     joint gives none: zero, negative or not finite) and the config's dynamics' ``rate_limit``.
     """
     dynamics = getattr(rig.settings, "dynamics", None)
 
-    def read() -> tuple[float, float]:
+    def read() -> tuple[float, ...]:
         out = []
-        for role in ("gimbal_yaw", "gimbal_pitch"):
+        for role in gimbal_roles(rig):
             x = float(rig.model.velocityLimit[rig.joints[role].idx_v])
             urdf = x if math.isfinite(x) and x > 0 else math.inf
             config = dynamics.axis(role).rate_limit if dynamics is not None else math.inf
             out.append(min(urdf, config))
-        return out[0], out[1]
+        return tuple(out)
 
     return rig.engine.derived("sensor.rate_limits", read)
 
 
-def within_limits(rates: tuple[float, float], limits: tuple[float, float]) -> bool:
-    """Both joint rates [rad/s] within their limits (:data:`RATE_LIMIT_TOL`, relative)."""
+def within_limits(rates: tuple[float, ...], limits: tuple[float, ...]) -> bool:
+    """Every joint rate [rad/s] within its limit (:data:`RATE_LIMIT_TOL`, relative)."""
     return all(abs(r) <= lim * (1.0 + RATE_LIMIT_TOL) for r, lim in zip(rates, limits,
                                                                          strict=True))
 
 
-def warn_rates(what: str, rates: tuple[float, float], limits: tuple[float, float],
+def warn_rates(what: str, rates: tuple[float, ...], limits: tuple[float, ...],
                note: str = "", stacklevel: int = 3) -> None:
-    """One :class:`GimbalRateWarning` line naming the joint rates [rad/s] and their limits."""
-    warnings.warn(f"{what}: gimbal joint rates yaw {rates[0]:.4g}, pitch {rates[1]:.4g} rad/s "
-                  f"beyond the rig's limits ({limits[0]:g}, {limits[1]:g} rad/s){note}",
-                  GimbalRateWarning, stacklevel=stacklevel)
+    """One :class:`GimbalRateWarning` line naming the joint rates [rad/s] and their limits.
+
+    ``rates`` and ``limits`` in :func:`gimbal_roles` order (2: yaw, pitch; 3: yaw, roll, pitch).
+    """
+    names = ("yaw", "pitch") if len(rates) == 2 else ("yaw", "roll", "pitch")
+    given = ", ".join(f"{n} {r:.4g}" for n, r in zip(names, rates, strict=True))
+    lims = ", ".join(f"{x:g}" for x in limits)
+    warnings.warn(f"{what}: gimbal joint rates {given} rad/s beyond the rig's limits ({lims} "
+                  f"rad/s){note}", GimbalRateWarning, stacklevel=stacklevel)
