@@ -45,12 +45,28 @@ def test_velocity_text_names_the_head_joints(tmp_path, capsys):
     assert "hand derivation: does not apply (a 3-axis head has no stabilizer" in out
 
 
-def test_aim_says_it_does_not_take_a_3_axis_head_yet(tmp_path, capsys):
+def test_aim_on_the_bundled_head_puts_the_target_on_the_axis_with_the_image_level(
+        tmp_path, capsys):
+    import pinocchio as pin
+
     path = tmp_path / "s.json"
     path.write_text(json.dumps(STATE))
-    assert main(["aim", "--config", str(HEAD3_CONFIG), str(path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "do not take a 3-axis head yet" in err
+    assert main(["aim", "--config", str(HEAD3_CONFIG), str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["joints"]) == {"gimbal_yaw", "gimbal_roll", "gimbal_pitch", "gimbal_yaw_rate",
+                                  "gimbal_roll_rate", "gimbal_pitch_rate"}
+    assert set(out["rate_limits"]) == {"gimbal_yaw", "gimbal_roll", "gimbal_pitch"}
+    assert out["yaw_free"] is False and out["rates_within_limits"] is True
+    # the printed gimbal block pasted back: the target on O's axis, O's x axis horizontal
+    pasted = dict(STATE, gimbal=out["gimbal"])
+    rig = gp.Rig.from_config(HEAD3_CONFIG)
+    q, _ = rig.engine.solver.qv(gp.State.from_dict(pasted))
+    data = rig.model.createData()
+    pin.framesForwardKinematics(rig.model, data, q)
+    M = data.oMf[rig.frame_ids["optical_frame"]]
+    P = M.rotation.T @ (np.array(STATE["point"]["position"], float) - M.translation)
+    assert np.hypot(P[0], P[1]) / np.linalg.norm(P) < 1e-9 and P[2] > 0
+    assert abs(M.rotation[2, 0]) < 1e-9 and abs(out["gimbal"]["roll"]) < 1e-12
 
 
 def test_series_on_a_3_axis_head_is_one_line_and_writes_nothing(tmp_path, capsys):

@@ -64,13 +64,12 @@ def evaluate(rig: Any, scenario: Any, earth: bool = False, current_yaw: bool = T
     a = aim(rig, scenario.state, scenario.p_i_w, scenario.v_i_w, current_yaw=current_yaw)
     cmd = gimbal_command(a.motion, "earth" if earth else "vehicle", at_singularity="nan",
                          rig=rig, warn=False)  # the aim's own warning announces the rates
-    alt = None if a.alternative is None else {"gimbal_yaw": a.alternative[0],
-                                              "gimbal_pitch": a.alternative[1]}
+    alt = None if a.alternative is None else dict(zip(a.joint_roles, a.alternative,
+                                                      strict=True))
     return {
         "gimbal": a.gimbal_dict(),
         "mavlink": cmd.as_dict(),
-        "joints": {"gimbal_yaw": a.joint_yaw, "gimbal_pitch": a.joint_pitch,
-                   "gimbal_yaw_rate": a.joint_yaw_rate, "gimbal_pitch_rate": a.joint_pitch_rate},
+        "joints": {**a.joints, **{f"{r}_rate": x for r, x in a.joint_rates.items()}},
         "alternative_joints": alt,
         "mode": rig.settings.stabilizer_mode,
         "target": {"position": a.target_w.tolist(), "velocity": a.target_velocity_w.tolist(),
@@ -80,10 +79,12 @@ def evaluate(rig: Any, scenario: Any, earth: bool = False, current_yaw: bool = T
                   "iterations": a.iterations},
         "yaw_free": a.yaw_free,
         "rates_within_limits": a.rates_within_limits,
-        "rate_limits": {"gimbal_yaw": _finite(a.rate_limits[0]),
-                        "gimbal_pitch": _finite(a.rate_limits[1])},
+        "rate_limits": {r: _finite(x) for r, x in zip(a.joint_roles, a.rate_limits,
+                                                      strict=True)},
         "units": "rad, rad/s; gimbal: the state file's gimbal block for this rig and mode; "
-                 "joints: the gimbal joints' angles and rates; target in W [m, m/s], range = "
+                 "joints: the gimbal joints' angles and rates (a 3-axis head's three; its "
+                 "gimbal block the camera's attitude, roll 0: the image level); target in W "
+                 "[m, m/s], range = "
                  "its depth along the optical axis [m]; check: the reference path's off-axis "
                  "distance and cross-axis velocity of the target, each over max(1, |.|); "
                  "yaw_free: the target on the yaw axis (the nadir), the yaw held (the state "
@@ -103,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
 
     # aim computes the gimbal's angles and rates: the file's are ignored (its lock heading is not)
     sc = load_scenario(args.state, ignore=("gimbal.pitch", "gimbal.yaw_rate",
-                                           "gimbal.pitch_rate"))
+                                           "gimbal.pitch_rate", "gimbal.roll",
+                                           "gimbal.roll_rate"))
     rig = load_rig(args)
     try:
         res = evaluate(rig, sc, args.earth_frame, _gives_yaw(args.state))
@@ -140,8 +142,11 @@ def _format(res: dict[str, Any]) -> str:
         f"  gimbal (state file): yaw {g['yaw']:+.6f} rad ({deg(g['yaw']):+.2f} deg), pitch "
         f"{g['pitch']:+.6f} rad ({deg(g['pitch']):+.2f} deg)",
         f"                       yaw_rate {g['yaw_rate']:+.6f} rad/s, pitch_rate "
-        f"{g['pitch_rate']:+.6f} rad/s",
-        f"  joints: yaw {j['gimbal_yaw']:+.6f} rad, pitch {j['gimbal_pitch']:+.6f} rad",
+        f"{g['pitch_rate']:+.6f} rad/s" + (f", roll {g['roll']:+.6f} rad, roll_rate "
+                                            f"{g['roll_rate']:+.6f} rad/s" if "roll" in g
+                                            else ""),
+        "  joints: " + ", ".join(f"{r[7:]} {j[r]:+.6f} rad" for r in j
+                                 if not r.endswith("_rate")),
         f"  MAVLink GIMBAL_MANAGER_SET_ATTITUDE ({m['frame']} frame, flags {m['flags']}): q "
         f"[w, x, y, z] = {vec(m['q'], '')}",
         "    angular_velocity [roll, pitch, yaw rates] = "
@@ -158,6 +163,6 @@ def _format(res: dict[str, Any]) -> str:
                      "is null)")
     if res["alternative_joints"]:
         a = res["alternative_joints"]
-        lines.append(f"  the other solution within the limits: joints yaw "
-                     f"{a['gimbal_yaw']:+.6f} rad, pitch {a['gimbal_pitch']:+.6f} rad")
+        lines.append("  the other solution within the limits: joints "
+                     + ", ".join(f"{r[7:]} {x:+.6f} rad" for r, x in a.items()))
     return "\n".join(lines)

@@ -61,7 +61,7 @@ from ..conventions import R_ENU_NED
 from ..errors import InputFileError, InvalidInputError, MissingDependencyError, SingularityError
 from ..euler import rpy_rates_from_body_rates
 from ..rotations import quaternion_xyzw, rpy_from_matrix, wxyz
-from ..sensor.rate_limits import gimbal_rate_limits, warn_rates, within_limits
+from ..sensor.rate_limits import gimbal_rate_limits, gimbal_roles, warn_rates, within_limits
 from .mavlink import heading_ned_of
 
 if TYPE_CHECKING:
@@ -200,8 +200,7 @@ def gimbal_command(motion: CameraMotion, frame: str = "vehicle",
     ok = True
     if rig is not None:
         v = np.asarray(motion.v, dtype=float)
-        joint = (float(v[rig.joints["gimbal_yaw"].idx_v]),
-                 float(v[rig.joints["gimbal_pitch"].idx_v]))
+        joint = tuple(float(v[rig.joints[role].idx_v]) for role in gimbal_roles(rig))
         limits = gimbal_rate_limits(rig)
         ok = within_limits(joint, limits)
         if not ok:

@@ -34,13 +34,8 @@ target W_p_t(t) = W_p_t(0) + W_v_t t (W, [m], [m/s]; t from the series' start):
 
 from __future__ import annotations
 
-import csv
-import io
-import math
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -49,8 +44,9 @@ from ..checks.values import as_scalar, as_vector
 from ..errors import GimbalpinError, InvalidInputError
 from .series import name_the_row
 from .track_commands import track_commands
+from .track_csv import simulation_columns, write_track_csv
 from .track_dynamics import limited_axes
-from .track_states import Commands, check_aims, target_in_optical, with_gimbal
+from .track_states import STRATEGIES, Commands, check_aims, target_in_optical, with_gimbal
 
 if TYPE_CHECKING:
     from ..model.camera import Intrinsics
@@ -63,8 +59,6 @@ if TYPE_CHECKING:
 __all__ = ["STRATEGIES", "Commands", "Simulation", "TrackResult", "simulation_columns",
            "track_flight", "write_track_csv"]
 
-#: The two ways an ideal gimbal follows the commands (module docstring).
-STRATEGIES = ("angles_only", "feedforward")
 _GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
 
 
@@ -80,6 +74,8 @@ class Simulation:
         axes: the limited gimbal's: role -> its axis
             (:class:`~gimbalpin.flight.gimbal_dynamics.AxisResponse`: angle, rate, the time
             saturated per sample interval); None for the ideal gimbal.
+        gimbal_roll, gimbal_roll_rate: a 3-axis head's camera roll [rad, rad/s] (None on a
+            2-axis gimbal).
     """
 
     gimbal_yaw: np.ndarray
@@ -93,6 +89,8 @@ class Simulation:
     out_of_reach: np.ndarray
     singular: np.ndarray
     axes: Mapping[str, AxisResponse] | None = None
+    gimbal_roll: np.ndarray | None = None
+    gimbal_roll_rate: np.ndarray | None = None
 
     def saturated(self) -> dict[str, dict[str, float]] | None:
         """Per axis role, {"rate_limited_s", "acceleration_limited_s"} [s] (None: ideal gimbal)."""
@@ -249,6 +247,10 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
                         cmd["gimbal_pitch"] + cmd["gimbal_pitch_rate"] * dt,
                         cmd["gimbal_yaw_rate"], cmd["gimbal_pitch_rate"]),
     }
+    if commands.gimbal_roll is not None:  # a 3-axis head's camera roll
+        roll, roll_rate = commands.gimbal_roll[of], commands.gimbal_roll_rate[of]
+        fields["angles_only"] += (roll, zero)
+        fields["feedforward"] += (roll + roll_rate * dt, roll_rate)
     k = rig.intrinsics
     sims = {}
     for name, f in fields.items():
@@ -269,6 +271,8 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
             axes = limited_axes(rig, dyn, t, commands, name, max_step)
             f = (axes["gimbal_yaw"].angle, axes["gimbal_pitch"].angle,
                  axes["gimbal_yaw"].rate, axes["gimbal_pitch"].rate)
+            if "gimbal_roll" in axes:
+                f += (axes["gimbal_roll"].angle, axes["gimbal_roll"].rate)
             stops = np.any([a.stopped for a in axes.values()], axis=0)  # at a joint's stop
             sim, _, _ = _simulate(rig, series, f, targets, commands.out_of_reach[of] | stops,
                                commands.singular[of], k)
@@ -291,15 +295,16 @@ def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
     clipped, which ones reported), else ignored.
     """
     states = series.states
-    yaw, pitch, yaw_rate, pitch_rate = fields
-    batch = with_gimbal(states, None, yaw, pitch, yaw_rate, pitch_rate)
+    yaw, pitch, yaw_rate, pitch_rate, *roll = fields  # (a head's roll and its rate)
+    batch = with_gimbal(states, None, yaw, pitch, yaw_rate, pitch_rate, *roll)
     policy = "clamp" if rig.settings.enforce_limits else "ignore"
     try:
         conf, P, Pd = target_in_optical(rig, batch, targets, v, policy, at)
     except GimbalpinError as exc:  # name the CSV line or the log's sample, not the index
         raise name_the_row(series, exc) from None
     clamped = conf.any_clamped
-    if clamped.any():  # the state-file angles of the clipped joints
+    if clamped.any() and not roll:  # the state-file angles of the clipped joints (2 axes;
+        # a head's fields are its camera attitude: kept as commanded, the sample flagged)
         solver = rig.engine.solver
         yaw = np.where(clamped, solver.yaw_for_joint(batch, conf.angles["gimbal_yaw"]), yaw)
         pitch = np.where(clamped, conf.angles["gimbal_pitch"], pitch)
@@ -315,70 +320,7 @@ def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
     sim = Simulation(gimbal_yaw=np.asarray(yaw, dtype=float), gimbal_pitch=np.asarray(pitch),
                      gimbal_yaw_rate=np.asarray(yaw_rate), gimbal_pitch_rate=pitch_rate,
                      pixel=uv, pixel_error=err, behind=behind, outside=~behind & ~inside,
-                     out_of_reach=out_of_reach | clamped, singular=singular)
+                     out_of_reach=out_of_reach | clamped, singular=singular,
+                     gimbal_roll=roll[0] if roll else None,
+                     gimbal_roll_rate=roll[1] if roll else None)
     return sim, P, Pd
-
-
-def write_track_csv(path: str | os.PathLike[str], result: TrackResult) -> Path:
-    """Write one row per sample, atomically (an empty cell for NaN).
-
-    Columns: ``t`` [s]; ``x, y, z`` (W_p_B [m]); ``target_x, target_y, target_z`` [m];
-    ``command`` (1 at a command's sample); ``command_gimbal_yaw``, ... (the command followed,
-    state-file meaning [rad, rad/s]); per strategy ``S`` in :data:`STRATEGIES`:
-    ``S_gimbal_yaw``, ``S_gimbal_pitch`` [rad], ``S_pixel_u``, ``S_pixel_v``, ``S_pixel_error``
-    [px], ``S_behind_camera``, ``S_outside_image``, ``S_out_of_reach``, ``S_singular`` (1/0)
-    of the ideal gimbal; with a limited gimbal (:func:`simulation_columns`), the same of it as
-    ``S_limited_...``, with its rates ``S_limited_gimbal_yaw_rate``, ... [rad/s] and per axis
-    role ``R`` ``S_limited_R_rate_limited_s``, ``S_limited_R_acceleration_limited_s``: the time
-    of the interval since the previous sample it was saturated so [s];
-    ``log_time``: the sample's time on the source's own clock [s] (a log's; a CSV's ``t``).
-    """
-    from ..io.writing import atomic_write
-
-    s, of = result.series, result.command_of_sample
-    is_cmd = np.zeros(len(s.t))
-    is_cmd[result.commands.index] = 1.0
-    cols: dict[str, np.ndarray] = {"t": s.t}
-    for i, name in enumerate("xyz"):
-        cols[name] = s.states.p_b_w[:, i]
-    for i, name in enumerate("xyz"):
-        cols[f"target_{name}"] = result.target_w[:, i]
-    cols["command"] = is_cmd
-    for key in _GIMBAL:
-        cols[f"command_{key}"] = getattr(result.commands, key)[of]
-    cols.update(simulation_columns(result)[0])
-    cols["log_time"] = s.log_time  # the source's own clock [s]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(list(cols))
-    table = np.column_stack([np.asarray(c, dtype=float) for c in cols.values()])
-    for row in table:
-        w.writerow([repr(float(x)) if math.isfinite(x) else "" for x in row])
-    atomic_write(path, buf.getvalue())
-    return Path(path)
-
-
-def simulation_columns(result: TrackResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """The per-sample CSV's columns of every simulated gimbal (:func:`write_track_csv`).
-
-    Returns:
-        (name -> (N,) values, name -> (N,) bool: where the value is NaN by design, a target
-        behind the camera).
-    """
-    cols: dict[str, np.ndarray] = {}
-    undefined: dict[str, np.ndarray] = {}
-    gimbals = [(name, getattr(result, name)) for name in STRATEGIES]
-    gimbals += [(f"{n}_limited", sim) for n, sim in (result.limited or {}).items()]
-    for p, sim in gimbals:
-        cols.update({f"{p}_gimbal_yaw": sim.gimbal_yaw, f"{p}_gimbal_pitch": sim.gimbal_pitch})
-        if sim.axes is not None:
-            cols.update({f"{p}_{r}_rate": a.rate for r, a in sim.axes.items()})
-        cols.update({f"{p}_pixel_u": sim.pixel[:, 0], f"{p}_pixel_v": sim.pixel[:, 1],
-                     f"{p}_pixel_error": sim.pixel_error, f"{p}_behind_camera": sim.behind,
-                     f"{p}_outside_image": sim.outside, f"{p}_out_of_reach": sim.out_of_reach,
-                     f"{p}_singular": sim.singular})
-        undefined.update({f"{p}_{c}": sim.behind for c in ("pixel_u", "pixel_v", "pixel_error")})
-        for r, a in (sim.axes or {}).items():
-            cols[f"{p}_{r}_rate_limited_s"] = a.rate_limited
-            cols[f"{p}_{r}_acceleration_limited_s"] = a.acceleration_limited
-    return cols, undefined

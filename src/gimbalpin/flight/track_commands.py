@@ -354,6 +354,10 @@ def track_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nd
         SingularityError: the stabilizer's singularity at a command's sample (naming it).
         AimError: an aim that fails its verification (a bug, never expected).
     """
+    if rig.head == "3-axis":  # one head aim per command (:mod:`.track_heads`)
+        from .track_heads import head_commands
+
+        return head_commands(rig, series, targets, v, index)
     K = len(index)
     sub = with_gimbal(series.states, index)  # the command samples' states, indexed once
 

@@ -44,7 +44,7 @@ from ..numerics import SCALAR
 from ..sensor.aim import aim
 from ..sensor.aim_solve import at_zero, base_of
 from ..sensor.pointing import axis_sine
-from ..sensor.rate_limits import RATE_LIMIT_TOL, gimbal_rate_limits, warn_rates
+from ..sensor.rate_limits import RATE_LIMIT_TOL, gimbal_rate_limits, gimbal_roles, warn_rates
 from .track_states import Commands
 
 if TYPE_CHECKING:
@@ -94,7 +94,10 @@ class TrackCommands(Commands):
         plan: (K,) "" (the exact aim) or the plan through the nadir (:data:`PLANS`).
         joint_yaw, joint_pitch: (K,) the joint angles [rad].
         rates_within_limits: (K,) the command's joint rates within the rig's limits.
-        rate_limits: the (yaw, pitch) joint rate limits [rad/s] (inf: none).
+        rate_limits: the joint rate limits [rad/s] (inf: none), in
+            :func:`~gimbalpin.sensor.rate_limits.gimbal_roles` order.
+        head_joint_rates: a 3-axis head's (3, K) joint rates (yaw, roll, pitch) [rad/s], as
+            its aims solved them (None on a 2-axis gimbal: :meth:`joint_rates` from the gain).
     """
 
     yaw_free: np.ndarray
@@ -102,25 +105,29 @@ class TrackCommands(Commands):
     joint_yaw: np.ndarray
     joint_pitch: np.ndarray
     rates_within_limits: np.ndarray
-    rate_limits: tuple[float, float]
+    rate_limits: tuple[float, ...]
+    head_joint_rates: np.ndarray | None = None
 
-    def joint_rates(self) -> tuple[np.ndarray, np.ndarray]:
-        """(K,) yaw and pitch joint rates [rad/s] as checked (module docstring)."""
+    def joint_rates(self) -> dict[str, np.ndarray]:
+        """Role -> (K,) joint rates [rad/s] as checked (module docstring)."""
+        if self.head_joint_rates is not None:
+            return dict(zip(gimbal_roles(self.rig), self.head_joint_rates, strict=True))
         gain = self.rig.engine.solver.rate_gain
-        return gain[0] * self.gimbal_yaw_rate, gain[1] * self.gimbal_pitch_rate
+        return {"gimbal_yaw": gain[0] * self.gimbal_yaw_rate,
+                "gimbal_pitch": gain[1] * self.gimbal_pitch_rate}
 
     def plan_summary(self) -> dict[str, Any]:
         """The plans used, the counts, the largest joint rates [rad/s] and the limits."""
-        ry, rp = self.joint_rates()
+        rates = self.joint_rates()
         used = [p for p in PLANS if np.any(self.plan == p)]
         return {"plans": used,
                 "planned_commands": {p: int(np.sum(self.plan == p)) for p in used},
                 "yaw_free_commands": int(np.sum(self.yaw_free)),
                 "commands_beyond_rate_limits": int(np.sum(~self.rates_within_limits)),
-                "max_joint_rate": {"gimbal_yaw": float(np.max(np.abs(ry), initial=0.0)),
-                                   "gimbal_pitch": float(np.max(np.abs(rp), initial=0.0))},
-                "rate_limits": {"gimbal_yaw": _finite(self.rate_limits[0]),
-                                "gimbal_pitch": _finite(self.rate_limits[1])}}
+                "max_joint_rate": {r: float(np.max(np.abs(x), initial=0.0))
+                                   for r, x in rates.items()},
+                "rate_limits": {r: _finite(x) for r, x in zip(rates, self.rate_limits,
+                                                              strict=True)}}
 
 
 def _finite(x: float) -> float | None:
@@ -283,9 +290,9 @@ def announce(commands: TrackCommands) -> None:
     beyond = ~commands.rates_within_limits
     if not beyond.any():
         return
-    ry, rp = commands.joint_rates()
-    k = int(np.argmax(np.maximum(np.abs(ry) / commands.rate_limits[0],
-                                 np.abs(rp) / commands.rate_limits[1])))
+    rates = list(commands.joint_rates().values())
+    k = int(np.argmax(np.max([np.abs(r) / lim for r, lim in zip(rates, commands.rate_limits,
+                                                                 strict=True)], axis=0)))
     warn_rates(f"track: {int(beyond.sum())} of {len(beyond)} commands (the worst at "
-               f"{float(commands.t[k]):.3f} s)", (float(ry[k]), float(rp[k])),
+               f"{float(commands.t[k]):.3f} s)", tuple(float(r[k]) for r in rates),
                commands.rate_limits, "; flagged in rates_within_limits", stacklevel=4)

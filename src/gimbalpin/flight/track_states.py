@@ -30,10 +30,14 @@ from ..state import StateBatch
 if TYPE_CHECKING:
     from ..motion.engine import Rig
 
-__all__ = ["Commands", "check_aims", "target_in_optical", "verify_commands", "with_gimbal"]
+__all__ = ["STRATEGIES", "Commands", "check_aims", "target_in_optical", "verify_commands",
+           "with_gimbal"]
 
-_GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
-_BODY = tuple(k for k in StateBatch.__slots__ if k not in _GIMBAL)
+#: The two ways an ideal gimbal follows a track's commands (:mod:`.track`).
+STRATEGIES = ("angles_only", "feedforward")
+_GIMBAL = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate",
+           "gimbal_roll", "gimbal_roll_rate")
+_BODY = tuple(k for k in StateBatch.__slots__ if k not in (*_GIMBAL, "gimbal_joints"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,6 +47,8 @@ class Commands:
     Attributes:
         index: (K,) the sample of each command; t: (K,) its time [s].
         gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: (K,) the command.
+        gimbal_roll, gimbal_roll_rate: (K,) a 3-axis head's commanded camera roll [rad] and
+            its rate [rad/s] (None on a 2-axis gimbal).
         out_of_reach: (K,) clamped to the joint limits; singular: (K,) the previous one held.
         states: the K commanded states (the samples' states with the command's gimbal fields).
         unverified: (K,) the commands decided over arrays within the limits, whose aim's
@@ -62,6 +68,8 @@ class Commands:
     states: StateBatch
     unverified: np.ndarray
     rig: Rig = field(repr=False, kw_only=True)
+    gimbal_roll: np.ndarray | None = field(default=None, kw_only=True)
+    gimbal_roll_rate: np.ndarray | None = field(default=None, kw_only=True)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -77,11 +85,13 @@ class Commands:
 
 
 def with_gimbal(states: StateBatch, index: np.ndarray | None, yaw: Any = 0.0,
-                pitch: Any = 0.0, yaw_rate: Any = 0.0, pitch_rate: Any = 0.0) -> StateBatch:
+                pitch: Any = 0.0, yaw_rate: Any = 0.0, pitch_rate: Any = 0.0, roll: Any = 0.0,
+                roll_rate: Any = 0.0) -> StateBatch:
     """The states at ``index`` (None: all) with these gimbal fields, without validating again.
 
     The body's fields are the validated batch's; the gimbal fields ((K,) arrays or numbers,
-    [rad], [rad/s]) are what the track computed, checked finite here.
+    [rad], [rad/s]; a 3-axis head's camera roll and its rate too) are what the track computed,
+    checked finite here, and the fields' meaning (``gimbal_joints``) is the commanded one.
 
     Raises:
         InvalidInputError: a gimbal field that is not finite (naming the command's index).
@@ -91,7 +101,9 @@ def with_gimbal(states: StateBatch, index: np.ndarray | None, yaw: Any = 0.0,
     for k in _BODY:  # (the gimbal fields are replaced: not indexed)
         a = getattr(states, k)
         fields[k] = a if a is None or index is None else a[index]
-    for name, value in zip(_GIMBAL, (yaw, pitch, yaw_rate, pitch_rate), strict=True):
+    fields["gimbal_joints"] = np.zeros(n, dtype=bool)
+    for name, value in zip(_GIMBAL, (yaw, pitch, yaw_rate, pitch_rate, roll, roll_rate),
+                           strict=True):
         a = np.asarray(value, dtype=float)
         if a.shape != (n,):
             a = np.broadcast_to(a, (n,))

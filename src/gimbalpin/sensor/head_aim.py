@@ -149,7 +149,8 @@ def _attitude(d: np.ndarray, sign: float, hold: float | None, fallback: float,
 
 def _within(solver: HeadSolver, angles: tuple[float, ...]) -> bool:
     """Every joint within its URDF limits (always, on a rig that does not enforce them)."""
-    return solver.policy == "ignore" or all(lo <= a <= hi for a, (lo, hi) in zip(angles, solver._bounds, strict=True))
+    return solver.policy == "ignore" or all(
+        lo <= a <= hi for a, (lo, hi) in zip(angles, solver._bounds, strict=True))
 
 
 def _joints(solver: HeadSolver, state: State, fields: tuple[float, float, float],
