@@ -172,3 +172,29 @@ def test_previous_joints_and_gimbal_lock_are_clear_errors():
     with pytest.raises(SingularityError, match="gimbal lock") as e:
         aim(ypr, st, np.array([0.12, -0.02, 0.0]) + [0.0, 0.0, 0.0], warn=False)
     assert "gimbal_pitch" in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("mode", ["follow", "lock"])
+@pytest.mark.parametrize("name", ["bundled", "yaw-roll-pitch", "tilted"])
+def test_the_yaw_joint_held_the_roll_and_pitch_joints_aim_and_keep_the_image_still(name, mode):
+    h = 1e-5
+    for rig, st, t, vt in _cases(name, mode, n=6, seed=2):
+        free = aim(rig, st, t, warn=False)
+        held = free.joint_yaw + 0.1
+        a = aim(rig, st, t, vt, hold_yaw=held, hold_yaw_rate=0.05, warn=False)
+        assert a.yaw_free and a.joint_yaw == pytest.approx(held, abs=1e-12)
+        assert a.joint_yaw_rate == 0.05
+        P, _ = _in_image(rig, a.state, t)
+        assert P[2] > 0 and math.hypot(P[0], P[1]) / np.linalg.norm(P) <= AXIS_TOL
+        img = []
+        for s in (-h, h):  # the state's field rates (the core maps them onto the joints)
+            P, _ = _in_image(rig, advanced(a.state, s), t + s * vt)
+            img.append(np.r_[P[0] / P[2], P[1] / P[2]])
+        assert np.abs((img[1] - img[0]) / (2 * h)).max() <= STILL_TOL
+
+
+def test_a_held_yaw_on_a_head_whose_inner_joint_rolls_the_axis_is_refused():
+    rig = RIGS["yaw-pitch-roll"]("follow")  # its roll turns the camera about the optical axis
+    st = gp.State.from_rpy([0, 0, 10.0], [0, 0, 0])
+    with pytest.raises(InvalidInputError, match="hold_yaw"):
+        aim(rig, st, np.array([3.0, 4.0, 0.0]), hold_yaw=0.0)

@@ -67,14 +67,15 @@ class Simulation:
     """A gimbal following the commands one way, at every sample (arrays (N,)).
 
     Attributes:
-        gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: its state [rad, rad/s].
+        gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: its state [rad, rad/s]
+            (the state file's fields; a 3-axis head's joint angles and rates, its motors').
         pixel: (N, 2) the target's pixel (u, v) [px] (NaN behind the camera).
         pixel_error: its distance from the principal point [px].
         behind, outside, out_of_reach, singular: the excluded samples' reasons (bool).
         axes: the limited gimbal's: role -> its axis
             (:class:`~gimbalpin.flight.gimbal_dynamics.AxisResponse`: angle, rate, the time
             saturated per sample interval); None for the ideal gimbal.
-        gimbal_roll, gimbal_roll_rate: a 3-axis head's camera roll [rad, rad/s] (None on a
+        gimbal_roll, gimbal_roll_rate: a 3-axis head's roll joint [rad, rad/s] (None on a
             2-axis gimbal).
     """
 
@@ -247,10 +248,12 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
                         cmd["gimbal_pitch"] + cmd["gimbal_pitch_rate"] * dt,
                         cmd["gimbal_yaw_rate"], cmd["gimbal_pitch_rate"]),
     }
-    if commands.gimbal_roll is not None:  # a 3-axis head's camera roll
-        roll, roll_rate = commands.gimbal_roll[of], commands.gimbal_roll_rate[of]
-        fields["angles_only"] += (roll, zero)
-        fields["feedforward"] += (roll + roll_rate * dt, roll_rate)
+    head = commands.head_joints is not None
+    if head:  # a 3-axis head's motors: its joint angles and rates (yaw, roll, pitch)
+        J, Jr = commands.head_joints[:, of], commands.head_joint_rates[:, of]
+        fields = {"angles_only": (J[0], J[2], zero, zero, J[1], zero),
+                  "feedforward": (J[0] + Jr[0] * dt, J[2] + Jr[2] * dt, Jr[0], Jr[2],
+                                  J[1] + Jr[1] * dt, Jr[1])}
     k = rig.intrinsics
     sims = {}
     for name, f in fields.items():
@@ -258,7 +261,7 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
         ff = name == "feedforward"
         sims[name], P, Pd = _simulate(rig, series, f, targets, commands.out_of_reach[of],
                                       commands.singular[of], k, v if ff else None,
-                                      commands.index)
+                                      commands.index, head)
         if ff:
             check_aims(commands, P[:, commands.index].T, Pd, targets[commands.index])
     dyn = getattr(rig.settings, "dynamics", None) if isinstance(dynamics, str) else dynamics
@@ -275,7 +278,7 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
                 f += (axes["gimbal_roll"].angle, axes["gimbal_roll"].rate)
             stops = np.any([a.stopped for a in axes.values()], axis=0)  # at a joint's stop
             sim, _, _ = _simulate(rig, series, f, targets, commands.out_of_reach[of] | stops,
-                               commands.singular[of], k)
+                                  commands.singular[of], k, joints=head)
             limited[name] = replace(sim, axes=axes)
     return TrackResult(series=series, target_w=targets, target_velocity_w=v, command_rate=rate,
                        commands=commands, command_of_sample=of, intrinsics=k, **sims,
@@ -284,27 +287,30 @@ def track_flight(rig: Rig, series: FlightSeries, target_w: Any, target_velocity_
 
 def _simulate(rig: Rig, series: FlightSeries, fields: tuple[np.ndarray, ...],
               targets: np.ndarray, out_of_reach: np.ndarray, singular: np.ndarray,
-              k: Intrinsics, v: np.ndarray | None = None, at: np.ndarray | None = None
-              ) -> tuple[Simulation, np.ndarray, np.ndarray | None]:
+              k: Intrinsics, v: np.ndarray | None = None, at: np.ndarray | None = None,
+              joints: bool = False) -> tuple[Simulation, np.ndarray, np.ndarray | None]:
     """One strategy's gimbal at every sample, clamped to the limits, and its pixel error.
 
     Returns (the :class:`Simulation`, the target in O (3, N) [m], with ``v`` the target's
     velocity relative to O in O at the samples ``at`` (K, 3) [m/s], else None). One pass
     of the batch path (:func:`~gimbalpin.flight.track_states.target_in_optical`). The limits are the
     configuration core's ``"clamp"`` policy where the rig enforces them (the joints' angles
-    clipped, which ones reported), else ignored.
+    clipped, which ones reported), else ignored. ``joints``: the fields are a 3-axis head's
+    joint angles and rates (yaw, pitch, their rates, roll, its rate).
     """
     states = series.states
     yaw, pitch, yaw_rate, pitch_rate, *roll = fields  # (a head's roll and its rate)
-    batch = with_gimbal(states, None, yaw, pitch, yaw_rate, pitch_rate, *roll)
+    batch = with_gimbal(states, None, yaw, pitch, yaw_rate, pitch_rate, *roll, joints=joints)
     policy = "clamp" if rig.settings.enforce_limits else "ignore"
     try:
         conf, P, Pd = target_in_optical(rig, batch, targets, v, policy, at)
     except GimbalpinError as exc:  # name the CSV line or the log's sample, not the index
         raise name_the_row(series, exc) from None
     clamped = conf.any_clamped
-    if clamped.any() and not roll:  # the state-file angles of the clipped joints (2 axes;
-        # a head's fields are its camera attitude: kept as commanded, the sample flagged)
+    if clamped.any() and joints:  # a head's clipped joints
+        yaw, pitch, roll[0] = (np.where(clamped, conf.angles[r], x) for r, x in (
+            ("gimbal_yaw", yaw), ("gimbal_pitch", pitch), ("gimbal_roll", roll[0])))
+    elif clamped.any():  # the state-file angles of the clipped joints
         solver = rig.engine.solver
         yaw = np.where(clamped, solver.yaw_for_joint(batch, conf.angles["gimbal_yaw"]), yaw)
         pitch = np.where(clamped, conf.angles["gimbal_pitch"], pitch)

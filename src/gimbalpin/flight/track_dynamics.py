@@ -1,17 +1,18 @@
 """The limited gimbal of a track: every gimbal axis following the commands under its dynamics.
 
-The commands are the track's (unchanged: sent as the aim asks); each gimbal joint role the rig
-has among :data:`~gimbalpin.model.dynamics.AXIS_ROLES` (``gimbal_yaw``, ``gimbal_pitch``,
-``gimbal_roll`` where present) follows its command field ``<role>`` and feed-forward rate
-``<role>_rate`` (the state file's meaning [rad], [rad/s]) under its
+The commands are the track's (unchanged: sent as the aim asks); each gimbal joint role the rig has
+among :data:`~gimbalpin.model.dynamics.AXIS_ROLES` (``gimbal_yaw``, ``gimbal_pitch``,
+``gimbal_roll`` where present) follows its command (:meth:`~.track_states.Commands.axis_command`: a
+2-axis gimbal's field ``<role>`` and feed-forward rate ``<role>_rate``, the state file's meaning
+[rad], [rad/s]; a 3-axis head's joint angle and rate, its motor's) under its
 :class:`~gimbalpin.model.dynamics.AxisDynamics`
 (:func:`gimbalpin.flight.gimbal_dynamics.follow_commands`): with the feed-forward rates
 (``feedforward``) or without (``angles_only``). The axis stops at its joint's limits where the
-field is that joint's angle and the rig enforces them (a 2-axis head on a stabilizer: its
-pitch, and its yaw outside lock mode, where the field is a world heading); elsewhere (a
-3-axis head's camera-attitude fields) the batch path's clamp applies, as for the ideal gimbal.
-In lock mode the yaw axis's limits apply to the held heading's rate, not to the motor's (which
-adds the body's yaw rate): a simplification while the body's heading changes slowly.
+command is that joint's angle and the rig enforces them (a 3-axis head's three; a 2-axis gimbal's
+pitch, and its yaw outside lock mode, where the field is a world heading); elsewhere the batch
+path's clamp applies, as for the ideal gimbal. In lock mode the yaw axis's limits apply to the held
+heading's rate, not to the motor's (which adds the body's yaw rate): a simplification while the
+body's heading changes slowly.
 """
 
 from __future__ import annotations
@@ -41,8 +42,8 @@ def axis_roles(rig: Rig, commands: Commands) -> tuple[str, ...]:
 def _range(rig: Rig, role: str) -> tuple[float, float]:
     """The axis's stops in its field's meaning [rad] ((-inf, inf): left to the batch path)."""
     two_axis = "stabilizer_roll" in rig.joints  # a separate stabilizer: joint-angle fields
-    is_joint_angle = two_axis and (role == "gimbal_pitch" or (
-        role == "gimbal_yaw" and rig.settings.stabilizer_mode != "lock"))
+    is_joint_angle = not two_axis or role == "gimbal_pitch" or (  # a head: its motors
+        role == "gimbal_yaw" and rig.settings.stabilizer_mode != "lock")
     if not (rig.settings.enforce_limits and is_joint_angle):
         return -math.inf, math.inf
     slot = rig.joints[role]
@@ -63,8 +64,9 @@ def limited_axes(rig: Rig, dynamics: GimbalDynamics, t: np.ndarray, commands: Co
     """
     out = {}
     for role in axis_roles(rig, commands):
-        rate = getattr(commands, f"{role}_rate") if strategy == "feedforward" else None
+        angle, rate = commands.axis_command(role)
         lower, upper = _range(rig, role)
-        out[role] = follow_commands(dynamics.axis(role), t, commands.t, getattr(commands, role),
-                                    rate, lower=lower, upper=upper, max_step=max_step)
+        out[role] = follow_commands(dynamics.axis(role), t, commands.t, angle,
+                                    rate if strategy == "feedforward" else None, lower=lower,
+                                    upper=upper, max_step=max_step)
     return out

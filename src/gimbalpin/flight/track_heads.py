@@ -21,7 +21,8 @@ file's meaning (a head's camera attitude).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,14 +30,33 @@ from ..errors import InvalidInputError, SingularityError
 from ..sensor.aim import aim
 from ..sensor.rate_limits import gimbal_rate_limits
 from .series import name_the_row
-from .track_plan import TrackCommands, announce
+from .track_plan import NADIR_CONE, TrackCommands, announce
 from .track_states import with_gimbal
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
+    from ..sensor.aimed import AimResult
+    from ..state import State
     from .replay import FlightSeries
 
 __all__ = ["head_commands"]
+
+_HALF_PI = 0.5 * math.pi
+#: A joint step between two commands beyond this times what its rate limit turns in the
+#: period is too fast (as :mod:`.track_plan`'s).
+_STEP = 1.5
+
+
+def _step(a: AimResult, b: AimResult) -> float:
+    """The largest joint step [rad] from command b to a."""
+    return max(abs(a.joint_yaw - b.joint_yaw), abs(a.joint_roll - b.joint_roll),
+               abs(a.joint_pitch - b.joint_pitch))
+
+
+def _near_nadir(state: State, target: np.ndarray) -> bool:
+    """The target within NADIR_CONE of straight below (or above) the body."""
+    d = target - state.p_b_w
+    return math.hypot(d[0], d[1]) < math.tan(NADIR_CONE) * abs(d[2])
 
 
 def head_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray,
@@ -59,32 +79,61 @@ def head_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nda
     joints, rates = np.zeros((3, K)), np.zeros((3, K))  # (yaw, roll, pitch) joints
     reach, singular, free = (np.zeros(K, dtype=bool) for _ in range(3))
     within = np.ones(K, dtype=bool)
-    previous = None
-    for i, j in enumerate(index.tolist()):
+    plan = np.full(K, "", dtype=object)
+    limits = np.array(gimbal_rate_limits(rig))
+    t = np.asarray(series.t, dtype=float)[index]
+    can_hold = rig.head3.order[0] == "gimbal_yaw" and rig.joints["gimbal_pitch"].upper > _HALF_PI
+    previous, held = None, None  # the command before; the yaw joint held (a plan), or None
+
+    def one(j: int, **kw: Any) -> AimResult | None:
         try:
-            a = aim(rig, states[j], targets[j], v, previous=previous, clamp=True,
-                    current_yaw=False, warn=False)  # announced once below
+            return aim(rig, states[j], targets[j], v, previous=previous, clamp=True,
+                       current_yaw=False, warn=False, **kw)  # announced once below
         except InvalidInputError as exc:
+            if "hold_yaw" in kw and exc.base_field == "hold_yaw":
+                return None  # the other joints cannot aim from the held yaw: no plan here
             raise name_the_row(series, exc, sample=j) from None
         except SingularityError:
-            singular[i] = True  # the previous command held (zero before any), still
+            return None
+
+    for i, j in enumerate(index.tolist()):
+        a = one(j)
+        if previous is not None and can_hold:
+            fast = a is None or not a.rates_within_limits or _step(a, previous) > (
+                _STEP * limits * (t[i] - t[i - 1])).min()
+            if held is None and fast and _near_nadir(states[j], targets[j]):
+                held = previous.joint_yaw
+            if held is not None and not fast:
+                held = None  # the exact aims again, within a step of the plan's last
+            if held is not None:
+                h = one(j, hold_yaw=held)
+                if h is None or not h.reachable:
+                    held = None
+                else:
+                    a, plan[i] = h, "pitch_over"
+        if a is None:  # gimbal lock, an attitude the axes do not reach: the previous held
+            singular[i] = True
             if i:
                 out[(0, 1, 4), i], joints[:, i] = out[(0, 1, 4), i - 1], joints[:, i - 1]
             continue
         st = a.state
+        if st.gimbal_joints:  # (a plan's command exactly at the fields' singularity)
+            st = previous.state if previous is not None else st
         out[:, i] = (st.gimbal_yaw, st.gimbal_pitch, st.gimbal_yaw_rate, st.gimbal_pitch_rate,
                      st.gimbal_roll, st.gimbal_roll_rate)
         joints[:, i] = (a.joint_yaw, a.joint_roll, a.joint_pitch)
         rates[:, i] = (a.joint_yaw_rate, a.joint_roll_rate, a.joint_pitch_rate)
         reach[i], free[i], within[i] = not a.reachable, a.yaw_free, a.rates_within_limits
         previous = a
-    commanded = with_gimbal(states, index, *out[:4], roll=out[4], roll_rate=out[5])
+    commanded = with_gimbal(states, index, joints[0], joints[2], rates[0], rates[2],
+                            joints[1], rates[1], joints=True)
     result = TrackCommands(
         index=index, t=np.asarray(series.t)[index], gimbal_yaw=out[0], gimbal_pitch=out[1],
         gimbal_yaw_rate=out[2], gimbal_pitch_rate=out[3], gimbal_roll=out[4],
         gimbal_roll_rate=out[5], out_of_reach=reach, singular=singular, states=commanded,
-        unverified=np.zeros(K, dtype=bool), yaw_free=free, plan=np.full(K, "", dtype=object),
+        unverified=np.zeros(K, dtype=bool), yaw_free=free, plan=plan,
         joint_yaw=joints[0], joint_pitch=joints[2], rates_within_limits=within,
-        rate_limits=gimbal_rate_limits(rig), head_joint_rates=rates, rig=rig)
+        rate_limits=gimbal_rate_limits(rig), head_joints=joints, head_joint_rates=rates,
+        rig=rig)
     announce(result)
     return result

@@ -96,8 +96,6 @@ class TrackCommands(Commands):
         rates_within_limits: (K,) the command's joint rates within the rig's limits.
         rate_limits: the joint rate limits [rad/s] (inf: none), in
             :func:`~gimbalpin.sensor.rate_limits.gimbal_roles` order.
-        head_joint_rates: a 3-axis head's (3, K) joint rates (yaw, roll, pitch) [rad/s], as
-            its aims solved them (None on a 2-axis gimbal: :meth:`joint_rates` from the gain).
     """
 
     yaw_free: np.ndarray
@@ -106,7 +104,6 @@ class TrackCommands(Commands):
     joint_pitch: np.ndarray
     rates_within_limits: np.ndarray
     rate_limits: tuple[float, ...]
-    head_joint_rates: np.ndarray | None = None
 
     def joint_rates(self) -> dict[str, np.ndarray]:
         """Role -> (K,) joint rates [rad/s] as checked (module docstring)."""

@@ -49,6 +49,8 @@ class Commands:
         gimbal_yaw, gimbal_pitch, gimbal_yaw_rate, gimbal_pitch_rate: (K,) the command.
         gimbal_roll, gimbal_roll_rate: (K,) a 3-axis head's commanded camera roll [rad] and
             its rate [rad/s] (None on a 2-axis gimbal).
+        head_joints, head_joint_rates: a 3-axis head's (3, K) joint angles [rad] and rates
+            [rad/s], (yaw, roll, pitch) (None on a 2-axis gimbal): what its motors follow.
         out_of_reach: (K,) clamped to the joint limits; singular: (K,) the previous one held.
         states: the K commanded states (the samples' states with the command's gimbal fields).
         unverified: (K,) the commands decided over arrays within the limits, whose aim's
@@ -70,9 +72,22 @@ class Commands:
     rig: Rig = field(repr=False, kw_only=True)
     gimbal_roll: np.ndarray | None = field(default=None, kw_only=True)
     gimbal_roll_rate: np.ndarray | None = field(default=None, kw_only=True)
+    head_joints: np.ndarray | None = field(default=None, kw_only=True)
+    head_joint_rates: np.ndarray | None = field(default=None, kw_only=True)
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def axis_command(self, role: str) -> tuple[np.ndarray, np.ndarray]:
+        """(K,) the angles [rad] and rates [rad/s] the gimbal axis ``role`` is commanded.
+
+        The state file's fields of a 2-axis gimbal (``gimbal_yaw``, ``gimbal_yaw_rate``, ...);
+        a 3-axis head's joint angles and rates (its motors: :attr:`head_joints`).
+        """
+        if self.head_joints is not None:
+            k = ("gimbal_yaw", "gimbal_roll", "gimbal_pitch").index(role)
+            return self.head_joints[k], self.head_joint_rates[k]
+        return getattr(self, role), getattr(self, f"{role}_rate")
 
     @cached_property
     def motions(self) -> list[CameraMotion]:
@@ -86,12 +101,13 @@ class Commands:
 
 def with_gimbal(states: StateBatch, index: np.ndarray | None, yaw: Any = 0.0,
                 pitch: Any = 0.0, yaw_rate: Any = 0.0, pitch_rate: Any = 0.0, roll: Any = 0.0,
-                roll_rate: Any = 0.0) -> StateBatch:
+                roll_rate: Any = 0.0, joints: bool = False) -> StateBatch:
     """The states at ``index`` (None: all) with these gimbal fields, without validating again.
 
     The body's fields are the validated batch's; the gimbal fields ((K,) arrays or numbers,
     [rad], [rad/s]; a 3-axis head's camera roll and its rate too) are what the track computed,
-    checked finite here, and the fields' meaning (``gimbal_joints``) is the commanded one.
+    checked finite here; ``joints``: they are a 3-axis head's joint angles and rates (the
+    states' ``gimbal_joints``), else the state file's commanded fields.
 
     Raises:
         InvalidInputError: a gimbal field that is not finite (naming the command's index).
@@ -101,7 +117,7 @@ def with_gimbal(states: StateBatch, index: np.ndarray | None, yaw: Any = 0.0,
     for k in _BODY:  # (the gimbal fields are replaced: not indexed)
         a = getattr(states, k)
         fields[k] = a if a is None or index is None else a[index]
-    fields["gimbal_joints"] = np.zeros(n, dtype=bool)
+    fields["gimbal_joints"] = np.broadcast_to(bool(joints), (n,))
     for name, value in zip(_GIMBAL, (yaw, pitch, yaw_rate, pitch_rate, roll, roll_rate),
                            strict=True):
         a = np.asarray(value, dtype=float)

@@ -63,6 +63,7 @@ from ..vectors import cross
 from .aim_solve import AIM_SINGULARITY_TOL, Base, Zero, at_zero, base_of, solve_pointing
 from .aimed import AIM_TOL, AimResult, aimed_state, verified
 from .head_aim import aim_head
+from .head_hold import held_aim
 from .held_yaw import held_rates
 from .pointing import rate_system
 from .rate_limits import gimbal_rate_limits, warn_rates, within_limits
@@ -117,8 +118,10 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
         raise InvalidInputError("target.position", f"a target within {MAX_TARGET_DISTANCE:g} m "
                                 "of the body (gimbalpin.checks.costs)", f"{t.tolist()}")
     if rig.head == "3-axis":
-        return aim_head(rig, state, t, v, previous, clamp, current_yaw, hold_yaw, hold_yaw_rate,
-                        warn)
+        if hold_yaw is not None:  # the yaw joint held, the roll and pitch joints aiming
+            return held_aim(rig, state, t, v, float(hold_yaw), float(hold_yaw_rate), previous,
+                            clamp, warn)
+        return aim_head(rig, state, t, v, previous, clamp, current_yaw, warn)
     prev = _previous(previous)
     solver = rig.engine.solver
     base = base_of(rig, state)  # the one levelling solve of this aim

@@ -24,13 +24,14 @@ attitude, then the core's joints (:class:`~gimbalpin.configuration.head_solver.H
 * **The yaw free** (|d x e_z| / |d| below :data:`~.aim_solve.AIM_SINGULARITY_TOL`: the target
   straight below or above, the nadir): x_O is held instead, the horizontal right of a held
   camera heading, projected square to d: the previous command's heading, else the state's
-  (``current_yaw``), else the vehicle's; ``hold_yaw`` (a yaw *field* [rad]) holds it anywhere.
+  (``current_yaw``), else the vehicle's. ``hold_yaw`` (the yaw *joint* held, the roll and pitch
+  joints aiming: the track's plan through the nadir) is :mod:`.head_hold`'s.
 * **Rates** (the field rates: yaw, pitch, roll): the target's velocity in O and the image's tilt
   rate are affine in them (O's twist = J v, Pinocchio's frame Jacobian at the aimed q times the
   core's joint rates, which are linear in the body's velocity and the field rates): three
   linear equations, Xdot = Ydot = 0 (the image still) and d/dt (x_O . e_z) = 0 (the horizon
   still). Their conditioning is |d x e_z| / |d| (the ZYX angles' singularity at the nadir);
-  where the yaw is free the yaw rate is held (0, or ``hold_yaw_rate``) and the pitch and roll
+  where the yaw is free the yaw rate is held (0) and the pitch and roll
   rates are the least-squares ones.
 * **Verification**: as the 2-axis aim's (:func:`~.aimed.verified`, the reference path's
   Pinocchio calls at the aimed state's (q, v), packed by the core from the fields): off-axis and
@@ -62,7 +63,8 @@ if TYPE_CHECKING:
     from ..configuration.head_solver import HeadSolver
     from ..motion.engine import Rig
 
-__all__ = ["MAX_STEPS", "STEP_TOL", "aim_head"]
+__all__ = ["MAX_STEPS", "STEP_TOL", "aim_head", "camera_fields", "place", "previous_command",
+           "r_oc", "reference"]
 
 #: The fixed point of O's origin stops when it moves less than this times max(1, |d|) [m].
 STEP_TOL = 1e-13
@@ -92,7 +94,7 @@ def _wrap(x: float) -> float:
     return x - _TWO_PI * round(x / _TWO_PI)
 
 
-def _r_oc(rig: Rig) -> np.ndarray:
+def r_oc(rig: Rig) -> np.ndarray:
     """R_OC (3, 3): C's axes in O, fixed (both frames on the inner joint's link)."""
     def read() -> np.ndarray:
         model = rig.model
@@ -107,7 +109,7 @@ def _r_oc(rig: Rig) -> np.ndarray:
     return rig.engine.derived("sensor.head_aim", read)
 
 
-def _reference(solver: HeadSolver, state: State) -> float:
+def reference(solver: HeadSolver, state: State) -> float:
     """The camera heading [rad] at yaw field 0: the body's heading (follow), the held one."""
     if solver.mode == "follow":
         R = state.R_wb
@@ -116,7 +118,7 @@ def _reference(solver: HeadSolver, state: State) -> float:
     return float(solver.lock_yaw if lock is None or math.isnan(lock) else lock)
 
 
-def _fields(R: np.ndarray) -> tuple[float, float, float]:
+def camera_fields(R: np.ndarray) -> tuple[float, float, float]:
     """(psi, pitch, roll) [rad] of R_WC = Rz(psi) Ry(pitch) Rx(roll), |roll| <= 90 deg."""
     ct = math.hypot(R[0, 0], R[1, 0])
     pitch = math.atan2(-R[2, 0], ct)
@@ -129,15 +131,14 @@ def _fields(R: np.ndarray) -> tuple[float, float, float]:
     return psi, pitch, roll
 
 
-def _attitude(d: np.ndarray, sign: float, hold: float | None, fallback: float,
-              r_oc: np.ndarray) -> tuple[np.ndarray, bool]:
+def _attitude(d: np.ndarray, sign: float, fallback: float, r_oc: np.ndarray
+              ) -> tuple[np.ndarray, bool]:
     """(R_WC, the yaw free) looking along d (module docstring)."""
     z = d / math.sqrt(d @ d)
     s = math.hypot(z[0], z[1])
-    free = hold is not None or s < AIM_SINGULARITY_TOL
+    free = s < AIM_SINGULARITY_TOL
     if free:
-        psi = fallback if hold is None else hold
-        h = np.array([math.sin(psi), -math.cos(psi), 0.0])
+        h = np.array([math.sin(fallback), -math.cos(fallback), 0.0])
         x = h - (h @ z) * z
         n = math.sqrt(x @ x)
         x = x / n if n > 1e-3 else np.array([z[1] / s, -z[0] / s, 0.0])
@@ -165,7 +166,7 @@ def _joints(solver: HeadSolver, state: State, fields: tuple[float, float, float]
                          rates[2], rates[1], state.lock_yaw, False, SCALAR, None, limits)
 
 
-def _place(rig: Rig, q: Any) -> pin.SE3:
+def place(rig: Rig, q: Any) -> pin.SE3:
     """O's placement at q (the engine's Data)."""
     model, data = rig.model, rig.engine.data
     pin.forwardKinematics(model, data, np.asarray(q))
@@ -173,10 +174,10 @@ def _place(rig: Rig, q: Any) -> pin.SE3:
 
 
 def _branch(rig: Rig, solver: HeadSolver, state: State, t: np.ndarray, sign: float,
-            hold: float | None, fallback: float, ref: float, near_yaw: float | None,
+            fallback: float, ref: float, near_yaw: float | None,
             p0: np.ndarray) -> _Candidate:
     """One branch's attitude by the fixed point of O's origin (module docstring)."""
-    r_oc = _r_oc(rig)
+    R_oc = r_oc(rig)
     p, R = state.p_b_w.tolist(), state.R_wb.tolist()
     p_o = p0
     for step in range(1, MAX_STEPS + 1):
@@ -184,14 +185,14 @@ def _branch(rig: Rig, solver: HeadSolver, state: State, t: np.ndarray, sign: flo
         if not math.sqrt(d @ d) > 0.0:
             raise InvalidInputError("target.position", "a target away from the camera's "
                                     "optical centre", f"{t.tolist()}")
-        R_wc, free = _attitude(d, sign, hold, fallback, r_oc)
-        psi, pitch, roll = _fields(R_wc)
+        R_wc, free = _attitude(d, sign, fallback, R_oc)
+        psi, pitch, roll = camera_fields(R_wc)
         yaw = _wrap(psi - ref)
         if near_yaw is not None:
             yaw += _TWO_PI * round((near_yaw - yaw) / _TWO_PI)
         j = _joints(solver, state, (yaw, pitch, roll))
         q = solver.pack(p, R, _ZERO3, _ZERO3, j.angles, None)[0]
-        new = _place(rig, q).translation
+        new = place(rig, q).translation
         moved = new - p_o
         p_o = new
         if math.sqrt(moved @ moved) <= STEP_TOL * max(1.0, math.sqrt(d @ d)):
@@ -212,7 +213,7 @@ def _distance(solver: HeadSolver, a: tuple[float, ...], b: tuple[float, ...]) ->
     return out
 
 
-def _previous(rig: Rig, solver: HeadSolver, state: State, previous: Any
+def previous_command(rig: Rig, solver: HeadSolver, state: State, previous: Any
               ) -> tuple[tuple[float, ...], float, float] | None:
     """(joints (HEAD3_ROLES order), camera heading psi, yaw field) of the previous command."""
     if previous is None:
@@ -230,14 +231,14 @@ def _previous(rig: Rig, solver: HeadSolver, state: State, previous: Any
                                 repr(previous)) from None
     angles = tuple(float(x) for x in a)
     q = solver.pack(state.p_b_w.tolist(), state.R_wb.tolist(), _ZERO3, _ZERO3, angles, None)[0]
-    _place(rig, q)
+    place(rig, q)
     R_wc = rig.engine.data.oMf[rig.frame_ids["camera_frame"]].rotation
-    psi = _fields(R_wc)[0]
-    return angles, psi, _wrap(psi - _reference(solver, state))
+    psi = camera_fields(R_wc)[0]
+    return angles, psi, _wrap(psi - reference(solver, state))
 
 
 def _rates(rig: Rig, solver: HeadSolver, state: State, c: _Candidate, t: np.ndarray,
-           v: np.ndarray, held_rate: float | None) -> tuple[tuple[float, float, float], float]:
+           v: np.ndarray) -> tuple[tuple[float, float, float], float]:
     """The field rates (yaw, pitch, roll) [rad/s] and the conditioning (module docstring)."""
     model, data, fid = rig.model, rig.engine.data, rig.frame_ids["optical_frame"]
     q = np.asarray(c.q)
@@ -261,12 +262,11 @@ def _rates(rig: Rig, solver: HeadSolver, state: State, c: _Candidate, t: np.ndar
                                                   (0.0, 0.0, 1.0))]).T
     z = np.asarray(d) / math.sqrt(sum(e * e for e in d))
     cond = math.hypot(z[0], z[1])  # |d x e_z| / |d|, d in W
-    if not c.free and held_rate is None and cond >= AIM_SINGULARITY_TOL:
+    if not c.free and cond >= AIM_SINGULARITY_TOL:
         s = np.linalg.solve(A, -b)
         return (float(s[0]), float(s[1]), float(s[2])), cond
-    yaw_rate = 0.0 if held_rate is None else float(held_rate)
-    rest = np.linalg.lstsq(A[:2, 1:], -(b[:2] + yaw_rate * A[:2, 0]), rcond=1e-12)[0]
-    return (yaw_rate, float(rest[0]), float(rest[1])), cond
+    rest = np.linalg.lstsq(A[:2, 1:], -b[:2], rcond=1e-12)[0]  # the yaw rate held at 0
+    return (0.0, float(rest[0]), float(rest[1])), cond
 
 
 def _refuse(solver: HeadSolver, c: _Candidate, t: np.ndarray, found: list[_Candidate]) -> None:
@@ -283,27 +283,25 @@ def _refuse(solver: HeadSolver, c: _Candidate, t: np.ndarray, found: list[_Candi
 
 
 def aim_head(rig: Rig, state: State, t: np.ndarray, v: np.ndarray, previous: Any, clamp: bool,
-             current_yaw: bool, hold_yaw: float | None, hold_yaw_rate: float, warn: bool
-             ) -> AimResult:
+             current_yaw: bool, warn: bool) -> AimResult:
     """:func:`gimbalpin.sensor.aim.aim` on a 3-axis head (module docstring; checked inputs).
 
     ``previous``: an :class:`AimResult` or the (yaw, roll, pitch) joint angles [rad];
-    ``hold_yaw``: a yaw *field* [rad] (the camera heading from the mode's reference).
+    (``hold_yaw``, the yaw joint held: :func:`.head_hold.held_aim`.)
     """
     solver = rig.engine.solver
-    ref = _reference(solver, state)
-    prev = _previous(rig, solver, state, previous)
-    hold = None if hold_yaw is None else ref + float(hold_yaw)
+    ref = reference(solver, state)
+    prev = previous_command(rig, solver, state, previous)
     R = state.R_wb
     fallback = (prev[1] if prev is not None else ref + state.gimbal_yaw if current_yaw
                 else math.atan2(R[1, 0], R[0, 0]))
     near = None if prev is None else prev[2]
-    p0 = _place(rig, solver.pack(state.p_b_w.tolist(), R.tolist(), _ZERO3, _ZERO3, _ZERO3,
+    p0 = place(rig, solver.pack(state.p_b_w.tolist(), R.tolist(), _ZERO3, _ZERO3, _ZERO3,
                                  None)[0]).translation
-    first = _branch(rig, solver, state, t, 1.0, hold, fallback, ref, near, p0)
+    first = _branch(rig, solver, state, t, 1.0, fallback, ref, near, p0)
     found = [first]
     if not first.free:
-        found.append(_branch(rig, solver, state, t, -1.0, None, fallback, ref, near, p0))
+        found.append(_branch(rig, solver, state, t, -1.0, fallback, ref, near, p0))
     ok = [c for c in found if c.within]
     pool = ok or found
     if prev is not None:
@@ -314,16 +312,16 @@ def aim_head(rig: Rig, state: State, t: np.ndarray, v: np.ndarray, previous: Any
     alternative = None if not others else others[0].angles
     reachable = chosen.within
     if reachable:
-        rates, cond = _rates(rig, solver, state, chosen, t, v,
-                             float(hold_yaw_rate) if hold_yaw is not None else None)
+        rates, cond = _rates(rig, solver, state, chosen, t, v)
         fields = chosen.fields
     elif not clamp:
         _refuse(solver, chosen, t, found)
     else:
         j = _joints(solver, state, chosen.fields, limits="clamp")
         q = solver.pack(state.p_b_w.tolist(), R.tolist(), _ZERO3, _ZERO3, j.angles, None)[0]
-        _place(rig, q)
-        psi, pitch, roll = _fields(rig.engine.data.oMf[rig.frame_ids["camera_frame"]].rotation)
+        place(rig, q)
+        R_wc = rig.engine.data.oMf[rig.frame_ids["camera_frame"]].rotation
+        psi, pitch, roll = camera_fields(R_wc)
         fields, rates, cond = (_wrap(psi - ref), pitch, roll), _ZERO3, math.nan
     final = state.replace(gimbal_yaw=fields[0], gimbal_pitch=fields[1], gimbal_roll=fields[2],
                           gimbal_yaw_rate=rates[0], gimbal_pitch_rate=rates[1],
