@@ -17,6 +17,7 @@ __all__ = [
     "FRAME_ROLES",
     "HEAD3_ROLES",
     "JOINT_ROLES",
+    "HEAD_RESULT_FIELDS",
     "RESULT_FIELDS",
     "STABILIZER_MODES",
     "STATE_FIELDS",
@@ -137,3 +138,9 @@ RESULT_FIELDS = {
     "stabilizer.roll": ("stabilizer_roll",),
     "stabilizer.pitch": ("stabilizer_pitch",),
 }
+#: A 3-axis head's results: :data:`RESULT_FIELDS` with its three joints' angles [rad] (the
+#: ``head`` block of ``velocity --json``) in place of the stabilizer's.
+HEAD_RESULT_FIELDS = {**{k: v for k, v in RESULT_FIELDS.items()
+                         if not k.startswith("stabilizer.")},
+                      "head.yaw": ("head_yaw",), "head.roll": ("head_roll",),
+                      "head.pitch": ("head_pitch",)}

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 import gimbalpin as gp
 from gimbalpin.cli import main
@@ -69,15 +70,34 @@ def test_aim_on_the_bundled_head_puts_the_target_on_the_axis_with_the_image_leve
     assert abs(M.rotation[2, 0]) < 1e-9 and abs(out["gimbal"]["roll"]) < 1e-12
 
 
-def test_series_on_a_3_axis_head_is_one_line_and_writes_nothing(tmp_path, capsys):
-    """The results' stabilizer columns do not exist on a head: refused, not an internal error."""
-    from gimbalpin.flight.series import STATE_COLUMNS
+def test_series_on_a_3_axis_head_writes_the_head_joints_in_place_of_the_stabilizer(tmp_path):
+    """The results CSV of a head: its three joints' angles (the core's, row by row) where a
+    2-axis rig writes the stabilizer's, the camera's twist as the reference path's."""
+    import csv as csv_module
 
-    csv = tmp_path / "s.csv"
-    csv.write_text(",".join(STATE_COLUMNS) + "\n0,0,0,30,0,0,0,1,1,0,0,0,0,0,0,0.5,0,0\n"
-                   "0.1,0.1,0,30,0,0,0,1,1,0,0,0,0,0,0,0.5,0,0\n")
+    from gimbalpin.flight.series import HEAD_RESULT_COLUMNS, STATE_COLUMNS
+    from gimbalpin.motion.kinematics import camera_motion
+
+    rows = ["0,0,0,30,0,0,0.3,0.9539392014169456,1,0,0,0.1,0,0.2,0.5,0.4,0.1,0",
+            "0.1,0.1,0,30,0,0,0.31,0.9507365565008536,1,0,0,0,0.1,0,0.52,0.41,0,0.2"]
+    path = tmp_path / "s.csv"
+    path.write_text(",".join(STATE_COLUMNS) + "\n" + "\n".join(rows) + "\n")
     out = tmp_path / "o.csv"
-    assert main(["series", str(csv), "--point", "5", "0", "0", "--config", str(HEAD3_CONFIG),
-                 "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "do not take a 3-axis head yet" in err and not out.exists()
+    assert main(["series", str(path), "--point", "5", "0", "0", "--config", str(HEAD3_CONFIG),
+                 "--out", str(out)]) == 0
+    table = list(csv_module.DictReader(out.open()))
+    assert set(HEAD_RESULT_COLUMNS) <= set(table[0]) and "stabilizer_roll" not in table[0]
+    rig = gp.Rig.from_config(HEAD3_CONFIG)
+    for line, row in zip(rows, table, strict=True):
+        v = [float(x) for x in line.split(",")]
+        state = gp.State.from_quaternion(v[1:4], v[4:8], v[8:11], v[11:14], gimbal_yaw=v[14],
+                                         gimbal_pitch=v[15], gimbal_yaw_rate=v[16],
+                                         gimbal_pitch_rate=v[17])
+        q, _ = rig.engine.solver.qv(state)
+        for role in ("yaw", "roll", "pitch"):
+            assert float(row[f"head_{role}"]) == pytest.approx(
+                q[rig.joints[f"gimbal_{role}"].idx_q], abs=1e-12)
+        tw = camera_motion(rig, state).camera.twist_local
+        got = [float(row[f"camera_twist_local_{k}_{a}"]) for k in ("linear", "angular")
+               for a in "xyz"]
+        np.testing.assert_allclose(got, tw, rtol=0, atol=1e-12)

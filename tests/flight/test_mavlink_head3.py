@@ -62,3 +62,28 @@ def test_joints_to_the_reported_quaternion_and_back(flags):
         np.testing.assert_allclose(q2, q_joints, rtol=0, atol=1e-12)  # the same three joints
         done += 1
     assert done > 100
+
+
+def test_reported_states_carry_a_heads_roll_and_zero_a_2_axis_gimbals():
+    """--gimbal-from-log's conversion: reports of a known head motion read back as its fields
+    (1e-12) and their rates (central differences of a smooth motion, 1e-5); reports without
+    roll give roll exactly 0 (what a 2-axis rig takes)."""
+    from gimbalpin.flight.mavlink import FLAG_YAW_IN_EARTH_FRAME, heading_ned_of, reported_states
+
+    t = np.linspace(0.0, 2.0, 201)
+    heading = 0.3 + 0.2 * t
+    states = gp.StateBatch.from_rpy(np.zeros((len(t), 3)),
+                                    np.column_stack([0.1 * np.sin(t), np.zeros_like(t), heading]))
+    yaw, roll, pitch = 0.4 * np.sin(t), 0.2 * np.cos(t), 0.6 + 0.1 * t
+    for flags in (FLAG_YAW_IN_VEHICLE_FRAME, FLAG_YAW_IN_EARTH_FRAME):
+        q = np.array([reported_from_head(yaw[k], roll[k], pitch[k], flags,
+                                         heading_ned_of(states.R_wb[k])) for k in range(len(t))])
+        got = reported_states(states, t, q, np.full(len(t), flags))
+        for name, truth, rate in (("yaw", yaw, 0.4 * np.cos(t)), ("roll", roll, -0.2 * np.sin(t)),
+                                  ("pitch", pitch, np.full_like(t, 0.1))):
+            np.testing.assert_allclose(getattr(got, f"gimbal_{name}"), truth, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(getattr(got, f"gimbal_{name}_rate")[1:-1], rate[1:-1],
+                                       rtol=0, atol=1e-4)
+    q = np.array([reported_from_head(y, 0.0, p) for y, p in zip(yaw, pitch, strict=True)])
+    flat = reported_states(states, t, q, np.full(len(t), FLAG_YAW_IN_VEHICLE_FRAME))
+    assert not flat.gimbal_roll.any() and not flat.gimbal_roll_rate.any()

@@ -21,6 +21,12 @@ straight down or up (pitch = +-90 deg): yaw and roll are then one rotation, and
 :func:`gimbal_from_reported` raises :class:`~gimbalpin.errors.SingularityError` when
 |cos(pitch)| < :data:`REPORT_SINGULARITY_TOL` = 1e-6. A reported roll beyond
 :data:`ROLL_TOL` (1e-6 rad) cannot be a 2-axis gimbal's and is refused as well.
+
+A 3-axis head's state fields are these reported angles themselves (yaw from the vehicle's
+heading, pitch and roll from the horizon; :func:`head_from_reported`). A log's reports become a
+series' gimbal fields by :func:`reported_states` (the readers' ``--gimbal-from-log``): the
+roll kept where a report rolls beyond :data:`ROLL_TOL` (a 3-axis head's; a 2-axis rig then
+refuses it, naming ``gimbal.roll``), else 0.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ from ..rotations import (
     rpy_from_matrix,
     wxyz,
 )
+from ..state import StateBatch
 
 __all__ = [
     "FLAG_YAW_IN_EARTH_FRAME",
@@ -51,6 +58,7 @@ __all__ = [
     "heading_ned_of",
     "reported_from_gimbal",
     "reported_from_head",
+    "reported_states",
 ]
 
 FLAG_YAW_LOCK = 16
@@ -164,3 +172,35 @@ def gimbal_from_reported(q_wxyz: Any, flags: int = FLAG_YAW_IN_VEHICLE_FRAME,
         raise InvalidInputError("q", f"a camera without roll (a 2-axis gimbal; |roll| <= "
                                 f"{ROLL_TOL:g} rad)", f"roll {roll:.6g} rad")
     return alpha, beta
+
+
+def reported_states(states: StateBatch, t: np.ndarray, q_wxyz: np.ndarray, flags: np.ndarray
+                    ) -> StateBatch:
+    """The states with their gimbal fields from reported quaternions at their N samples.
+
+    Args:
+        states: the N states (their body's attitude gives the vehicle's heading).
+        t: (N,) the samples' times [s].
+        q_wxyz: (N, 4) the reports at them (w first).
+        flags: (N,) their ``device_flags``.
+
+    Returns:
+        The states with gimbal yaw and pitch (and roll where any report rolls beyond
+        :data:`ROLL_TOL`) [rad] and their rates [rad/s] (central differences; the yaw
+        unwrapped first, then wrapped to [-pi, pi)).
+
+    Raises:
+        SingularityError: a report with the camera straight down or up.
+    """
+    n = len(t)
+    yaw, roll, pitch = (np.empty(n) for _ in range(3))
+    for k in range(n):
+        yaw[k], roll[k], pitch[k] = head_from_reported(q_wxyz[k], int(flags[k]),
+                                                       heading_ned_of(states.R_wb[k]))
+    if not np.any(np.abs(roll) > ROLL_TOL):
+        roll[:] = 0.0  # a 2-axis gimbal's reports
+    yaw = np.unwrap(yaw)
+    rates = [np.gradient(x, t) if n > 1 else np.zeros(1) for x in (yaw, pitch, roll)]
+    yaw = np.remainder(yaw + np.pi, 2 * np.pi) - np.pi
+    return StateBatch(states.p_b_w, states.R_wb, states.v_b_w, states.omega_b_b, yaw, pitch,
+                      rates[0], rates[1], states.lock_yaw, roll, rates[2])

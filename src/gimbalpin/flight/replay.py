@@ -47,7 +47,7 @@ import pinocchio as pin
 
 from ..checks.costs import MAX_REPLAY_SAMPLES  # stated in gimbalpin.checks.costs; importable here
 from ..checks.values import as_scalar
-from ..conventions import R_ENU_NED, R_FLU_FRD
+from ..conventions import HEAD3_ROLES, R_ENU_NED, R_FLU_FRD
 from ..errors import (
     GimbalpinError,
     InputFileError,
@@ -59,6 +59,7 @@ from ..state import StateBatch
 from .log_checks import checked_times, finite_samples, unit_quaternions, used_samples
 from .px4_gps import GPS_TOPICS, VALIDITY_FLAGS, local_track, read_gps
 from .series import (
+    HEAD_RESULT_COLUMNS,
     RESULT_COLUMNS,
     STATE_COLUMNS,
     FlightSeries,
@@ -74,6 +75,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MAX_REPLAY_SAMPLES",
+    "HEAD_RESULT_COLUMNS",
     "RESULT_COLUMNS",
     "STATE_COLUMNS",
     "VALIDITY_FLAGS",
@@ -279,8 +281,8 @@ def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
         progress: draw a progress bar on stderr.
 
     Returns:
-        column name -> (N,) array, for :data:`RESULT_COLUMNS` (frames and units:
-        :data:`gimbalpin.conventions.RESULT_FIELDS`).
+        column name -> (N,) array, for :data:`RESULT_COLUMNS` (a 3-axis head's:
+        :data:`HEAD_RESULT_COLUMNS`; frames and units: :data:`gimbalpin.conventions.RESULT_FIELDS`).
     """
     from ..motion.batch import batch_motion
     from ..motion.optics import image_from_optical
@@ -291,6 +293,7 @@ def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
         raise InvalidInputError("point", "three finite numbers X Y Z [m] in W", repr(p_i_w))
     intrinsics = rig.intrinsics if intrinsics is None else intrinsics
     n = len(series.t)
+    head = rig.head == "3-axis"
     block = 20_000
     parts = []
     for start in range(0, n, block):
@@ -302,9 +305,11 @@ def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
         P = point_position(res, point, "optical")
         Pd = point_velocity(res, point, None, "optical")
         im = image_from_optical(P, Pd, intrinsics)
+        joints = (np.column_stack([res.configuration.angles[r] for r in HEAD3_ROLES])
+                  if head else res.stabilizer_angles)  # a head's joints, or the stabilizer's
         parts.append(np.column_stack([
             res.camera.twist_local, res.p_i_c, res.pdot_i_c, im.uv, im.uv_dot, im.depth,
-            im.depth_rate, im.behind, im.outside, res.stabilizer_angles]))
+            im.depth_rate, im.behind, im.outside, joints]))
         if progress:
             done = sl.stop / n
             bar = "#" * int(30 * done)
@@ -313,7 +318,7 @@ def evaluate_series(rig: Rig, series: FlightSeries, p_i_w: Sequence[float],
     if progress:
         print(file=sys.stderr)
     table = np.concatenate(parts)
-    return {c: table[:, i] for i, c in enumerate(RESULT_COLUMNS)}
+    return {c: table[:, i] for i, c in enumerate(HEAD_RESULT_COLUMNS if head else RESULT_COLUMNS)}
 
 
 def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> FlightSeries:
@@ -321,14 +326,15 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
 
     Reads ``gimbal_device_attitude_status`` (``q[0..3]``, w first, and ``device_flags``; the
     MAVLink message of the same name, see :mod:`gimbalpin.gimbal_attitude`), slerps the reported
-    quaternions onto the series' times, converts each to (alpha, beta) with the vehicle's
-    heading from the series, and differentiates them (central differences) for the rates.
+    quaternions onto the series' times, converts each to the gimbal's fields with the vehicle's
+    heading from the series (:func:`~gimbalpin.flight.mavlink.reported_states`: a 3-axis
+    head's roll too), and differentiates them (central differences) for the rates.
 
     Raises:
         InputFileError: the log has no such topic (the message lists those it has).
         SingularityError: a report with the camera straight down or up.
     """
-    from .mavlink import gimbal_from_reported, heading_ned_of
+    from .mavlink import reported_states
 
     ulog = read_ulog(path, ["gimbal_device_attitude_status"])  # pre-scanned: cannot loop
     if not ulog.data_list:
@@ -345,17 +351,5 @@ def gimbal_from_log(path: str | os.PathLike[str], series: FlightSeries) -> Fligh
     q = slerp_series(t_log, q_log, t_abs) if len(t_log) > 1 else np.repeat(q_log, len(t_abs), 0)
     flags = g.get("device_flags", np.zeros_like(t_log))
     idx = np.clip(np.searchsorted(t_log, t_abs), 0, len(t_log) - 1)
-    s = series.states
-    alpha = np.empty(len(t_abs))
-    beta = np.empty(len(t_abs))
-    for k in range(len(t_abs)):
-        alpha[k], beta[k] = gimbal_from_reported(q[k], int(flags[idx[k]]),
-                                                 heading_ned_of(s.R_wb[k]))
-    alpha = np.unwrap(alpha)
-    dt = np.gradient(series.t) if len(series.t) > 1 else np.ones(1)
-    alpha_dot = np.gradient(alpha) / dt if len(series.t) > 1 else np.zeros(1)
-    beta_dot = np.gradient(beta) / dt if len(series.t) > 1 else np.zeros(1)
-    alpha = np.remainder(alpha + np.pi, 2 * np.pi) - np.pi
-    states = StateBatch(s.p_b_w, s.R_wb, s.v_b_w, s.omega_b_b, alpha, beta, alpha_dot, beta_dot,
-                        s.lock_yaw)
+    states = reported_states(series.states, series.t, q, flags[idx])
     return dataclasses.replace(series, states=states, gimbal_source=f"{topic} (q, device_flags)")

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..checks.results import ensure_finite_rows
 from ..checks.values import rotation_from_quaternion
-from ..conventions import QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
+from ..conventions import HEAD_RESULT_FIELDS, QUATERNION_NORM_TOLERANCE, RESULT_FIELDS
 from ..errors import GimbalpinError, InputFileError, InvalidInputError, SingularityError
 from ..io.reading import MAX_CSV_BYTES, read_input_text, shown_path
 from ..io.writing import OutputFiles
@@ -55,12 +55,14 @@ __all__ = [
     "LOG_INVALID_COLUMN",
     "LOG_TIME_COLUMN",
     "POSITION_SOURCE_COLUMN",
+    "HEAD_RESULT_COLUMNS",
     "RESULT_COLUMNS",
     "STATE_COLUMNS",
     "FlightSeries",
     "geodetic_columns",
     "name_the_row",
     "read_states_csv",
+    "result_columns",
     "results_csv_text",
     "state_columns",
     "write_results_csv",
@@ -73,6 +75,13 @@ STATE_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "
 #: behind/outside flags (1.0 / 0.0), the stabilizer joint angles; named after the JSON keys of
 #: ``velocity --json`` (:data:`gimbalpin.conventions.RESULT_FIELDS`).
 RESULT_COLUMNS = tuple(c for cols in RESULT_FIELDS.values() for c in cols)
+#: A 3-axis head's: the head's joint angles in place of the stabilizer's (``head_yaw``, ...).
+HEAD_RESULT_COLUMNS = tuple(c for cols in HEAD_RESULT_FIELDS.values() for c in cols)
+
+
+def result_columns(results: dict[str, Any]) -> tuple[str, ...]:
+    """The results' columns: :data:`HEAD_RESULT_COLUMNS` for a head's, else RESULT_COLUMNS."""
+    return HEAD_RESULT_COLUMNS if "head_yaw" in results else RESULT_COLUMNS
 #: The column a replay adds: 1 where the log's validity flags mark the sample, else 0.
 LOG_INVALID_COLUMN = "log_invalid"
 _GIMBAL_COLUMNS = ("gimbal_yaw", "gimbal_pitch", "gimbal_yaw_rate", "gimbal_pitch_rate")
@@ -336,17 +345,18 @@ def results_csv_text(series: FlightSeries, results: dict[str, np.ndarray],
     """
     inputs = state_columns(series)
     behind = np.asarray(results["image_behind_camera"], dtype=float) == 1.0
-    ensure_finite_rows({c: results[c] for c in RESULT_COLUMNS}, inputs, series.row_label,
+    columns = result_columns(results)
+    ensure_finite_rows({c: results[c] for c in columns}, inputs, series.row_label,
                        undefined={c: behind for c in _BEHIND_UNDEFINED}, constants=constants)
     cols = {**inputs, **results}
-    names = list(STATE_COLUMNS) + list(RESULT_COLUMNS)
+    names = list(STATE_COLUMNS) + list(columns)
     if series.states.lock_yaw is not None:  # the held heading per sample reads back
         cols["lock_yaw"] = series.states.lock_yaw
         names.insert(len(STATE_COLUMNS), "lock_yaw")
     s = series.states
     head = [("gimbal_roll", s.gimbal_roll), ("gimbal_roll_rate", s.gimbal_roll_rate),
             ("gimbal_joints", np.asarray(s.gimbal_joints, dtype=float))]
-    at = names.index(RESULT_COLUMNS[0])
+    at = names.index(columns[0])
     for c, values in head:  # a 3-axis head's columns, where a state gives them
         if np.any(values):
             cols[c] = values

@@ -46,7 +46,6 @@ import numpy as np
 from ..checks.values import as_scalar
 from ..errors import InputFileError, InvalidInputError, RepairedLogWarning
 from ..io.reading import shown_path
-from ..state import StateBatch
 from .log_checks import (
     checked_times,
     finite_samples,
@@ -55,7 +54,7 @@ from .log_checks import (
     unit_quaternions,
     used_samples,
 )
-from .mavlink import gimbal_from_reported, heading_ned_of
+from .mavlink import reported_states
 from .mavlink_state import (
     ATTITUDE_TYPES,
     GIMBAL_TYPES,
@@ -323,15 +322,5 @@ def _with_gimbal(series: FlightSeries, name: str, t_g: np.ndarray, q_g: np.ndarr
     q_g = unit_quaternions(q_g, t_g, used_samples(t_g, t_abs), name.split()[0], series.source)
     q = slerp_series(t_g, q_g, t_abs) if len(t_g) > 1 else np.repeat(q_g, len(t_abs), 0)
     idx = np.clip(np.searchsorted(t_g, t_abs, side="right") - 1, 0, len(t_g) - 1)
-    s = series.states
-    alpha, beta = np.empty(len(t_abs)), np.empty(len(t_abs))
-    for k in range(len(t_abs)):
-        alpha[k], beta[k] = gimbal_from_reported(q[k], int(flags[idx[k]]),
-                                                 heading_ned_of(s.R_wb[k]))
-    alpha = np.unwrap(alpha)
-    n = len(t_abs)
-    rates = ((np.gradient(alpha, series.t), np.gradient(beta, series.t)) if n > 1 else
-             (np.zeros(1), np.zeros(1)))
-    alpha = np.remainder(alpha + np.pi, 2 * np.pi) - np.pi
-    states = StateBatch(s.p_b_w, s.R_wb, s.v_b_w, s.omega_b_b, alpha, beta, *rates, s.lock_yaw)
+    states = reported_states(series.states, series.t, q, flags[idx])
     return dataclasses.replace(series, states=states, gimbal_source=name)
