@@ -32,17 +32,20 @@ __all__ = ["BATCH_MODES", "HOT_CASES", "SMALL_SIZES", "case_batch", "case_points
 #: (rig variant, mode, target ratio to raw Pinocchio) of the hot path (issue 10's targets).
 HOT_CASES = (("default", "follow", 10.0), ("default", "lock", 30.0), ("default", "none", 30.0),
              ("pitch-roll", "follow", 30.0), ("rotated-stabilizer", "follow", 30.0),
-             ("mounted", "follow", 30.0), ("held-joint", "follow", 30.0))
+             ("mounted", "follow", 30.0), ("held-joint", "follow", 30.0),
+             ("head3", "follow", 15.0), ("head3", "lock", 15.0))  # (issue 18's targets)
 #: The modes of the batch case on the bundled rig.
 BATCH_MODES = ("follow", "lock", "none")
 #: The point counts of case (b) besides the suite's sizes: the fixed cost of a call.
 SMALL_SIZES = (1, 100)
 
 
-def _args(scen: list[Any]) -> list[tuple[Any, ...]]:
+def _args(scen: list[Any], head: bool = False) -> list[tuple[Any, ...]]:
+    """The hot path's arguments of each scenario (a 3-axis head's: its roll too)."""
     return [(s.state.p_b_w, s.state.R_wb, s.state.v_b_w, s.state.omega_b_b, s.state.gimbal_yaw,
              s.state.gimbal_pitch, s.state.gimbal_yaw_rate, s.state.gimbal_pitch_rate, s.p_i_w,
-             None, s.state.lock_yaw) for s in scen]
+             None, s.state.lock_yaw) + ((s.state.gimbal_roll, s.state.gimbal_roll_rate)
+                                        if head else ()) for s in scen]
 
 
 def _raw(rig: Rig, scen: list[Any]) -> Callable[[], None]:
@@ -68,7 +71,7 @@ def case_single(repeats: int, inner: int) -> list[dict[str, Any]]:
         rig = variant_rig(name, mode)
         scen = sample_scenarios(rig, 500, seed=0)
         pipe = Pipeline(rig)
-        args = _args(scen)
+        args = _args(scen, rig.head == "3-axis")
         for a, s in zip(args[:50], scen[:50], strict=True):
             m = camera_motion(rig, s.state)
             twist, pdot = pipe(*a)
@@ -143,18 +146,19 @@ def _batch_of(scen: list[Any], n: int) -> tuple[StateBatch, np.ndarray]:
     """N states cycling through the scenarios (as one batch), and their points."""
     base = StateBatch.from_states([s.state for s in scen])
     idx = np.arange(n) % len(scen)
-    lock = None if base.lock_yaw is None else base.lock_yaw[idx]
-    batch = StateBatch(base.p_b_w[idx], base.R_wb[idx], base.v_b_w[idx], base.omega_b_b[idx],
-                       base.gimbal_yaw[idx], base.gimbal_pitch[idx], base.gimbal_yaw_rate[idx],
-                       base.gimbal_pitch_rate[idx], lock)
+    batch = StateBatch._trusted(**{k: None if getattr(base, k) is None else getattr(base, k)[idx]
+                                   for k in StateBatch.__slots__})  # (checked: the scenarios')
     return batch, np.array([s.p_i_w for s in scen])[idx]
 
 
 def case_batch(n: int, repeats: int) -> list[dict]:
-    """(c) N states: batch vs raw Pinocchio and vs a loop of the hot path, per mode; (e) memory."""
+    """(c) N states: batch vs raw Pinocchio and vs a loop of the hot path; (e) memory.
+
+    Per mode of the bundled rig, and on the bundled 3-axis head (``head3``).
+    """
     out: list[dict] = []
-    for mode in BATCH_MODES:
-        rig = variant_rig("default", mode)
+    for mode in (*BATCH_MODES, "head3"):
+        rig = variant_rig("head3") if mode == "head3" else variant_rig("default", mode)
         scen = sample_scenarios(rig, 2000, seed=1)
         batch, P = _batch_of(scen, n)
         res = batch_motion(rig, batch, P, frames=("camera",))
@@ -165,7 +169,7 @@ def case_batch(n: int, repeats: int) -> list[dict]:
             check_equal(f"(c) batch point, {mode}", res.pdot_i_c[i],
                         point_velocity(m, scen[i].p_i_w))
         pipe = Pipeline(rig)
-        args = _args(scen)
+        args = _args(scen, mode == "head3")
         raw_one = _raw(rig, scen)
 
         def loop(args: list = args, pipe: Pipeline = pipe) -> None:
@@ -187,7 +191,8 @@ def case_batch(n: int, repeats: int) -> list[dict]:
              "what": f"{n} states, batch vs a loop of the hot path: {mode}",
              "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_loop * 1e6,
              "ratio": per_c / per_loop},
-            {"case": "c", "key": f"c-raw-{mode}", "n": n, "target": 0.1,
+            {"case": "c", "key": f"c-raw-{mode}", "n": n,
+             "target": 0.5 if mode == "head3" else 0.1,  # (issue 18's target for heads)
              "what": f"{n} states, batch vs raw Pinocchio per state: {mode}",
              "candidate_us_per_state": per_c * 1e6, "baseline_us_per_state": per_raw * 1e6,
              "ratio": per_c / per_raw},

@@ -6,7 +6,9 @@ No optional package is needed (the yourdfpy builder makes such rigs too; the tes
   two-cone levelling solve;
 * ``rotated-stabilizer``: a rotated and offset placement between the two stabilizer joints;
 * ``mounted``: the camera on a fixed mount (offset and rotated) on the gimbal pitch link;
-* ``held-joint``: an extra revolute joint (landing gear, a general axis) held at 0.7 rad.
+* ``held-joint``: an extra revolute joint (landing gear, a general axis) held at 0.7 rad;
+* ``head3``: the bundled 3-axis rig (``uav_head3.toml``: a yaw-roll-pitch head, no
+  stabilizer).
 """
 
 from __future__ import annotations
@@ -64,8 +66,12 @@ def _held() -> Rig:
     return Rig.from_urdf_string(t, settings=RigSettings(held={"gear": 0.7}), source="held-joint")
 
 
+def _head3() -> Rig:
+    return Rig.from_config(default_urdf_path().parent / "uav_head3.toml")
+
+
 VARIANTS = {"default": Rig.default, "pitch-roll": _pitch_roll, "rotated-stabilizer": _rotated,
-            "mounted": _mounted, "held-joint": _held}
+            "mounted": _mounted, "held-joint": _held, "head3": _head3}
 
 
 def variant_rig(name: str, mode: str = "follow") -> Rig:
