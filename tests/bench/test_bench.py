@@ -133,7 +133,8 @@ def test_met_is_the_ratio_within_its_threshold_boundary_included():
 
 def test_injected_timings_give_each_target_its_verdict(monkeypatch):
     """Case (a) with its timings replaced: every hot-path case at 20x raw Pinocchio misses
-    the bundled rig's 10x target and meets the 30x ones (HOT_CASES states them)."""
+    the bundled rig's 10x target and the 3-axis head's 15x ones, and meets the 30x ones
+    (HOT_CASES states them)."""
     from gimbalpin.bench import cases
     from gimbalpin.bench.runner import add_verdicts, format_targets
 
@@ -142,7 +143,7 @@ def test_injected_timings_give_each_target_its_verdict(monkeypatch):
     assert {r["key"]: r["met"] for r in rows} == {
         f"a-{n}-{m}": 20.0 <= t for n, m, t in HOT_CASES}
     text = format_targets({"results": rows})
-    assert "targets: 6 met, 1 missed" in text
+    assert "targets: 6 met, 3 missed" in text
     assert ("MISSED (a) one state, hot path vs raw Pinocchio twist call: default, follow: 20x, "
             "target <= 10x") in text
 
