@@ -173,3 +173,32 @@ def test_a_failed_link_ends_the_run_saying_why(rig):
     out = run_live(rig, _Unplugged(), TARGET, duration=5.0, say=said.append)
     assert out.error == "the link failed ([Errno 5] Input/output error)" and said == [out.error]
     assert out.seconds < 1.0 and out.commands == 0
+
+
+def test_live_commands_of_a_3_axis_head_equal_its_track():
+    """A 3-axis head live: each command as received equals the track's for the same state."""
+    from head3_rigs import bundled
+
+    rig = bundled()
+    port = free_udp_port()
+    link = open_link(f"udpin:127.0.0.1:{port}", 255, 190)
+    sim = Autopilot(port, 2.0)
+    sim.start()
+    try:
+        out = run_live(rig, link, TARGET, command_rate=10.0, stale=0.4, duration=1.8,
+                       stop=threading.Event(), say=lambda s: None, record=True)
+    finally:
+        sim.stop.set()
+        sim.join(5.0)
+        link.close()
+    assert sim.error is None
+    cmds = sim.of_type("GIMBAL_MANAGER_SET_ATTITUDE")
+    assert 8 <= len(cmds) == out.commands == len(out.sent)
+    times = [t for t, _, _ in out.sent]
+    series = FlightSeries(np.array(times) - times[0],
+                          gp.StateBatch.from_states([st for _, st, _ in out.sent]))
+    track = track_flight(rig, series, TARGET, command_rate=1e6)
+    for (_, msg), ref in zip(cmds, track.mavlink_commands("vehicle"), strict=True):
+        np.testing.assert_allclose(msg.q, ref.q, atol=1e-6)
+        np.testing.assert_allclose([msg.angular_velocity_x, msg.angular_velocity_y,
+                                    msg.angular_velocity_z], ref.angular_velocity, atol=1e-6)

@@ -51,6 +51,7 @@ from .mavlink_command import FLAGS, GimbalCommand, encode_set_attitude, gimbal_c
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
+    from ..sensor.aimed import AimResult
     from ..state import State
 
 __all__ = ["CONNECTION_PREFIXES", "DEFAULT_SOURCE", "LiveSummary", "is_connection",
@@ -238,7 +239,7 @@ class _Loop:
         self.hb_type = _MAV_TYPE_GCS if source[1] == DEFAULT_SOURCE[1] else _MAV_TYPE_ONBOARD
         self.next_hb = self.next_cmd = 0.0
         self.seq = self.last_serial = 0
-        self.previous: tuple[float, float] | None = None
+        self.previous: AimResult | None = None  # (either kind of head)
         self.last_cmd: GimbalCommand | None = None
         self.fresh, self.said_no_aim = True, False
 
@@ -314,9 +315,9 @@ def _read(link: Any, live: LiveState, wait: float) -> None:
 
 
 def _command(rig: Rig, state: State, tgt: np.ndarray, v: np.ndarray, frame: str,
-             previous: tuple[float, float] | None, last: GimbalCommand | None
+             previous: AimResult | None, last: GimbalCommand | None
              ) -> tuple[GimbalCommand | None, Any, bool]:
-    """(the command, its joint angles or None where held, clamped) or (None, why, False)."""
+    """(the command, its aim or None where held, clamped) or (None, why, False)."""
     try:
         a = aim(rig, state, tgt, v, previous=previous, clamp=True)
     except SingularityError as exc:
@@ -333,4 +334,4 @@ def _command(rig: Rig, state: State, tgt: np.ndarray, v: np.ndarray, frame: str,
         return None, " ".join(str(exc).split()), False
     if not all(math.isfinite(x) for x in cmd.q):
         return None, "a command that is not finite", False
-    return cmd, (a.joint_yaw, a.joint_pitch), not a.reachable
+    return cmd, a, not a.reachable
