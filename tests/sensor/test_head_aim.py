@@ -16,8 +16,7 @@ import pinocchio as pin
 import pytest
 
 import gimbalpin as gp
-from gimbalpin.errors import GimbalRateWarning, InvalidInputError, JointLimitError
-from gimbalpin.errors import SingularityError
+from gimbalpin.errors import GimbalRateWarning, InvalidInputError, JointLimitError, SingularityError
 from gimbalpin.sensor.aim import aim
 from head3_rigs import HEAD_RIGS, advanced, bundled, head_rig, random_state
 

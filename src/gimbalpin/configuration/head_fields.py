@@ -1,8 +1,9 @@
-"""Where a 2-axis rig meets a 3-axis head's state fields, and what a head cannot do yet.
+"""Where a 2-axis rig meets a 3-axis head's state fields, and a 2-axis gimbal's own concepts.
 
 A leaf of the configuration core (no import of the solvers): :func:`head_fields_refused` for
-the 2-axis solver and the compiled batch pass, :data:`NOT_YET` for the paths that do not take
-a head yet (the 3-axis solver, :class:`~.result.JointSolution`'s stabilizer angles).
+the 2-axis solver and the compiled batch pass, :data:`TWO_AXIS_ONLY` for a 2-axis gimbal's own
+concepts asked of a head (the 3-axis solver, :class:`~.result.JointSolution`'s stabilizer
+angles, the 2-axis aim's gimbal chain).
 """
 
 from __future__ import annotations
@@ -13,13 +14,13 @@ import numpy as np
 
 from ..errors import InvalidInputError
 
-__all__ = ["NOT_YET", "head_fields_refused"]
+__all__ = ["TWO_AXIS_ONLY", "head_fields_refused"]
 
-#: What the paths that do not take a 3-axis head yet say (the aim and what builds on it).
-NOT_YET = ("this needs a 2-axis gimbal on a stabilizer: the aim and what builds on it (track, "
-           "the MAVLink gimbal commands) and the results of replay and series (their stabilizer "
-           "columns) do not take a 3-axis head yet (velocity, check, locate, flow, view, "
-           "batch_motion and Pipeline do)")
+#: What the 2-axis gimbal's own concepts say on a 3-axis head (the stabilizer's angles, the
+#: split solve level -> gimbal, lock mode's yaw joint, the gimbal chain of the 2-axis aim).
+TWO_AXIS_ONLY = ("this is a 2-axis gimbal's (a stabilizer and two gimbal joints): a 3-axis head "
+                 "has no stabilizer, and its aim, track and results are its own "
+                 "(gimbalpin.sensor.head_aim, gimbalpin.flight.track_heads, the head_* columns)")
 
 
 def head_fields_refused(mode: str, roll: Any, roll_rate: Any, joints: Any,

@@ -30,7 +30,7 @@ from ..errors import JointLimitError, RigError, SingularityError
 from ..numerics import ARRAY, SCALAR, Numerics
 from ..state import State, StateBatch
 from .head3 import HEAD_LOCK_TOL, head_constants, solve_head, target_attitude
-from .head_fields import NOT_YET
+from .head_fields import TWO_AXIS_ONLY
 from .limits import LIMIT_TOL, beyond, clip_flag, pick
 from .lock import held_heading
 from .packing import joint_layout, pack_arrays
@@ -40,7 +40,7 @@ from .solver import ConfigurationSolver, RoleJoints, _picker, _rows
 if TYPE_CHECKING:
     from ..model.rig import RigModel
 
-__all__ = ["NOT_YET", "HeadSolver", "solver_for"]
+__all__ = ["TWO_AXIS_ONLY", "HeadSolver", "solver_for"]
 
 
 _named = tuple.__new__
@@ -194,15 +194,15 @@ class HeadSolver:
                                   index=None if offset is None else offset + i)
 
     # the 2-axis solver's split solve (stabilizer, then gimbal), which a head does not have
-    def _not_yet(self, *_: Any, **__: Any) -> Any:
-        raise RigError(NOT_YET)
+    def _two_axis_only(self, *_: Any, **__: Any) -> Any:
+        raise RigError(TWO_AXIS_ONLY)
 
-    level = gimbal = state_yaw = yaw_for_joint = level_batch = flip_margin = _not_yet
+    level = gimbal = state_yaw = yaw_for_joint = level_batch = flip_margin = _two_axis_only
 
     @property
     def rate_gain(self) -> tuple[float, float]:
-        """Not on a 3-axis head (:data:`NOT_YET`)."""
-        raise RigError(NOT_YET)
+        """Not on a 3-axis head (:data:`TWO_AXIS_ONLY`)."""
+        raise RigError(TWO_AXIS_ONLY)
 
     def lock_margin(self, state: State) -> float:
         """Distance of a state's commanded attitude from gimbal lock (unchecked).

@@ -48,7 +48,7 @@ class JointSolution:
         """(N, 2) [stabilizer_roll, stabilizer_pitch] joint angles [rad].
 
         Raises:
-            RigError: a 3-axis head (no stabilizer; :data:`~.head_solver.NOT_YET`).
+            RigError: a 3-axis head (no stabilizer; :data:`~.head_solver.TWO_AXIS_ONLY`).
         """
         return np.column_stack(self._stabilizer(self.angles))
 
@@ -61,9 +61,9 @@ class JointSolution:
     def _stabilizer(values: dict[str, np.ndarray]) -> list[np.ndarray]:
         if "stabilizer_roll" not in values:
             from ..errors import RigError
-            from .head_fields import NOT_YET
+            from .head_fields import TWO_AXIS_ONLY
 
-            raise RigError(NOT_YET)
+            raise RigError(TWO_AXIS_ONLY)
         return [values["stabilizer_roll"], values["stabilizer_pitch"]]
 
     @property

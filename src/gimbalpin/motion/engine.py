@@ -18,7 +18,7 @@ from functools import cached_property
 from typing import Any
 
 from ..configuration import ConfigurationSolver, HeadSolver, JointSolution, solver_for
-from ..configuration.head_solver import NOT_YET as _NOT_YET
+from ..configuration.head_solver import TWO_AXIS_ONLY as _TWO_AXIS_ONLY
 from ..errors import InvalidInputError, RigError
 from ..model.rig import RigModel
 from ..state import State, StateBatch
@@ -68,11 +68,11 @@ class Engine:
         """The gimbal's chain (:class:`~gimbalpin.motion.gimbal.GimbalChain`), on :attr:`data`.
 
         Raises:
-            RigError: on a 3-axis head (the aim, track and locate take 2-axis gimbals only,
-                for now).
+            RigError: on a 3-axis head (the 2-axis aim's chain; a head's aim is
+                :mod:`gimbalpin.sensor.head_aim`).
         """
         if self._rig.head == "3-axis":
-            raise RigError(_NOT_YET)
+            raise RigError(_TWO_AXIS_ONLY)
         return GimbalChain(self._rig, self.solver, self.data)
 
 
