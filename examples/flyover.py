@@ -7,7 +7,9 @@ following the commands, each two ways: angles only (held between commands) and a
 the feed-forward rates; the *ideal* gimbal turns as commanded, the *limited* one under the
 rig config's ``[gimbal.dynamics]`` (120 deg/s, 360 deg/s^2, tau 0.1 s, 50 ms latency). Prints
 the pixel errors and the time each axis was saturated, and writes OUT_DIR/flyover.png (needs
-``pip install "gimbalpin[plot]"``; OUT_DIR default: a new temporary folder).
+``pip install "gimbalpin[plot]"``; OUT_DIR default: a new temporary folder). Then the same
+for the bundled 3-axis head (``uav_head3.toml``), over the target and 3 m beside it: the head
+plans through the nadir by holding its yaw joint while the roll and pitch joints aim.
 
 Run:  python examples/flyover.py [OUT_DIR]
 """
@@ -35,13 +37,12 @@ def flyover() -> FlightSeries:
     return FlightSeries(t, gp.StateBatch(p_b_w, R_wb, [0.0, SPEED, 0.0]))
 
 
-def main(out_dir: Path) -> None:
-    rig = gp.Rig.default()
-    result = track_flight(rig, flyover(), [0.0, 0.0, 0.0])
+def report(title: str, result) -> None:
+    """Print a track's pixel errors (ideal, limited) and the time each axis was saturated."""
     s = result.summary()
-    print(f"flyover at {HEIGHT:g} m and {SPEED:g} m/s: {s['samples']} samples, "
-          f"{s['commands']} commands; nadir plan {s['nadir']['plans'] or 'none'}, fastest "
-          f"command yaw {s['nadir']['max_joint_rate']['gimbal_yaw']:.3g} rad/s")
+    print(f"{title}: {s['samples']} samples, {s['commands']} commands; nadir plan "
+          f"{s['nadir']['plans'] or 'none'}, fastest command yaw "
+          f"{s['nadir']['max_joint_rate']['gimbal_yaw']:.3g} rad/s")
     for name in STRATEGIES:
         ideal, lim = s["pixel_error_ideal"][name], s["pixel_error"][name]
         sat = s["saturation"][name]
@@ -49,6 +50,16 @@ def main(out_dir: Path) -> None:
               f"px (median {lim['median']:.3f}); saturated: " + ", ".join(
                   f"{role} {v['rate_limited_s']:.2f} s rate, {v['acceleration_limited_s']:.2f}"
                   " s acceleration" for role, v in sat.items()))
+
+
+def main(out_dir: Path) -> None:
+    rig = gp.Rig.default()
+    result = track_flight(rig, flyover(), [0.0, 0.0, 0.0])
+    report(f"flyover at {HEIGHT:g} m and {SPEED:g} m/s, the bundled 2-axis rig", result)
+    head = gp.Rig.from_config(Path(gp.__file__).parent / "urdf" / "uav_head3.toml")
+    for east in (0.0, 3.0):  # the bundled 3-axis head, over the target and 3 m beside it
+        report(f"the bundled 3-axis head, {east:g} m beside the target",
+               track_flight(head, flyover(), [east, 0.0, 0.0]))
     out_dir.mkdir(parents=True, exist_ok=True)
     png = plot_tracking(result, out_dir / "flyover.png",
                         title=f"flyover at {HEIGHT:g} m, {SPEED:g} m/s: ideal (dotted) vs "
