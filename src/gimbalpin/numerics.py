@@ -26,7 +26,7 @@ class Numerics:
     """The functions that differ between floats and arrays.
 
     Attributes:
-        sqrt, atan2, abs: the elementwise functions.
+        sqrt, atan2, abs, cos, sin: the elementwise functions.
         where: ``where(cond, a, b)``: a where cond is true, else b.
         rint: round half to even.
         isnan: true where NaN.
@@ -38,6 +38,8 @@ class Numerics:
     sqrt: Callable[[Any], Any]
     atan2: Callable[[Any, Any], Any]
     abs: Callable[[Any], Any]
+    cos: Callable[[Any], Any]
+    sin: Callable[[Any], Any]
     where: Callable[[Any, Any, Any], Any]
     rint: Callable[[Any], Any]
     isnan: Callable[[Any], Any]
@@ -62,7 +64,9 @@ def _clip_scalar(x: Any, lo: Any, hi: Any) -> Any:
     return min(max(x, lo), hi)
 
 
-SCALAR = Numerics(sqrt=math.sqrt, atan2=math.atan2, abs=abs, where=_where_scalar, rint=round,
-                 isnan=math.isnan, clip=_clip_scalar, first_true=_first_scalar)
-ARRAY = Numerics(sqrt=np.sqrt, atan2=np.arctan2, abs=np.abs, where=np.where, rint=np.rint,
-                isnan=np.isnan, clip=np.clip, first_true=_first_array)
+SCALAR = Numerics(sqrt=math.sqrt, atan2=math.atan2, abs=abs, cos=math.cos, sin=math.sin,
+                 where=_where_scalar, rint=round, isnan=math.isnan, clip=_clip_scalar,
+                 first_true=_first_scalar)
+ARRAY = Numerics(sqrt=np.sqrt, atan2=np.arctan2, abs=np.abs, cos=np.cos, sin=np.sin,
+                where=np.where, rint=np.rint, isnan=np.isnan, clip=np.clip,
+                first_true=_first_array)

@@ -32,24 +32,22 @@ R_WC = R_WB A1 Rot(a1, q1) A2 Rot(a2, q2) A3 Rot(a3, q3) A4, joint 1 the outer o
 
 from __future__ import annotations
 
-import math
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..model.head import HeadGeometry
-from ..numerics import ARRAY, Numerics
+from ..numerics import Numerics
 from ..vectors import dot
 from .subproblems import angle_about, two_cones
 
-__all__ = ["HEAD_LOCK_TOL", "HeadConstants", "HeadSolution", "head_constants", "solve_head",
-           "target_attitude"]
+__all__ = ["HEAD_LOCK_TOL", "HeadConstants", "HeadSolution", "head_constants", "refused",
+           "solve_head", "target_attitude"]
 
 #: Smallest accepted |a1 x t| (gimbal lock), |det| of the rates' system and |horizontal part
 #: of the body's x axis| (follow mode's heading): the middle joint of an orthogonal head
 #: within 5.7e-5 deg of +-90 deg is refused.
 HEAD_LOCK_TOL = 1e-6
-_named = tuple.__new__
 
 
 class HeadConstants(NamedTuple):
@@ -127,11 +125,16 @@ def head_constants(g: HeadGeometry) -> HeadConstants:
 
 
 def _mv(m: Any, v: Any) -> tuple[Any, Any, Any]:
-    """A row-major 9-tuple (or 3 rows) times a 3-vector of components."""
-    if len(m) == 3:
-        m = (*m[0], *m[1], *m[2])
+    """A row-major 9-tuple times a 3-vector of components."""
     return (m[0] * v[0] + m[1] * v[1] + m[2] * v[2], m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
             m[6] * v[0] + m[7] * v[1] + m[8] * v[2])
+
+
+def _mrv(m: Any, v: Any) -> tuple[Any, Any, Any]:
+    """3 rows times a 3-vector."""
+    (m0, m1, m2), (m3, m4, m5), (m6, m7, m8) = m
+    return (m0 * v[0] + m1 * v[1] + m2 * v[2], m3 * v[0] + m4 * v[1] + m5 * v[2],
+            m6 * v[0] + m7 * v[1] + m8 * v[2])
 
 
 def _mtv(m: Any, v: Any) -> tuple[Any, Any, Any]:
@@ -171,7 +174,7 @@ def target_attitude(R: Any, omega_b_b: Any, yaw: Any, pitch: Any, roll: Any, yaw
         held: None in follow mode (psi from the body's heading), else the held heading [rad].
         xp: the numerics.
     """
-    cos, sin = (np.cos, np.sin) if xp is ARRAY else (math.cos, math.sin)
+    cos, sin = xp.cos, xp.sin
     cy, sy, ct, st, cr, sr = cos(yaw), sin(yaw), cos(pitch), sin(pitch), cos(roll), sin(roll)
     (r00, r01, r02), (r10, r11, r12), _ = R
     if held is None:  # follow: psi = the body's heading + yaw
@@ -199,7 +202,7 @@ def _branch(k: HeadConstants, c: Any, t: Any, M: Any, xp: Numerics) -> tuple[Any
     q2, c2, s2 = angle_about(k.b, k.u, c, xp)
     q1, c1, s1 = angle_about(k.a, c, t, xp)
     # q3: Rot(a3, q3) e3 = A3^T Rot(a2, -q2) A2^T Rot(a1, -q1) M e3
-    v = _rot(k.a, c1, -s1, _mv(M, k.e3))
+    v = _rot(k.a, c1, -s1, _mrv(M, k.e3))
     v = _mv(k.A3T, _rot(k.a2, c2, -s2, _mv(k.A2T, v)))
     q3, _, _ = angle_about(k.a3, k.e3, v, xp)
     return q1, q2, q3, c1, s1
@@ -217,10 +220,18 @@ def _m(k: HeadConstants, R: Any, Rc: Any) -> tuple[tuple[Any, ...], ...]:
           r02 * c02 + r12 * c12 + r22 * c22))
     if k.plain:
         return X
-    cols = [_mv(k.A1T, (X[0][j], X[1][j], X[2][j])) for j in range(3)]  # of A1^T X
-    A4T = k.A4T
-    return tuple(tuple(cols[0][i] * A4T[j] + cols[1][i] * A4T[3 + j] + cols[2][i] * A4T[6 + j]
-                       for j in range(3)) for i in range(3))
+    # the columns of Y = A1^T X, then M = Y A4^T row by row
+    (x00, x01, x02), (x10, x11, x12), (x20, x21, x22) = X
+    y0, y1, y2 = (_mv(k.A1T, (x00, x10, x20)), _mv(k.A1T, (x01, x11, x21)),
+                  _mv(k.A1T, (x02, x12, x22)))
+    return (_row(y0[0], y1[0], y2[0], k.A4T), _row(y0[1], y1[1], y2[1], k.A4T),
+            _row(y0[2], y1[2], y2[2], k.A4T))
+
+
+def _row(x0: Any, x1: Any, x2: Any, m: Any) -> tuple[Any, Any, Any]:
+    """The row vector (x0, x1, x2) times a row-major 9-tuple."""
+    return (x0 * m[0] + x1 * m[3] + x2 * m[6], x0 * m[1] + x1 * m[4] + x2 * m[7],
+            x0 * m[2] + x1 * m[5] + x2 * m[8])
 
 
 def solve_head(k: HeadConstants, R: Any, omega_b_b: Any, Rc: Any, omega_c_w: Any,
@@ -253,13 +264,17 @@ def solve_head(k: HeadConstants, R: Any, omega_b_b: Any, Rc: Any, omega_c_w: Any
                                                                          cb), (m00, m10, m20)
         gamma2 = 0.0
     else:
-        t = _mv(M, k.a3)
+        t = _mrv(M, k.a3)
         c0, n, gamma2 = two_cones(k.a, k.b, dot(k.a, t), k.bu)
         gamma = xp.sqrt(xp.where(gamma2 > 0.0, gamma2, 0.0))
-        p = _branch(k, tuple(c0[i] + gamma * n[i] for i in range(3)), t, M, xp)
-        q = _branch(k, tuple(c0[i] - gamma * n[i] for i in range(3)), t, M, xp)
+        p = _branch(k, (c0[0] + gamma * n[0], c0[1] + gamma * n[1], c0[2] + gamma * n[2]), t,
+                    M, xp)
+        q = _branch(k, (c0[0] - gamma * n[0], c0[1] - gamma * n[1], c0[2] - gamma * n[2]), t,
+                    M, xp)
         first = xp.abs(p[1]) <= xp.abs(q[1])
-        q1, q2, q3, c1, s1 = (xp.where(first, x, y) for x, y in zip(p, q, strict=True))
+        q1, q2, q3 = xp.where(first, p[0], q[0]), xp.where(first, p[1], q[1]), xp.where(
+            first, p[2], q[2])
+        c1, s1 = xp.where(first, p[3], q[3]), xp.where(first, p[4], q[4])
     # rates, in joint 1's parent frame: a1, a2 = Rot(a1, q1) b, a3 = t; Cramer's rule on
     # [a1 a2 a3] rates = A1^T (R^T omega_C - omega_B)
     e0, e1, e2 = _mtv(R, omega_c_w)
@@ -279,4 +294,16 @@ def solve_head(k: HeadConstants, R: Any, omega_b_b: Any, Rc: Any, omega_c_w: Any
              (a0 * z0 + a1 * z1 + a2 * z2) / ds)
     l0, l1, l2 = a1 * t2 - a2 * t1, a2 * t0 - a0 * t2, a0 * t1 - a1 * t0  # a1 x t
     lock = xp.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
-    return _named(HeadSolution, ((q1, q2, q3), rates, lock, det, 1.0, gamma2 >= -1e-9))
+    return HeadSolution((q1, q2, q3), rates, lock, det, 1.0, gamma2 >= -1e-9)
+
+
+def refused(sol: HeadSolution, heading: Any, given: Any, xp: Numerics) -> Any:
+    """True where a state's solve is refused (module docstring, "Gimbal lock").
+
+    |lock| or |det| below :data:`HEAD_LOCK_TOL`, a heading measure below it, or an attitude
+    out of reach; never where ``given`` (the state's gimbal fields are the joints' own).
+    ``sol``: :func:`solve_head`'s; ``heading``: :func:`target_attitude`'s measure.
+    """
+    bad = ((xp.abs(sol.lock) < HEAD_LOCK_TOL) | (xp.abs(sol.det) < HEAD_LOCK_TOL)
+           | (heading < HEAD_LOCK_TOL))
+    return xp.where(given, False, xp.where(sol.reach, bad, True))

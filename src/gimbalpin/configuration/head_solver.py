@@ -29,7 +29,7 @@ from ..conventions import HEAD3_ROLES, STATE_FIELDS
 from ..errors import JointLimitError, RigError, SingularityError
 from ..numerics import ARRAY, SCALAR, Numerics
 from ..state import State, StateBatch
-from .head3 import HEAD_LOCK_TOL, head_constants, solve_head, target_attitude
+from .head3 import HEAD_LOCK_TOL, HeadSolution, head_constants, refused, solve_head, target_attitude
 from .head_fields import NOT_YET
 from .limits import LIMIT_TOL, beyond, clip_flag, pick
 from .lock import held_heading
@@ -80,8 +80,10 @@ class HeadSolver:
         self.order = g.label
         #: Position in HEAD3_ROLES of the chain's joints, outer first.
         self._chain = tuple(HEAD3_ROLES.index(r) for r in g.order)
-        #: The chain's (outer, middle, inner) values -> the HEAD3_ROLES order.
-        self._pick = itemgetter(*(g.order.index(r) for r in HEAD3_ROLES))
+        #: The chain's (outer, middle, inner) values -> the HEAD3_ROLES order: the position
+        #: in the chain of each role's joint.
+        self.chain_index = tuple(g.order.index(r) for r in HEAD3_ROLES)
+        self._pick = itemgetter(*self.chain_index)
         self.constants = head_constants(g)
 
     def __repr__(self) -> str:
@@ -127,7 +129,7 @@ class HeadSolver:
             sol = solve_head(self.constants, R, omega_b_b, Rc, w, xp)
             if xp is not SCALAR or not (sol.lock >= HEAD_LOCK_TOL and h >= HEAD_LOCK_TOL
                                         and abs(sol.det) >= HEAD_LOCK_TOL and sol.reach):
-                self._check_singular(sol.lock, sol.det, h, sol.reach, given, xp, offset)
+                self._check_singular(sol, h, given, xp, offset)
             pick3 = self._pick
             angles_, rates_ = pick3(sol.q), pick3(sol.rates)
             if xp is SCALAR:
@@ -150,13 +152,12 @@ class HeadSolver:
             angles, clamped = tuple(o[0] for o in out), tuple(o[1] for o in out)
         return _named(RoleJoints, (angles, rates, (), clamped))
 
-    def _check_singular(self, lock: Any, det: Any, heading: Any, reach: Any, given: Any,
-                        xp: Numerics, offset: int | None) -> None:
-        bad = ((xp.abs(lock) < HEAD_LOCK_TOL) | (xp.abs(det) < HEAD_LOCK_TOL)
-               | (heading < HEAD_LOCK_TOL) | ~np.asarray(reach)) & ~np.asarray(given)
-        i = xp.first_true(bad)
+    def _check_singular(self, sol: HeadSolution, heading: Any, given: Any, xp: Numerics,
+                        offset: int | None) -> None:
+        i = xp.first_true(refused(sol, heading, given, xp))
         if i is None:
             return
+        lock, det, reach = sol.lock, sol.det, sol.reach
         at = None if offset is None else i
         index = None if offset is None else offset + i
         if not bool(pick(reach, at)):

@@ -35,16 +35,16 @@ from numba.core.imputils import lower_constant
 from numba.extending import models, overload_method, register_model, typeof_impl
 
 from .. import vectors
-from ..configuration import levelling, limits, lock, subproblems
+from ..configuration import head3, levelling, limits, lock, subproblems
 from ._numba import _kernel
-from ._numba_chain import _ROWS, CH, _add_joints, _frame, _place, _points, _sincos, _turn, plain
+from ._numba_chain import _ROWS, CH, chunk_out, load_body
 from ._numba_math import atan2
-from ._numba_store import NT_MIN, fence, put, put_nt
+from ._numba_store import NT_MIN, fence
 
 __all__ = ["XP", "NumbaIRAssumptionWarning", "batch_pass"]
 
 #: The modules whose functions :func:`_twin` compiles when a compiled function calls them.
-_CORE = {m.__name__ for m in (levelling, limits, lock, subproblems, vectors)}
+_CORE = {m.__name__ for m in (head3, levelling, limits, lock, subproblems, vectors)}
 _TWINS: dict[Callable[..., Any], Any] = {}
 
 
@@ -76,9 +76,17 @@ def _numerics_constant(context: Any, builder: Any, ty: Any, pyval: Any) -> Any:
     return context.get_dummy_value()
 
 
-@overload_method(_NumericsType, "sqrt", inline="always")
-def _sqrt(self, x):  # noqa: D103
-    return lambda self, x: math.sqrt(x)
+def _unary(fn: Callable[[Any], Any]) -> Callable[..., Any]:
+    """The overload of a method of one float: ``fn`` itself, inlined where it is called."""
+    def typer(self, x):  # noqa: ANN001, ANN202
+        return lambda self, x: fn(x)
+
+    return typer
+
+
+for _name, _fn in (("sqrt", math.sqrt), ("abs", abs), ("cos", math.cos), ("sin", math.sin),
+                   ("rint", np.rint), ("isnan", math.isnan)):
+    overload_method(_NumericsType, _name, inline="always")(_unary(_fn))
 
 
 @overload_method(_NumericsType, "atan2", inline="always")
@@ -86,24 +94,9 @@ def _atan2(self, y, x):  # noqa: D103
     return lambda self, y, x: atan2(y, x)
 
 
-@overload_method(_NumericsType, "abs", inline="always")
-def _abs(self, x):  # noqa: D103
-    return lambda self, x: abs(x)
-
-
 @overload_method(_NumericsType, "where", inline="always")
 def _where(self, c, a, b):  # noqa: D103
     return lambda self, c, a, b: a if c else b
-
-
-@overload_method(_NumericsType, "rint", inline="always")
-def _rint(self, x):  # noqa: D103
-    return lambda self, x: np.rint(x)
-
-
-@overload_method(_NumericsType, "isnan", inline="always")
-def _isnan(self, x):  # noqa: D103
-    return lambda self, x: math.isnan(x)
 
 
 @overload_method(_NumericsType, "clip", inline="always")
@@ -139,8 +132,6 @@ _clip_flag = _twin(limits.clip_flag)
 #: Modes and policies as the kernel's integers.
 FOLLOW, LOCK, NONE = 0, 1, 2
 RAISE, CLAMP, IGNORE = 0, 1, 2
-#: The largest finite float: ``not abs(x) <= _FMAX`` where x is NaN or infinite.
-_FMAX = 1.7976931348623157e308
 
 
 #: Rows of the chunk's state buffer Z (each CH numbers): the body (rows 0-17, as a chain
@@ -239,14 +230,6 @@ def _joints(Z, m, mode, roll_outer, lk, lim, policy):  # noqa: D417
         _joint(Z, k, lock, roll_outer, lk, lim, check, clip)
 
 
-@njit(inline="always")
-def _put(dst, start, src, o, m, nt):  # noqa: D103 - a chunk's row into the result (._numba_store)
-    if nt:
-        put_nt(dst, start, src, o, m)
-    else:
-        put(dst, start, src, o, m)
-
-
 @_kernel(nogil=True, fastmath={"contract"})
 def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, mode, note, K,
                roll_outer, lk, lim, policy, parent, Rs, ts, role, axis, fparent, fR, ft,
@@ -274,26 +257,15 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
     S = parent.shape[0]
     buf = np.empty((S + 2) * _ROWS * CH)  # steps 0..S-1, a frame (S), a placement (S + 1)
     Z = np.empty(_ZROWS * CH)  # the chunk's states (rows: _GIM ..), its body the first 18
-    body = Z[:_ROWS * CH]
-    trig = Z[_TRIG * CH:(_TRIG + 12) * CH]
-    fb = buf[S * _ROWS * CH:(S + 1) * _ROWS * CH]
-    tmp = buf[(S + 1) * _ROWS * CH:]
     has_lock = lock_yaw.shape[0] > 0
     nt = n >= NT_MIN  # a result larger than the caches: written past them (._numba_store)
     pts = np.empty(6 * CH)  # the chunk's points (PC's, then PV's), copied like the frames
-    odd_p = odd_v = False
+    chain = (parent, Rs, ts, role, axis, fparent, fR, ft, support)
+    frames = (RT, P, W, V)
+    odd = 0
     for c0 in range(0, n, CH):
         m = min(CH, n - c0)
-        for k in range(m):
-            g = c0 + k
-            wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
-            for i in range(3):
-                r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
-                body[3 * i * CH + k], body[(3 * i + 1) * CH + k] = r0, r1
-                body[(3 * i + 2) * CH + k] = r2
-                body[(9 + i) * CH + k] = p_b[g, i]
-                body[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
-                body[(15 + i) * CH + k] = v_b[g, i]
+        load_body(R_wb, p_b, v_b, w_b, Z, c0, m)
         for k in range(m):
             g = c0 + k
             Z[_GIM * CH + k], Z[(_GIM + 1) * CH + k] = yaw[g], pitch[g]
@@ -304,68 +276,12 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
         if mode != NONE:
             _level(Z, m, note, K)
         _joints(Z, m, mode, roll_outer, lk, lim, policy)
-        fails = 0.0
-        for k in range(m):
-            fails += Z[_FAIL * CH + k]
-        if fails > 0.0:
-            for k in range(m):
-                if Z[_FAIL * CH + k] != 0.0:
-                    return c0 + k
-        for r in range(Q.shape[0]):  # (its first rows: the others are inputs, run_batch)
-            _put(Q[r], c0, Z, (_Q + r) * CH, m, nt)
-        for r in range(QD.shape[0]):
-            _put(QD[r], c0, Z, (_TRIG + 8 + r) * CH, m, nt)
-        if policy == CLAMP:  # (else CL stays all False, as the caller allocated it)
-            for r in range(2):
-                cl = CL[r]
-                for k in range(m):
-                    cl[c0 + k] = Z[(_CLAMP + r) * CH + k] != 0.0
-        for r in range(2, 4):
-            _sincos(Z[(_Q + r) * CH:(_Q + r) * CH + m], m, trig[2 * r * CH:(2 * r + 1) * CH],
-                    trig[(2 * r + 1) * CH:(2 * r + 2) * CH])
-        for s in range(S):
-            src = buf[parent[s] * _ROWS * CH:(parent[s] + 1) * _ROWS * CH] if parent[s] >= 0 \
-                else body
-            dst = buf[s * _ROWS * CH:(s + 1) * _ROWS * CH]
-            r = role[s]
-            if r < 0:  # a held joint: its placement only
-                _place(src, dst, m, Rs[s], ts[s])
-                continue
-            if not plain(Rs[s], ts[s]):  # (the identity, three of the bundled rig's four: none)
-                _place(src, tmp, m, Rs[s], ts[s])
-                src = tmp
-            _turn(src, dst, trig[2 * r * CH:(2 * r + 1) * CH],
-                  trig[(2 * r + 1) * CH:(2 * r + 2) * CH], m, axis[s])
-        for f in range(fparent.shape[0]):
-            slot = want[f]
-            if slot < 0:
-                continue
-            a = fparent[f]
-            _frame(buf[a * _ROWS * CH:(a + 1) * _ROWS * CH] if a >= 0 else body, body, fb, m,
-                   fR[f], ft[f])
-            js = [s for s in range(S) if role[s] >= 0 and support[f, role[s]]]
-            for j in range(0, len(js), 2):  # its joints' twists, two in a pass, in step order
-                sa, sb = js[j], js[min(j + 1, len(js) - 1)]
-                _add_joints(fb, buf[sa * _ROWS * CH:(sa + 1) * _ROWS * CH],
-                            trig[(8 + role[sa]) * CH:(9 + role[sa]) * CH],
-                            buf[sb * _ROWS * CH:(sb + 1) * _ROWS * CH],
-                            trig[(8 + role[sb]) * CH:(9 + role[sb]) * CH], m, j + 1 < len(js))
-            for i in range(3):
-                for c in range(3):
-                    _put(RT[slot, c, i], c0, fb, (3 * i + c) * CH, m, nt)
-                _put(P[slot, i], c0, fb, (9 + i) * CH, m, nt)
-                _put(W[slot, i], c0, fb, (12 + i) * CH, m, nt)
-                _put(V[slot, i], c0, fb, (15 + i) * CH, m, nt)
-            if f == 1 and x.shape[0] > 0:  # the camera's points: eq. (14), (18)
-                e = c0 + m
-                xs = x[3 * c0:3 * e] if x.shape[0] > 3 else x
-                us = u[3 * c0:3 * e] if u.shape[0] > 3 else u
-                _points(fb, xs, us, pts[:3 * m], pts[3 * CH:3 * CH + 3 * m], m)
-                for k in range(3 * m):  # a NaN or an infinity in them (the caller says which)
-                    odd_p |= not abs(pts[k]) <= _FMAX
-                for k in range(3 * m):
-                    odd_v |= not abs(pts[3 * CH + k]) <= _FMAX
-                _put(PC, 3 * c0, pts, 0, 3 * m, nt)
-                _put(PV, 3 * c0, pts, 3 * CH, 3 * m, nt)
+        # Q, QD: their first rows (the others are inputs, run_batch); the gimbal's trig
+        bad, flags = chunk_out(Z, (_FAIL, _Q, _TRIG, _CLAMP), (2, 4), c0, m, nt,
+                               policy == CLAMP, buf, chain, want, x, u, Q, QD, CL, frames, PC,
+                               PV, pts)
+        if bad >= 0:
+            return bad
+        odd |= flags
     fence()
-    return -1 - (1 if odd_p else 0) - (2 if odd_v else 0)
+    return -1 - odd

@@ -22,7 +22,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["CH"]
+from ._numba_store import put, put_nt
+
+__all__ = ["CH", "chunk_out", "load_body"]
 
 #: States per chunk: 264 states x 18 rows of float64 (37 KiB per buffer) stay in cache. Not a
 #: power of two: rows 2112 bytes (33 cache lines) apart do not share their addresses' low 12
@@ -33,6 +35,8 @@ _ROWS = 18
 _OPT = {"nogil": True, "fastmath": {"contract"}}
 #: |x| beyond which :func:`_sincos` calls libm (its reduction by pi/2 is exact below 2^20).
 _SINCOS_MAX = 1.0e5
+#: The largest finite float: ``not abs(x) <= _FMAX`` where x is NaN or infinite.
+_FMAX = 1.7976931348623157e308
 
 
 @njit(**_OPT)
@@ -220,3 +224,163 @@ def _points(fb, x, u, pc, pv, m):  # noqa: D417
         pv[o] = fb[k] * r0 + fb[3 * CH + k] * r1 + fb[6 * CH + k] * r2
         pv[o + 1] = fb[CH + k] * r0 + fb[4 * CH + k] * r1 + fb[7 * CH + k] * r2
         pv[o + 2] = fb[2 * CH + k] * r0 + fb[5 * CH + k] * r1 + fb[8 * CH + k] * r2
+
+
+@njit(inline="always")
+def _put(dst, start, src, o, m, nt):  # noqa: D103 - a chunk's row into the result (._numba_store)
+    if nt:
+        put_nt(dst, start, src, o, m)
+    else:
+        put(dst, start, src, o, m)
+
+
+@njit(nogil=True)
+def first_fail(Z, row, m):  # noqa: D417
+    """The first k < m with Z[row * CH + k] != 0 (a state failing a check), else -1."""
+    fails = 0.0
+    for k in range(m):  # (a sum, vectorised: the common case has none)
+        fails += Z[row * CH + k]
+    if fails > 0.0:
+        for k in range(m):
+            if Z[row * CH + k] != 0.0:
+                return k
+    return -1
+
+
+@njit(nogil=True)
+def rows_out(dst, c0, Z, row, m, nt):  # noqa: D417
+    """dst[r, c0:c0 + m] = the chunk's row ``row + r`` of Z, for each row r of dst (2-D)."""
+    for r in range(dst.shape[0]):
+        _put(dst[r], c0, Z, (row + r) * CH, m, nt)
+
+
+@njit(nogil=True)
+def flags_out(dst, c0, Z, row, m):  # noqa: D417
+    """dst[r, c0:c0 + m] = (the chunk's row ``row + r`` of Z != 0), for each row r of dst."""
+    for r in range(dst.shape[0]):
+        d = dst[r]
+        for k in range(m):
+            d[c0 + k] = Z[(row + r) * CH + k] != 0.0
+
+
+@njit(nogil=True)
+def joints_out(Z, c0, m, nt, Q, QD, CL, clamp, rows, r0, r1):  # noqa: D417
+    """A chunk's role joints into the results, and the chain's trig rows of roles r0 .. r1 - 1.
+
+    rows = (angles, trig, clamp flags): Z's first rows of the role joints' angles, of the
+    chain's trig rows (cos, sin of role r at 2r, 2r + 1, its rate at 8 + r) and of the clamp
+    flags. Q, QD take their first rows (rows_out), CL the flags where ``clamp`` (else it stays
+    as the caller allocated it); cos and sin of the roles r0 .. r1 - 1 come from their angles
+    (:func:`_sincos`).
+    """
+    q_row, t_row, c_row = rows
+    rows_out(Q, c0, Z, q_row, m, nt)
+    rows_out(QD, c0, Z, t_row + 8, m, nt)
+    if clamp:
+        flags_out(CL, c0, Z, c_row, m)
+    for r in range(r0, r1):
+        t = (t_row + 2 * r) * CH
+        _sincos(Z[(q_row + r) * CH:(q_row + r) * CH + m], m, Z[t:t + CH], Z[t + CH:t + 2 * CH])
+
+
+@njit(nogil=True)
+def chunk_out(Z, rows, roles, c0, m, nt, clamp, buf, chain, want, x, u, Q, QD, CL, frames, PC,
+              PV, pts):  # noqa: D417
+    """A chunk's results once its core ran: (the first failing state's index or -1, flags).
+
+    Z: the chunk's state buffer, its body the first 18 rows; rows = (verdict, angles, trig,
+    clamp flags): Z's rows of the core's verdict and first rows of the others
+    (:func:`joints_out`); roles = (r0, r1): the roles whose cos and sin come from their
+    angles. Where a state fails (verdict not 0) nothing is written; else the joints
+    (:func:`joints_out`) and the chain (:func:`walk`, chain = the chain's arrays from parent
+    to support, frames = (RT, P, W, V)), and flags is :func:`walk`'s.
+    """
+    bad = first_fail(Z, rows[0], m)
+    if bad >= 0:
+        return c0 + bad, 0
+    joints_out(Z, c0, m, nt, Q, QD, CL, clamp, rows[1:], roles[0], roles[1])
+    parent, Rs, ts, role, axis, fparent, fR, ft, support = chain
+    RT, P, W, V = frames
+    t = rows[2] * CH
+    return -1, walk(Z[:_ROWS * CH], Z[t:t + 12 * CH], buf, c0, m, nt, parent, Rs, ts, role,
+                    axis, fparent, fR, ft, support, want, x, u, RT, P, W, V, PC, PV, pts)
+
+
+@njit(nogil=True)
+def load_body(R_wb, p_b, v_b, w_b, Z, c0, m):  # noqa: D417
+    """Z's first 18 rows: the body of states c0 .. c0 + m - 1.
+
+    (R_WB row-major, p_B, omega_B in W, v_B: a chain step's rows.)
+    """
+    for k in range(m):
+        g = c0 + k
+        wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
+        for i in range(3):
+            r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
+            Z[3 * i * CH + k], Z[(3 * i + 1) * CH + k] = r0, r1
+            Z[(3 * i + 2) * CH + k] = r2
+            Z[(9 + i) * CH + k] = p_b[g, i]
+            Z[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
+            Z[(15 + i) * CH + k] = v_b[g, i]
+
+
+@njit(nogil=True, fastmath={"contract"})
+def walk(body, trig, buf, c0, m, nt, parent, Rs, ts, role, axis, fparent, fR, ft, support,
+         want, x, u, RT, P, W, V, PC, PV, pts):  # noqa: D417
+    """The chain across a chunk of m states (c0 its first), its frames and points written out.
+
+    body: the chunk's body rows; trig: its role joints' rows (cos, sin of role r at rows 2r,
+    2r + 1, its rate at row 8 + r); buf: (S + 2) x 18 rows, the steps', a frame's and a
+    placement's. The chain's arrays, want, x, u and the outputs as
+    :func:`gimbalpin.motion._numba_batch.batch_pass` takes them; pts 6 CH numbers (the points'
+    rows). Returns 1 | 2 where a point's position | velocity in C is not finite, else 0.
+    """
+    S = parent.shape[0]
+    fb = buf[S * _ROWS * CH:(S + 1) * _ROWS * CH]
+    tmp = buf[(S + 1) * _ROWS * CH:]
+    odd_p = odd_v = False
+    for s in range(S):
+        src = buf[parent[s] * _ROWS * CH:(parent[s] + 1) * _ROWS * CH] if parent[s] >= 0 \
+            else body
+        dst = buf[s * _ROWS * CH:(s + 1) * _ROWS * CH]
+        r = role[s]
+        if r < 0:  # a held joint: its placement only
+            _place(src, dst, m, Rs[s], ts[s])
+            continue
+        if not plain(Rs[s], ts[s]):  # (the identity, three of the bundled rig's four: none)
+            _place(src, tmp, m, Rs[s], ts[s])
+            src = tmp
+        _turn(src, dst, trig[2 * r * CH:(2 * r + 1) * CH],
+              trig[(2 * r + 1) * CH:(2 * r + 2) * CH], m, axis[s])
+    for f in range(fparent.shape[0]):
+        slot = want[f]
+        if slot < 0:
+            continue
+        a = fparent[f]
+        _frame(buf[a * _ROWS * CH:(a + 1) * _ROWS * CH] if a >= 0 else body, body, fb, m,
+               fR[f], ft[f])
+        js = [s for s in range(S) if role[s] >= 0 and support[f, role[s]]]
+        for j in range(0, len(js), 2):  # its joints' twists, two in a pass, in step order
+            sa, sb = js[j], js[min(j + 1, len(js) - 1)]
+            _add_joints(fb, buf[sa * _ROWS * CH:(sa + 1) * _ROWS * CH],
+                        trig[(8 + role[sa]) * CH:(9 + role[sa]) * CH],
+                        buf[sb * _ROWS * CH:(sb + 1) * _ROWS * CH],
+                        trig[(8 + role[sb]) * CH:(9 + role[sb]) * CH], m, j + 1 < len(js))
+        for i in range(3):
+            for c in range(3):
+                _put(RT[slot, c, i], c0, fb, (3 * i + c) * CH, m, nt)
+            _put(P[slot, i], c0, fb, (9 + i) * CH, m, nt)
+            _put(W[slot, i], c0, fb, (12 + i) * CH, m, nt)
+            _put(V[slot, i], c0, fb, (15 + i) * CH, m, nt)
+        if f == 1 and x.shape[0] > 0:  # the camera's points: eq. (14), (18)
+            e = c0 + m
+            xs = x[3 * c0:3 * e] if x.shape[0] > 3 else x
+            us = u[3 * c0:3 * e] if u.shape[0] > 3 else u
+            _points(fb, xs, us, pts[:3 * m], pts[3 * CH:3 * CH + 3 * m], m)
+            for k in range(3 * m):  # a NaN or an infinity in them (the caller says which)
+                odd_p |= not abs(pts[k]) <= _FMAX
+            for k in range(3 * m):
+                odd_v |= not abs(pts[3 * CH + k]) <= _FMAX
+            _put(PC, 3 * c0, pts, 0, 3 * m, nt)
+            _put(PV, 3 * c0, pts, 3 * CH, 3 * m, nt)
+    return (1 if odd_p else 0) | (2 if odd_v else 0)

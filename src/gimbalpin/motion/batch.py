@@ -32,7 +32,7 @@ from ..errors import InvalidInputError
 from ..model.camera import Intrinsics
 from ..state import StateBatch
 from .batch_frames import BatchFrame, OffsetFrame
-from .batch_kernel import ChainArrays, run_batch
+from .batch_kernel import ChainArrays, run_batch, run_head
 from .kernels import kernels
 from .relative import eq14, eq18
 from .soa import Cols, apply_const, cross, rotate, vec_const
@@ -145,10 +145,10 @@ class BatchChain:
         #: compiled pass then derives O from C when it is read (:class:`OffsetFrame`).
         self._optical_in_c = (Rc.T @ Ro, Rc.T @ (to - tc)) if jc == jo else None
         self.intrinsics = rig.intrinsics
-        #: The same chain as the compiled pass's arrays (:mod:`.batch_kernel`; None for a
-        #: 3-axis head, which the numpy walk below runs).
-        self.arrays = (ChainArrays.build(self._steps, self._frames, self._supports)
-                       if self.roles == _ROLES else None)
+        #: The same chain as the compiled pass's arrays (:mod:`.batch_kernel`), its roles
+        #: the solver's (a 3-axis head's pass: :func:`.batch_kernel.run_head`).
+        self.arrays = ChainArrays.build(self._steps, self._frames, self._supports, self.roles)
+        self._pass = run_batch if self.roles == _ROLES else run_head
 
     @property
     def optical_in_camera(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -177,17 +177,18 @@ class BatchChain:
                 (``error.index``: which; the field names it too: ``gimbal.pitch[6]``).
         """
         n = len(batch)
-        K = kernels(3 * n) if self.arrays is not None else None
+        K = kernels(3 * n)
         # the compiled pass checks one point per state for NaN and infinity in its own pass
         # (its results say where one may be: _raise_non_finite); numpy checks them here
         p_i_w, v_i_w = _point_inputs(p_i_w, v_i_w, n, own_check=K is None)
         names = ["camera"] + [f for f in ("stabilizer", "optical") if f in frames]
         if K is not None:  # the one compiled pass (module batch_kernel), eq. (18) in it
-            head_fields_refused(self.solver.mode, batch.gimbal_roll, batch.gimbal_roll_rate,
-                                batch.gimbal_joints)  # the numpy walk's solver checks them
+            if self._pass is run_batch:  # (the numpy walk's solver checks them)
+                head_fields_refused(self.solver.mode, batch.gimbal_roll, batch.gimbal_roll_rate,
+                                    batch.gimbal_joints)
             derive = "optical" in names and self._optical_in_c is not None
             passed = [f for f in names if not (derive and f == "optical")]
-            bad, Q, QD, CL, arrays, pc, pv = run_batch(
+            bad, Q, QD, CL, arrays, pc, pv = self._pass(
                 self.arrays, self.solver, batch, passed, self.solver._policy(limits), p_i_w,
                 v_i_w)
             if bad != -1:  # a point not finite (first) or a state failing a check (then)
@@ -196,9 +197,9 @@ class BatchChain:
                 out = {f: BatchFrame(*(a[i] for a in arrays)) for i, f in enumerate(passed)}
                 if derive:  # O from C, when read: the pass writes less
                     out["optical"] = OffsetFrame(out["camera"], *self._optical_in_c)
-                conf = JointSolution(batch, dict(zip(_ROLES, Q, strict=True)),
-                                     dict(zip(_ROLES, QD, strict=True)), self.solver,
-                                     dict(zip(("gimbal_yaw", "gimbal_pitch"), CL, strict=True)))
+                conf = JointSolution(batch, dict(zip(self.roles, Q, strict=True)),
+                                     dict(zip(self.roles, QD, strict=True)), self.solver,
+                                     dict(zip(self._clamp_roles, CL, strict=True)))
                 return BatchMotion(configuration=conf, camera=out["camera"],
                                    optical=out.get("optical"), stabilizer=out.get("stabilizer"),
                                    p_i_c=pc, pdot_i_c=pv, intrinsics=self.intrinsics)

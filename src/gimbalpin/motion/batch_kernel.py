@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FRAMES", "ChainArrays", "run_batch"]
+__all__ = ["FRAMES", "ChainArrays", "run_batch", "run_head"]
 
 #: The frames the kernel writes, in its order (the F axis of its outputs).
 FRAMES = ("stabilizer", "camera", "optical")
@@ -37,12 +37,13 @@ class ChainArrays:
         parent: (S,) int64, the step each step hangs on (-1: the body B).
         R, t: (S, 3, 3), (S, 3): the step's fixed placement in its parent (rotation, [m]); a
             held joint's is its placement at the held value.
-        role: (S,) int64, the role joint's index in (stabilizer_roll, stabilizer_pitch,
-            gimbal_yaw, gimbal_pitch), -1 for a held joint.
+        role: (S,) int64, the role joint's index in the solver's roles ((stabilizer_roll,
+            stabilizer_pitch, gimbal_yaw, gimbal_pitch), or a 3-axis head's (gimbal_yaw,
+            gimbal_roll, gimbal_pitch)), -1 for a held joint.
         axis: (S, 3) the role joint's unit axis in its own frame (zeros if held).
         fparent, fR, ft: the same for the frames of :data:`FRAMES` (fparent: the step
             of the frame's parent joint).
-        support: (F, 4) int64, 1 where the role joint carries the frame.
+        support: (F, roles) int64, 1 where the role joint carries the frame.
     """
 
     parent: np.ndarray
@@ -57,19 +58,19 @@ class ChainArrays:
 
     @classmethod
     def build(cls, steps: list[tuple[Any, ...]], frames: dict[str, tuple[int, Any, Any]],
-              supports: dict[str, list[str]]) -> ChainArrays:
+              supports: dict[str, list[str]], roles: tuple[str, ...] = _ROLES) -> ChainArrays:
         """The arrays of a :class:`~gimbalpin.motion.batch.BatchChain`'s chain.
 
         From its steps ``(joint, parent joint, R, t, role or None, axis)``, frames ``name ->
-        (parent joint, R, t)`` and supports ``name -> [roles]``, read from the Pinocchio
-        model (joint ids are Pinocchio's; joint 1, the free flyer, is the body).
+        (parent joint, R, t)``, supports ``name -> [roles]`` and the solver's roles, read from
+        the Pinocchio model (joint ids are Pinocchio's; joint 1, the free flyer, is the body).
         """
         index = {1: -1, **{step[0]: s for s, step in enumerate(steps)}}
         S = len(steps)
         parent = np.array([index[st[1]] for st in steps], dtype=np.int64)
         R = np.array([st[2] for st in steps], dtype=float).reshape(S, 3, 3)
         t = np.array([st[3] for st in steps], dtype=float).reshape(S, 3)
-        role = np.array([-1 if st[4] is None else _ROLES.index(st[4]) for st in steps],
+        role = np.array([-1 if st[4] is None else roles.index(st[4]) for st in steps],
                         dtype=np.int64)
         axis = np.array([np.zeros(3) if st[5] is None else st[5] for st in steps],
                         dtype=float).reshape(S, 3)
@@ -78,7 +79,7 @@ class ChainArrays:
                    np.array([index[pj] for pj, _, _ in fr], dtype=np.int64),
                    np.array([Rf for _, Rf, _ in fr], dtype=float),
                    np.array([tf for _, _, tf in fr], dtype=float),
-                   np.array([[int(r in supports[name]) for r in _ROLES] for name in FRAMES],
+                   np.array([[int(r in supports[name]) for r in roles] for name in FRAMES],
                             dtype=np.int64))
 
 
@@ -123,12 +124,7 @@ def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], pol
     lock, clamp = solver.mode == "lock", policy == "clamp"
     qa, qr = 4 if clamp else 3 if lock else 2, 3 if lock else 2
     rows = qa + qr + 18 * m + (0 if p_i_w is None else 6)  # joints, frames, points
-    slab = _lines(rows * n)
-    Q, QD = slab[:qa * n].reshape(qa, n), slab[qa * n:(qa + qr) * n].reshape(qr, n)
-    off = [(qa + qr) * n + k * m * n for k in (0, 9, 12, 15, 18)]
-    RT = slab[off[0]:off[1]].reshape(m, 3, 3, n)
-    P, W, V = (slab[off[k]:off[k + 1]].reshape(m, 3, n) for k in (1, 2, 3))
-    PC, PV = slab[off[4]:off[4] + 3 * n], slab[off[4] + 3 * n:rows * n]
+    Q, QD, RT, P, W, V, PC, PV = _slab(rows, qa, qr, n, m)
     CL = np.zeros((2, n), dtype=bool)
     want = np.array([names.index(f) if f in names else -1 for f in FRAMES], dtype=np.int64)
     x = _EMPTY if p_i_w is None else _ro(p_i_w).reshape(-1)
@@ -153,6 +149,54 @@ def run_batch(chain: ChainArrays, solver: Any, batch: Any, names: list[str], pol
     if p_i_w is None:
         return int(bad), Q, QD, CL, (RT, P, W, V), None, None
     return int(bad), Q, QD, CL, (RT, P, W, V), PC.reshape(n, 3), PV.reshape(n, 3)
+
+
+def run_head(chain: ChainArrays, solver: Any, batch: Any, names: list[str], policy: str,
+             p_i_w: np.ndarray | None = None, v_i_w: np.ndarray | None = None
+             ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...],
+                        np.ndarray | None, np.ndarray | None]:
+    """:func:`run_batch` on a 3-axis head (:func:`gimbalpin.motion._numba_head.head_pass`).
+
+    The same arguments (``solver`` a :class:`~gimbalpin.configuration.HeadSolver`) and
+    results, with Q, QD and CL of 3 rows each: the roles of :attr:`HeadSolver.roles
+    <gimbalpin.configuration.HeadSolver.roles>` (yaw, roll, pitch).
+    """
+    from . import _numba_batch, _numba_head  # numba runs (the caller checked)
+
+    n, m = len(batch), len(names)
+    rows = 6 + 18 * m + (0 if p_i_w is None else 6)  # joints, frames, points
+    Q, QD, RT, P, W, V, PC, PV = _slab(rows, 3, 3, n, m)
+    CL = np.zeros((3, n), dtype=bool)
+    want = np.array([names.index(f) if f in names else -1 for f in FRAMES], dtype=np.int64)
+    x = _EMPTY if p_i_w is None else _ro(p_i_w).reshape(-1)
+    u = _EMPTY if v_i_w is None else _ro(v_i_w).reshape(-1)
+    lock_yaw = _EMPTY if batch.lock_yaw is None else _ro(batch.lock_yaw)
+    fields = _ro(np.stack([batch.gimbal_yaw, batch.gimbal_roll, batch.gimbal_pitch,
+                           batch.gimbal_yaw_rate, batch.gimbal_roll_rate,
+                           batch.gimbal_pitch_rate]))
+    lim = tuple(float(b) for r in solver.roles for b in solver.limits[r])
+    c = _ro
+    with warnings.catch_warnings():  # (as in run_batch)
+        warnings.simplefilter("ignore", _numba_batch.NumbaIRAssumptionWarning)
+        bad = _numba_head.head_pass(
+            c(batch.R_wb), c(batch.p_b_w), c(batch.v_b_w), c(batch.omega_b_b), fields,
+            c(batch.gimbal_joints), lock_yaw, solver.constants, solver.mode == "lock",
+            float(solver.lock_yaw), solver.chain_index, lim, _POLICIES[policy], chain.parent,
+            chain.R, chain.t, chain.role, chain.axis, chain.fparent, chain.fR, chain.ft,
+            chain.support, want, x, u, Q, QD, CL, RT, P, W, V, PC, PV)
+    if p_i_w is None:
+        return int(bad), Q, QD, CL, (RT, P, W, V), None, None
+    return int(bad), Q, QD, CL, (RT, P, W, V), PC.reshape(n, 3), PV.reshape(n, 3)
+
+
+def _slab(rows: int, qa: int, qr: int, n: int, m: int) -> tuple[np.ndarray, ...]:
+    """Q (qa, n), QD (qr, n), RT (m, 3, 3, n), P, W, V (m, 3, n), PC, PV (3n): one allocation."""
+    slab = _lines(rows * n)
+    Q, QD = slab[:qa * n].reshape(qa, n), slab[qa * n:(qa + qr) * n].reshape(qr, n)
+    off = [(qa + qr) * n + k * m * n for k in (0, 9, 12, 15, 18)]
+    RT = slab[off[0]:off[1]].reshape(m, 3, 3, n)
+    P, W, V = (slab[off[k]:off[k + 1]].reshape(m, 3, n) for k in (1, 2, 3))
+    return Q, QD, RT, P, W, V, slab[off[4]:off[4] + 3 * n], slab[off[4] + 3 * n:rows * n]
 
 
 def _lines(size: int) -> np.ndarray:
