@@ -1,6 +1,7 @@
 """A 3-axis head's solve: the camera attitude a state commands -> the three joint angles, rates.
 
-The one home of this solve (:mod:`.head_solver` calls it for every path), written like
+The one home of this solve (:mod:`.head_solver` calls it for every path; the batch path's
+compiled pass compiles these same functions: :mod:`gimbalpin.motion._numba_head`), written like
 :mod:`.levelling`: straight-line arithmetic on vector components, floats for one state
 (:data:`~gimbalpin.numerics.SCALAR`) or (N,) arrays for N (:data:`~gimbalpin.numerics.ARRAY`).
 The chain's constants come from :mod:`gimbalpin.model.head`:

@@ -1,8 +1,9 @@
 """Where a 2-axis rig meets a 3-axis head's state fields, and what a head cannot do yet.
 
 A leaf of the configuration core (no import of the solvers): :func:`head_fields_refused` for
-the 2-axis solver and the compiled batch pass, :data:`NOT_YET` for the paths that do not take
-a head yet (the 3-axis solver, :class:`~.result.JointSolution`'s stabilizer angles).
+the 2-axis solver and the 2-axis compiled batch pass (a 3-axis head's pass takes the fields),
+:data:`NOT_YET` for the paths that do not take a head yet (the 3-axis solver,
+:class:`~.result.JointSolution`'s stabilizer angles).
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 Imported by :mod:`.batch_kernel` once numba runs. :func:`batch_pass` runs, for each chunk of
 :data:`~._numba_chain.CH` states of a batch, first the configuration core on each state's
 floats, then the rig's chain across the chunk (:mod:`._numba_chain`'s stages), and writes every
-result once, into arrays the caller allocated.
+result once, into arrays the caller allocated. The loop over the chunks is :func:`drive`, which
+a 3-axis head's pass (:mod:`._numba_head`) runs too, with its own core (:func:`chunk_core`).
 
 The configuration core is not written here: the functions of :mod:`gimbalpin.configuration`
 (:func:`~gimbalpin.configuration.levelling.level_note`,
@@ -32,16 +33,16 @@ from numba import njit
 from numba import types as types_nb
 from numba.core.errors import NumbaIRAssumptionWarning
 from numba.core.imputils import lower_constant
-from numba.extending import models, overload_method, register_model, typeof_impl
+from numba.extending import models, overload, overload_method, register_model, typeof_impl
 
 from .. import vectors
 from ..configuration import head3, levelling, limits, lock, subproblems
 from ._numba import _kernel
-from ._numba_chain import _ROWS, CH, chunk_out, load_body
+from ._numba_chain import _ROWS, CH, chunk_out
 from ._numba_math import atan2
 from ._numba_store import NT_MIN, fence
 
-__all__ = ["XP", "NumbaIRAssumptionWarning", "batch_pass"]
+__all__ = ["XP", "NumbaIRAssumptionWarning", "batch_pass", "chunk_core", "core_of", "drive"]
 
 #: The modules whose functions :func:`_twin` compiles when a compiled function calls them.
 _CORE = {m.__name__ for m in (head3, levelling, limits, lock, subproblems, vectors)}
@@ -128,6 +129,70 @@ _held_heading = _twin(lock.held_heading)
 _lock_joint = _twin(lock.lock_joint)
 _beyond = _twin(limits.beyond)
 _clip_flag = _twin(limits.clip_flag)
+
+@njit(nogil=True)
+def load_body(R_wb, p_b, v_b, w_b, Z, c0, m):  # noqa: D417
+    """Z's first 18 rows: the body of states c0 .. c0 + m - 1.
+
+    (R_WB row-major, p_B, omega_B in W, v_B: a chain step's rows.)
+    """
+    for k in range(m):
+        g = c0 + k
+        wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
+        for i in range(3):
+            r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
+            Z[3 * i * CH + k], Z[(3 * i + 1) * CH + k] = r0, r1
+            Z[(3 * i + 2) * CH + k] = r2
+            Z[(9 + i) * CH + k] = p_b[g, i]
+            Z[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
+            Z[(15 + i) * CH + k] = v_b[g, i]
+
+
+def core_of(core: Any, cls: type) -> bool:
+    """True where a :func:`chunk_core` core's numba type is a tuple whose first member is a cls."""
+    return isinstance(core, types_nb.BaseTuple) and getattr(
+        core.types[0], "instance_class", None) is cls
+
+
+def chunk_core(Z, c0, m, core):  # noqa: ANN001, ANN201
+    """A pass's configuration core on a chunk (compiled code only: numba overloads).
+
+    Each pass registers its own (``numba.extending.overload``) for its ``core``, a tuple of
+    its inputs whose first member, its constants' class, says whose it is. It reads states
+    c0 .. c0 + m - 1 of its inputs and writes Z's rows (:func:`drive`).
+    """
+    raise NotImplementedError("compiled code only")
+
+
+@njit(nogil=True)
+def drive(R_wb, p_b, v_b, w_b, core, zrows, rows, roles, clamp, chain, want, x, u, Q, QD, CL,
+          frames, PC, PV):  # noqa: D417
+    """A compiled pass over N states: for each chunk, the body, the core, then the results.
+
+    R_wb (N, 3, 3), p_b, v_b (N, 3) in W [m, m/s], w_b (N, 3) omega_B in B [rad/s]; core: the
+    pass's core's inputs (:func:`chunk_core`); zrows: the rows of its state buffer Z (the
+    first 18 the body's, :func:`load_body`); rows, roles, clamp: :func:`chunk_out`'s; chain,
+    want, x, u and the results as :func:`chunk_out` takes them. Returns the index of the
+    first state failing a check (the results then incomplete), else -1 - the points' flags.
+    """
+    n = R_wb.shape[0]
+    buf = np.empty((chain[0].shape[0] + 2) * _ROWS * CH)  # the steps, a frame, a placement
+    Z = np.empty(zrows * CH)
+    nt = n >= NT_MIN  # a result larger than the caches: written past them (._numba_store)
+    pts = np.empty(6 * CH)  # the chunk's points (PC's, then PV's), copied like the frames
+    odd = 0
+    for c0 in range(0, n, CH):
+        m = min(CH, n - c0)
+        load_body(R_wb, p_b, v_b, w_b, Z, c0, m)
+        chunk_core(Z, c0, m, core)
+        bad, flags = chunk_out(Z, rows, roles, c0, m, nt, clamp, buf, chain, want, x, u, Q, QD,
+                               CL, frames, PC, PV, pts)
+        if bad >= 0:
+            return bad
+        odd |= flags
+    fence()
+    return -1 - odd
+
 
 #: Modes and policies as the kernel's integers.
 FOLLOW, LOCK, NONE = 0, 1, 2
@@ -230,6 +295,30 @@ def _joints(Z, m, mode, roll_outer, lk, lim, policy):  # noqa: D417
         _joint(Z, k, lock, roll_outer, lk, lim, check, clip)
 
 
+@overload(chunk_core)
+def _core(Z, c0, m, core):  # noqa: D417
+    """The 2-axis core of a chunk (:func:`chunk_core`): fields, levelling, joints."""
+    if not core_of(core, levelling.LevelConstants):
+        return None
+
+    def impl(Z, c0, m, core):
+        K, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, mode, note, roll_outer, lk, lim, policy \
+            = core
+        for k in range(m):
+            g = c0 + k
+            Z[_GIM * CH + k], Z[(_GIM + 1) * CH + k] = yaw[g], pitch[g]
+            Z[(_GIM + 2) * CH + k], Z[(_GIM + 3) * CH + k] = yaw_rate[g], pitch_rate[g]
+        if mode == LOCK:
+            has_lock = lock_yaw.shape[0] > 0
+            for k in range(m):
+                Z[_LOCK * CH + k] = lock_yaw[c0 + k] if has_lock else np.nan
+        if mode != NONE:
+            _level(Z, m, note, K)
+        _joints(Z, m, mode, roll_outer, lk, lim, policy)
+
+    return impl
+
+
 @_kernel(nogil=True, fastmath={"contract"})
 def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, mode, note, K,
                roll_outer, lk, lim, policy, parent, Rs, ts, role, axis, fparent, fR, ft,
@@ -253,35 +342,8 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
     index; else -1, or -1 - flags where a point's position (flag 1) or velocity (flag 2) in C
     is not finite (a NaN or an infinity in x or u, or an overflow: the caller checks which).
     """
-    n = R_wb.shape[0]
-    S = parent.shape[0]
-    buf = np.empty((S + 2) * _ROWS * CH)  # steps 0..S-1, a frame (S), a placement (S + 1)
-    Z = np.empty(_ZROWS * CH)  # the chunk's states (rows: _GIM ..), its body the first 18
-    has_lock = lock_yaw.shape[0] > 0
-    nt = n >= NT_MIN  # a result larger than the caches: written past them (._numba_store)
-    pts = np.empty(6 * CH)  # the chunk's points (PC's, then PV's), copied like the frames
-    chain = (parent, Rs, ts, role, axis, fparent, fR, ft, support)
-    frames = (RT, P, W, V)
-    odd = 0
-    for c0 in range(0, n, CH):
-        m = min(CH, n - c0)
-        load_body(R_wb, p_b, v_b, w_b, Z, c0, m)
-        for k in range(m):
-            g = c0 + k
-            Z[_GIM * CH + k], Z[(_GIM + 1) * CH + k] = yaw[g], pitch[g]
-            Z[(_GIM + 2) * CH + k], Z[(_GIM + 3) * CH + k] = yaw_rate[g], pitch_rate[g]
-        if mode == LOCK:
-            for k in range(m):
-                Z[_LOCK * CH + k] = lock_yaw[c0 + k] if has_lock else np.nan
-        if mode != NONE:
-            _level(Z, m, note, K)
-        _joints(Z, m, mode, roll_outer, lk, lim, policy)
-        # Q, QD: their first rows (the others are inputs, run_batch); the gimbal's trig
-        bad, flags = chunk_out(Z, (_FAIL, _Q, _TRIG, _CLAMP), (2, 4), c0, m, nt,
-                               policy == CLAMP, buf, chain, want, x, u, Q, QD, CL, frames, PC,
-                               PV, pts)
-        if bad >= 0:
-            return bad
-        odd |= flags
-    fence()
-    return -1 - odd
+    return drive(R_wb, p_b, v_b, w_b, (K, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, mode,
+                                       note, roll_outer, lk, lim, policy),
+                 _ZROWS, (_FAIL, _Q, _TRIG, _CLAMP), (2, 4), policy == CLAMP,
+                 (parent, Rs, ts, role, axis, fparent, fR, ft, support), want, x, u, Q, QD, CL,
+                 (RT, P, W, V), PC, PV)

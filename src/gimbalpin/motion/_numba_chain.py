@@ -24,7 +24,7 @@ from numba import njit
 
 from ._numba_store import put, put_nt
 
-__all__ = ["CH", "chunk_out", "load_body"]
+__all__ = ["CH", "chunk_out"]
 
 #: States per chunk: 264 states x 18 rows of float64 (37 KiB per buffer) stay in cache. Not a
 #: power of two: rows 2112 bytes (33 cache lines) apart do not share their addresses' low 12
@@ -304,24 +304,6 @@ def chunk_out(Z, rows, roles, c0, m, nt, clamp, buf, chain, want, x, u, Q, QD, C
     t = rows[2] * CH
     return -1, walk(Z[:_ROWS * CH], Z[t:t + 12 * CH], buf, c0, m, nt, parent, Rs, ts, role,
                     axis, fparent, fR, ft, support, want, x, u, RT, P, W, V, PC, PV, pts)
-
-
-@njit(nogil=True)
-def load_body(R_wb, p_b, v_b, w_b, Z, c0, m):  # noqa: D417
-    """Z's first 18 rows: the body of states c0 .. c0 + m - 1.
-
-    (R_WB row-major, p_B, omega_B in W, v_B: a chain step's rows.)
-    """
-    for k in range(m):
-        g = c0 + k
-        wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
-        for i in range(3):
-            r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
-            Z[3 * i * CH + k], Z[(3 * i + 1) * CH + k] = r0, r1
-            Z[(3 * i + 2) * CH + k] = r2
-            Z[(9 + i) * CH + k] = p_b[g, i]
-            Z[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
-            Z[(15 + i) * CH + k] = v_b[g, i]
 
 
 @njit(nogil=True, fastmath={"contract"})

@@ -24,12 +24,24 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from ..configuration import head3
 from ._numba import _kernel
-from ._numba_batch import CLAMP, RAISE, XP, _beyond, _clip_flag, _held_heading, _rows, _twin
-from ._numba_chain import _ROWS, CH, chunk_out, load_body
-from ._numba_store import NT_MIN, fence
+from ._numba_batch import (
+    CLAMP,
+    RAISE,
+    XP,
+    _beyond,
+    _clip_flag,
+    _held_heading,
+    _rows,
+    _twin,
+    chunk_core,
+    core_of,
+    drive,
+)
+from ._numba_chain import CH
 
 __all__ = ["head_pass"]
 
@@ -96,6 +108,30 @@ def _joints(Z, m, K, lock, config_yaw, order, lim, policy):  # noqa: D417
                    order, lim, raise_, clamp)
 
 
+@overload(chunk_core)
+def _core(Z, c0, m, core):  # noqa: D417
+    """The head's core of a chunk (:func:`._numba_batch.chunk_core`): its fields, its joints."""
+    if not core_of(core, head3.HeadConstants):
+        return None
+
+    def impl(Z, c0, m, core):
+        K, w_b, fields, given, lock_yaw, lock, config_yaw, order, lim, policy = core
+        for r in range(6):
+            row = fields[r]
+            for k in range(m):
+                Z[(_FIELDS + r) * CH + k] = row[c0 + k]
+        has_lock = lock_yaw.shape[0] > 0
+        for k in range(m):
+            g = c0 + k
+            Z[_GIVEN * CH + k] = given[g]
+            Z[_HELD * CH + k] = lock_yaw[g] if has_lock else np.nan
+            Z[_WB * CH + k], Z[(_WB + 1) * CH + k] = w_b[g, 0], w_b[g, 1]
+            Z[(_WB + 2) * CH + k] = w_b[g, 2]
+        _joints(Z, m, K, lock, config_yaw, order, lim, policy)
+
+    return impl
+
+
 @_kernel(nogil=True, fastmath={"contract"})
 def head_pass(R_wb, p_b, v_b, w_b, fields, given, lock_yaw, K, lock, config_yaw, order, lim,
               policy, parent, Rs, ts, role, axis, fparent, fR, ft, support, want, x, u, Q, QD,
@@ -111,35 +147,8 @@ def head_pass(R_wb, p_b, v_b, w_b, fields, given, lock_yaw, K, lock, config_yaw,
     Q, QD (3, N) the joints' angles [rad] and rates [rad/s], CL (3, N) the clamp flags, and
     the frames, points and verdict as :func:`gimbalpin.motion._numba_batch.batch_pass`.
     """
-    n = R_wb.shape[0]
-    S = parent.shape[0]
-    buf = np.empty((S + 2) * _ROWS * CH)  # steps 0..S-1, a frame (S), a placement (S + 1)
-    Z = np.empty(_ZROWS * CH)
-    has_lock = lock_yaw.shape[0] > 0
-    nt = n >= NT_MIN
-    pts = np.empty(6 * CH)
-    chain = (parent, Rs, ts, role, axis, fparent, fR, ft, support)
-    frames = (RT, P, W, V)
-    odd = 0
-    for c0 in range(0, n, CH):
-        m = min(CH, n - c0)
-        load_body(R_wb, p_b, v_b, w_b, Z, c0, m)
-        for r in range(6):
-            row = fields[r]
-            for k in range(m):
-                Z[(_FIELDS + r) * CH + k] = row[c0 + k]
-        for k in range(m):
-            g = c0 + k
-            Z[_GIVEN * CH + k] = given[g]
-            Z[_HELD * CH + k] = lock_yaw[g] if has_lock else np.nan
-            Z[_WB * CH + k], Z[(_WB + 1) * CH + k] = w_b[g, 0], w_b[g, 1]
-            Z[(_WB + 2) * CH + k] = w_b[g, 2]
-        _joints(Z, m, K, lock, config_yaw, order, lim, policy)
-        bad, flags = chunk_out(Z, (_FAIL, _Q, _TRIG, _CLAMP), (0, 3), c0, m, nt,
-                               policy == CLAMP, buf, chain, want, x, u, Q, QD, CL, frames, PC,
-                               PV, pts)
-        if bad >= 0:
-            return bad
-        odd |= flags
-    fence()
-    return -1 - odd
+    return drive(R_wb, p_b, v_b, w_b, (K, w_b, fields, given, lock_yaw, lock, config_yaw, order,
+                                       lim, policy),
+                 _ZROWS, (_FAIL, _Q, _TRIG, _CLAMP), (0, 3), policy == CLAMP,
+                 (parent, Rs, ts, role, axis, fparent, fR, ft, support), want, x, u, Q, QD, CL,
+                 (RT, P, W, V), PC, PV)
