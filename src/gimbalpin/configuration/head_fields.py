@@ -1,9 +1,9 @@
 """Where a 2-axis rig meets a 3-axis head's state fields, and a 2-axis gimbal's own concepts.
 
 A leaf of the configuration core (no import of the solvers): :func:`head_fields_refused` for
-the 2-axis solver and the compiled batch pass, :data:`TWO_AXIS_ONLY` for a 2-axis gimbal's own
-concepts asked of a head (the 3-axis solver, :class:`~.result.JointSolution`'s stabilizer
-angles, the 2-axis aim's gimbal chain).
+the 2-axis solver and the 2-axis compiled batch pass (a 3-axis head's pass takes the fields),
+:data:`TWO_AXIS_ONLY` for a 2-axis gimbal's own concepts asked of a head (the 3-axis solver,
+:class:`~.result.JointSolution`'s stabilizer angles, the 2-axis aim's gimbal chain).
 """
 
 from __future__ import annotations

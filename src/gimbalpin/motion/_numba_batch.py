@@ -3,7 +3,8 @@
 Imported by :mod:`.batch_kernel` once numba runs. :func:`batch_pass` runs, for each chunk of
 :data:`~._numba_chain.CH` states of a batch, first the configuration core on each state's
 floats, then the rig's chain across the chunk (:mod:`._numba_chain`'s stages), and writes every
-result once, into arrays the caller allocated.
+result once, into arrays the caller allocated. The loop over the chunks is :func:`drive`, which
+a 3-axis head's pass (:mod:`._numba_head`) runs too, with its own core (:func:`chunk_core`).
 
 The configuration core is not written here: the functions of :mod:`gimbalpin.configuration`
 (:func:`~gimbalpin.configuration.levelling.level_note`,
@@ -32,19 +33,19 @@ from numba import njit
 from numba import types as types_nb
 from numba.core.errors import NumbaIRAssumptionWarning
 from numba.core.imputils import lower_constant
-from numba.extending import models, overload_method, register_model, typeof_impl
+from numba.extending import models, overload, overload_method, register_model, typeof_impl
 
 from .. import vectors
-from ..configuration import levelling, limits, lock, subproblems
+from ..configuration import head3, levelling, limits, lock, subproblems
 from ._numba import _kernel
-from ._numba_chain import _ROWS, CH, _add_joints, _frame, _place, _points, _sincos, _turn, plain
+from ._numba_chain import _ROWS, CH, chunk_out
 from ._numba_math import atan2
-from ._numba_store import NT_MIN, fence, put, put_nt
+from ._numba_store import NT_MIN, fence
 
-__all__ = ["XP", "NumbaIRAssumptionWarning", "batch_pass"]
+__all__ = ["XP", "NumbaIRAssumptionWarning", "batch_pass", "chunk_core", "core_of", "drive"]
 
 #: The modules whose functions :func:`_twin` compiles when a compiled function calls them.
-_CORE = {m.__name__ for m in (levelling, limits, lock, subproblems, vectors)}
+_CORE = {m.__name__ for m in (head3, levelling, limits, lock, subproblems, vectors)}
 _TWINS: dict[Callable[..., Any], Any] = {}
 
 
@@ -76,9 +77,17 @@ def _numerics_constant(context: Any, builder: Any, ty: Any, pyval: Any) -> Any:
     return context.get_dummy_value()
 
 
-@overload_method(_NumericsType, "sqrt", inline="always")
-def _sqrt(self, x):  # noqa: D103
-    return lambda self, x: math.sqrt(x)
+def _unary(fn: Callable[[Any], Any]) -> Callable[..., Any]:
+    """The overload of a method of one float: ``fn`` itself, inlined where it is called."""
+    def typer(self, x):  # noqa: ANN001, ANN202
+        return lambda self, x: fn(x)
+
+    return typer
+
+
+for _name, _fn in (("sqrt", math.sqrt), ("abs", abs), ("cos", math.cos), ("sin", math.sin),
+                   ("rint", np.rint), ("isnan", math.isnan)):
+    overload_method(_NumericsType, _name, inline="always")(_unary(_fn))
 
 
 @overload_method(_NumericsType, "atan2", inline="always")
@@ -86,24 +95,9 @@ def _atan2(self, y, x):  # noqa: D103
     return lambda self, y, x: atan2(y, x)
 
 
-@overload_method(_NumericsType, "abs", inline="always")
-def _abs(self, x):  # noqa: D103
-    return lambda self, x: abs(x)
-
-
 @overload_method(_NumericsType, "where", inline="always")
 def _where(self, c, a, b):  # noqa: D103
     return lambda self, c, a, b: a if c else b
-
-
-@overload_method(_NumericsType, "rint", inline="always")
-def _rint(self, x):  # noqa: D103
-    return lambda self, x: np.rint(x)
-
-
-@overload_method(_NumericsType, "isnan", inline="always")
-def _isnan(self, x):  # noqa: D103
-    return lambda self, x: math.isnan(x)
 
 
 @overload_method(_NumericsType, "clip", inline="always")
@@ -136,11 +130,73 @@ _lock_joint = _twin(lock.lock_joint)
 _beyond = _twin(limits.beyond)
 _clip_flag = _twin(limits.clip_flag)
 
+@njit(nogil=True)
+def load_body(R_wb, p_b, v_b, w_b, Z, c0, m):  # noqa: D417
+    """Z's first 18 rows: the body of states c0 .. c0 + m - 1.
+
+    (R_WB row-major, p_B, omega_B in W, v_B: a chain step's rows.)
+    """
+    for k in range(m):
+        g = c0 + k
+        wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
+        for i in range(3):
+            r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
+            Z[3 * i * CH + k], Z[(3 * i + 1) * CH + k] = r0, r1
+            Z[(3 * i + 2) * CH + k] = r2
+            Z[(9 + i) * CH + k] = p_b[g, i]
+            Z[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
+            Z[(15 + i) * CH + k] = v_b[g, i]
+
+
+def core_of(core: Any, cls: type) -> bool:
+    """True where a :func:`chunk_core` core's numba type is a tuple whose first member is a cls."""
+    return isinstance(core, types_nb.BaseTuple) and getattr(
+        core.types[0], "instance_class", None) is cls
+
+
+def chunk_core(Z, c0, m, core):  # noqa: ANN001, ANN201
+    """A pass's configuration core on a chunk (compiled code only: numba overloads).
+
+    Each pass registers its own (``numba.extending.overload``) for its ``core``, a tuple of
+    its inputs whose first member, its constants' class, says whose it is. It reads states
+    c0 .. c0 + m - 1 of its inputs and writes Z's rows (:func:`drive`).
+    """
+    raise NotImplementedError("compiled code only")
+
+
+@njit(nogil=True)
+def drive(R_wb, p_b, v_b, w_b, core, zrows, rows, roles, clamp, chain, want, x, u, Q, QD, CL,
+          frames, PC, PV):  # noqa: D417
+    """A compiled pass over N states: for each chunk, the body, the core, then the results.
+
+    R_wb (N, 3, 3), p_b, v_b (N, 3) in W [m, m/s], w_b (N, 3) omega_B in B [rad/s]; core: the
+    pass's core's inputs (:func:`chunk_core`); zrows: the rows of its state buffer Z (the
+    first 18 the body's, :func:`load_body`); rows, roles, clamp: :func:`chunk_out`'s; chain,
+    want, x, u and the results as :func:`chunk_out` takes them. Returns the index of the
+    first state failing a check (the results then incomplete), else -1 - the points' flags.
+    """
+    n = R_wb.shape[0]
+    buf = np.empty((chain[0].shape[0] + 2) * _ROWS * CH)  # the steps, a frame, a placement
+    Z = np.empty(zrows * CH)
+    nt = n >= NT_MIN  # a result larger than the caches: written past them (._numba_store)
+    pts = np.empty(6 * CH)  # the chunk's points (PC's, then PV's), copied like the frames
+    odd = 0
+    for c0 in range(0, n, CH):
+        m = min(CH, n - c0)
+        load_body(R_wb, p_b, v_b, w_b, Z, c0, m)
+        chunk_core(Z, c0, m, core)
+        bad, flags = chunk_out(Z, rows, roles, c0, m, nt, clamp, buf, chain, want, x, u, Q, QD,
+                               CL, frames, PC, PV, pts)
+        if bad >= 0:
+            return bad
+        odd |= flags
+    fence()
+    return -1 - odd
+
+
 #: Modes and policies as the kernel's integers.
 FOLLOW, LOCK, NONE = 0, 1, 2
 RAISE, CLAMP, IGNORE = 0, 1, 2
-#: The largest finite float: ``not abs(x) <= _FMAX`` where x is NaN or infinite.
-_FMAX = 1.7976931348623157e308
 
 
 #: Rows of the chunk's state buffer Z (each CH numbers): the body (rows 0-17, as a chain
@@ -239,12 +295,28 @@ def _joints(Z, m, mode, roll_outer, lk, lim, policy):  # noqa: D417
         _joint(Z, k, lock, roll_outer, lk, lim, check, clip)
 
 
-@njit(inline="always")
-def _put(dst, start, src, o, m, nt):  # noqa: D103 - a chunk's row into the result (._numba_store)
-    if nt:
-        put_nt(dst, start, src, o, m)
-    else:
-        put(dst, start, src, o, m)
+@overload(chunk_core)
+def _core(Z, c0, m, core):  # noqa: D417
+    """The 2-axis core of a chunk (:func:`chunk_core`): fields, levelling, joints."""
+    if not core_of(core, levelling.LevelConstants):
+        return None
+
+    def impl(Z, c0, m, core):
+        K, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, mode, note, roll_outer, lk, lim, policy \
+            = core
+        for k in range(m):
+            g = c0 + k
+            Z[_GIM * CH + k], Z[(_GIM + 1) * CH + k] = yaw[g], pitch[g]
+            Z[(_GIM + 2) * CH + k], Z[(_GIM + 3) * CH + k] = yaw_rate[g], pitch_rate[g]
+        if mode == LOCK:
+            has_lock = lock_yaw.shape[0] > 0
+            for k in range(m):
+                Z[_LOCK * CH + k] = lock_yaw[c0 + k] if has_lock else np.nan
+        if mode != NONE:
+            _level(Z, m, note, K)
+        _joints(Z, m, mode, roll_outer, lk, lim, policy)
+
+    return impl
 
 
 @_kernel(nogil=True, fastmath={"contract"})
@@ -270,102 +342,8 @@ def batch_pass(R_wb, p_b, v_b, w_b, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, 
     index; else -1, or -1 - flags where a point's position (flag 1) or velocity (flag 2) in C
     is not finite (a NaN or an infinity in x or u, or an overflow: the caller checks which).
     """
-    n = R_wb.shape[0]
-    S = parent.shape[0]
-    buf = np.empty((S + 2) * _ROWS * CH)  # steps 0..S-1, a frame (S), a placement (S + 1)
-    Z = np.empty(_ZROWS * CH)  # the chunk's states (rows: _GIM ..), its body the first 18
-    body = Z[:_ROWS * CH]
-    trig = Z[_TRIG * CH:(_TRIG + 12) * CH]
-    fb = buf[S * _ROWS * CH:(S + 1) * _ROWS * CH]
-    tmp = buf[(S + 1) * _ROWS * CH:]
-    has_lock = lock_yaw.shape[0] > 0
-    nt = n >= NT_MIN  # a result larger than the caches: written past them (._numba_store)
-    pts = np.empty(6 * CH)  # the chunk's points (PC's, then PV's), copied like the frames
-    odd_p = odd_v = False
-    for c0 in range(0, n, CH):
-        m = min(CH, n - c0)
-        for k in range(m):
-            g = c0 + k
-            wx, wy, wz = w_b[g, 0], w_b[g, 1], w_b[g, 2]
-            for i in range(3):
-                r0, r1, r2 = R_wb[g, i, 0], R_wb[g, i, 1], R_wb[g, i, 2]
-                body[3 * i * CH + k], body[(3 * i + 1) * CH + k] = r0, r1
-                body[(3 * i + 2) * CH + k] = r2
-                body[(9 + i) * CH + k] = p_b[g, i]
-                body[(12 + i) * CH + k] = r0 * wx + r1 * wy + r2 * wz
-                body[(15 + i) * CH + k] = v_b[g, i]
-        for k in range(m):
-            g = c0 + k
-            Z[_GIM * CH + k], Z[(_GIM + 1) * CH + k] = yaw[g], pitch[g]
-            Z[(_GIM + 2) * CH + k], Z[(_GIM + 3) * CH + k] = yaw_rate[g], pitch_rate[g]
-        if mode == LOCK:
-            for k in range(m):
-                Z[_LOCK * CH + k] = lock_yaw[c0 + k] if has_lock else np.nan
-        if mode != NONE:
-            _level(Z, m, note, K)
-        _joints(Z, m, mode, roll_outer, lk, lim, policy)
-        fails = 0.0
-        for k in range(m):
-            fails += Z[_FAIL * CH + k]
-        if fails > 0.0:
-            for k in range(m):
-                if Z[_FAIL * CH + k] != 0.0:
-                    return c0 + k
-        for r in range(Q.shape[0]):  # (its first rows: the others are inputs, run_batch)
-            _put(Q[r], c0, Z, (_Q + r) * CH, m, nt)
-        for r in range(QD.shape[0]):
-            _put(QD[r], c0, Z, (_TRIG + 8 + r) * CH, m, nt)
-        if policy == CLAMP:  # (else CL stays all False, as the caller allocated it)
-            for r in range(2):
-                cl = CL[r]
-                for k in range(m):
-                    cl[c0 + k] = Z[(_CLAMP + r) * CH + k] != 0.0
-        for r in range(2, 4):
-            _sincos(Z[(_Q + r) * CH:(_Q + r) * CH + m], m, trig[2 * r * CH:(2 * r + 1) * CH],
-                    trig[(2 * r + 1) * CH:(2 * r + 2) * CH])
-        for s in range(S):
-            src = buf[parent[s] * _ROWS * CH:(parent[s] + 1) * _ROWS * CH] if parent[s] >= 0 \
-                else body
-            dst = buf[s * _ROWS * CH:(s + 1) * _ROWS * CH]
-            r = role[s]
-            if r < 0:  # a held joint: its placement only
-                _place(src, dst, m, Rs[s], ts[s])
-                continue
-            if not plain(Rs[s], ts[s]):  # (the identity, three of the bundled rig's four: none)
-                _place(src, tmp, m, Rs[s], ts[s])
-                src = tmp
-            _turn(src, dst, trig[2 * r * CH:(2 * r + 1) * CH],
-                  trig[(2 * r + 1) * CH:(2 * r + 2) * CH], m, axis[s])
-        for f in range(fparent.shape[0]):
-            slot = want[f]
-            if slot < 0:
-                continue
-            a = fparent[f]
-            _frame(buf[a * _ROWS * CH:(a + 1) * _ROWS * CH] if a >= 0 else body, body, fb, m,
-                   fR[f], ft[f])
-            js = [s for s in range(S) if role[s] >= 0 and support[f, role[s]]]
-            for j in range(0, len(js), 2):  # its joints' twists, two in a pass, in step order
-                sa, sb = js[j], js[min(j + 1, len(js) - 1)]
-                _add_joints(fb, buf[sa * _ROWS * CH:(sa + 1) * _ROWS * CH],
-                            trig[(8 + role[sa]) * CH:(9 + role[sa]) * CH],
-                            buf[sb * _ROWS * CH:(sb + 1) * _ROWS * CH],
-                            trig[(8 + role[sb]) * CH:(9 + role[sb]) * CH], m, j + 1 < len(js))
-            for i in range(3):
-                for c in range(3):
-                    _put(RT[slot, c, i], c0, fb, (3 * i + c) * CH, m, nt)
-                _put(P[slot, i], c0, fb, (9 + i) * CH, m, nt)
-                _put(W[slot, i], c0, fb, (12 + i) * CH, m, nt)
-                _put(V[slot, i], c0, fb, (15 + i) * CH, m, nt)
-            if f == 1 and x.shape[0] > 0:  # the camera's points: eq. (14), (18)
-                e = c0 + m
-                xs = x[3 * c0:3 * e] if x.shape[0] > 3 else x
-                us = u[3 * c0:3 * e] if u.shape[0] > 3 else u
-                _points(fb, xs, us, pts[:3 * m], pts[3 * CH:3 * CH + 3 * m], m)
-                for k in range(3 * m):  # a NaN or an infinity in them (the caller says which)
-                    odd_p |= not abs(pts[k]) <= _FMAX
-                for k in range(3 * m):
-                    odd_v |= not abs(pts[3 * CH + k]) <= _FMAX
-                _put(PC, 3 * c0, pts, 0, 3 * m, nt)
-                _put(PV, 3 * c0, pts, 3 * CH, 3 * m, nt)
-    fence()
-    return -1 - (1 if odd_p else 0) - (2 if odd_v else 0)
+    return drive(R_wb, p_b, v_b, w_b, (K, yaw, pitch, yaw_rate, pitch_rate, lock_yaw, mode,
+                                       note, roll_outer, lk, lim, policy),
+                 _ZROWS, (_FAIL, _Q, _TRIG, _CLAMP), (2, 4), policy == CLAMP,
+                 (parent, Rs, ts, role, axis, fparent, fR, ft, support), want, x, u, Q, QD, CL,
+                 (RT, P, W, V), PC, PV)
