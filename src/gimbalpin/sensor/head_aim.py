@@ -144,7 +144,8 @@ def _attitude(d: np.ndarray, sign: float, fallback: float, r_oc: np.ndarray
         x = x / n if n > 1e-3 else np.array([z[1] / s, -z[0] / s, 0.0])
     else:
         x = np.array([sign * z[1] / s, -sign * z[0] / s, 0.0])
-    R_wo = np.column_stack((x, np.cross(z, x), z))
+    y = (z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0])
+    R_wo = np.array(((x[0], y[0], z[0]), (x[1], y[1], z[1]), (x[2], y[2], z[2])))
     return R_wo @ r_oc, free
 
 
