@@ -19,7 +19,7 @@ from gimbalpin.flight.mavlink_command import gimbal_command
 from gimbalpin.flight.replay import FlightSeries
 from gimbalpin.flight.track import track_flight, write_track_csv
 from gimbalpin.sensor.rate_limits import GimbalRateWarning, gimbal_rate_limits
-from head3_rigs import bundled, head_rig
+from head3_rigs import bundled
 
 H, SPEED = 30.0, 8.0
 
@@ -93,12 +93,37 @@ def test_the_plan_through_the_nadir_holds_the_yaw_joint_and_keeps_rates_within_l
     assert s["pixel_error"]["feedforward"]["p95"] < 40.0  # without the plan: 387 px
 
 
-def test_without_a_pitch_range_past_90_deg_the_exact_aims_stay_and_are_announced():
-    rig = head_rig("follow")  # yaw-roll-pitch with offsets, pitch limits +-3 rad, 6 rad/s
-    r, caught = _track(rig, flyover(0.3), dynamics=None)
+def _pitch_to_90():
+    """The bundled head with its pitch stopping at 90 deg down (a SIYI-like head) and its yaw
+    turning +-183 deg."""
+    from head3_rigs import HEAD3_CONFIG
+
+    text = (HEAD3_CONFIG.parent / "uav_head3.urdf").read_text()
+    for old, new in (('lower="-0.7853981633974483" upper="2.0943951023931953"',
+                      'lower="-0.7853981633974483" upper="1.5707963267948966"'),
+                     ('lower="-2.356194490192345" upper="2.356194490192345"',
+                      'lower="-3.2" upper="3.2"')):
+        assert old in text
+        text = text.replace(old, new)
+    return gp.Rig.from_urdf_string(text, settings=bundled().settings, source="pitch to 90")
+
+
+@pytest.mark.parametrize("east", [0.0, 3.0])
+def test_without_a_pitch_range_past_90_deg_the_yaw_turns_at_its_limit_ahead(east):
+    rig = _pitch_to_90()
+    r, caught = _track(rig, flyover(east))
     c = r.commands
-    assert not c.rates_within_limits.all() or (c.plan == "pitch_over").any()
-    assert r.limited is None
+    planned = c.plan == "yaw_ahead"
+    assert planned.any() and not (c.plan == "pitch_over").any() and c.yaw_free[planned].all()
+    assert c.rates_within_limits.all() and not caught
+    limit = gimbal_rate_limits(rig)[0]
+    ramp = planned & (np.abs(c.head_joint_rates[0]) > 0)
+    assert ramp.any() and np.allclose(np.abs(c.head_joint_rates[0, ramp]), limit, rtol=1e-12)
+    for k in np.flatnonzero(planned):  # the planned commands still aim exactly
+        M = _optical(rig, c.states[int(k)])
+        P = M.rotation.T @ (r.target_w[c.index[k]] - M.translation)
+        assert P[2] > 0 and math.hypot(P[0], P[1]) / np.linalg.norm(P) < 1e-9
+    assert r.summary()["nadir"]["plans"] == ["yaw_ahead"]
 
 
 def test_the_track_csv_of_a_head_carries_its_roll(tmp_path):

@@ -11,17 +11,24 @@ False). Where the head cannot hold the attitude (gimbal lock: the middle joint a
 attitude its axes do not reach; an undefined heading) the previous command is held (``singular``),
 as on a 2-axis rig.
 
-The plan through the nadir of :mod:`.track_plan` (holding the yaw joint while the pitch alone aims)
-is a 2-axis gimbal's; on a head the exact aims are kept, their joint rates checked against the rig's
-limits (``rates_within_limits``, one :class:`~gimbalpin.errors.GimbalRateWarning` line,
-:func:`~.track_plan.announce`) and the limited gimbal of ``track`` shows what the limits do with
-them. Frames: targets in W [m], their velocity in W [m/s]; the fields [rad], [rad/s] in the state
-file's meaning (a head's camera attitude).
+Through the nadir (the exact aims' joint rates, or a joint's step between two commands, beyond the
+rig's limits with the target within :data:`~.track_plan.NADIR_CONE` of the vertical) a head whose
+outer joint is its yaw plans, as a 2-axis gimbal does, and says which in ``plan``: ``pitch_over``
+where its pitch reaches past 90 deg, the yaw joint held while the roll and pitch joints aim
+(:mod:`gimbalpin.sensor.head_hold`; the roll joint takes the line of sight's sideways part) until
+the exact aims are within a step again; else ``yaw_ahead``, the yaw joint turned at its rate limit
+from its angle before the segment to the exact aim's after it, over |dyaw| / limit centred on the
+segment (ahead of time), the roll and pitch joints aiming. A segment the held aims cannot serve
+keeps its exact aims. Rates beyond the limits left are ``rates_within_limits`` False and one
+:class:`~gimbalpin.errors.GimbalRateWarning` line (:func:`~.track_plan.announce`); the limited
+gimbal of ``track`` shows what the limits do. Frames: targets in W [m], their velocity in W [m/s];
+the fields [rad], [rad/s] in the state file's meaning (a head's camera attitude).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -59,6 +66,47 @@ def _near_nadir(state: State, target: np.ndarray) -> bool:
     return math.hypot(d[0], d[1]) < math.tan(NADIR_CONE) * abs(d[2])
 
 
+def _yaw_ahead(aims: list[AimResult | None], plan: np.ndarray, fast: np.ndarray, t: np.ndarray,
+               limit: float, one: Callable[..., AimResult | None]) -> None:
+    """Each segment of fast commands: the yaw joint turned at its limit, ahead of time.
+
+    From its angle at the command before the segment to the exact aim's after it, over
+    |dyaw| / ``limit`` centred on the segment, the roll and pitch joints
+    aiming (:func:`gimbalpin.sensor.head_hold.held_aim`); the commands so planned are
+    ``yaw_ahead``. A segment the held aims cannot serve (out of reach) keeps its exact aims.
+    """
+    K = len(aims)
+    i = 0
+    while i < K:
+        if not fast[i]:
+            i += 1
+            continue
+        s = i
+        while i + 1 < K and fast[i + 1]:
+            i += 1
+        e, i = i, i + 1
+        before, after = (aims[s - 1] if s else None), (aims[e + 1] if e + 1 < K else None)
+        if before is None or after is None:
+            continue
+        y0, dy = before.joint_yaw, after.joint_yaw - before.joint_yaw
+        span = abs(dy) / limit
+        t0 = 0.5 * (t[s] + t[e]) - 0.5 * span  # centred on the segment
+        rows = [k for k in range(K) if t0 <= t[k] <= t0 + span or s <= k <= e]
+        rows = [k for k in rows if k >= 1]
+        planned: dict[int, AimResult] = {}
+        for k in rows:
+            x = min(max((t[k] - t0) / span, 0.0), 1.0) if span > 0 else 1.0
+            rate = math.copysign(limit, dy) if 0.0 < x < 1.0 else 0.0
+            h = one(k, planned.get(k - 1, aims[k - 1]), hold_yaw=y0 + x * dy,
+                    hold_yaw_rate=rate)
+            if h is None or not h.reachable:
+                planned = {}
+                break
+            planned[k] = h
+        for k, h in planned.items():
+            aims[k], plan[k] = h, "yaw_ahead"
+
+
 def head_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.ndarray,
                   index: np.ndarray) -> TrackCommands:
     """The commands at the samples ``index`` on a 3-axis head (module docstring).
@@ -75,17 +123,16 @@ def head_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nda
     """
     states = series.states
     K = len(index)
-    out = np.zeros((6, K))  # yaw, pitch, yaw_rate, pitch_rate, roll, roll_rate
-    joints, rates = np.zeros((3, K)), np.zeros((3, K))  # (yaw, roll, pitch) joints
-    reach, singular, free = (np.zeros(K, dtype=bool) for _ in range(3))
-    within = np.ones(K, dtype=bool)
     plan = np.full(K, "", dtype=object)
     limits = np.array(gimbal_rate_limits(rig))
     t = np.asarray(series.t, dtype=float)[index]
-    can_hold = rig.head3.order[0] == "gimbal_yaw" and rig.joints["gimbal_pitch"].upper > _HALF_PI
+    yaw_outer = rig.head3.order[0] == "gimbal_yaw"
+    pitch_over = yaw_outer and rig.joints["gimbal_pitch"].upper > _HALF_PI
+    aims: list[AimResult | None] = [None] * K
+    fast = np.zeros(K, dtype=bool)  # beyond the limits (rates, or the step) near the nadir
     previous, held = None, None  # the command before; the yaw joint held (a plan), or None
 
-    def one(j: int, **kw: Any) -> AimResult | None:
+    def one(j: int, previous: AimResult | None, **kw: Any) -> AimResult | None:
         try:
             return aim(rig, states[j], targets[j], v, previous=previous, clamp=True,
                        current_yaw=False, warn=False, **kw)  # announced once below
@@ -97,20 +144,33 @@ def head_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nda
             return None
 
     for i, j in enumerate(index.tolist()):
-        a = one(j)
-        if previous is not None and can_hold:
-            fast = a is None or not a.rates_within_limits or _step(a, previous) > (
+        a = one(j, previous)
+        if previous is not None and yaw_outer:
+            too_fast = a is None or not a.rates_within_limits or _step(a, previous) > (
                 _STEP * limits * (t[i] - t[i - 1])).min()
-            if held is None and fast and _near_nadir(states[j], targets[j]):
-                held = previous.joint_yaw
-            if held is not None and not fast:
-                held = None  # the exact aims again, within a step of the plan's last
-            if held is not None:
-                h = one(j, hold_yaw=held)
-                if h is None or not h.reachable:
-                    held = None
-                else:
-                    a, plan[i] = h, "pitch_over"
+            fast[i] = too_fast and _near_nadir(states[j], targets[j])
+            if pitch_over:
+                if held is None and fast[i]:
+                    held = previous.joint_yaw
+                if held is not None and not too_fast:
+                    held = None  # the exact aims again, within a step of the plan's last
+                if held is not None:
+                    h = one(j, previous, hold_yaw=held)
+                    if h is None or not h.reachable:
+                        held = None
+                    else:
+                        a, plan[i] = h, "pitch_over"
+        aims[i] = a
+        previous = a if a is not None else previous
+    if yaw_outer and not pitch_over:
+        _yaw_ahead(aims, plan, fast, t, float(limits[0]),
+                   lambda i, prev, **kw: one(int(index[i]), prev, **kw))
+    out = np.zeros((6, K))  # yaw, pitch, yaw_rate, pitch_rate, roll, roll_rate
+    joints, rates = np.zeros((3, K)), np.zeros((3, K))  # (yaw, roll, pitch) joints
+    reach, singular, free = (np.zeros(K, dtype=bool) for _ in range(3))
+    within = np.ones(K, dtype=bool)
+    previous = None
+    for i, a in enumerate(aims):
         if a is None:  # gimbal lock, an attitude the axes do not reach: the previous held
             singular[i] = True
             if i:
