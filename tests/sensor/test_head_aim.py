@@ -197,3 +197,26 @@ def test_a_held_yaw_on_a_head_whose_inner_joint_rolls_the_axis_is_refused():
     st = gp.State.from_rpy([0, 0, 10.0], [0, 0, 0])
     with pytest.raises(InvalidInputError, match="hold_yaw"):
         aim(rig, st, np.array([3.0, 4.0, 0.0]), hold_yaw=0.0)
+
+
+@pytest.mark.parametrize("mode", ["follow", "lock"])
+def test_on_a_head_with_skewed_axes_every_aim_is_exact_or_refused_as_unreachable(mode):
+    """The rotated head (non-orthogonal axes, a held joint) holds part of SO(3) only: each aim
+    is the level-horizon aim within 1e-9, or a SingularityError saying these axes cannot hold
+    that attitude; never a wrong answer."""
+    rig = HEAD_RIGS["rotated"](mode)
+    rng = np.random.default_rng(7)
+    done = 0
+    for _ in range(80):
+        st = random_state(rng, tilt=0.3)
+        t = st.p_b_w + np.r_[rng.uniform(-20, 20, 2), rng.uniform(-30, -3)]
+        try:
+            a = aim(rig, st, t, rng.normal(size=3), warn=False)
+        except SingularityError as e:
+            assert e.kind == "head" and "cannot hold" in str(e)
+            continue
+        P, R_wo = _in_image(rig, a.state, t)
+        assert P[2] > 0 and math.hypot(P[0], P[1]) / np.linalg.norm(P) <= AXIS_TOL
+        assert abs(R_wo[2, 0]) <= AXIS_TOL
+        done += 1
+    assert done >= 2
