@@ -97,3 +97,19 @@ def test_held_joints_are_listed_with_their_values(tmp_path, capsys):
     out = _check(_config(tmp_path, held={"gear": 0.4}), capsys)
     assert "held joints [joints]: 'gear' = +0.4" in out and "+ 1 held joints" in out
     assert "held joints [joints]: none set" in _check(_config(tmp_path), capsys)
+
+
+def test_the_gimbal_dynamics_per_axis_or_none(tmp_path, capsys):
+    cfg = _config(tmp_path)
+    assert "gimbal dynamics: none ([gimbal.dynamics] absent" in _check(cfg, capsys)
+    cfg.write_text(cfg.read_text() + "[gimbal.dynamics]\nrate_limit = 1.5\n"
+                   "acceleration_limit = 4.0\ntime_constant = 0.2\nlatency = 0.03\n"
+                   "[gimbal.dynamics.gimbal_pitch]\nrate_limit = 0.5\n")
+    out = _check(cfg, capsys)
+    assert "gimbal dynamics [gimbal.dynamics] (track's limited gimbal):" in out
+    yaw = next(s for s in out.splitlines() if s.strip().startswith("gimbal_yaw ") and "rate" in s)
+    pitch = next(s for s in out.splitlines()
+                 if s.strip().startswith("gimbal_pitch ") and "rate" in s)
+    assert f"rate {math.degrees(1.5):g} deg/s, acceleration {math.degrees(4.0):g} deg/s^2, " \
+        "time constant 0.2 s, latency 0.03 s" in yaw
+    assert f"rate {math.degrees(0.5):g} deg/s" in pitch

@@ -272,7 +272,8 @@ class RigModel:
         The model's size, S's offset B_t_S [m] and the stabilizer's joint order; the mode and
         the lock heading [rad, and deg]; each role joint's name, axis and URDF limits [deg] and
         whether they are enforced; the held joints' values [rad or m]; the camera's intrinsics
-        [px] and field of view [deg] (the config's ``[camera]``, or the default); the frames.
+        [px] and field of view [deg] (the config's ``[camera]``, or the default); the gimbal's
+        dynamics per axis (``[gimbal.dynamics]``, or none); the frames.
         """
         t_bs = self.placement_in_body("stabilizer_frame").translation
         n_other = self.model.njoints - 2 - len(self.joints)
@@ -305,11 +306,25 @@ class RigModel:
         held = ", ".join(f"{name!r} = {value:+.4g}" for name, value in st.held.items())
         lines.append(f"  held joints [joints]: {held or 'none set (all at neutral)'}")
         lines.append(self._camera_line())
+        lines.append(self._dynamics_line())
         lines.append(
             f"  frames: body {self.names['base_link']!r}, S {self.names['stabilizer_frame']!r}, "
             f"C {self.names['camera_frame']!r}, optical {self.names['optical_frame']!r}"
         )
         return "\n".join(lines)
+
+    def _dynamics_line(self) -> str:
+        """The gimbal's ``[gimbal.dynamics]`` per axis (SI and deg), for :meth:`describe`."""
+        dyn = self.settings.dynamics
+        if dyn is None:
+            return "  gimbal dynamics: none ([gimbal.dynamics] absent: track's ideal gimbal only)"
+        parts = []
+        for role in (r for r in ("gimbal_yaw", "gimbal_roll", "gimbal_pitch") if r in self.joints):
+            a = dyn.axis(role)
+            parts.append(f"    {role:<13} rate {math.degrees(a.rate_limit):g} deg/s, acceleration "
+                         f"{math.degrees(a.acceleration_limit):g} deg/s^2, time constant "
+                         f"{a.time_constant:g} s, latency {a.latency:g} s")
+        return "  gimbal dynamics [gimbal.dynamics] (track's limited gimbal):\n" + "\n".join(parts)
 
     def _camera_line(self) -> str:
         """The camera's intrinsics [px] and its field of view [deg], for :meth:`describe`."""
