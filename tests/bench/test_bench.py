@@ -23,7 +23,8 @@ def test_quick_suite_reports_every_case_consistently(tmp_path, capsys):
     keys = {r.get("key") for r in report["results"]}
     want = ({f"a-{n}-{m}" for n, m, _ in HOT_CASES}
             | {f"c-{k}-{m}" for k in ("raw", "loop") for m in BATCH_MODES}
-            | {f"c-{m}-vs-follow" for m in BATCH_MODES[1:]} | {"b-1000", "b-100000"})
+            | {f"c-{m}-vs-follow" for m in BATCH_MODES[1:]} | {"b-1000", "b-100000"}
+            | {"c-raw-head3"})  # the 3-axis head's batch path
     assert want <= keys, want - keys
     for r in report["results"]:
         if "candidate_us" in r:  # the ratio is the two times measured, not a number made up
@@ -31,8 +32,8 @@ def test_quick_suite_reports_every_case_consistently(tmp_path, capsys):
         if "candidate_us_per_state" in r:
             assert r["ratio"] == pytest.approx(
                 r["candidate_us_per_state"] / r["baseline_us_per_state"], rel=1e-12)
-        if r.get("key", "").startswith("a-"):
-            assert r["target"] in (10.0, 30.0)
+        if r.get("key", "").startswith("a-"):  # the target HOT_CASES states for it
+            assert r["target"] == {f"a-{n}-{m}": t for n, m, t in HOT_CASES}[r["key"]]
     text = capsys.readouterr().out
     for n, m, _ in HOT_CASES:
         assert f"{n}, {m}" in text
