@@ -9,15 +9,16 @@ Two families, as OpenCV defines them (the references are in :mod:`gimbalpin.moti
   theta = atan2(rho, Z) from the optical axis, rho = sqrt(X^2 + Y^2)) to distorted
   normalized coordinates (x', y') = theta_d (X, Y) / rho, with k = (k1, k2, k3, k4).
 
-Everything here works on float arrays of N points; nothing validates (lens.py does).
+Everything here works on float arrays of N points; nothing validates (lens.py does). The valid
+radii (:func:`pinhole_max_radius`, :func:`fisheye_max_angle`) belong to the lens's data, on the
+model floor (:mod:`gimbalpin.model.lens_model`), and are re-exported here.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from numpy.polynomial import Polynomial
+
+from ..model.lens_model import fisheye_max_angle, pinhole_max_radius
 
 __all__ = [
     "FISHEYE_SMALL_ANGLE",
@@ -43,27 +44,6 @@ NEWTON_MAX_ITERATIONS = 100
 _HALVINGS = 40
 #: Below this angle [rad] the fisheye's Jacobian uses the limit of its (0/0) curvature term.
 FISHEYE_SMALL_ANGLE = 1e-6
-
-
-def _smallest_positive_root(p: Polynomial) -> float:
-    """The smallest s > 0 where the polynomial p (p(0) > 0) changes sign, or inf."""
-    p = p.trim()
-    if p.degree() < 1:
-        return math.inf
-    best = math.inf
-    for z in p.roots():
-        s = float(z.real)
-        if s <= 0 or abs(z.imag) > 1e-7 * max(1.0, abs(s)):
-            continue
-        for _ in range(8):  # polish the eigenvalue estimate on the polynomial itself
-            d = float(p.deriv()(s))
-            if d == 0:
-                break
-            s -= float(p(s)) / d
-        lo, hi = s * (1 - 1e-9), s * (1 + 1e-9)
-        if s > 0 and p(lo) > 0 >= p(hi):  # a real crossing, not a touch
-            best = min(best, s)
-    return best
 
 
 # ------------------------------------------------------------------------- the pinhole family
@@ -117,30 +97,6 @@ def pinhole_point_jacobian(P: np.ndarray, k: tuple[float, ...] | None) -> np.nda
     Jn[:, 0, 2] = -x * iz
     Jn[:, 1, 2] = -y * iz
     return Jn if k is None else pinhole_jacobian(x, y, k) @ Jn
-
-
-def pinhole_max_radius(k: tuple[float, ...]) -> tuple[float, float]:
-    """The valid radius of the pinhole family's radial map, and its image: (rmax, rdmax).
-
-    rmax: the undistorted radius r = |(x, y)| where the radial map r -> r R(r^2) stops rising;
-    rdmax: the distorted radius rmax R(rmax^2) it reaches there.
-
-    rmax is the first r > 0 where d(r R)/dr = R + 2 r^2 R' reaches 0 (times D^2: the
-    polynomial N D + 2 s (N' D - N D') in s = r^2), or where the denominator D(r^2) reaches 0
-    (the rational model's pole, where rdmax is inf), whichever is first; inf when neither
-    happens.
-    """
-    k1, k2, _, _, k3, k4, k5, k6 = k
-    N = Polynomial([1.0, k1, k2, k3])
-    D = Polynomial([1.0, k4, k5, k6])
-    s = Polynomial([0.0, 1.0])
-    fold = _smallest_positive_root(N * D + 2.0 * s * (N.deriv() * D - N * D.deriv()))
-    pole = _smallest_positive_root(D)
-    if pole <= fold:
-        return math.sqrt(pole), math.inf
-    if math.isinf(fold):
-        return math.inf, math.inf
-    return math.sqrt(fold), math.sqrt(fold) * float(N(fold) / D(fold))
 
 
 def pinhole_undistort(xd: np.ndarray, yd: np.ndarray, k: tuple[float, ...],
@@ -201,13 +157,6 @@ def _theta_d(t: np.ndarray, k: tuple[float, ...]) -> tuple[np.ndarray, np.ndarra
 def fisheye_theta_d(t: np.ndarray, k: tuple[float, ...]) -> np.ndarray:
     """theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8) of angles (N,)."""
     return t * _theta_d(t, k)[0]
-
-
-def fisheye_max_angle(k: tuple[float, ...]) -> float:
-    """theta_max: pi, or the first angle below pi where d(theta_d)/d(theta) reaches 0 [rad]."""
-    k1, k2, k3, k4 = k
-    s = _smallest_positive_root(Polynomial([1.0, 3 * k1, 5 * k2, 7 * k3, 9 * k4]))
-    return min(math.pi, math.sqrt(s))
 
 
 def fisheye_map(P: np.ndarray, k: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
