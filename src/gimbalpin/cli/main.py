@@ -18,6 +18,7 @@ from ..errors import GimbalpinError, Terminated
 from . import (
     aim,
     bench,
+    camera,
     check,
     config,
     demo,
@@ -38,6 +39,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 COMMANDS = (demo, velocity, check, view, replay, series, bench, config, urdf)
 COMMANDS += (aim, locate, track)  # the camera as a sensor (issue 12)
 COMMANDS += (flow,)  # image motion over the whole frame (issue 13)
+COMMANDS += (camera,)  # calibration files as gimbalpin reads them (issue 19)
 
 
 def build_parser() -> argparse.ArgumentParser:

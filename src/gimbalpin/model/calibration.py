@@ -262,6 +262,11 @@ def _kalibr(src: Source, cams: list[str], camera: str | None) -> CalibrationFile
     resolution = c["resolution"]
     if not isinstance(resolution, list) or len(resolution) != 2:
         raise src.error(f"{name}.resolution", "[width, height] [px]", resolution)
+    coefficients = src.vector(c["distortion_coeffs"], f"{name}.distortion_coeffs")
+    count = 0 if c["distortion_model"] == "none" else 4
+    if len(coefficients) != count:
+        raise src.error(f"{name}.distortion_coeffs", f"{count} numbers for Kalibr's "
+                        f"{c['distortion_model']}", f"{len(coefficients)}")
     fu, fv, pu, pv = intrinsics
     K = np.array([[fu, 0.0, pu], [0.0, fv, pv], [0.0, 0.0, 1.0]])
     fields = {"camera.model": f"{name}.distortion_model",
@@ -270,7 +275,7 @@ def _kalibr(src: Source, cams: list[str], camera: str | None) -> CalibrationFile
               "camera.fx": f"{name}.intrinsics[0]", "camera.fy": f"{name}.intrinsics[1]",
               "camera.cx": f"{name}.intrinsics[2]", "camera.cy": f"{name}.intrinsics[3]"}
     lens = _lens(src, fields, name=KALIBR_MODELS[c["distortion_model"]], K=K,
-                 coefficients=src.vector(c["distortion_coeffs"], f"{name}.distortion_coeffs"),
+                 coefficients=coefficients,
                  width=resolution[0], height=resolution[1])
     extrinsics = None
     if "T_cam_imu" in c:
