@@ -132,6 +132,10 @@ def test_ros_camera_info_in_full_precision_and_an_empty_d(tmp_path):
     path.write_text(text)
     lens = read_calibration(path)
     assert (lens.fx, lens.fy, lens.cx, lens.cy) == (K[0, 0], K[1, 1], K[0, 2], K[1, 2])
+    dotless = re.sub(r"cols: 5\n  data: \[[^\]]*\]", "cols: 5\n  data: [1e-05, -2E+1, 3, 0, 0]",
+                     text)  # YAML 1.2 floats PyYAML alone reads as strings
+    path.write_text(dotless)
+    assert read_calibration(path).coefficients == (1e-05, -20.0, 3.0, 0.0, 0.0)
     empty = re.sub(r"cols: 5\n  data: \[[^\]]*\]", "cols: 0\n  data: []", text)
     path.write_text(empty)
     assert read_calibration(path).name == "pinhole"  # ROS: an empty D, no distortion
@@ -349,3 +353,20 @@ def test_files_go_through_io_reading(tmp_path):
     deep.write_text("a: " + "[" * 5000 + "]" * 5000 + "\n")
     with pytest.raises(InputFileError, match="nested too deeply|invalid YAML"):
         read_calibration(deep)
+
+
+def test_yaml_aliases_are_never_expanded(tmp_path):
+    """A "billion laughs" (9^12 strings by aliases, a few kB of text): one bounded line."""
+    lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 13)]
+    for tail, key in (("image_width: *a12\nimage_height: 4\ncamera_matrix: [[1, 0, 1], [0, 1, 1],"
+                       " [0, 0, 1]]\ndistortion_coefficients: [0, 0, 0, 0]\n", "image_width"),
+                      ("camera_matrix: *a12\n", "camera_matrix[0][0]"),
+                      ("cam0: {camera_model: pinhole, distortion_model: *a12, intrinsics: "
+                       "[1, 1, 1, 1], distortion_coeffs: [], resolution: [2, 2]}\n",
+                       "cam0.distortion_model")):
+        path = tmp_path / "lol.yaml"
+        path.write_text("\n".join(lines) + "\n" + tail)
+        with pytest.raises(InputFileError) as info:
+            read_calibration(path)
+        assert key in str(info.value) and len(str(info.value)) < 400, str(info.value)

@@ -194,14 +194,15 @@ def _matrix_file(src: Source) -> CalibrationFile:
               "camera.width": "image_width", "camera.height": "image_height",
               **_k_fields("camera_matrix")}
     lens = _lens(src, fields, name=name, K=K, coefficients=coefficients,
-                 width=d["image_width"], height=d["image_height"])
+                 width=src.whole(d["image_width"], "image_width"),
+                 height=src.whole(d["image_height"], "image_height"))
     return CalibrationFile(lens, "opencv" if _is_opencv(src) else "ros camera_info")
 
 
 def _model_of(src: Source, c: tuple[float, ...], dkey: str) -> tuple[str, tuple[float, ...]]:
     """The model name of a ROS/OpenCV file and its coefficients (module docstring)."""
     named = src.data.get("distortion_model")
-    if named is not None and named not in ROS_MODELS:
+    if named is not None and (not isinstance(named, str) or named not in ROS_MODELS):
         raise src.error("distortion_model", "one of " + ", ".join(ROS_MODELS) + " (ROS "
                         "camera_info's names)", named)
     fisheye = src.data.get("fisheye_model")
@@ -243,16 +244,15 @@ def _kalibr(src: Source, cams: list[str], camera: str | None) -> CalibrationFile
     c = src.data[name]
     if not isinstance(c, dict):
         raise src.error(name, "a camera's mapping (camera_model, intrinsics, ...)", c)
-    for key in ("camera_model", "intrinsics", "distortion_model", "distortion_coeffs",
-                "resolution"):
+    if c.get("camera_model") != "pinhole":  # first: another model has other intrinsics
+        raise src.error(f"{name}.camera_model", "pinhole (gimbalpin models pinhole cameras "
+                        "with radtan, equidistant or no distortion; not omni, ds, eucm)",
+                        c.get("camera_model", "missing"))
+    for key in ("intrinsics", "distortion_model", "distortion_coeffs", "resolution"):
         if key not in c:
             raise src.error(f"{name}.{key}", "Kalibr's camera keys (camera_model, intrinsics, "
                             "distortion_model, distortion_coeffs, resolution)", "missing")
-    if c["camera_model"] != "pinhole":
-        raise src.error(f"{name}.camera_model", "pinhole (gimbalpin models pinhole cameras "
-                        "with radtan, equidistant or no distortion; not omni, ds, eucm)",
-                        c["camera_model"])
-    if c["distortion_model"] not in KALIBR_MODELS:
+    if not isinstance(c["distortion_model"], str) or c["distortion_model"] not in KALIBR_MODELS:
         raise src.error(f"{name}.distortion_model", "one of " + ", ".join(KALIBR_MODELS),
                         c["distortion_model"])
     intrinsics = src.numbers(c["intrinsics"], f"{name}.intrinsics")
@@ -276,7 +276,8 @@ def _kalibr(src: Source, cams: list[str], camera: str | None) -> CalibrationFile
               "camera.cx": f"{name}.intrinsics[2]", "camera.cy": f"{name}.intrinsics[3]"}
     lens = _lens(src, fields, name=KALIBR_MODELS[c["distortion_model"]], K=K,
                  coefficients=coefficients,
-                 width=resolution[0], height=resolution[1])
+                 width=src.whole(resolution[0], f"{name}.resolution[0]"),
+                 height=src.whole(resolution[1], f"{name}.resolution[1]"))
     extrinsics = None
     if "T_cam_imu" in c:
         extrinsics = _extrinsics(src, c["T_cam_imu"], name)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+import reprlib
 from typing import Any
 
 import numpy as np
@@ -93,7 +94,8 @@ class Source:
         """The error about one key of the file: ``path: key: expected ..., got ...``."""
         text = f"{key}: expected {expected}"
         if got is not None:
-            text += f", got {got if isinstance(got, str) else _short(got)}"
+            shown = got if isinstance(got, str) else _short(got)
+            text += f", got {shown if len(shown) <= 200 else shown[:200] + '...'}"
         return InputFileError(self.shown, text)
 
     def number(self, value: Any, key: str) -> float:
@@ -169,8 +171,13 @@ class Source:
         return tuple(float(x) for x in m.ravel())
 
 
+#: A bounded repr: a value made of YAML aliases (a "billion laughs") is shown, never expanded.
+_REPR = reprlib.Repr()  # (its keyword arguments are Python 3.12's)
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxdict, _REPR.maxstring, _REPR.maxother = 2, 4, 4, 40, 40
+
+
 def _short(x: Any) -> str:
-    text = repr(x)
+    text = _REPR.repr(x)
     return text if len(text) < 60 else text[:60] + "..."
 
 
