@@ -172,6 +172,10 @@ def _cases(root: Path) -> dict[str, tuple[list[str], Path, str]]:
         out[f"urdf attach UAV.urdf ({kind})"] = (
             ["urdf", "attach", str(d / "uav.urdf"), "--at", "base_link", "--prefix", "g_",
              "--out", str(d / "rigs")], d, needle)
+    d = folder("camera twice")
+    (d / "c.yaml").write_text("image_width: 640\nimage_height: 480\nimage_width: 800\n")
+    out["camera CALIB.yaml (a key given twice)"] = (["camera", str(d / "c.yaml")], d,
+                                                    "is given twice")
     d = folder("build name")
     out["urdf build --name (a newline)"] = (["urdf", "build", "--out", str(d / "rigs"),
                                              "--name", "a\nb"], d, "name: expected a plain")

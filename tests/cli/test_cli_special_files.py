@@ -50,6 +50,7 @@ COMMANDS = {
     "config --check": (["config", "--check", "F"], files.MAX_CONFIG_BYTES),
     "bench --compare": (["bench", "--quick", "--compare", "F", "--json", "OUT/b.json"],
                         files.MAX_JSON_BYTES),
+    "camera CALIB": (["camera", "F"], files.MAX_CONFIG_BYTES),
 }
 
 

@@ -3,9 +3,12 @@
 Modules: :mod:`.urdf_io` (safe reading of URDF files, mesh references), :mod:`.settings`
 (what a config says), :mod:`.roles` (roles resolved and checked on the model), :mod:`.chain`
 (the stabilizer chain's constants), :mod:`.note` (the note's geometry), :mod:`.camera` (the
-camera's intrinsics), :mod:`.rig` (the :class:`~gimbalpin.model.rig.RigModel`), :mod:`.config`
-(TOML rig configs), :mod:`.build` (the yourdfpy rig builder and gimbal attach). Nothing here
-solves a state: that is :mod:`gimbalpin.configuration`.
+camera's intrinsics), :mod:`.lens_model` (a lens model's data and valid radius),
+:mod:`.calibration` and :mod:`.calibration_text` (calibration files: ROS camera_info, OpenCV
+FileStorage, Kalibr camchain), :mod:`.head` (a 3-axis head's chain), :mod:`.dynamics` (the
+gimbal's motion limits), :mod:`.rig` (the :class:`~gimbalpin.model.rig.RigModel`),
+:mod:`.rig_file` (TOML rig configs), :mod:`.build` (the yourdfpy rig builder and gimbal attach).
+Nothing here solves a state: that is :mod:`gimbalpin.configuration`.
 """
 
 from ..conventions import STABILIZER_MODES
