@@ -2,7 +2,10 @@
 
 :func:`aim` answers in the state file's meaning for the rig's mode (follow and none: the
 angles relative to S; lock: the yaw measured from the held heading), so that its answer pasted
-into a state file (or ``state.replace(...)``) reproduces the aim through every path.
+into a state file (or ``state.replace(...)``) reproduces the aim through every path. This
+module is a 2-axis gimbal's aim; on a 3-axis head :func:`aim` hands over to
+:mod:`.head_aim` (the camera attitude with the image level) and, with ``hold_yaw``, to
+:mod:`.head_hold` (the yaw joint held, the roll and pitch joints aiming).
 
 * **Angles**: :mod:`.aim_solve` (exact: one Pinocchio pass at zero gimbal angles gives the
   joints' screws, then the roots in closed form, polished by Newton where a mount tilts the
@@ -86,14 +89,16 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
             where the yaw is free (``current_yaw``).
         target_w: (3,) the target W_p_t [m].
         target_velocity_w: (3,) its velocity relative to W, in W [m/s]; None: static.
-        previous: along a track, the previous aim (or its (yaw, pitch) *joint* angles [rad]):
-            the solution nearest it is taken; None: the upright image (|pitch| <= 90 deg).
+        previous: along a track, the previous aim (or its (yaw, pitch) *joint* angles [rad];
+            a 3-axis head's (yaw, roll, pitch)): the solution nearest it is taken; None: the
+            upright image (|pitch| <= 90 deg).
         clamp: beyond the joint limits, clamp (``reachable`` False, rates zero) instead of
             raising.
         current_yaw: the state's gimbal yaw is the gimbal's current one, held where the yaw is
             free without ``previous``; False: the vehicle's heading is.
         hold_yaw: a yaw *joint* angle [rad] to hold whatever the target (the pitch alone
-            aims; ``yaw_free`` True); None: the yaw aims (held only where free).
+            aims; a 3-axis head's roll and pitch joints; ``yaw_free`` True); None: the yaw
+            aims (held only where free).
         hold_yaw_rate: the state yaw rate [rad/s] with ``hold_yaw``.
         warn: a :class:`~gimbalpin.errors.GimbalRateWarning` for joint rates
             beyond the rig's limits (the field ``rates_within_limits`` says it either way).
