@@ -83,8 +83,10 @@ def test_series_on_a_3_axis_head_writes_the_head_joints_in_place_of_the_stabiliz
     path = tmp_path / "s.csv"
     path.write_text(",".join(STATE_COLUMNS) + "\n" + "\n".join(rows) + "\n")
     out = tmp_path / "o.csv"
+    png = tmp_path / "o.png"
     assert main(["series", str(path), "--point", "5", "0", "0", "--config", str(HEAD3_CONFIG),
-                 "--out", str(out)]) == 0
+                 "--out", str(out), "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"  # the head's joints plotted
     table = list(csv_module.DictReader(out.open()))
     assert set(HEAD_RESULT_COLUMNS) <= set(table[0]) and "stabilizer_roll" not in table[0]
     rig = gp.Rig.from_config(HEAD3_CONFIG)

@@ -220,3 +220,15 @@ def test_on_a_head_with_skewed_axes_every_aim_is_exact_or_refused_as_unreachable
         assert abs(R_wo[2, 0]) <= AXIS_TOL
         done += 1
     assert done >= 2
+
+
+def test_a_target_a_million_kilometres_away_is_aimed_and_verified():
+    """The rates cancel the body's turn; the range multiplies that rounding (1e-8 m/s at 1e9 m):
+    the check scales by it, so a far target is no AimError, and it is still on the axis."""
+    rig = bundled()
+    st = gp.State.from_rpy([0, 0, 30.0], [0.17, 0.09, 0.7], [6.1, 5.1, 0.5], [0.05, -0.02, 0.15])
+    for d in (1e3, 1e9):
+        t = np.array([d, 0.0, 0.0])
+        a = aim(rig, st, t, warn=False)
+        P, R_wo = _in_image(rig, a.state, t)
+        assert math.hypot(P[0], P[1]) / np.linalg.norm(P) <= AXIS_TOL and abs(R_wo[2, 0]) < 1e-9

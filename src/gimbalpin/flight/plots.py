@@ -58,11 +58,15 @@ def plot_track(series: FlightSeries, results: dict[str, np.ndarray], intrinsics:
     deg = np.degrees
     ax.plot(t, deg(series.states.gimbal_yaw), label="gimbal yaw")
     ax.plot(t, deg(series.states.gimbal_pitch), label="gimbal pitch")
-    ax.plot(t, deg(results["stabilizer_roll"]), label="stabilizer roll joint")
-    ax.plot(t, deg(results["stabilizer_pitch"]), label="stabilizer pitch joint")
+    head = "head_yaw" in results  # a 3-axis head: its joints, no stabilizer
+    for key, label in ((("head_yaw", "head yaw joint"), ("head_roll", "head roll joint"),
+                        ("head_pitch", "head pitch joint")) if head else
+                       (("stabilizer_roll", "stabilizer roll joint"),
+                        ("stabilizer_pitch", "stabilizer pitch joint"))):
+        ax.plot(t, deg(results[key]), label=label)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("angle [deg]")
-    ax.set_title("gimbal and stabilizer")
+    ax.set_title("gimbal and head joints" if head else "gimbal and stabilizer")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()

@@ -57,7 +57,7 @@ import numpy as np
 
 from ..checks.costs import MAX_TARGET_DISTANCE
 from ..checks.results import ensure_finite
-from ..checks.values import as_vector
+from ..checks.values import as_scalar, as_vector
 from ..errors import AimError, InvalidInputError, SingularityError
 from ..motion.kinematics import _checked
 from ..numerics import SCALAR
@@ -122,6 +122,9 @@ def aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any = None, *,
                                               strict=True))) <= MAX_TARGET_DISTANCE:  # issue 22
         raise InvalidInputError("target.position", f"a target within {MAX_TARGET_DISTANCE:g} m "
                                 "of the body (gimbalpin.checks.costs)", f"{t.tolist()}")
+    if hold_yaw is not None:  # numbers, finite: the field and the fix named
+        hold_yaw = as_scalar(hold_yaw, "hold_yaw")
+        hold_yaw_rate = as_scalar(hold_yaw_rate, "hold_yaw_rate")
     if rig.head == "3-axis":
         if hold_yaw is not None:  # the yaw joint held, the roll and pitch joints aiming
             return held_aim(rig, state, t, v, float(hold_yaw), float(hold_yaw_rate), previous,

@@ -35,7 +35,7 @@ attitude, then the core's joints (:class:`~gimbalpin.configuration.head_solver.H
   rates are the least-squares ones.
 * **Verification**: as the 2-axis aim's (:func:`~.aimed.verified`, the reference path's
   Pinocchio calls at the aimed state's (q, v), packed by the core from the fields): off-axis and
-  cross-axis velocity within :data:`~.aimed.AIM_TOL`, and the image's x axis horizontal within
+  cross-axis velocity (over :func:`cross_axis_scale`) within :data:`~.aimed.AIM_TOL`, and the image's x axis horizontal within
   it (|x_O . e_z|), else :class:`~gimbalpin.errors.AimError`; with the yaw held, the position
   only.
 
@@ -63,8 +63,8 @@ if TYPE_CHECKING:
     from ..configuration.head_solver import HeadSolver
     from ..motion.engine import Rig
 
-__all__ = ["MAX_STEPS", "STEP_TOL", "aim_head", "camera_fields", "place", "previous_command",
-           "r_oc", "reference"]
+__all__ = ["MAX_STEPS", "STEP_TOL", "aim_head", "camera_fields", "cross_axis_scale", "place",
+           "previous_command", "r_oc", "reference"]
 
 #: The fixed point of O's origin stops when it moves less than this times max(1, |d|) [m].
 STEP_TOL = 1e-13
@@ -147,6 +147,17 @@ def _attitude(d: np.ndarray, sign: float, fallback: float, r_oc: np.ndarray
     y = (z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0])
     R_wo = np.array(((x[0], y[0], z[0]), (x[1], y[1], z[1]), (x[2], y[2], z[2])))
     return R_wo @ r_oc, free
+
+
+def cross_axis_scale(state: State, P: Any, Pd: Any) -> float:
+    """The scale of the aim's cross-axis velocity check [m/s]: max(1, |Pdot|, |omega_B| |P|).
+
+    The joint rates cancel the body's turn (|omega_B| [rad/s]), whose rounding the target's
+    range |P| [m] multiplies: a target 1e9 m away moves across the axis by 1e-8 m/s of
+    rounding alone, which is no error of the aim.
+    """
+    w = state.omega_b_b
+    return max(1.0, math.hypot(*Pd), math.sqrt(float(w @ w)) * math.hypot(*P))
 
 
 def _within(solver: HeadSolver, angles: tuple[float, ...]) -> bool:
@@ -333,7 +344,7 @@ def aim_head(rig: Rig, state: State, t: np.ndarray, v: np.ndarray, previous: Any
     tilt = abs(float(rig.engine.data.oMf[rig.frame_ids["optical_frame"]].rotation[2, 0]))
     scale = max(1.0, math.hypot(*P))
     axis_error = math.hypot(P[0], P[1]) / scale
-    across = math.hypot(Pd[0], Pd[1]) / max(1.0, math.hypot(*Pd))
+    across = math.hypot(Pd[0], Pd[1]) / cross_axis_scale(state, P, Pd)
     held = chosen.free or cond < AIM_SINGULARITY_TOL
     if reachable and not (axis_error <= AIM_TOL and P[2] > 0
                           and (held or (across <= AIM_TOL and tilt <= AIM_TOL))):

@@ -43,7 +43,16 @@ from ..errors import AimError, InvalidInputError, JointLimitError
 from ..motion.relative import eq18
 from ..numerics import SCALAR
 from .aimed import AIM_TOL, AimResult, verified
-from .head_aim import MAX_STEPS, STEP_TOL, camera_fields, place, previous_command, r_oc, reference
+from .head_aim import (
+    MAX_STEPS,
+    STEP_TOL,
+    camera_fields,
+    cross_axis_scale,
+    place,
+    previous_command,
+    r_oc,
+    reference,
+)
 from .rate_limits import gimbal_rate_limits, warn_rates, within_limits
 
 if TYPE_CHECKING:
@@ -85,9 +94,14 @@ def _solve(rig: Rig, state: State, t: np.ndarray, q1: float,
         c0, nv, gamma2 = two_cones(a2, b, sum(x * y for x, y in zip(a2, w, strict=True)),
                                    sum(x * y for x, y in zip(b, m, strict=True)))
         if gamma2 < 0.0:
-            raise InvalidInputError("hold_yaw", "a yaw joint angle from which the other two "
-                                    "joints can turn the optical axis onto the target",
-                                    f"{q1:.6g} rad (target {np.round(t, 4).tolist()})")
+            inner = abs(float(np.dot(g.A4 @ n_c, g.a3))) > 1.0 - 1e-9
+            raise InvalidInputError(
+                "hold_yaw", "a yaw joint angle from which the other two joints can turn the "
+                "optical axis onto the target" + (
+                    f" (this {g.label} head's inner joint turns the camera about its optical "
+                    "axis, so with the yaw held only one joint moves the axis: aim without "
+                    "hold_yaw)" if inner else ""),
+                f"{q1:.6g} rad (target {np.round(t, 4).tolist()})")
         gamma = math.sqrt(gamma2)
         found = []
         for sgn in (1.0, -1.0):
@@ -213,7 +227,7 @@ def held_aim(rig: Rig, state: State, t: np.ndarray, v: np.ndarray, q1: float, q1
                               gimbal_joints=False)
     P, Pd = verified(rig, q_, v_, t, v)
     axis_error = math.hypot(P[0], P[1]) / max(1.0, math.hypot(*P))
-    across = math.hypot(Pd[0], Pd[1]) / max(1.0, math.hypot(*Pd))
+    across = math.hypot(Pd[0], Pd[1]) / cross_axis_scale(state, P, Pd)
     if reachable and not (axis_error <= AIM_TOL and P[2] > 0 and across <= AIM_TOL):
         raise AimError(f"the aim at {t.tolist()} with the yaw joint held failed its "
                        f"verification: off-axis {axis_error:.3g}, cross-axis velocity "
