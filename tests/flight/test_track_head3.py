@@ -71,9 +71,18 @@ def test_the_flyover_on_the_bundled_head_aims_every_command(east, mode):
     fast = np.max(np.abs(c.head_joint_rates) / limits[[0, 1, 2]][:, None], axis=0) > 1 + 1e-9
     assert np.array_equal(fast, ~c.rates_within_limits)
     assert bool(caught) == bool(fast.any())
+    fast_euler = 0
     for m, ok in zip(c.motions, c.rates_within_limits, strict=True):
         cmd = gimbal_command(m, "vehicle", at_singularity="nan", rig=rig, warn=False)
-        assert cmd.rates_within_limits == ok or not ok
+        euler = gimbal_command(m, "vehicle", at_singularity="nan").angular_velocity  # unchecked
+        beyond = bool(np.any(np.abs(euler) > max(limits) * (1 + 1e-9)))
+        assert cmd.rates_within_limits == (ok and not beyond)
+        assert cmd.rates_within_limits or np.isnan(cmd.angular_velocity).all()
+        fast_euler += ok and beyond
+    with warnings.catch_warnings(record=True) as said:  # the MAVLink commands announce theirs
+        warnings.simplefilter("always")
+        r.mavlink_commands("vehicle")
+    assert bool(fast_euler) == any("Euler rates exceed" in str(w.message) for w in said)
 
 
 def test_the_plan_through_the_nadir_holds_the_yaw_joint_and_keeps_rates_within_limits():

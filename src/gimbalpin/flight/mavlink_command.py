@@ -27,7 +27,9 @@ stabilizer mode come out right), never from the gimbal angles:
   angular_velocity is NaN, MAVLink's "ignore" (the gimbal then follows the attitude alone,
   as ROI modes do), announced by a :class:`~gimbalpin.errors.GimbalRateWarning`
   (one line) and ``rates_within_limits`` False. NaN rather than clamped: a clamped Euler rate
-  would feed forward a motion the aim does not ask for.
+  would feed forward a motion the aim does not ask for. On a 3-axis head the command's Euler
+  rates themselves are checked too (against the fastest joint's limit): near 90 deg of
+  camera pitch they grow while the joints turn slowly.
 
 For the bundled rig in follow mode this is (yaw, pitch) = (-alpha, -beta), as
 :func:`gimbalpin.flight.mavlink.reported_from_gimbal` reports it. Encoding uses pymavlink (the
@@ -202,12 +204,19 @@ def gimbal_command(motion: CameraMotion, frame: str = "vehicle",
         v = np.asarray(motion.v, dtype=float)
         joint = tuple(float(v[rig.joints[role].idx_v]) for role in gimbal_roles(rig))
         limits = gimbal_rate_limits(rig)
-        ok = within_limits(joint, limits)
+        ok = joints_ok = within_limits(joint, limits)
+        if ok and rig.head == "3-axis" and np.all(np.isfinite(rates)):
+            # a head's Euler rates are not its joints' (they grow as the camera nears 90 deg
+            # of pitch while the joints turn slowly): neither may exceed the fastest joint
+            ok = within_limits(tuple(float(r) for r in rates), (max(limits),) * 3)
         if not ok:
+            euler = "" if not joints_ok else (
+                "; its Euler rates (roll, pitch, yaw) " + ", ".join(f"{r:.4g}" for r in rates)
+                + " rad/s exceed the fastest joint's limit")
             rates = np.full(3, math.nan)
             if warn:
-                warn_rates("the MAVLink command", joint, limits, ": its angular_velocity is "
-                           "NaN (MAVLink's 'ignore': the gimbal follows the attitude alone)")
+                warn_rates("the MAVLink command", joint, limits, f"{euler}: its angular_velocity "
+                           "is NaN (MAVLink's 'ignore': the gimbal follows the attitude alone)")
     return GimbalCommand(q=q, angular_velocity=np.asarray(rates, dtype=float),
                          flags=FLAGS[frame], frame=frame, rates_within_limits=ok)
 

@@ -193,13 +193,29 @@ class TrackResult:
         """Each command as a ``GIMBAL_MANAGER_SET_ATTITUDE``, its rates NaN where needed.
 
         NaN (MAVLink's "ignore") where singular or beyond the rig's rate limits (announced
-        already by the track's own warning and ``commands.rates_within_limits``).
+        already by the track's own warning and ``commands.rates_within_limits``; a 3-axis
+        head's Euler rates beyond its fastest joint's limit, where the joints' are within, by
+        one :class:`~gimbalpin.errors.GimbalRateWarning` here).
         """
         from .mavlink_command import gimbal_command
 
         rig = self.commands.rig
-        return [gimbal_command(m, frame, at_singularity="nan", rig=rig, warn=False)
-                for m in self.commands.motions]
+        out = [gimbal_command(m, frame, at_singularity="nan", rig=rig, warn=False)
+               for m in self.commands.motions]
+        within = self.commands.rates_within_limits
+        euler = [k for k, (c, ok) in enumerate(zip(out, within, strict=True))
+                 if ok and not c.rates_within_limits]
+        if euler:  # a head's Euler rates beyond its joints' limit (the joints' own are within)
+            import warnings
+
+            from ..errors import GimbalRateWarning
+
+            warnings.warn(f"track: {len(euler)} MAVLink commands (the first at "
+                          f"{float(self.commands.t[euler[0]]):.3f} s) near 90 deg of camera "
+                          "pitch, whose Euler rates exceed the fastest joint's limit though the "
+                          "joints' do not: their angular_velocity is NaN (the attitude alone)",
+                          GimbalRateWarning, stacklevel=2)
+        return out
 
 
 def _command_samples(t: np.ndarray, rate: float) -> np.ndarray:

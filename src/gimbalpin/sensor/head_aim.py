@@ -34,10 +34,10 @@ attitude, then the core's joints (:class:`~gimbalpin.configuration.head_solver.H
   where the yaw is free the yaw rate is held (0) and the pitch and roll
   rates are the least-squares ones.
 * **Verification**: as the 2-axis aim's (:func:`~.aimed.verified`, the reference path's
-  Pinocchio calls at the aimed state's (q, v), packed by the core from the fields): off-axis and
-  cross-axis velocity (over :func:`cross_axis_scale`) within :data:`~.aimed.AIM_TOL`, and the image's x axis horizontal within
-  it (|x_O . e_z|), else :class:`~gimbalpin.errors.AimError`; with the yaw held, the position
-  only.
+  Pinocchio calls at the aimed state's (q, v), packed by the core from the fields): off-axis
+  and cross-axis velocity (over :func:`cross_axis_scale`) within :data:`~.aimed.AIM_TOL`, and
+  the image's x axis horizontal within it (|x_O . e_z|), else
+  :class:`~gimbalpin.errors.AimError`; with the yaw held, the position only.
 
 Frames: the target in W [m, m/s]; angles [rad], rates [rad/s].
 """
