@@ -12,17 +12,19 @@ attitude its axes do not reach; an undefined heading) the previous command is he
 as on a 2-axis rig.
 
 Through the nadir (the exact aims' joint rates, or a joint's step between two commands, beyond the
-rig's limits with the target within :data:`~.track_plan.NADIR_CONE` of the vertical) a head whose
-outer joint is its yaw plans, as a 2-axis gimbal does, and says which in ``plan``: ``pitch_over``
-where its pitch reaches past 90 deg, the yaw joint held while the roll and pitch joints aim
-(:mod:`gimbalpin.sensor.head_hold`; the roll joint takes the line of sight's sideways part) until
-the exact aims are within a step again; else ``yaw_ahead``, the yaw joint turned at its rate limit
-from its angle before the segment to the exact aim's after it, over |dyaw| / limit centred on the
-segment (ahead of time), the roll and pitch joints aiming. A segment the held aims cannot serve
-keeps its exact aims. Rates beyond the limits left are ``rates_within_limits`` False and one
-:class:`~gimbalpin.errors.GimbalRateWarning` line (:func:`~.track_plan.announce`); the limited
-gimbal of ``track`` shows what the limits do. Frames: targets in W [m], their velocity in W [m/s];
-the fields [rad], [rad/s] in the state file's meaning (a head's camera attitude).
+rig's limits with the target within :data:`~.track_plan.NADIR_CONE` of the vertical) a
+yaw-roll-pitch head (its yaw the outer joint, its roll the middle one) plans, as a 2-axis gimbal
+does, and says which in ``plan``: ``pitch_over`` where its pitch reaches past 90 deg, the yaw joint
+held while the roll and pitch joints aim (:mod:`gimbalpin.sensor.head_hold`; the roll joint takes
+the line of sight's sideways part) until the exact aims are within a step again; else ``yaw_ahead``,
+the yaw joint turned at its rate limit from its angle before the segment to the exact aim's after
+it, over |dyaw| / limit centred on the segment (ahead of time), the roll and pitch joints aiming. A
+segment the held aims cannot serve keeps its exact aims. Rates beyond the limits left are
+``rates_within_limits`` False and one :class:`~gimbalpin.errors.GimbalRateWarning` line
+(:func:`~.track_plan.announce`); the limited gimbal of ``track`` shows what the limits do. A
+yaw-pitch-roll head keeps its exact aims (its inner roll turns the camera about the optical axis).
+Frames: targets in W [m], their velocity in W [m/s]; the fields [rad], [rad/s] in the state
+file's meaning (a head's camera attitude).
 """
 
 from __future__ import annotations
@@ -127,7 +129,10 @@ def head_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nda
     limits = np.array(gimbal_rate_limits(rig))
     t = np.asarray(series.t, dtype=float)[index]
     yaw_outer = rig.head3.order[0] == "gimbal_yaw"
-    pitch_over = yaw_outer and rig.joints["gimbal_pitch"].upper > _HALF_PI
+    # the yaw held, the roll and pitch joints aim: a yaw-roll-pitch head's (a yaw-pitch-roll
+    # head's inner roll turns the camera about the optical axis, its pitch stays within 90 deg)
+    holds = yaw_outer and rig.head3.order[1] == "gimbal_roll"
+    pitch_over = holds and rig.joints["gimbal_pitch"].upper > _HALF_PI
     aims: list[AimResult | None] = [None] * K
     fast = np.zeros(K, dtype=bool)  # beyond the limits (rates, or the step) near the nadir
     previous, held = None, None  # the command before; the yaw joint held (a plan), or None
@@ -162,7 +167,7 @@ def head_commands(rig: Rig, series: FlightSeries, targets: np.ndarray, v: np.nda
                         a, plan[i] = h, "pitch_over"
         aims[i] = a
         previous = a if a is not None else previous
-    if yaw_outer and not pitch_over:
+    if holds and not pitch_over:
         _yaw_ahead(aims, plan, fast, t, float(limits[0]),
                    lambda i, prev, **kw: one(int(index[i]), prev, **kw))
     out = np.zeros((6, K))  # yaw, pitch, yaw_rate, pitch_rate, roll, roll_rate
