@@ -52,7 +52,8 @@ frames and units (details: README, "Frames and conventions"):
   O  camera_optical_frame: z forward, x right, y down (ROS optical)
   body position W_p_B [m] and linear velocity W_v_B [m/s] in W; body angular velocity
   B_omega_B [rad/s] in B (IMU); attitude rpy [rad] with R_WB = Rz(yaw) Ry(pitch) Rx(roll), or
-  quaternion [x, y, z, w]; gimbal yaw/pitch [rad] and rates [rad/s] relative to S.
+  quaternion [x, y, z, w]; gimbal yaw/pitch [rad] and rates [rad/s] relative to S (a 3-axis
+  head's: the camera's yaw from the heading, its pitch and roll from the horizon).
   twists are [linear (m/s); angular (rad/s)]."""
 
 

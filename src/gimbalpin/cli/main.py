@@ -46,7 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gimbalpin``."""
     parser = Parser(
         prog="gimbalpin",
-        description="Kinematics of a camera on a stabilized 2-axis gimbal carried by a UAV: "
+        description="Kinematics of a camera on a gimbal carried by a UAV (a 2-axis gimbal on a "
+        "stabilizer, or a 3-axis head): "
         "the camera twist (Pinocchio) and the velocity of a world point in the camera frame, "
         "checked against the note's hand derivation and finite differences.",
         epilog=FRAMES_HELP,

@@ -281,7 +281,20 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print_errors(summary: dict[str, Any]) -> None:
-    """The pixel-error lines: the limited gimbal's (with its saturation) and the ideal one's."""
+    """The pixel-error lines: the limited gimbal's (with its saturation) and the ideal one's.
+
+    Then the plan through the nadir and the fastest command's joint rates.
+    """
+    _print_errors_of(summary)
+    n = summary["nadir"]
+    plans = ", ".join(f"{p} ({n['planned_commands'][p]} commands)" for p in n["plans"])
+    print(f"  through the nadir: {plans or 'no plan'}; fastest joint rates "
+          + ", ".join(f"{r.removeprefix('gimbal_')} {x:.3g}" for r, x in
+                      n["max_joint_rate"].items())
+          + f" rad/s; {n['commands_beyond_rate_limits']} commands beyond the rate limits")
+
+
+def _print_errors_of(summary: dict[str, Any]) -> None:
     limited = summary["gimbal"] == "limited"
     names = (("angles_only", "angles only "), ("feedforward", "feed-forward"))
     gimbals = [("", "pixel_error", "excluded")]
