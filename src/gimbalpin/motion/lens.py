@@ -55,6 +55,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..model.lens_model import MODELS, LensModel
 from . import lens_distortion as ld
+from .optics import checked_points
 
 __all__ = [
     "MODELS",
@@ -80,15 +81,6 @@ class Projection(NamedTuple):
     uv: np.ndarray
     behind: np.ndarray
     beyond: np.ndarray
-
-
-def _points(value: Any, field: str) -> tuple[np.ndarray, bool]:
-    arr = np.asarray(value, dtype=float)
-    single = arr.ndim == 1
-    arr = np.atleast_2d(arr)
-    if arr.ndim != 2 or arr.shape[1] != 3 or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(field, "finite (3,) or (N, 3) values", f"shape {np.shape(value)}")
-    return arr, single
 
 
 def _to_pixels(model: LensModel, d: np.ndarray) -> np.ndarray:
@@ -123,7 +115,7 @@ def project(model: LensModel, p_o: Any) -> Projection:
         A :class:`Projection`: ``uv`` (N, 2) [px] (or (2,) for one point), ``behind`` and
         ``beyond`` (N,) bool (or scalar bools); uv is NaN where either is set.
     """
-    P, single = _points(p_o, "point in O")
+    P, single = checked_points(p_o, "point in O")
     d, behind, beyond = _distorted(model, P)
     uv = _to_pixels(model, d)
     uv[behind | beyond] = np.nan
@@ -144,7 +136,7 @@ def jacobian(model: LensModel, p_o: Any) -> np.ndarray:
         model: the lens.
         p_o: (N, 3) (or (3,)) points in O [m].
     """
-    P, single = _points(p_o, "point in O")
+    P, single = checked_points(p_o, "point in O")
     _, behind, beyond = _distorted(model, P)
     if model.fisheye:
         Jd = ld.fisheye_jacobian(P, model.coefficients)
@@ -169,8 +161,8 @@ def pixel_velocity(model: LensModel, p_o: Any, v_o: Any) -> np.ndarray:
     Returns:
         :func:`jacobian` times v_o, exact (NaN where behind or beyond).
     """
-    P, single = _points(p_o, "point in O")
-    V, _ = _points(v_o, "velocity in O")
+    P, single = checked_points(p_o, "point in O")
+    V, _ = checked_points(v_o, "velocity in O")
     if V.shape != P.shape:
         raise InvalidInputError("velocity in O", f"one velocity per point, shape {P.shape}",
                                 f"shape {np.shape(v_o)}")

@@ -43,7 +43,8 @@ __all__ = [
 ]
 
 
-def _pts(value: Any, field: str) -> tuple[np.ndarray, bool]:
+def checked_points(value: Any, field: str) -> tuple[np.ndarray, bool]:
+    """((N, 3) float points, whether one (3,) point was given); refused unless finite."""
     arr = np.asarray(value, dtype=float)
     single = arr.ndim == 1
     arr = np.atleast_2d(arr)
@@ -57,7 +58,7 @@ def project(intrinsics: Intrinsics, p_o: Any) -> tuple[np.ndarray, np.ndarray]:
 
     Points with Z <= 0 (behind the camera) give NaN.
     """
-    P, single = _pts(p_o, "point in O")
+    P, single = checked_points(p_o, "point in O")
     with np.errstate(divide="ignore", invalid="ignore"):
         xy = P[:, :2] / P[:, 2:3]
     xy[P[:, 2] <= 0] = np.nan
