@@ -42,13 +42,13 @@ def _one_line(exc: BaseException) -> str:
 
 def _check_folder(folder: str, shown: str) -> None:
     """Check a bag folder's metadata.yaml (module docstring) before rosbags reads it."""
-    from ruamel.yaml import YAML
+    import yaml  # PyYAML, a dependency (the calibration files read it too)
 
     meta = os.path.join(folder, "metadata.yaml")
     text = read_input_text(meta, "a rosbag2 metadata.yaml", 16 << 20)
     try:
-        info = YAML(typ="safe").load(text)
-    except Exception as exc:  # ruamel raises many kinds on garbage
+        info = yaml.safe_load(text)
+    except (yaml.YAMLError, ValueError, RecursionError) as exc:  # garbage of every kind
         raise InputFileError(shown_path(meta), f"not YAML ({_one_line(exc)})") from None
     info = info.get("rosbag2_bagfile_information") if isinstance(info, dict) else None
     files = info.get("relative_file_paths") if isinstance(info, dict) else None
