@@ -202,6 +202,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("2", ("configuration",)),
     ("3", ("motion",)),
     ("4", ("routes", "sensor")),
+    ("4.5", ("uncertainty",)),
     ("5", ("flight",)),
     ("6.0", ("viz", "bench")),
     ("6.1", ("cli",)),

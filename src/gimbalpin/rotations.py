@@ -19,7 +19,7 @@ import numpy as np
 
 __all__ = ["matrices_from_quaternions", "matrices_from_rpy", "matrix_from_quaternion",
            "matrix_from_rpy", "quaternion_xyzw", "quaternions_xyzw", "rpy_from_matrices",
-           "rpy_from_matrix", "slerp_xyzw", "wxyz", "xyzw"]
+           "matrices_from_rotation_vectors", "rpy_from_matrix", "slerp_xyzw", "wxyz", "xyzw"]
 
 
 def quaternion_xyzw(R: Any) -> tuple[float, float, float, float]:
@@ -170,3 +170,21 @@ def slerp_xyzw(q_a: np.ndarray, q_b: np.ndarray, u: np.ndarray) -> np.ndarray:
     wb = np.where(near, u, np.sin(u * theta) / safe)
     q = wa[:, None] * a + wb[:, None] * b
     return q / np.linalg.norm(q, axis=1)[:, None]
+
+
+def matrices_from_rotation_vectors(phi: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) exp([phi]x) of rotation vectors phi (N, 3) [rad] (Rodrigues' formula).
+
+    sin(t)/t and (1 - cos t)/t^2 by their series below t = 1e-4 (exact to rounding there).
+    """
+    phi = np.asarray(phi, dtype=float)
+    t2 = np.einsum("ni,ni->n", phi, phi)
+    t = np.sqrt(t2)
+    small = t < 1e-4
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(small, 1.0 - t2 / 6.0, np.sin(t) / t)
+        b = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(t)) / t2)
+    K = np.zeros((len(phi), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = phi[:, 2], -phi[:, 1], phi[:, 0]
+    return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)

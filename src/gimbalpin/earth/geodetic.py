@@ -31,7 +31,7 @@ from ..errors import InvalidInputError
 from ..optional import require
 
 __all__ = ["DATUMS", "WGS84_A", "WGS84_F", "GeodeticOrigin", "ecef_from_geodetic",
-           "enu_from_geodetic", "geodetic_from_enu"]
+           "enu_from_geodetic", "geodetic_from_enu", "geodetic_jacobian"]
 
 #: WGS-84's semi-major axis [m] and flattening (the ellipsoid pymap3d uses by default).
 WGS84_A = 6378137.0
@@ -149,3 +149,30 @@ def geodetic_from_enu(p_w: Any, origin: Any) -> np.ndarray:
     lat, lon, h = _pymap3d().enu2geodetic(p[:, 0], p[:, 1], p[:, 2], o.lat, o.lon, o.height)
     out = np.column_stack([np.ravel(lat), np.ravel(lon), np.ravel(h)])
     return out[0] if single else out
+
+
+def _enu_rows(lat_deg: float, lon_deg: float) -> np.ndarray:
+    """R (3, 3) taking ECEF directions to the ENU axes at (lat, lon) (rows: east, north, up)."""
+    p, l_ = np.radians(lat_deg), np.radians(lon_deg)
+    sp, cp, sl, cl = np.sin(p), np.cos(p), np.sin(l_), np.cos(l_)
+    return np.array([[-sl, cl, 0.0], [-sp * cl, -sp * sl, cp], [cp * cl, cp * sl, sp]])
+
+
+def geodetic_jacobian(p_w: Any, origin: Any) -> np.ndarray:
+    """(3, 3) d(latitude [deg], longitude [deg], height [m]) / d(p_W [m]) at a point of W.
+
+    Exact, in closed form: W's ENU axes (at the origin) turned into the point's own ENU axes
+    (through ECEF), then north over the meridian radius of curvature M + h and east over the
+    parallel's radius (N + h) cos(lat) (WGS-84; N the prime vertical radius), in degrees.
+    """
+    o = GeodeticOrigin.of(origin)
+    lat, lon, h = geodetic_from_enu(np.asarray(p_w, dtype=float), o)
+    e2 = WGS84_F * (2.0 - WGS84_F)
+    s = np.sin(np.radians(lat))
+    w = np.sqrt(1.0 - e2 * s * s)
+    N = WGS84_A / w
+    M = WGS84_A * (1.0 - e2) / w**3
+    turn = _enu_rows(lat, lon) @ _enu_rows(o.lat, o.lon).T  # W's axes -> the point's ENU
+    scale = np.diag([np.degrees(1.0 / (M + h)), np.degrees(1.0 / ((N + h) * np.cos(np.radians(
+        lat)))), 1.0])
+    return scale @ turn[[1, 0, 2]]

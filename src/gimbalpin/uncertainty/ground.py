@@ -1,0 +1,141 @@
+"""The ground point a pixel sees, with its first-order covariance and ground ellipse.
+
+The located point (:func:`gimbalpin.sensor.locate.locate`: the pixel's ray through the lens
+met with the plane z = H) depends on the pixel, the camera, the camera's pose and H. Its
+derivatives, exactly:
+
+* the ray: the pixel's ray d0 in O is the lens's inverse (Newton's method), an implicit
+  function; on the chart d(s, t) = d0 + s e1 + t e2 (e1, e2 orthonormal, across d0) the
+  residual F(s, t; inputs) = pixel_of(d(s, t)) - (u, v) vanishes at s = t = 0, so
+  d(s, t) = -(dF/d(s, t))^-1 dF/d inputs (the implicit function theorem; both from jets of
+  the lens's own formulas: :mod:`.image`);
+* the camera's pose: :mod:`.chain`;
+* the plane: s = (H - z_O) / d_W,z, p = p_O + s d_W, in jets.
+
+The covariance is that of (east, north, up) in W; the ground ellipse is its horizontal block
+(:mod:`.ellipse`); with a geodetic origin, latitude and longitude's covariance follows from
+:func:`gimbalpin.earth.geodetic.geodetic_jacobian`. The error grows as 1 / sin of the ray's
+grazing angle; near grazing first order breaks down (:mod:`.monte_carlo` says where).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..earth.terrain import PlaneTerrain, Terrain
+from ..errors import InvalidInputError
+from ..sensor.locate import LocateResult, locate
+from .chain import camera_jets, layout_for
+from .ellipse import GroundEllipse, ellipse_of
+from .image import camera_parameters, pixel_of
+from .inputs import InputErrors
+from .jet import Jet, seed
+from .propagate import Propagated, propagate
+
+if TYPE_CHECKING:
+    from ..model.camera import Intrinsics
+    from ..motion.engine import Rig
+    from ..state import State
+
+__all__ = ["LOCATE_BLOCKS", "GroundUncertainty", "locate_uncertainty"]
+
+#: The blocks a located point depends on.
+LOCATE_BLOCKS = ("attitude", "position", "gimbal", "intrinsics", "distortion",
+                 "ground_height", "pixel")
+
+
+@dataclass(frozen=True, eq=False)
+class GroundUncertainty:
+    """A located point with its covariance.
+
+    Attributes:
+        located: the nominal :class:`~gimbalpin.sensor.locate.LocateResult`.
+        point: :class:`~.propagate.Propagated` of (east, north, up) in W [m].
+        ellipse: the horizontal error ellipse.
+        geodetic: (3, 3) covariance of (latitude [deg], longitude [deg], height [m]), or None
+            without an origin.
+    """
+
+    located: LocateResult
+    point: Propagated
+    ellipse: GroundEllipse
+    geodetic: np.ndarray | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The point's covariance and budget, the ellipse, the geodetic covariance."""
+        out = {"point": self.point.to_dict(), "ellipse": self.ellipse.to_dict()}
+        if self.geodetic is not None:
+            g = self.geodetic
+            out["geodetic"] = {"covariance": g.tolist(), "std_lat_deg": float(np.sqrt(g[0, 0])),
+                               "std_lon_deg": float(np.sqrt(g[1, 1])),
+                               "std_height_m": float(np.sqrt(g[2, 2]))}
+        return out
+
+
+def _across(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors across d, orthonormal."""
+    u = d / np.linalg.norm(d)
+    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(u, a)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(u, e1)
+
+
+def ray_jet(camera: Intrinsics, layout: Any, uv: np.ndarray, d0: np.ndarray) -> Jet:
+    """The pixel's ray in O as a jet of the pixel and the camera (module docstring)."""
+    e1, e2 = _across(d0)
+    F = pixel_of(camera_parameters(camera, layout), Jet(d0, np.zeros((3, layout.k)))) \
+        - layout.seed("pixel", uv)
+    st = seed(np.zeros(2), 0, 2)
+    A = pixel_of(camera_parameters(camera), d0 + st[0] * e1 + st[1] * e2).der  # (2, 2)
+    dst = -np.linalg.solve(A, F.der)
+    return Jet(d0, np.outer(e1, dst[0]) + np.outer(e2, dst[1]))
+
+
+def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float = 0.0,
+                       errors: InputErrors | None = None, camera: Intrinsics | None = None,
+                       *, terrain: Terrain | None = None, origin: Any = None
+                       ) -> GroundUncertainty:
+    """The ground point a pixel sees with its first-order covariance (module docstring).
+
+    Args:
+        rig: the rig.
+        state: its state.
+        pixel: (u, v) [px].
+        ground_height: H [m], the plane z = H in W.
+        errors: the inputs' covariances (blocks of :data:`LOCATE_BLOCKS`; others ignored).
+        camera: the camera (default the rig's).
+        terrain: a :class:`~gimbalpin.earth.terrain.PlaneTerrain` (its height is H), or None.
+        origin: W's geodetic origin, for the latitude and longitude covariance; or None.
+
+    Raises:
+        InvalidInputError, SingularityError: as :func:`~gimbalpin.sensor.locate.locate`; and
+            a terrain other than a plane (an elevation model's slopes are not propagated yet).
+    """
+    if terrain is not None and not isinstance(terrain, PlaneTerrain):
+        raise InvalidInputError("terrain", "a plane for the located point's uncertainty (an "
+                                "elevation model's is not propagated yet); use --ground-amsl "
+                                "or a ground height", terrain.describe())
+    errors = InputErrors() if errors is None else errors
+    camera = rig.intrinsics if camera is None else camera
+    located = locate(rig, state, pixel, None, 0.0 if terrain is not None else ground_height,
+                     camera, terrain=terrain)
+    H = located.ground_height
+    layout = layout_for(rig, camera, LOCATE_BLOCKS, errors)
+    ray = ray_jet(camera, layout, located.pixel, located.ray_o)
+    cam = camera_jets(rig, state, layout)
+    d_w = cam.R_wo @ ray
+    s = (layout.seed("ground_height", [H])[0] - cam.p_o_w[2]) / d_w[2]
+    p = cam.p_o_w + s * d_w
+    point = propagate(("east", "north", "up"), ("m", "m", "m"), p.val, p.der, layout, errors)
+    ell = ellipse_of(point.value[:2], point.covariance[:2, :2])
+    geo = None
+    if origin is not None:
+        from ..earth.geodetic import geodetic_jacobian
+
+        G = geodetic_jacobian(point.value, origin)
+        geo = G @ point.covariance @ G.T
+    return GroundUncertainty(located, point, ell, geo)
