@@ -13,7 +13,13 @@ The state file (all vectors in the frames of the README, "Frames and conventions
      "point": {"position": [x, y, z],                     # p_i_w [m]
                "velocity": [vx, vy, vz]},                 # v_i_w [m/s], optional, default 0
      "origin": {"lat": 47.397742, "lon": 8.545594,        # W's origin on WGS-84 [deg],
-                "height": 488.0, "datum": "AMSL"}}        # its height [m]; optional
+                "height": 488.0, "datum": "AMSL"},        # its height [m]; optional
+     "uncertainty": {"attitude": {"std": [0.2, 0.2, 2],   # the inputs' errors; optional
+                                  "units": "deg"}, ...}}  # (gimbalpin.uncertainty.inputs)
+
+The ``uncertainty`` block is optional: the inputs' standard deviations or covariances, by
+block, with units (:mod:`gimbalpin.uncertainty.inputs`, which checks it where a command uses
+it; here it is kept as given, a JSON object).
 
 The ``origin`` block is optional: W's origin on the Earth (W east-north-up about it), for the
 commands that take or give geodetic positions (``aim --target-geo``, ``locate``); ``lat``,
@@ -55,13 +61,15 @@ class Scenario:
 
     p_i_w and v_i_w are None for a file without a point read with ``require_point=False``.
     ``origin``: the file's ``origin`` block, ``{"lat": [deg], "lon": [deg], "height": [m],
-    "datum": "AMSL" | "ellipsoid"}`` (module docstring), or None.
+    "datum": "AMSL" | "ellipsoid"}`` (module docstring), or None. ``uncertainty``: the file's
+    ``uncertainty`` block as given (a mapping), or None.
     """
 
     state: State
     p_i_w: np.ndarray
     v_i_w: np.ndarray
     origin: dict[str, Any] | None = None
+    uncertainty: Mapping[str, Any] | None = None
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, require_gimbal: bool = False,
@@ -77,18 +85,20 @@ class Scenario:
         """
         if not isinstance(data, Mapping):
             raise InvalidInputError("(top level)", "a JSON object", type(data).__name__)
-        no_unknown_keys(data, "", {"body", "gimbal", "point", "origin"})
+        no_unknown_keys(data, "", {"body", "gimbal", "point", "origin", "uncertainty"})
         state = State.from_dict(data, require_gimbal=require_gimbal)
         origin = _origin(data)
+        errors = as_mapping(data, "uncertainty", required=False, what="a JSON object of "
+                            "blocks (attitude, position, ...)") or None
         if not require_point and "point" not in data:
-            return cls(state, None, None, origin)  # type: ignore[arg-type]
+            return cls(state, None, None, origin, errors)  # type: ignore[arg-type]
         point = as_mapping(data, "point", what="a JSON object with a 'position' [m]")
         no_unknown_keys(point, "point", {"position", "velocity"})
         if "position" not in point:
             raise InvalidInputError("point.position", "a list of 3 numbers [m]", "nothing")
         p_i_w = as_vector(point["position"], "point.position")
         v_i_w = as_vector(point.get("velocity", (0.0, 0.0, 0.0)), "point.velocity")
-        return cls(state, p_i_w, v_i_w, origin)
+        return cls(state, p_i_w, v_i_w, origin, errors)
 
     def input_fields(self) -> dict[str, Any]:
         """State-file field -> value of every number given (``body.position``, ...).
@@ -111,6 +121,8 @@ class Scenario:
             d["point"] = {"position": self.p_i_w.tolist(), "velocity": self.v_i_w.tolist()}
         if self.origin is not None:
             d["origin"] = dict(self.origin)
+        if self.uncertainty is not None:
+            d["uncertainty"] = dict(self.uncertainty)
         return d
 
 

@@ -22,6 +22,7 @@ from typing import Any
 from ..errors import InvalidInputError
 from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, number, vec
 from .geo import add_origin_options, add_target_geo, geodetic_dict, geodetic_line
+from .uncertainty import add_uncertainty_options, errors_of, monte_carlo_lines, propagated_lines
 
 __all__ = ["evaluate", "register", "run"]
 
@@ -70,6 +71,7 @@ def register(sub: Any) -> None:
     p.add_argument("--earth-frame", action="store_true",
                    help="the MAVLink yaw relative to north (YAW_LOCK | YAW_IN_EARTH_FRAME) "
                         "instead of the vehicle's heading")
+    add_uncertainty_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -155,11 +157,49 @@ def run(args: argparse.Namespace) -> int:
             raise
         raise InvalidInputError(fields[e.base_field], e.expected, e.got,
                                 index=e.index) from None
+    errors = errors_of(args, sc.uncertainty)
+    lines: list[str] = []
+    if errors is not None:
+        if args.pixel is not None:
+            raise InvalidInputError("--pixel", "no pixel with the aim's uncertainty (only the "
+                                    "aim on the optical axis is propagated)", "given")
+        res["uncertainty"], lines = uncertainty(rig, sc, errors, _gives_yaw(args.state),
+                                                args.monte_carlo, args.seed)
     from ..checks.results import ensure_finite
 
     ensure_finite(res, inputs, "the aim")  # the output guard (null is by design)
-    print(json.dumps(res, indent=2, allow_nan=False) if args.json else _format(res))
+    print(json.dumps(res, indent=2, allow_nan=False) if args.json
+          else "\n".join([_format(res), *lines]))
     return 0
+
+
+def uncertainty(rig: Any, sc: Any, errors: Any, current_yaw: bool, monte_carlo: int | None,
+                seed: int) -> tuple[dict[str, Any], list[str]]:
+    """The aim's ``uncertainty`` object and text lines (:mod:`gimbalpin.uncertainty.aim`).
+
+    The covariances [rad^2, (rad/s)^2], standard deviations and error budget of the state
+    file's gimbal fields and their rates; with ``monte_carlo`` samples, the sample
+    covariances and their agreement with first order.
+    """
+    from ..uncertainty import compare
+    from ..uncertainty.aim import aim_uncertainty, monte_carlo_aim
+
+    u = aim_uncertainty(rig, sc.state, sc.p_i_w, sc.v_i_w, errors, current_yaw=current_yaw,
+                        warn=False)
+    out = u.to_dict()
+    out["units"] = ("angles: the state file's gimbal fields [rad] (covariance [rad^2]); "
+                    "rates [rad/s]; budget: each input block's share of each variance")
+    deg = math.degrees(1.0)
+    lines = propagated_lines("angles", u.angles, deg, "deg")
+    lines += propagated_lines("rates", u.rates, deg, "deg/s")
+    if monte_carlo is not None:
+        a_s, r_s = monte_carlo_aim(rig, sc.state, sc.p_i_w, sc.v_i_w, errors, monte_carlo,
+                                   seed, u)
+        out["monte_carlo"] = {"angles": compare(u.angles, a_s).to_dict(),
+                              "rates": compare(u.rates, r_s).to_dict()}
+        lines += monte_carlo_lines(compare(u.angles, a_s), deg, "deg (angles)")
+        lines += monte_carlo_lines(compare(u.rates, r_s), deg, "deg/s (rates)")
+    return out, lines
 
 
 def _targeted(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any]]:

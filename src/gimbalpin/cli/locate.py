@@ -23,6 +23,7 @@ from typing import Any
 
 from .common import FMT, FRAMES_HELP, add_rig_options, load_rig, number, positive, vec
 from .geo import DEM_REACH, add_ground_options, add_origin_options, geodetic_dict, geodetic_line
+from .uncertainty import add_uncertainty_options, errors_of, monte_carlo_lines, propagated_lines
 
 __all__ = ["evaluate", "load_state", "register", "run"]
 
@@ -53,6 +54,7 @@ def register(sub: Any) -> None:
                         "camera)")
     add_rig_options(p)
     add_origin_options(p, "the state file's origin")
+    add_uncertainty_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -139,6 +141,10 @@ def run(args: argparse.Namespace) -> int:
     res = evaluate(rig, state, args.pixel, args.pixel_rate, height, origin, terrain,
                    args.max_range)
     res["ground_amsl"] = args.ground_amsl
+    errors = errors_of(args, sc.uncertainty)
+    if errors is not None:
+        res["uncertainty"] = uncertainty(rig, state, args.pixel, height, terrain, errors,
+                                         origin, args.monte_carlo, args.seed)
     from ..checks.results import ensure_finite
 
     ensure_finite(res, {"--pixel": args.pixel, "--pixel-rate": args.pixel_rate,
@@ -146,9 +152,11 @@ def run(args: argparse.Namespace) -> int:
                         **{f"{section}.{k}": v for section, d in state.to_dict().items()
                            if isinstance(d, dict) for k, v in d.items() if k != "quaternion"}},
                   "the result")
+    text_lines = res.get("uncertainty", {}).pop("_lines", [])
     if args.json:
         print(json.dumps(res, indent=2, allow_nan=False))
         return 0
+    res["_lines"] = text_lines
     p = res["point"]
     plane = res["terrain"].startswith("the plane")
     lines = [f"pixel ({res['pixel'][0]:g}, {res['pixel'][1]:g}) sees {res['terrain']} at W_p "
@@ -162,8 +170,46 @@ def run(args: argparse.Namespace) -> int:
         lines.append(geodetic_line("on the Earth", res["geodetic"]))
     if res["velocity_ned"] is not None:
         lines.append(f"  moving at {vec(res['velocity_ned'], 'm/s')} north, east, down")
+    if "uncertainty" in res:
+        lines += res.pop("_lines")
     print("\n".join(lines))
     return 0
+
+
+def uncertainty(rig: Any, state: Any, pixel: Any, height: float, terrain: Any, errors: Any,
+                origin: Any, monte_carlo: int | None, seed: int) -> dict[str, Any]:
+    """The located point's ``uncertainty`` object (:mod:`gimbalpin.uncertainty.ground`).
+
+    Its first-order covariance in W (east, north, up) [m^2], standard deviations, error
+    budget, the ground ellipse (1 sigma and 95 %), the latitude/longitude covariance and the
+    95 % ellipse as a [longitude, latitude] ring where W's origin is known; with
+    ``monte_carlo`` samples, the sample covariance and the agreement. The text's lines are
+    kept under ``"_lines"`` of the caller's result (removed before printing JSON).
+    """
+    from ..earth.geodetic import geodetic_from_enu
+    from ..uncertainty import compare, locate_uncertainty, monte_carlo_locate
+
+    g = locate_uncertainty(rig, state, pixel, height if terrain is None else 0.0, errors,
+                           terrain=terrain, origin=origin)
+    out = g.to_dict()
+    e = g.ellipse
+    lines = propagated_lines("ground point", g.point)
+    lines.append(f"  ground ellipse: semi-axes {e.semi_major:.3g} x {e.semi_minor:.3g} m at "
+                 f"1 sigma, {e.scale() * e.semi_major:.3g} x {e.scale() * e.semi_minor:.3g} m "
+                 f"at 95 %, the major axis {e.azimuth_deg:.1f} deg from north")
+    if origin is not None:
+        ring = e.polygon(0.95, 36)
+        pts = [[x, y, float(g.point.value[2])] for x, y in ring]
+        out["ellipse"]["polygon_95_lon_lat"] = [[float(lo), float(la)] for la, lo, _ in
+                                                geodetic_from_enu(pts, origin)]
+    if monte_carlo is not None:
+        samples = monte_carlo_locate(rig, state, pixel, g.located.ground_height, errors,
+                                     monte_carlo, seed)
+        agreement = compare(g.point, samples, dims=2)
+        out["monte_carlo"] = agreement.to_dict()
+        lines += monte_carlo_lines(agreement)
+    out["_lines"] = lines
+    return out
 
 
 def _camera(rig: Any, state: Any) -> Any:

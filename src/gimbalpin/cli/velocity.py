@@ -35,6 +35,9 @@ def register(sub: Any) -> None:
     )
     p.add_argument("state", metavar="STATE.json", help="the state file")
     add_rig_options(p)
+    from .uncertainty import add_uncertainty_options
+
+    add_uncertainty_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -46,8 +49,40 @@ def run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.state, require_gimbal=True)  # the gimbal's actual state
     rig = load_rig(args)
     res = evaluate(rig, sc)
-    print(json.dumps(res, indent=2) if args.json else format_result(res))
+    from .uncertainty import errors_of
+
+    errors = errors_of(args, sc.uncertainty)
+    lines: list[str] = []
+    if errors is not None:
+        res["uncertainty"], lines = uncertainty(rig, sc, errors, args.monte_carlo, args.seed)
+    print(json.dumps(res, indent=2) if args.json else "\n".join([format_result(res), *lines]))
     return 0
+
+
+def uncertainty(rig: Any, sc: Any, errors: Any, monte_carlo: int | None, seed: int
+                ) -> tuple[dict[str, Any], list[str]]:
+    """The point's pixel and pixel rate with covariances (:mod:`gimbalpin.uncertainty.image`).
+
+    Through the rig's camera; with ``monte_carlo`` samples, the sample covariances and their
+    agreement with first order.
+    """
+    from ..uncertainty import compare, monte_carlo_pixel, pixel_uncertainty
+    from .uncertainty import monte_carlo_lines, propagated_lines
+
+    u = pixel_uncertainty(rig, sc.state, sc.p_i_w, sc.v_i_w, errors)
+    out = u.to_dict()
+    out["units"] = ("pixel (u, v) [px] through the rig's lens (covariance [px^2]), pixel_rate "
+                    "[px/s]; budget: each input block's share of each variance")
+    lines = [f"the point's pixel ({u.pixel.value[0]:.3f}, {u.pixel.value[1]:.3f}) px, moving "
+             f"({u.pixel_rate.value[0]:.3f}, {u.pixel_rate.value[1]:.3f}) px/s:"]
+    lines += propagated_lines("pixel", u.pixel) + propagated_lines("pixel rate", u.pixel_rate)
+    if monte_carlo is not None:
+        uv, rate = monte_carlo_pixel(rig, sc.state, sc.p_i_w, sc.v_i_w, errors, monte_carlo,
+                                     seed)
+        a, b = compare(u.pixel, uv), compare(u.pixel_rate, rate)
+        out["monte_carlo"] = {"pixel": a.to_dict(), "pixel_rate": b.to_dict()}
+        lines += monte_carlo_lines(a, 1.0, "px") + monte_carlo_lines(b, 1.0, "px/s")
+    return out, lines
 
 
 def _twist(t: np.ndarray) -> dict[str, list[float]]:

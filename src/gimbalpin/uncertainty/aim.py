@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from ..motion.engine import Rig
     from ..state import State
 
-__all__ = ["AIM_BLOCKS", "AimUncertainty", "aim_uncertainty"]
+__all__ = ["AIM_BLOCKS", "MAX_AIM_SAMPLES", "AimUncertainty", "aim_uncertainty", "monte_carlo_aim"]
 
 #: The blocks an aim depends on.
 AIM_BLOCKS = ("attitude", "position", "velocity", "body_rate", "target", "target_velocity")
@@ -125,3 +125,47 @@ def aim_uncertainty(rig: Rig, state: State, target_w: Any, target_velocity_w: An
                          dgr, sub, errors)
     return AimUncertainty(result, angles, rate_out)
 
+
+
+#: The most samples of an aim's Monte Carlo (one aim per sample: about 0.1 ms each on a
+#: 2-axis rig, 0.6 ms on a 3-axis head).
+MAX_AIM_SAMPLES = 100_000
+
+
+def monte_carlo_aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any,
+                    errors: InputErrors, n: int, seed: int | None = 0,
+                    nominal: AimUncertainty | None = None) -> tuple[Any, Any]:
+    """Samples of the aim's angles [rad] and rates [rad/s] (:mod:`.monte_carlo`'s sampling).
+
+    Each sample is one aim (the solution nearest the nominal one) of a perturbed state and
+    target; a sample the aim refuses (beyond the limits, at the nadir) has NaN values (lost).
+
+    Raises:
+        InvalidInputError: ``n`` beyond :data:`MAX_AIM_SAMPLES`.
+    """
+    from ..errors import GimbalpinError
+    from .monte_carlo import Samples, draws, perturbed_states
+
+    if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= MAX_AIM_SAMPLES:
+        raise InvalidInputError("monte_carlo", f"2 .. {MAX_AIM_SAMPLES} samples for an aim (one "
+                                "aim each)", repr(n))
+    rng = np.random.default_rng(seed)
+    d = draws(errors, rig, rig.intrinsics, AIM_BLOCKS, n, rng)
+    batch = perturbed_states(state, d, n, errors.attitude_frame, rig.head == "3-axis")
+    t = np.broadcast_to(np.asarray(target_w, float) + d.get("target", 0.0), (n, 3))
+    tv0 = np.zeros(3) if target_velocity_w is None else np.asarray(target_velocity_w, float)
+    tv = np.broadcast_to(tv0 + d.get("target_velocity", 0.0), (n, 3))
+    head = rig.head == "3-axis"
+    prev = None if nominal is None else nominal.aim
+    out = np.full((n, 6 if head else 4), np.nan)
+    for i in range(n):
+        try:
+            a = aim(rig, batch[i], t[i], tv[i], previous=prev, warn=False)
+        except GimbalpinError:
+            continue
+        s = a.state
+        g = [s.gimbal_yaw, s.gimbal_pitch] + ([s.gimbal_roll] if head else [])
+        r = [s.gimbal_yaw_rate, s.gimbal_pitch_rate] + ([s.gimbal_roll_rate] if head else [])
+        out[i] = g + r
+    m = out.shape[1] // 2
+    return Samples(out[:, :m]), Samples(out[:, m:])

@@ -66,7 +66,11 @@ class GroundUncertainty:
 
     def to_dict(self) -> dict[str, Any]:
         """The point's covariance and budget, the ellipse, the geodetic covariance."""
-        out = {"point": self.point.to_dict(), "ellipse": self.ellipse.to_dict()}
+        out = {"point": self.point.to_dict(), "ellipse": self.ellipse.to_dict(),
+               "units": "point: east, north, up in W [m] (covariance [m^2]); budget: each "
+                        "input block's share of each variance; ellipse: the horizontal "
+                        "1-sigma and 95 % semi-axes [m], the major axis's azimuth clockwise "
+                        "from north [deg]; geodetic: latitude, longitude [deg], height [m]"}
         if self.geodetic is not None:
             g = self.geodetic
             out["geodetic"] = {"covariance": g.tolist(), "std_lat_deg": float(np.sqrt(g[0, 0])),
@@ -128,9 +132,14 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
     ray = ray_jet(camera, layout, located.pixel, located.ray_o)
     cam = camera_jets(rig, state, layout)
     d_w = cam.R_wo @ ray
-    s = (layout.seed("ground_height", [H])[0] - cam.p_o_w[2]) / d_w[2]
+    h = layout.seed("ground_height", [H])
+    s = (h[0] - cam.p_o_w[2]) / d_w[2]
     p = cam.p_o_w + s * d_w
-    point = propagate(("east", "north", "up"), ("m", "m", "m"), p.val, p.der, layout, errors)
+    der = p.der.copy()
+    der[2] = h.der[0]  # on the plane z = H exactly (locate's own rule), not to rounding
+    value = p.val.copy()
+    value[2] = H
+    point = propagate(("east", "north", "up"), ("m", "m", "m"), value, der, layout, errors)
     ell = ellipse_of(point.value[:2], point.covariance[:2, :2])
     geo = None
     if origin is not None:

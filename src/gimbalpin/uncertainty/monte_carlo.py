@@ -39,7 +39,8 @@ if TYPE_CHECKING:
     from ..motion.engine import Rig
     from ..state import State
 
-__all__ = ["MAX_SAMPLES", "Agreement", "compare", "monte_carlo_locate", "monte_carlo_pixel"]
+__all__ = ["MAX_SAMPLES", "Agreement", "Samples", "compare", "draws", "monte_carlo_locate",
+           "monte_carlo_pixel", "perturbed_states"]
 
 #: The most samples one run takes.
 MAX_SAMPLES = 10_000_000
@@ -63,8 +64,13 @@ def draws(errors: InputErrors, rig: Rig, camera: Intrinsics, names: tuple[str, .
     return out
 
 
-def _states(state: State, d: dict[str, np.ndarray], n: int, frame: str, head: bool
-            ) -> StateBatch:
+def perturbed_states(state: State, d: dict[str, np.ndarray], n: int, frame: str, head: bool
+                     ) -> StateBatch:
+    """N states: ``state`` with the drawn errors ``d`` (:func:`draws`) of its blocks applied.
+
+    The attitude by exp([delta]x) on the ``frame`` side (``"world"``: left, ``"body"``:
+    right), every other field added; ``head``: the gimbal blocks have a roll.
+    """
     def add(value: Any, name: str, i: int | None = None) -> Any:
         if name not in d:
             return value
@@ -119,14 +125,17 @@ class Samples:
 
     @property
     def kept(self) -> np.ndarray:
+        """The samples that have a value (m columns)."""
         return self.values[np.all(np.isfinite(self.values), axis=1)]
 
     @property
     def mean(self) -> np.ndarray:
+        """(m,) the kept samples' mean."""
         return self.kept.mean(axis=0)
 
     @property
     def covariance(self) -> np.ndarray:
+        """(m, m) the kept samples' covariance (n - 1 in the denominator)."""
         return np.atleast_2d(np.cov(self.kept, rowvar=False))
 
 
@@ -144,7 +153,7 @@ def monte_carlo_pixel(rig: Rig, state: State, target_w: Any, target_velocity_w: 
     from .image import PIXEL_BLOCKS
 
     d = draws(errors, rig, camera, PIXEL_BLOCKS, n, rng)
-    o = _optical(rig, _states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
+    o = _optical(rig, perturbed_states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
     t = np.asarray(target_w, dtype=float) + d.get("target", 0.0)
     tv = (np.zeros(3) if target_velocity_w is None else np.asarray(target_velocity_w, float)) \
         + d.get("target_velocity", 0.0)
@@ -188,7 +197,7 @@ def monte_carlo_locate(rig: Rig, state: State, pixel: Any, ground_height: float,
     from .ground import LOCATE_BLOCKS
 
     d = draws(errors, rig, camera, LOCATE_BLOCKS, n, rng)
-    o = _optical(rig, _states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
+    o = _optical(rig, perturbed_states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
     uv = np.broadcast_to(np.asarray(pixel, dtype=float) + d.get("pixel", 0.0), (n, 2))
     ray = _rays(_camera(camera, d), camera, uv)
     d_w = np.einsum("nij,jn->ni", o.R_wf, ray)

@@ -1,0 +1,139 @@
+"""The commands' uncertainty: the state file's block and --uncertainty FILE, first order in
+JSON and text, --monte-carlo beside it, and bad blocks refused in one line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import gimbalpin as gp
+from gimbalpin.cli import main
+from gimbalpin.uncertainty import InputErrors, locate_uncertainty, pixel_uncertainty
+from gimbalpin.uncertainty.aim import aim_uncertainty
+
+STATE = {"body": {"position": [1, 2, 30], "rpy": [0.1, -0.2, 0.7],
+                  "linear_velocity": [5, 0, 0], "angular_velocity": [0.02, -0.01, 0.1]},
+         "gimbal": {"yaw": 0.3, "pitch": 1.0, "yaw_rate": 0.1, "pitch_rate": 0.0},
+         "point": {"position": [-10, 35, 0], "velocity": [0.5, 0.2, 0]},
+         "origin": {"lat": 47.397742, "lon": 8.545594, "height": 488.0},
+         "uncertainty": {"attitude": {"std": [0.2, 0.2, 2], "units": "deg", "frame": "body"},
+                         "position": {"std": [1.5, 1.5, 3]},
+                         "gimbal": {"std": 0.1, "units": "deg"},
+                         "pixel": {"covariance": [[1, 0.2], [0.2, 2]], "units": "px"},
+                         "target": {"std": 0.5, "units": "m"}}}
+EXPECTED = InputErrors.from_std("body", attitude=np.radians([0.2, 0.2, 2]),
+                                position=[1.5, 1.5, 3], gimbal=np.radians(0.1), target=0.5)
+EXPECTED = InputErrors({**EXPECTED.covariances, "pixel": np.array([[1, 0.2], [0.2, 2]])},
+                       "body")
+
+
+def write(tmp_path, data, name="s.json"):
+    path = tmp_path / name
+    path.write_text(json.dumps(data))
+    return str(path)
+
+
+def run_json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def one_line_error(capsys, argv, match):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err and match in err, err
+    return err
+
+
+def test_locate_gives_the_library_covariance_and_ellipse(tmp_path, capsys):
+    rig = gp.Rig.default()
+    res = run_json(capsys, ["locate", write(tmp_path, STATE), "--pixel", "100", "400",
+                            "--json"])
+    u = res["uncertainty"]
+    st = gp.State.from_dict(STATE, require_gimbal=True)
+    ref = locate_uncertainty(rig, st, (100, 400), 0.0, EXPECTED, origin=(47.397742, 8.545594,
+                                                                         488.0))
+    np.testing.assert_allclose(u["point"]["covariance"], ref.point.covariance, rtol=1e-12)
+    assert u["ellipse"]["semi_major_m"] == pytest.approx(ref.ellipse.semi_major, rel=1e-12)
+    assert u["ellipse"]["semi_major_m_95"] == pytest.approx(
+        np.sqrt(-2 * np.log(0.05)) * ref.ellipse.semi_major, rel=1e-12)
+    ring = np.array(u["ellipse"]["polygon_95_lon_lat"])
+    assert ring.shape == (37, 2) and np.all(ring[0] == ring[-1])
+    assert abs(ring[:, 1].mean() - res["geodetic"]["lat"]) < 1e-4
+    assert set(u["point"]["budget"]) == {"attitude", "position", "gimbal", "pixel"}
+    assert "geodetic" in u and u["geodetic"]["std_lat_deg"] > 0
+    assert "monte_carlo" not in u
+
+
+def test_uncertainty_file_overrides_the_state_files_blocks(tmp_path, capsys):
+    extra = write(tmp_path, {"position": {"std": 10.0}}, "u.json")
+    a = run_json(capsys, ["locate", write(tmp_path, STATE), "--pixel", "100", "400",
+                          "--json"])["uncertainty"]
+    b = run_json(capsys, ["locate", write(tmp_path, STATE), "--pixel", "100", "400",
+                          "--uncertainty", extra, "--json"])["uncertainty"]
+    st = gp.State.from_dict(STATE, require_gimbal=True)
+    merged = InputErrors({**EXPECTED.covariances, "position": np.eye(3) * 100.0}, "body")
+    ref = locate_uncertainty(gp.Rig.default(), st, (100, 400), 0.0, merged)
+    np.testing.assert_allclose(b["point"]["covariance"], ref.point.covariance, rtol=1e-12)
+    assert a["point"]["budget"]["attitude"]["variance"] == b["point"]["budget"]["attitude"][
+        "variance"]
+    assert a["point"]["budget"]["position"] != b["point"]["budget"]["position"]
+
+
+def test_monte_carlo_beside_first_order(tmp_path, capsys):
+    res = run_json(capsys, ["locate", write(tmp_path, STATE), "--pixel", "100", "400",
+                            "--monte-carlo", "20000", "--json"])
+    mc = res["uncertainty"]["monte_carlo"]
+    assert mc["samples"] == 20000 and mc["agrees"] and mc["lost"] == 0
+    assert main(["locate", write(tmp_path, STATE), "--pixel", "100", "400", "--monte-carlo",
+                 "2000"]) == 0
+    text = capsys.readouterr().out
+    assert "ground ellipse" in text and "Monte Carlo (2000 samples)" in text
+
+
+def test_velocity_and_aim(tmp_path, capsys):
+    rig = gp.Rig.default()
+    st = gp.State.from_dict(STATE, require_gimbal=True)
+    res = run_json(capsys, ["velocity", write(tmp_path, STATE), "--json", "--monte-carlo",
+                            "5000"])
+    ref = pixel_uncertainty(rig, st, STATE["point"]["position"], STATE["point"]["velocity"],
+                            EXPECTED)
+    np.testing.assert_allclose(res["uncertainty"]["pixel"]["covariance"],
+                               ref.pixel.covariance, rtol=1e-12)
+    np.testing.assert_allclose(res["uncertainty"]["pixel_rate"]["covariance"],
+                               ref.pixel_rate.covariance, rtol=1e-12)
+    assert res["uncertainty"]["monte_carlo"]["pixel"]["samples"] == 5000
+    res = run_json(capsys, ["aim", write(tmp_path, STATE), "--json"])
+    ref = aim_uncertainty(rig, st, STATE["point"]["position"], STATE["point"]["velocity"],
+                          EXPECTED, current_yaw=True, warn=False)
+    np.testing.assert_allclose(res["uncertainty"]["angles"]["covariance"],
+                               ref.angles.covariance, rtol=1e-12)
+    assert main(["aim", write(tmp_path, STATE)]) == 0
+    assert "angles 1-sigma" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("block, match", [
+    ({"attitud": {"std": 1}}, "uncertainty.attitud"),
+    ({"attitude": {"std": 1, "units": "m"}}, "uncertainty.attitude.units"),
+    ({"attitude": {"std": -1}}, "uncertainty.attitude.std"),
+    ({"attitude": {"std": 1, "covariance": [[1]]}}, "exactly one of"),
+    ({"position": {"covariance": [[1, 2], [0, 1]]}}, "symmetric"),
+    ({"position": {"covariance": [[1, 2], [2, 1]]}}, "positive semi-definite"),
+    ({"position": {"std": 1, "frame": "body"}}, "uncertainty.position.frame"),
+    ({"gimbal": {"std": [1, 2, 3, 4], "units": "deg"}}, "uncertainty.gimbal"),
+    ({"distortion": {"std": 0.01}}, "uncertainty.distortion"),
+    ({"attitude": {"std": 100, "units": "deg"}}, "standard deviations up to"),
+])
+def test_bad_blocks_are_one_line(tmp_path, capsys, block, match):
+    data = dict(STATE, uncertainty=block)
+    one_line_error(capsys, ["locate", write(tmp_path, data), "--pixel", "100", "400"], match)
+
+
+def test_monte_carlo_needs_errors(tmp_path, capsys):
+    data = {k: v for k, v in STATE.items() if k != "uncertainty"}
+    one_line_error(capsys, ["locate", write(tmp_path, data), "--pixel", "100", "400",
+                            "--monte-carlo", "100"], "--monte-carlo")
+    assert main(["locate", write(tmp_path, data), "--pixel", "100", "400", "--json"]) == 0
+    assert "uncertainty" not in json.loads(capsys.readouterr().out)
