@@ -26,6 +26,14 @@ along a track, linear between); a node of a model with relief lies off that poin
 (relief) x d / R horizontally (the ellipsoid's normal there leans by d / R from W's z): a
 margin :meth:`DemTerrain.index_of` states per point, so that the candidate cells hold every
 cell the ray crosses.
+
+**Slopes.** The surface is S(lat, lon) = W(lat, lon, h(lat, lon)), h bilinear in the cell the
+point lies in (:mod:`gimbalpin.earth.terrain`: at an edge, the cell to its north and east). Its
+tangents dS/dlat and dS/dlon chain h's derivatives through the map to W in closed form
+(d p_W / d(lat, lon, height): W's axes turned into the point's north, east and up, over the
+radii of curvature M + h and (N + h) cos(lat)); the slopes (dz/dx, dz/dy) of the surface as a
+graph over W's (x, y) follow (:meth:`DemTerrain.slope_at`). The heights rise along the point's
+up (:meth:`DemTerrain.height_direction`), which leans from W's z by about d / R.
 """
 
 from __future__ import annotations
@@ -270,6 +278,59 @@ class DemTerrain(GriddedTerrain):
             if not np.any(np.abs(x3) >= CONVERGED):
                 break
         return np.where(np.isfinite(r) & (np.abs(r - t) <= 1.0), r, t)
+
+    def _axes(self, p: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(lat, lon [deg], d p_W / d lat [m/deg], d p_W / d lon, d p_W / d h) of points (M, 3).
+
+        The derivatives (M, 3) in W, exact (module docstring, *Slopes*): ECEF's along the
+        point's north, east and up, (M + h) n, (N + h) cos(lat) e and u, turned into W.
+        """
+        lat, lon, h = geodetic_from_enu(p, self.origin).reshape(-1, 3).T
+        lon = (lon - self._lon_mid + 180.0) % 360.0 - 180.0 + self._lon_mid
+        f, lam = np.radians(lat), np.radians(lon)
+        sf, cf, sl, cl = np.sin(f), np.cos(f), np.sin(lam), np.cos(lam)
+        w, deg = np.sqrt(1.0 - _E2 * sf * sf), math.pi / 180.0
+        north = np.column_stack([-sf * cl, -sf * sl, cf]) * (
+            (WGS84_A * (1 - _E2) / w ** 3 + h) * deg)[:, None]
+        east = np.column_stack([-sl, cl, 0 * sl]) * ((WGS84_A / w + h) * cf * deg)[:, None]
+        up = np.column_stack([cf * cl, cf * sl, sf])
+        s0, c0 = math.sin(math.radians(self.origin.lat)), math.cos(math.radians(self.origin.lat))
+        t0, d0 = math.sin(math.radians(self.origin.lon)), math.cos(math.radians(self.origin.lon))
+        r0 = np.array([[-t0, d0, 0.0], [-s0 * d0, -s0 * t0, c0], [c0 * d0, c0 * t0, s0]])
+        return lat, lon, north @ r0.T, east @ r0.T, up @ r0.T
+
+    def slope_at(self, points_w: Any) -> np.ndarray:
+        """(N, 2) (dz/dx, dz/dy) of the model's surface at points (N, 3) of W on it (exact).
+
+        The heights' bilinear derivatives in the cell of the point's latitude and longitude,
+        chained through the map to W (module docstring, *Slopes*): with tangents
+        a = dS/dlat, b = dS/dlon, dz/dx = (a_z b_y - b_z a_y) / det, dz/dy =
+        (b_z a_x - a_z b_x) / det, det = a_x b_y - b_x a_y (:meth:`Terrain.slope_at`; NaN off
+        the model or in a cell with a void corner).
+        """
+        p = np.atleast_2d(np.asarray(points_w, dtype=float))
+        out = np.full((len(p), 2), np.nan)
+        ok = np.isfinite(p).all(axis=1)
+        if not ok.any():
+            return out
+        lat, lon, t_lat, t_lon, up = self._axes(p[ok])
+        i, j, u, v, inside = self.cell_of((lat - self.dem.lat[0]) / self.dlat,
+                                          (lon - self.dem.lon[0]) / self.dlon)
+        H = self.dem.heights
+        h00, h01 = H[i, j].astype(float), H[i, j + 1].astype(float)
+        h10, h11 = H[i + 1, j].astype(float), H[i + 1, j + 1].astype(float)
+        a = t_lat + (((1 - u) * (h10 - h00) + u * (h11 - h01)) / self.dlat)[:, None] * up
+        b = t_lon + (((1 - v) * (h01 - h00) + v * (h11 - h10)) / self.dlon)[:, None] * up
+        det = a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]
+        g = np.column_stack([a[:, 2] * b[:, 1] - b[:, 2] * a[:, 1],
+                             b[:, 2] * a[:, 0] - a[:, 2] * b[:, 0]]) / det[:, None]
+        out[ok] = np.where(inside[:, None], g, np.nan)
+        return out
+
+    def height_direction(self, points_w: Any) -> np.ndarray:
+        """(N, 3) the up (ellipsoid normal) in W at ground points: d p_W / d height."""
+        p = np.atleast_2d(np.asarray(points_w, dtype=float))
+        return self._axes(p)[4]
 
     def cell_bounds(self, ci: np.ndarray, cj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(top, -inf) (K,): bounds on the cells' z in W [m] (NaN: a void corner).

@@ -77,6 +77,21 @@ class GriddedTerrain(Terrain):
     def corners(self, ci: np.ndarray, cj: np.ndarray) -> tuple[np.ndarray, ...]:
         """(P[i, j], P[i, j+1], P[i+1, j], P[i+1, j+1]) each (K, 3) in W [m] of cells (i, j)."""
 
+    def cell_of(self, fi: np.ndarray, fj: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(ci, cj, u, v, inside) of fractional grid positions (M,): the cell a point lies in.
+
+        The floor of (fi, fj), clipped to the last row and column of cells (the rule at cell
+        edges, :mod:`gimbalpin.earth.terrain`), the position's patch coordinates in it (u
+        along the columns, v along the rows, :mod:`gimbalpin.earth.ray`), and True where the
+        position is on the grid (within :data:`EDGE`).
+        """
+        ny, nx = self.shape
+        inside = (fi >= -EDGE) & (fi <= ny - 1 + EDGE) & (fj >= -EDGE) & (fj <= nx - 1 + EDGE)
+        ci = np.clip(np.floor(np.where(inside, fi, 0.0)), 0, ny - 2).astype(np.int64)
+        cj = np.clip(np.floor(np.where(inside, fj, 0.0)), 0, nx - 2).astype(np.int64)
+        return ci, cj, fj - cj, fi - ci, inside
+
     def _inside(self, p: np.ndarray) -> np.ndarray:
         fi, fj, _ = self.index_of(p)
         ny, nx = self.shape
@@ -261,6 +276,25 @@ class GridTerrain(GriddedTerrain):
         fi = (p[:, 1] - self.y0) / self.dy
         fj = (p[:, 0] - self.x0) / self.dx
         return fi, fj, np.full(len(p), 1e-7)
+
+    def slope_at(self, points_w: Any) -> np.ndarray:
+        """(N, 2) (dz/dx, dz/dy) of the bilinear patch of each point's cell (x, y) (exact).
+
+        In the cell (i, j) the point lies in (:meth:`GriddedTerrain.cell_of`: at an edge, the
+        cell to its north and east), at patch coordinates u = (x - x[j]) / dx,
+        v = (y - y[i]) / dy: dz/dx = ((1-v) (z[i, j+1] - z[i, j]) + v (z[i+1, j+1] - z[i+1, j]))
+        / dx, dz/dy = ((1-u) (z[i+1, j] - z[i, j]) + u (z[i+1, j+1] - z[i, j+1])) / dy, the
+        derivatives of the surface :meth:`height_at` meets (:meth:`Terrain.slope_at`; NaN
+        off the grid or in a cell with a void corner).
+        """
+        p = np.atleast_2d(np.asarray(points_w, dtype=float))
+        fi, fj, _ = self.index_of(p)
+        i, j, u, v, inside = self.cell_of(fi, fj)
+        z = self.z
+        z00, z01, z10, z11 = z[i, j], z[i, j + 1], z[i + 1, j], z[i + 1, j + 1]
+        sx = ((1 - v) * (z01 - z00) + v * (z11 - z10)) / self.dx
+        sy = ((1 - u) * (z10 - z00) + u * (z11 - z01)) / self.dy
+        return np.where(inside[:, None], np.column_stack([sx, sy]), np.nan)
 
     def cell_bounds(self, ci: np.ndarray, cj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The cells' highest and lowest corner z [m] (NaN: a void corner)."""

@@ -8,7 +8,21 @@ y north, z up [m], :mod:`gimbalpin.earth.geodetic`). Every terrain answers the s
 * :meth:`Terrain.intersect` (origin, direction, max_range) -> the first point where a ray
   meets the ground, or a :class:`~gimbalpin.errors.TerrainError` saying why it does not;
 * :meth:`Terrain.intersect_many`: the same for N rays at once, vectorized, missing rays
-  marked (a :class:`RayHits`) rather than raised, so that a footprint clips them.
+  marked (a :class:`RayHits`) rather than raised, so that a footprint clips them;
+* :meth:`Terrain.slope_at` (points on the ground) -> the slopes (dz/dx, dz/dy) of the ground
+  there, exact (the derivative of the terrain's own surface, in closed form: never a finite
+  difference), and :meth:`Terrain.height_and_slope` (x, y) -> both under horizontal points;
+* :meth:`Terrain.height_direction`: where a ground point moves as the terrain's heights all
+  rise (a datum or offset error of the heights: W's z, or an elevation model's vertical).
+
+**Slopes at cell edges.** A gridded terrain's surface is continuous, but its gradient jumps
+across the edges between cells (each cell is its own bilinear patch). The slope at a point is
+always that of ONE cell's surface, the cell the point lies in: the one whose grid position is
+the floor of the point's (fractional row, fractional column), clipped to the grid's last row and
+column of cells. A point on an edge or a corner shared by cells so takes the cell to its north
+and east (larger row and column), except on the grid's northern and eastern boundary; it is
+that cell's one-sided gradient, the same whichever ray or query found the point (a function of
+the point alone).
 
 A ray is refused, with its reason (:data:`MISS_REASONS`, the error's ``reason`` field), when
 it starts below the ground (``below_ground``), starts outside the model's area or leaves it
@@ -170,7 +184,8 @@ def checked_rays(origins_w: Any, directions_w: Any, max_range: Any
 class Terrain(ABC):
     """The ground, a surface in W (module docstring).
 
-    Subclasses implement :meth:`height_at`, :meth:`describe` and :meth:`_first_hits`.
+    Subclasses implement :meth:`height_at`, :meth:`slope_at`, :meth:`describe` and
+    :meth:`_first_hits`.
     """
 
     @abstractmethod
@@ -185,6 +200,50 @@ class Terrain(ABC):
             z [m] in W, of their shape (a 0-d array for numbers); NaN outside the terrain's
             area (and over a void).
         """
+
+    @abstractmethod
+    def slope_at(self, points_w: Any) -> np.ndarray:
+        """(N, 2) the ground's slopes (dz/dx, dz/dy) [m/m] at points (N, 3) (or (3,)) of W on it.
+
+        Exact: the gradient of the terrain's surface z(x, y) in W at each point, in closed form
+        (module docstring: the cell at an edge). NaN outside the terrain's area or in a cell
+        with a void corner.
+
+        Args:
+            points_w: (N, 3) points of W [m] on the ground (e.g. :meth:`intersect`'s); a
+                gridded terrain in W uses their (x, y), an elevation model their latitude and
+                longitude.
+        """
+
+    def height_direction(self, points_w: Any) -> np.ndarray:
+        """(N, 3) d(point) / d(height) in W [m/m] of ground points (N, 3) (or (3,)) of W.
+
+        Where a ground point moves as the terrain's heights all rise by 1 m (a datum or an
+        offset error of its heights): W's z here (a plane, a grid of heights z in W); an
+        elevation model's heights rise along the ellipsoid's normal.
+        """
+        p = np.atleast_2d(np.asarray(points_w, dtype=float))
+        return np.tile([0.0, 0.0, 1.0], (len(p), 1))
+
+    def height_and_slope(self, x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(z, slopes): the ground's height z [m] in W under (x, y) [m] and its slopes there.
+
+        Args:
+            x: east [m] in W, a number or an array.
+            y: north [m] in W, of x's shape (or one that broadcasts with it).
+
+        Returns:
+            z of their shape S (:meth:`height_at`) and the slopes (dz/dx, dz/dy) [m/m],
+            S + (2,) (:meth:`slope_at` of the ground point (x, y, z)); NaN outside the area.
+        """
+        z = self.height_at(x, y)
+        xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        p = np.column_stack([xb.ravel(), yb.ravel(), z.ravel()])
+        out = np.full((len(p), 2), np.nan)
+        ok = np.isfinite(p).all(axis=1)
+        if ok.any():
+            out[ok] = self.slope_at(p[ok])
+        return z, out.reshape(z.shape + (2,))
 
     @abstractmethod
     def describe(self) -> str:
@@ -287,6 +346,10 @@ class PlaneTerrain(Terrain):
         """The plane's z [m] in W everywhere (:meth:`Terrain.height_at`)."""
         shape = np.broadcast_shapes(np.shape(x), np.shape(y))
         return np.full(shape, self.z)
+
+    def slope_at(self, points_w: Any) -> np.ndarray:
+        """(N, 2) zeros: the plane is level (:meth:`Terrain.slope_at`)."""
+        return np.zeros((len(np.atleast_2d(np.asarray(points_w, dtype=float))), 2))
 
     def _first_hits(self, o: np.ndarray, d: np.ndarray, max_range: float
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
