@@ -35,9 +35,13 @@ in closed form), the point is the first where the ray meets the ground,
 :meth:`~gimbalpin.earth.terrain.Terrain.intersect` (exact on the terrain's surface; a ray that
 misses it, within ``max_range``, is refused with its reason: a
 :class:`~gimbalpin.errors.TerrainError`). The ground's local plane at the point is the
-terrain's tangent plane there: its slopes (dz/dx, dz/dy) by central differences of
-:meth:`~gimbalpin.earth.terrain.Terrain.height_at` over :data:`SLOPE_STEP` of a cell (one-sided
-at the model's edge), its normal n = (-dz/dx, -dz/dy, 1) / |.|. The target's velocity is
+terrain's tangent plane there: its slopes (dz/dx, dz/dy) exact,
+:meth:`~gimbalpin.earth.terrain.Terrain.slope_at` of the point the intersection found (the
+derivatives of the terrain's own surface in closed form: a grid's bilinear patch, an elevation
+model's chained through latitude and longitude to W; on an edge between cells, where the
+gradient jumps, the cell the point lies in by the rule of :mod:`gimbalpin.earth.terrain`: so
+the slope is always one cell's, the one holding the hit), its normal
+n = (-dz/dx, -dz/dy, 1) / |.|. The target's velocity is
 tangent to it, W_v = vx (1, 0, dz/dx) + vy (0, 1, dz/dy) (its horizontal part (vx, vy), its
 vertical part following the slope), solved for as on the plane with e_x, e_y replaced by those
 two tangents (on level ground: the plane's equations exactly); the grazing angle, and its
@@ -64,13 +68,10 @@ if TYPE_CHECKING:
     from ..motion.engine import Rig
     from ..state import State
 
-__all__ = ["MIN_GRAZING_ANGLE", "SLOPE_STEP", "LocateResult", "locate", "terrain_slopes"]
+__all__ = ["MIN_GRAZING_ANGLE", "LocateResult", "locate", "terrain_slopes"]
 
 #: Smallest accepted angle between the pixel's ray and the ground plane [rad] (1 deg).
 MIN_GRAZING_ANGLE = math.radians(1.0)
-#: The step of the terrain's slopes by central differences, in cells (of a gridded terrain's
-#: smallest cell side; 1 cm for a terrain without cells).
-SLOPE_STEP = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,6 +90,8 @@ class LocateResult:
             used; motion: the reference path's
             :class:`~gimbalpin.motion.kinematics.CameraMotion` of the state.
         normal_w: (3,) the ground's unit normal in W at the point ((0, 0, 1) on the plane).
+        slopes: (2,) the ground's slopes (dz/dx, dz/dy) [m/m] in W at the point, exact
+            (module docstring; (0, 0) on the plane).
         terrain: the ground, for messages (``"the plane z = 0 m"``, an elevation model's
             description).
     """
@@ -106,6 +109,7 @@ class LocateResult:
     motion: CameraMotion
     normal_w: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     terrain: str = ""
+    slopes: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
 
 def locate(rig: Rig, state: State, pixel: Any, pixel_rate: Any = None,
@@ -210,23 +214,12 @@ def _velocity(m: CameraMotion, k: Intrinsics, point: np.ndarray, ups: np.ndarray
 def terrain_slopes(terrain: Terrain, points_w: np.ndarray) -> np.ndarray:
     """(N, 2) the ground's slopes (dz/dx, dz/dy) at points (N, 3) in W on ``terrain``.
 
-    Central differences of :meth:`~gimbalpin.earth.terrain.Terrain.height_at` over
-    :data:`SLOPE_STEP` of a cell on each side (one-sided where one side is off the model or
-    over a void); 0 on a :class:`~gimbalpin.earth.terrain.PlaneTerrain`; NaN where neither
-    side has a height.
+    Exact: :meth:`~gimbalpin.earth.terrain.Terrain.slope_at` (the terrain's surface
+    differentiated in closed form; at a cell edge, the cell the point lies in); 0 on a
+    :class:`~gimbalpin.earth.terrain.PlaneTerrain`; NaN off the terrain or in a cell with a void
+    corner.
     """
-    p = np.atleast_2d(np.asarray(points_w, dtype=float))
-    if isinstance(terrain, PlaneTerrain):
-        return np.zeros((len(p), 2))
-    h = SLOPE_STEP * float(getattr(terrain, "cell_size", 10.0))
-    steps = np.array([[h, 0.0], [-h, 0.0], [0.0, h], [0.0, -h]])
-    xy = (p[:, None, :2] + steps[None]).reshape(-1, 2)
-    z = terrain.height_at(xy[:, 0], xy[:, 1]).reshape(len(p), 2, 2)  # (N, axis, side)
-    zc = p[:, 2, None]
-    with np.errstate(invalid="ignore"):
-        both = (z[:, :, 0] - z[:, :, 1]) / (2 * h)
-        one = np.where(np.isnan(z[:, :, 0]), (zc - z[:, :, 1]) / h, (z[:, :, 0] - zc) / h)
-    return np.where(np.isnan(both), one, both)
+    return terrain.slope_at(np.atleast_2d(np.asarray(points_w, dtype=float)))
 
 
 def _on_terrain(terrain: Terrain, state: State, m: CameraMotion, k: Intrinsics, uv: np.ndarray,
@@ -238,7 +231,7 @@ def _on_terrain(terrain: Terrain, state: State, m: CameraMotion, k: Intrinsics, 
     slopes = terrain_slopes(terrain, point)[0]
     if not np.all(np.isfinite(slopes)):
         raise TerrainError("outside_area", f"meets {terrain.describe()} where its slope is "
-                           "unknown (no heights beside the point)")
+                           "unknown (off its area, or beside a void)")
     n = np.array([-slopes[0], -slopes[1], 1.0])
     n /= np.linalg.norm(n)
     norm = float(np.linalg.norm(d_w))
@@ -258,7 +251,7 @@ def _on_terrain(terrain: Terrain, state: State, m: CameraMotion, k: Intrinsics, 
                         range=float(np.linalg.norm(point - p_o)), ray_w=d_w / norm, ray_o=d_o,
                         grazing_angle=grazing, pixel=uv, pixel_rate=rate,
                         ground_height=float(point[2]), intrinsics=k, motion=m, normal_w=n,
-                        terrain=terrain.describe())
+                        terrain=terrain.describe(), slopes=slopes)
 
 
 def _lost_to_rounding(state: State, rate: np.ndarray) -> InvalidInputError:
