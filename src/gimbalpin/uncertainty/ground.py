@@ -1,8 +1,8 @@
 """The ground point a pixel sees, with its first-order covariance and ground ellipse.
 
 The located point (:func:`gimbalpin.sensor.locate.locate`: the pixel's ray through the lens
-met with the plane z = H) depends on the pixel, the camera, the camera's pose and H. Its
-derivatives, exactly:
+met with the plane z = H, or with a terrain) depends on the pixel, the camera, the camera's
+pose and H (the terrain's heights). Its derivatives, exactly:
 
 * the ray: the pixel's ray d0 in O is the lens's inverse (Newton's method), an implicit
   function; on the chart d(s, t) = d0 + s e1 + t e2 (e1, e2 orthonormal, across d0) the
@@ -10,7 +10,23 @@ derivatives, exactly:
   d(s, t) = -(dF/d(s, t))^-1 dF/d inputs (the implicit function theorem; both from jets of
   the lens's own formulas: :mod:`.image`);
 * the camera's pose: :mod:`.chain`;
-* the plane: s = (H - z_O) / d_W,z, p = p_O + s d_W, in jets.
+* the plane: s = (H - z_O) / d_W,z, p = p_O + s d_W, in jets;
+* a terrain (a grid of heights, an elevation model: ``terrain=``): the point p(s) = p_O + s d_W
+  is where g(s; inputs) = z(s) - h(x(s), y(s)) vanishes, h the terrain's surface; by the
+  implicit function theorem ds = -(dg/d inputs) / (dg/ds), with h's exact slopes at the
+  nominal hit p0 (:meth:`~gimbalpin.earth.terrain.Terrain.slope_at`, the cell the hit lies
+  in; first order needs only h's linearization h0 + grad . (p_xy - p0_xy)), so
+  dg/ds = d_W,z - grad . d_W,xy and g's jet is z - grad . (x, y) along the nominal range.
+  The derivatives are those of the hit's own cell: an error that moves the hit across a cell
+  edge meets another patch, where the slope jumps (first order holds within the cell).
+
+**The ground's height with a terrain.** The ``ground_height`` block is then an offset of the
+terrain's heights (a datum or offset error, e.g. an elevation model's vertical bias or its
+geoid undulation taken wrong): every height rises by the same delta [m], each ground point
+moving by delta along :meth:`~gimbalpin.earth.terrain.Terrain.height_direction` (W's z for a
+grid of heights in W; the ellipsoid's normal for an elevation model, leaning from W's z by
+about d / R), so the surface's height over a fixed (x, y) rises by delta (w_z - grad . w_xy)
+and dg/d delta = -(w_z - grad . w_xy), w that direction.
 
 The covariance is that of (east, north, up) in W; the ground ellipse is its horizontal block
 (:mod:`.ellipse`); with a geodetic origin, latitude and longitude's covariance follows from
@@ -26,13 +42,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..earth.terrain import PlaneTerrain, Terrain
-from ..errors import InvalidInputError
 from ..sensor.locate import LocateResult, locate
-from .chain import camera_jets, layout_for
+from .chain import Layout, camera_jets, layout_for
 from .ellipse import GroundEllipse, ellipse_of
 from .image import camera_parameters, pixel_of
 from .inputs import InputErrors
-from .jet import Jet, seed
+from .jet import Jet, seed, value
 from .propagate import Propagated, propagate
 
 if TYPE_CHECKING:
@@ -40,7 +55,7 @@ if TYPE_CHECKING:
     from ..motion.engine import Rig
     from ..state import State
 
-__all__ = ["LOCATE_BLOCKS", "GroundUncertainty", "locate_uncertainty"]
+__all__ = ["LOCATE_BLOCKS", "GroundUncertainty", "locate_uncertainty", "terrain_range"]
 
 #: The blocks a located point depends on.
 LOCATE_BLOCKS = ("attitude", "position", "gimbal", "intrinsics", "distortion",
@@ -95,6 +110,32 @@ def ray_jet(camera: Intrinsics, layout: Any, uv: np.ndarray, d0: np.ndarray) -> 
     return Jet(d0, np.outer(e1, dst[0]) + np.outer(e2, dst[1]))
 
 
+def terrain_range(terrain: Terrain, located: LocateResult, p_o: Jet, d_w: Jet, layout: Layout
+                  ) -> Jet:
+    """s, p = p_O + s d_W the terrain's point (s [m] per unit of d_W), a jet of the inputs.
+
+    The implicit function theorem on g(s) = z(s) - h(x(s), y(s)) at the nominal hit
+    (module docstring): s = s0, ds = -(dg/d inputs) / (dg/ds).
+
+    Args:
+        terrain: the ground.
+        located: the nominal located point (its point and exact slopes, in W).
+        p_o: (3,) jet, the ray's origin in W [m].
+        d_w: (3,) jet, the ray's direction in W (the pixel's d_O turned into W).
+        layout: the inputs' columns.
+    """
+    p0 = located.point_w
+    grad = np.asarray(located.slopes, dtype=float)
+    up = terrain.height_direction(p0)[0]
+    o0, d0 = value(p_o), value(d_w)
+    s0 = float((p0 - o0) @ d0 / (d0 @ d0))
+    q = p_o + s0 * d_w  # the point at the nominal range, moving with the inputs
+    rise = layout.seed("ground_height", [0.0])[0] * float(up[2] - grad @ up[:2])
+    g = q[2] - grad[0] * q[0] - grad[1] * q[1] - rise
+    dg_ds = float(d0[2] - grad @ d0[:2])
+    return Jet(s0, -g.der / dg_ds)
+
+
 def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float = 0.0,
                        errors: InputErrors | None = None, camera: Intrinsics | None = None,
                        *, terrain: Terrain | None = None, origin: Any = None
@@ -105,30 +146,32 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
         rig: the rig.
         state: its state.
         pixel: (u, v) [px].
-        ground_height: H [m], the plane z = H in W.
-        errors: the inputs' covariances (blocks of :data:`LOCATE_BLOCKS`; others ignored).
+        ground_height: H [m], the plane z = H in W (0 with a ``terrain``).
+        errors: the inputs' covariances (blocks of :data:`LOCATE_BLOCKS`; others ignored;
+            with a terrain, ``ground_height`` is an offset of its heights: module docstring).
         camera: the camera (default the rig's).
-        terrain: a :class:`~gimbalpin.earth.terrain.PlaneTerrain` (its height is H), or None.
+        terrain: the ground (a :class:`~gimbalpin.earth.terrain.PlaneTerrain`: the plane
+            z = its height; a grid of heights or an elevation model: module docstring), or
+            None: the plane z = H.
         origin: W's geodetic origin, for the latitude and longitude covariance; or None.
 
     Raises:
-        InvalidInputError, SingularityError: as :func:`~gimbalpin.sensor.locate.locate`; and
-            a terrain other than a plane (an elevation model's slopes are not propagated yet).
+        InvalidInputError, SingularityError, TerrainError: as
+            :func:`~gimbalpin.sensor.locate.locate` (a ``ground_height`` with a terrain, a ray
+            that misses the terrain).
     """
-    if terrain is not None and not isinstance(terrain, PlaneTerrain):
-        raise InvalidInputError("terrain", "a plane for the located point's uncertainty (an "
-                                "elevation model's is not propagated yet); use --ground-amsl "
-                                "or a ground height", terrain.describe())
     errors = InputErrors() if errors is None else errors
     camera = rig.intrinsics if camera is None else camera
-    located = locate(rig, state, pixel, None, 0.0 if terrain is not None else ground_height,
-                     camera, terrain=terrain)
+    located = locate(rig, state, pixel, None, ground_height, camera, terrain=terrain)
     H = located.ground_height
     layout = layout_for(rig, camera, LOCATE_BLOCKS, errors)
     ray = ray_jet(camera, layout, located.pixel, located.ray_o)
     cam = camera_jets(rig, state, layout)
     d_w = cam.R_wo @ ray
-    s = (layout.seed("ground_height", [H])[0] - cam.p_o_w[2]) / d_w[2]
+    if terrain is None or isinstance(terrain, PlaneTerrain):
+        s = (layout.seed("ground_height", [H])[0] - cam.p_o_w[2]) / d_w[2]
+    else:
+        s = terrain_range(terrain, located, cam.p_o_w, d_w, layout)
     p = cam.p_o_w + s * d_w
     point = propagate(("east", "north", "up"), ("m", "m", "m"), p.val, p.der, layout, errors)
     ell = ellipse_of(point.value[:2], point.covariance[:2, :2])
