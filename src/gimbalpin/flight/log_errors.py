@@ -63,18 +63,18 @@ MAVLink telemetry log: ``ESTIMATOR_STATUS`` ``pos_horiz_accuracy, pos_vert_accur
 not given; read as GPA's), on the vehicle's clock by their reception times
 (:func:`gimbalpin.flight.tlog.unix_minus_log_time`, as the tlog reader places MOUNT_STATUS).
 
-ROS 2 bag (the series' own pose topic first, then others as :mod:`.ros_topics` ranks them; a
-covariance all zero, or NaN, is not given):
+ROS 2 bag (the series' own pose topic first, then others as :mod:`.ros_topics` ranks them,
+then by type in this order; a covariance all zero, or NaN, is not given):
 
+* ``nav_msgs/Odometry``: ``pose.covariance`` (6x6 row-major: x, y, z and rotations about the
+  fixed X, Y, Z axes of ``header.frame_id``, W): position [0:3, 0:3], attitude [3:6, 3:6]
+  "world"; ``twist.covariance`` in ``child_frame_id`` (B): linear R_WB Sigma R_WB^T,
+  angular the body rate's. ``PoseWithCovarianceStamped``: its pose's, likewise.
 * px4_msgs ``VehicleOdometry``: ``position_variance`` (NED, or world FRD read as NED, as the
   replay does) in ENU; ``velocity_variance`` (NED: ENU; body FRD: R_WB diag R_WB^T);
   ``orientation_variance``, which EKF2 fills with ``getRotVarBody`` (diag(R^T Sigma_NED R)):
   the body-frame variances, ``attitude_frame`` "body" (FRD to FLU: the same diagonal).
   ``VehicleLocalPosition`` ``eph, epv, evh, evv``: as the ULog's.
-* ``nav_msgs/Odometry``: ``pose.covariance`` (6x6 row-major: x, y, z and rotations about the
-  fixed X, Y, Z axes of ``header.frame_id``, W): position [0:3, 0:3], attitude [3:6, 3:6]
-  "world"; ``twist.covariance`` in ``child_frame_id`` (B): linear R_WB Sigma R_WB^T,
-  angular the body rate's. ``PoseWithCovarianceStamped``: its pose's, likewise.
 * ``sensor_msgs/NavSatFix`` ``position_covariance`` (ENU [m^2] at the fix, row-major) where
   ``position_covariance_type`` > 0 and the status a fix; ``sensor_msgs/Imu``
   ``orientation_covariance`` (about fixed axes: "world"; element 0 of -1: unknown) and
@@ -82,7 +82,9 @@ covariance all zero, or NaN, is not given):
 * times on the series' clock: the messages' stamps, or the bag's receive times.
 
 Resampling (:func:`gimbalpin.flight.log_errors_blocks.resample`): each element linear between
-the two samples around a time; outside a source's samples, NaN (the log says nothing).
+the two samples around a time; outside a source's samples, NaN (the log says nothing); a time
+a message repeats keeps its first sample (said in the source). Times are float64 seconds on
+the log's clock: on a Unix-time clock (a bag's) they resolve 2.4e-7 s.
 Bounded as the readers are (the same file size and message limits; the arrays' memory checked
 before they are made). A log with none of these is an InputFileError naming what was looked for.
 """
@@ -186,6 +188,8 @@ class LogErrors:
 def _times(path: Any, kind: str, t: Any, t0: float | None, options: dict[str, Any]
            ) -> tuple[np.ndarray, float, FlightSeries | None, bool]:
     """(times [s] from the start, the log's clock at 0, the series, whether t is its own)."""
+    if t0 is not None and (t is None or isinstance(t, FlightSeries)):
+        raise InvalidInputError("t0", "no t0 but with times t (a series has its own)", repr(t0))
     if isinstance(t, FlightSeries):
         return np.asarray(t.t, dtype=float), float(t.t0), t, True
     series = None

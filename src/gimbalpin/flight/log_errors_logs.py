@@ -189,7 +189,7 @@ def dataflash_errors(path: str | os.PathLike[str], t: np.ndarray, position_sourc
     if rec is not None and "position" not in found:
         name, t_r, d, (h, v, s) = rec
         whose = ("the receiver's, not the EKF's (the log has no XKV1)"
-                 if not position_source.startswith("GPS") else "the receiver's")
+                 if position_source.startswith(("XKF1", "NKF1")) else "the receiver's")
         pos, note = _on(t_r, accuracy_enu(d[h] ** 2, d[v]), t, name, shown)
         vel, _ = _on(t_r, speed_cov(d[s]), t, name, shown)
         found["position"] = Found(pos, f"{name} ({h}, {v} [m] as each axis' std: diag({h}^2, "

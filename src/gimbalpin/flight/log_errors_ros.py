@@ -35,10 +35,10 @@ __all__ = ["COVARIANCE_TYPES", "bag_errors"]
 _PX4 = "px4_msgs/msg/"
 #: The message types read -> the blocks each may give.
 COVARIANCE_TYPES = {
-    _PX4 + "VehicleOdometry": ("position", "velocity", "attitude"),
-    _PX4 + "VehicleLocalPosition": ("position", "velocity"),
     "nav_msgs/msg/Odometry": ("position", "velocity", "attitude", "body_rate"),
     "geometry_msgs/msg/PoseWithCovarianceStamped": ("position", "attitude"),
+    _PX4 + "VehicleOdometry": ("position", "velocity", "attitude"),
+    _PX4 + "VehicleLocalPosition": ("position", "velocity"),
     "sensor_msgs/msg/NavSatFix": ("position",),
     "sensor_msgs/msg/Imu": ("attitude", "body_rate"),
 }
@@ -152,9 +152,15 @@ def _stamps(kind: str, m: list[tuple[int, Any]]) -> np.ndarray:
     return np.zeros(len(m), dtype=np.int64)
 
 
-def _order(topics: list[str], position_source: str) -> list[str]:
-    """The series' own topics first, then the vehicle's outputs before its inputs (rank)."""
-    return sorted(topics, key=lambda t: (f"{t}: " not in position_source, rank(t), t))
+def _order(topics: list[str], kinds: dict[str, str], position_source: str) -> list[str]:
+    """The topics in the order they are read: the series' own first.
+
+    Then the vehicle's outputs before its inputs (rank), then by type in
+    :data:`COVARIANCE_TYPES`' order (a full covariance before an accuracy).
+    """
+    types = list(COVARIANCE_TYPES)
+    return sorted(topics, key=lambda t: (f"{t}: " not in position_source, rank(t),
+                                         types.index(kinds[t]), t))
 
 
 def bag_errors(path: str | os.PathLike[str], t: np.ndarray, clock: str, position_source: str,
@@ -171,7 +177,8 @@ def bag_errors(path: str | os.PathLike[str], t: np.ndarray, clock: str, position
         conns = list(reader.connections)
         kinds = {c.topic: normal_type(c.msgtype) for c in conns}
         cands = _order(sorted({c.topic for c in conns if c.msgcount
-                               and normal_type(c.msgtype) in COVARIANCE_TYPES}), position_source)
+                               and normal_type(c.msgtype) in COVARIANCE_TYPES}), kinds,
+                       position_source)
         usable = []
         for topic in cands:  # a type without a definition: that topic is left out, said
             try:
