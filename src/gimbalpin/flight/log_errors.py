@@ -216,7 +216,8 @@ def log_errors(path: str | os.PathLike[str], t: Any = None, *, t0: float | None 
         path: the flight log (ULog, DataFlash .bin/.log, MAVLink .tlog, ROS 2 bag).
         t: None: the times of ``read_flight(path, **options)``; a
             :class:`~gimbalpin.flight.series.FlightSeries` read from this log: its ``t``, ``t0``
-            and per-sample position sources; or (N,) times [s] after ``t0``.
+            and per-sample position sources; or (N,) times [s] after ``t0`` (a PX4 log's
+            horizontal then taken as the EKF's throughout).
         t0: with times ``t``: the log's clock [s] at t = 0 (a series' ``t0``; None: that of
             ``read_flight(path, **options)``).
         format: the format, as :func:`~gimbalpin.flight.sources.read_flight` takes it (None:
