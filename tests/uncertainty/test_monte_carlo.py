@@ -107,11 +107,33 @@ def test_grazing_ray_is_flagged():
     a = compare(g.point, monte_carlo_locate(rig, st, (k.cx, k.cy), 0.0, errors, N, 1), dims=2)
     assert not a.agrees
     assert "broken down" in a.message
+    assert not g.first_order_trusted  # and first order says so itself
     steep = gp.State.from_rpy([0, 0, 30], [0, 0, 0.3], gimbal_pitch=np.radians(60.0))
     g = locate_uncertainty(rig, steep, (k.cx, k.cy), 0.0, errors.only(("gimbal",)))
     a = compare(g.point, monte_carlo_locate(rig, steep, (k.cx, k.cy), 0.0,
                                             errors.only(("gimbal",)), N, 1), dims=2)
     assert a.agrees, a.message
+    assert g.first_order_trusted
+
+
+@pytest.mark.slow
+def test_first_orders_own_flag_matches_the_monte_carlo():
+    """first_order_trusted (the grazing angle's error under a tenth of it) where the Monte
+    Carlo agrees; not where it does not, over grazing angles and error sizes."""
+    rig = gp.Rig.default()
+    k = rig.intrinsics
+    for pitch in (3.0, 10.0, 60.0):
+        st = gp.State.from_rpy([0, 0, 30], [0, 0, 0.3], gimbal_pitch=np.radians(pitch))
+        for e in (0.1, 1.0):
+            errors = InputErrors.from_std(attitude=np.radians([e] * 3), gimbal=np.radians(e),
+                                          position=0.3)
+            g = locate_uncertainty(rig, st, (k.cx, k.cy), 0.0, errors)
+            a = compare(g.point, monte_carlo_locate(rig, st, (k.cx, k.cy), 0.0, errors, N, 2),
+                        dims=2)
+            if g.first_order_trusted:
+                assert a.agrees, (pitch, e, a.message)
+            if not a.agrees:
+                assert not g.first_order_trusted, (pitch, e, a.message)
 
 
 def test_budget_sums_to_the_whole_covariance():
@@ -154,3 +176,27 @@ def test_aim_agrees_with_monte_carlo():
         a = compare(first, s)
         assert a.relative_difference < 0.05 + 3 * np.sqrt(2 / 20_000), a.message
         assert a.lost == 0
+
+
+@pytest.mark.slow
+def test_located_point_on_relief_agrees_with_monte_carlo():
+    """On a grid of heights with relief (smooth at the ellipse's scale) first order and 10^5
+    samples met on the terrain agree; the height error shifts the whole terrain."""
+    from gimbalpin.earth.grid import GridTerrain
+
+    x = np.linspace(-1500.0, 1500.0, 301)  # 10 m cells
+    xx, yy = np.meshgrid(x, x)
+    relief = 20.0 + 30.0 * np.sin(xx / 150.0) * np.cos(yy / 230.0) + 0.05 * xx
+    terrain = GridTerrain(x, x, relief)
+    rig = gp.Rig.default()
+    k = rig.intrinsics
+    st = gp.State.from_rpy([30, -20, 120], [0.05, -0.03, 0.4], gimbal_pitch=1.2)
+    errors = InputErrors.from_std(attitude=np.radians([0.05, 0.05, 0.2]), position=0.3,
+                                  gimbal=np.radians(0.02), pixel=0.5, ground_height=0.2)
+    g = locate_uncertainty(rig, st, (k.cx + 100, k.cy - 80), 0.0, errors, terrain=terrain)
+    s = monte_carlo_locate(rig, st, (k.cx + 100, k.cy - 80), 0.0, errors, N, 4,
+                           terrain=terrain)
+    a = compare(g.point, s, dims=2)
+    assert a.lost == 0
+    assert a.relative_difference < 0.05, a.message
+    assert abs(a.coverage - 0.95) <= 0.01, a.message

@@ -144,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
     errors = errors_of(args, sc.uncertainty)
     if errors is not None:
         res["uncertainty"] = uncertainty(rig, state, args.pixel, height, terrain, errors,
-                                         origin, args.monte_carlo, args.seed)
+                                         origin, args.monte_carlo, args.seed, reach)
     from ..checks.results import ensure_finite
 
     ensure_finite(res, {"--pixel": args.pixel, "--pixel-rate": args.pixel_rate,
@@ -177,7 +177,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def uncertainty(rig: Any, state: Any, pixel: Any, height: float, terrain: Any, errors: Any,
-                origin: Any, monte_carlo: int | None, seed: int) -> dict[str, Any]:
+                origin: Any, monte_carlo: int | None, seed: int,
+                max_range: float = math.inf) -> dict[str, Any]:
     """The located point's ``uncertainty`` object (:mod:`gimbalpin.uncertainty.ground`).
 
     Its first-order covariance in W (east, north, up) [m^2], standard deviations, error
@@ -197,14 +198,20 @@ def uncertainty(rig: Any, state: Any, pixel: Any, height: float, terrain: Any, e
     lines.append(f"  ground ellipse: semi-axes {e.semi_major:.3g} x {e.semi_minor:.3g} m at "
                  f"1 sigma, {e.scale() * e.semi_major:.3g} x {e.scale() * e.semi_minor:.3g} m "
                  f"at 95 %, the major axis {e.azimuth_deg:.1f} deg from north")
+    if not g.first_order_trusted:
+        lines.append(f"  first order is doubtful here: the ray's grazing angle "
+                     f"({math.degrees(g.located.grazing_angle):.3g} deg) is uncertain by "
+                     f"{math.degrees(g.grazing_std):.2g} deg at 1 sigma, more than a tenth of "
+                     "it" + ("" if monte_carlo else "; run --monte-carlo N to see the spread"))
     if origin is not None:
         ring = e.polygon(0.95, 36)
         pts = [[x, y, float(g.point.value[2])] for x, y in ring]
         out["ellipse"]["polygon_95_lon_lat"] = [[float(lo), float(la)] for la, lo, _ in
                                                 geodetic_from_enu(pts, origin)]
     if monte_carlo is not None:
-        samples = monte_carlo_locate(rig, state, pixel, g.located.ground_height, errors,
-                                     monte_carlo, seed)
+        samples = monte_carlo_locate(rig, state, pixel, height if terrain is None else 0.0,
+                                     errors, monte_carlo, seed, terrain=terrain,
+                                     max_range=max_range)
         agreement = compare(g.point, samples, dims=2)
         out["monte_carlo"] = agreement.to_dict()
         lines += monte_carlo_lines(agreement)

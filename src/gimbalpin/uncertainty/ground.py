@@ -55,8 +55,11 @@ if TYPE_CHECKING:
     from ..motion.engine import Rig
     from ..state import State
 
-__all__ = ["LOCATE_BLOCKS", "GroundUncertainty", "locate_uncertainty", "terrain_range"]
+__all__ = ["LOCATE_BLOCKS", "TRUSTED_GRAZING_SHARE", "GroundUncertainty", "locate_uncertainty",
+           "terrain_range"]
 
+#: First order is trusted where the grazing angle's 1-sigma error is below this share of it.
+TRUSTED_GRAZING_SHARE = 0.1
 #: The blocks a located point depends on.
 LOCATE_BLOCKS = ("attitude", "position", "gimbal", "intrinsics", "distortion",
                  "ground_height", "pixel")
@@ -78,6 +81,18 @@ class GroundUncertainty:
     point: Propagated
     ellipse: GroundEllipse
     geodetic: np.ndarray | None = None
+    grazing_std: float = 0.0
+
+    @property
+    def first_order_trusted(self) -> bool:
+        """The ray's grazing angle's 1-sigma error below :data:`TRUSTED_GRAZING_SHARE` of it.
+
+        The ground point's range goes as 1 / sin(grazing angle): first order is its tangent,
+        good while the angle's error is a small part of the angle (a tenth: the range then
+        changes by about 10 % across 1 sigma, and its distribution stays near Gaussian). Beyond,
+        the ellipse is doubtful: the CLI says so and a Monte Carlo tells.
+        """
+        return self.grazing_std < TRUSTED_GRAZING_SHARE * self.located.grazing_angle
 
     def to_dict(self) -> dict[str, Any]:
         """The point's covariance and budget, the ellipse, the geodetic covariance."""
@@ -86,6 +101,8 @@ class GroundUncertainty:
                         "input block's share of each variance; ellipse: the horizontal "
                         "1-sigma and 95 % semi-axes [m], the major axis's azimuth clockwise "
                         "from north [deg]; geodetic: latitude, longitude [deg], height [m]"}
+        out["grazing_angle_std"] = self.grazing_std
+        out["first_order_trusted"] = self.first_order_trusted
         if self.geodetic is not None:
             g = self.geodetic
             out["geodetic"] = {"covariance": g.tolist(), "std_lat_deg": float(np.sqrt(g[0, 0])),
@@ -190,4 +207,8 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
 
         G = geodetic_jacobian(point.value, origin)
         geo = G @ point.covariance @ G.T
-    return GroundUncertainty(located, point, ell, geo)
+    n = located.normal_w
+    sin_g = np.abs(np.sum(d_w * n)) / np.sqrt(np.sum(d_w * d_w))
+    g = np.arcsin(sin_g if sin_g < 1.0 else np.minimum(sin_g, 1.0))
+    grazing = propagate(("grazing",), ("rad",), [located.grazing_angle], [g.der], layout, errors)
+    return GroundUncertainty(located, point, ell, geo, float(grazing.std[0]))

@@ -189,19 +189,44 @@ def _rays(cam: CameraParameters, camera: Intrinsics, uv: np.ndarray) -> np.ndarr
 
 def monte_carlo_locate(rig: Rig, state: State, pixel: Any, ground_height: float,
                        errors: InputErrors, n: int, seed: int | None = 0,
-                       camera: Intrinsics | None = None) -> Samples:
-    """Samples of the located point (east, north, up) in W [m] (module docstring)."""
+                       camera: Intrinsics | None = None, terrain: Any = None,
+                       max_range: float = math.inf) -> Samples:
+    """Samples of the located point (east, north, up) in W [m] (module docstring).
+
+    On the plane z = ``ground_height`` (plus its sampled error), or on ``terrain`` (a
+    :class:`~gimbalpin.earth.terrain.Terrain` other than a plane; ``ground_height`` then 0):
+    every sampled ray met by :meth:`~gimbalpin.earth.terrain.Terrain.intersect_many`, the
+    sampled height error shifting the terrain along its height direction at the nominal point
+    (as first order takes it); a ray that misses it within ``max_range`` is lost.
+    """
     n = _checked_n(n)
     camera = rig.intrinsics if camera is None else camera
     rng = np.random.default_rng(seed)
+    from ..earth.terrain import PlaneTerrain
     from .ground import LOCATE_BLOCKS
 
+    if isinstance(terrain, PlaneTerrain):
+        terrain, ground_height = None, terrain.z
     d = draws(errors, rig, camera, LOCATE_BLOCKS, n, rng)
     o = _optical(rig, perturbed_states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
     uv = np.broadcast_to(np.asarray(pixel, dtype=float) + d.get("pixel", 0.0), (n, 2))
     ray = _rays(_camera(camera, d), camera, uv)
     d_w = np.einsum("nij,jn->ni", o.R_wf, ray)
-    H = ground_height + (d["ground_height"][:, 0] if "ground_height" in d else 0.0)
+    dh = d["ground_height"][:, 0] if "ground_height" in d else np.zeros(n)
+    if terrain is not None:
+        from ..sensor.locate import locate
+
+        nominal = locate(rig, state, pixel, None, 0.0, camera, terrain=terrain,
+                         max_range=max_range).point_w
+        up = terrain.height_direction(nominal)[0]
+        ok = np.all(np.isfinite(d_w), axis=1)
+        p = np.full((n, 3), np.nan)
+        if np.any(ok):
+            shifted = o.p_f_w[ok] - dh[ok, None] * up  # the ground up by dh = the ray down
+            hits = terrain.intersect_many(shifted, d_w[ok], max_range)
+            p[ok] = hits.points + dh[ok, None] * up
+        return Samples(p)
+    H = ground_height + dh
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (H - o.p_f_w[:, 2]) / d_w[:, 2]
     p = o.p_f_w + s[:, None] * d_w
