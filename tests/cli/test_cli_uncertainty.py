@@ -137,3 +137,21 @@ def test_monte_carlo_needs_errors(tmp_path, capsys):
                             "--monte-carlo", "100"], "--monte-carlo")
     assert main(["locate", write(tmp_path, data), "--pixel", "100", "400", "--json"]) == 0
     assert "uncertainty" not in json.loads(capsys.readouterr().out)
+
+
+def test_locate_velocity_with_its_uncertainty(tmp_path, capsys):
+    data = dict(STATE, uncertainty=dict(STATE["uncertainty"], pixel_rate={"std": 2.0},
+                                        body_rate={"std": 0.5, "units": "deg/s"}))
+    res = run_json(capsys, ["locate", write(tmp_path, data), "--pixel", "100", "400",
+                            "--pixel-rate", "20", "-10", "--monte-carlo", "5000", "--json"])
+    st = gp.State.from_dict(STATE, require_gimbal=True)
+    errors = InputErrors({**EXPECTED.covariances, "pixel_rate": np.eye(2) * 4.0,
+                          "body_rate": np.eye(3) * np.radians(0.5) ** 2}, "body")
+    ref = locate_uncertainty(gp.Rig.default(), st, (100, 400), 0.0, errors,
+                             pixel_rate=(20, -10))
+    u = res["uncertainty"]
+    np.testing.assert_allclose(u["velocity"]["covariance"], ref.velocity.covariance,
+                               rtol=1e-12)
+    assert res["point"]["velocity"] == pytest.approx(ref.velocity.value.tolist(), abs=1e-12)
+    assert u["monte_carlo_velocity"]["samples"] == 5000
+    assert u["first_order_trusted"] is True

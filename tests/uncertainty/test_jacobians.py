@@ -178,3 +178,39 @@ def test_aim_angles_and_rates(name):
         if done == 3:
             break
     assert done == 3
+
+
+@pytest.mark.parametrize("model", ["pinhole", "plumb_bob", "equidistant"])
+def test_located_velocity(model):
+    """The target's velocity from its pixel's rate: implicit in the image velocity's equations."""
+    rng = np.random.default_rng(40 + NAMES.index(model))
+    rig = RIGS["mounted"]
+    blocks = ("attitude", "position", "velocity", "body_rate", "gimbal", "gimbal_rate",
+              "intrinsics", "distortion", "ground_height", "pixel", "pixel_rate")
+    done = 0
+    for sc in sample_scenarios(rig, 40, seed=9):
+        st = sc.state.replace(gimbal_pitch=rng.uniform(0.6, 1.4))
+        camera = random_model(rng, model)
+        uv = (rng.uniform(0.2, 0.8) * camera.width, rng.uniform(0.2, 0.8) * camera.height)
+        rate = rng.uniform(-50, 50, 2)
+        H = rng.uniform(-5, 5)
+        errors = InputErrors.from_std(**{b: 1.0 for b in blocks if b != "distortion"
+                                         or model != "pinhole"})
+        try:
+            g = locate_uncertainty(rig, st, uv, H, errors, camera, pixel_rate=rate)
+        except gp.GimbalpinError:
+            continue
+        cols = Cols(g.velocity.layout)
+
+        def f(x, st=st, uv=uv, H=H, cols=cols, camera=camera, rate=rate):
+            return locate(rig, perturbed_state(st, x, cols), np.add(uv, x[cols("pixel")]),
+                          rate + x[cols("pixel_rate")], H + x[cols("ground_height")][0],
+                          perturbed_camera(camera, x, cols)).velocity_w
+
+        assert_close(g.velocity.value, f(np.zeros(g.velocity.layout.k)), 1e-10, "velocity")
+        assert_close(g.velocity.jacobian, central(f, g.velocity.layout.k), TOL,
+                     f"{model} velocity Jacobian")
+        done += 1
+        if done == 3:
+            break
+    assert done == 3

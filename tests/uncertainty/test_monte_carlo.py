@@ -200,3 +200,17 @@ def test_located_point_on_relief_agrees_with_monte_carlo():
     assert a.lost == 0
     assert a.relative_difference < 0.05, a.message
     assert abs(a.coverage - 0.95) <= 0.01, a.message
+
+
+@pytest.mark.slow
+def test_located_velocity_agrees_with_monte_carlo():
+    rig = general_rigs()["mounted"]
+    st = gp.State.from_rpy([1, 2, 30], [0.1, -0.2, 0.7], [4, 1, 0.2], [0.05, 0.02, 0.1],
+                           gimbal_yaw=0.3, gimbal_pitch=1.0, gimbal_yaw_rate=0.1)
+    errors = InputErrors.from_std(**{k: SMALL[k] for k in SMALL if k not in (
+        "target", "target_velocity")}, pixel_rate=0.5)
+    g = locate_uncertainty(rig, st, (700, 800), 0.0, errors, pixel_rate=(20, -10))
+    p, v = monte_carlo_locate(rig, st, (700, 800), 0.0, errors, N, 6, pixel_rate=(20, -10))
+    for first, s in ((g.point, p), (g.velocity, v)):
+        a = compare(first, s, dims=2)
+        assert a.relative_difference < 0.05 and abs(a.coverage - 0.95) <= 0.01, a.message

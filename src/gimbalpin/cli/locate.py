@@ -144,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
     errors = errors_of(args, sc.uncertainty)
     if errors is not None:
         res["uncertainty"] = uncertainty(rig, state, args.pixel, height, terrain, errors,
-                                         origin, args.monte_carlo, args.seed, reach)
+                                         origin, args.monte_carlo, args.seed, reach,
+                                         args.pixel_rate)
     from ..checks.results import ensure_finite
 
     ensure_finite(res, {"--pixel": args.pixel, "--pixel-rate": args.pixel_rate,
@@ -178,12 +179,13 @@ def run(args: argparse.Namespace) -> int:
 
 def uncertainty(rig: Any, state: Any, pixel: Any, height: float, terrain: Any, errors: Any,
                 origin: Any, monte_carlo: int | None, seed: int,
-                max_range: float = math.inf) -> dict[str, Any]:
+                max_range: float = math.inf, pixel_rate: Any = None) -> dict[str, Any]:
     """The located point's ``uncertainty`` object (:mod:`gimbalpin.uncertainty.ground`).
 
     Its first-order covariance in W (east, north, up) [m^2], standard deviations, error
     budget, the ground ellipse (1 sigma and 95 %), the latitude/longitude covariance and the
-    95 % ellipse as a [longitude, latitude] ring where W's origin is known; with
+    95 % ellipse as a [longitude, latitude] ring where W's origin is known; with a
+    ``pixel_rate``, the velocity's covariance [(m/s)^2] and budget (the plane only); with
     ``monte_carlo`` samples, the sample covariance and the agreement. The text's lines are
     kept under ``"_lines"`` of the caller's result (removed before printing JSON).
     """
@@ -191,10 +193,12 @@ def uncertainty(rig: Any, state: Any, pixel: Any, height: float, terrain: Any, e
     from ..uncertainty import compare, locate_uncertainty, monte_carlo_locate
 
     g = locate_uncertainty(rig, state, pixel, height if terrain is None else 0.0, errors,
-                           terrain=terrain, origin=origin)
+                           terrain=terrain, origin=origin, pixel_rate=pixel_rate)
     out = g.to_dict()
     e = g.ellipse
     lines = propagated_lines("ground point", g.point)
+    if g.velocity is not None:
+        lines += propagated_lines("velocity", g.velocity)
     lines.append(f"  ground ellipse: semi-axes {e.semi_major:.3g} x {e.semi_minor:.3g} m at "
                  f"1 sigma, {e.scale() * e.semi_major:.3g} x {e.scale() * e.semi_minor:.3g} m "
                  f"at 95 %, the major axis {e.azimuth_deg:.1f} deg from north")
@@ -211,10 +215,16 @@ def uncertainty(rig: Any, state: Any, pixel: Any, height: float, terrain: Any, e
     if monte_carlo is not None:
         samples = monte_carlo_locate(rig, state, pixel, height if terrain is None else 0.0,
                                      errors, monte_carlo, seed, terrain=terrain,
-                                     max_range=max_range)
+                                     max_range=max_range, pixel_rate=pixel_rate)
+        if pixel_rate is not None:
+            samples, moving = samples
         agreement = compare(g.point, samples, dims=2)
         out["monte_carlo"] = agreement.to_dict()
-        lines += monte_carlo_lines(agreement)
+        lines += monte_carlo_lines(agreement, 1.0, "m")
+        if pixel_rate is not None:
+            agreement = compare(g.velocity, moving, dims=2)
+            out["monte_carlo_velocity"] = agreement.to_dict()
+            lines += monte_carlo_lines(agreement, 1.0, "m/s (velocity)")
     out["_lines"] = lines
     return out
 

@@ -42,9 +42,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..earth.terrain import PlaneTerrain, Terrain
+from ..errors import InvalidInputError
 from ..sensor.locate import LocateResult, locate
 from .chain import Layout, camera_jets, layout_for
 from .ellipse import GroundEllipse, ellipse_of
+from .ground_velocity import VELOCITY_BLOCKS, ground_velocity_jet
 from .image import camera_parameters, pixel_of
 from .inputs import InputErrors
 from .jet import Jet, seed, value
@@ -75,6 +77,9 @@ class GroundUncertainty:
         ellipse: the horizontal error ellipse.
         geodetic: (3, 3) covariance of (latitude [deg], longitude [deg], height [m]), or None
             without an origin.
+        grazing_std: the 1-sigma error of the ray's grazing angle [rad].
+        velocity: :class:`~.propagate.Propagated` of the target's velocity (east, north, up)
+            in W [m/s] from the pixel's rate (:mod:`.ground_velocity`), or None without one.
     """
 
     located: LocateResult
@@ -82,6 +87,7 @@ class GroundUncertainty:
     ellipse: GroundEllipse
     geodetic: np.ndarray | None = None
     grazing_std: float = 0.0
+    velocity: Propagated | None = None
 
     @property
     def first_order_trusted(self) -> bool:
@@ -102,6 +108,8 @@ class GroundUncertainty:
                         "1-sigma and 95 % semi-axes [m], the major axis's azimuth clockwise "
                         "from north [deg]; geodetic: latitude, longitude [deg], height [m]"}
         out["grazing_angle_std"] = self.grazing_std
+        if self.velocity is not None:
+            out["velocity"] = self.velocity.to_dict()
         out["first_order_trusted"] = self.first_order_trusted
         if self.geodetic is not None:
             g = self.geodetic
@@ -159,8 +167,8 @@ def terrain_range(terrain: Terrain, located: LocateResult, p_o: Jet, d_w: Jet, l
 
 def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float = 0.0,
                        errors: InputErrors | None = None, camera: Intrinsics | None = None,
-                       *, terrain: Terrain | None = None, origin: Any = None
-                       ) -> GroundUncertainty:
+                       *, terrain: Terrain | None = None, origin: Any = None,
+                       pixel_rate: Any = None) -> GroundUncertainty:
     """The ground point a pixel sees with its first-order covariance (module docstring).
 
     Args:
@@ -175,6 +183,9 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
             z = its height; a grid of heights or an elevation model: module docstring), or
             None: the plane z = H.
         origin: W's geodetic origin, for the latitude and longitude covariance; or None.
+        pixel_rate: (du, dv) [px/s] of the target's image: its velocity on the plane and that
+            velocity's covariance too (blocks of :data:`~.ground_velocity.VELOCITY_BLOCKS`
+            as well); None: none.
 
     Raises:
         InvalidInputError, SingularityError, TerrainError: as
@@ -183,9 +194,14 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
     """
     errors = InputErrors() if errors is None else errors
     camera = rig.intrinsics if camera is None else camera
-    located = locate(rig, state, pixel, None, ground_height, camera, terrain=terrain)
+    located = locate(rig, state, pixel, pixel_rate, ground_height, camera, terrain=terrain)
+    moving = located.velocity_w is not None
+    if moving and not (terrain is None or isinstance(terrain, PlaneTerrain)):
+        raise InvalidInputError("pixel_rate", "no pixel rate for the uncertainty on a terrain "
+                                "(the velocity's is propagated on a plane only)", "given")
     H = located.ground_height
-    layout = layout_for(rig, camera, LOCATE_BLOCKS, errors)
+    layout = layout_for(rig, camera, LOCATE_BLOCKS + (VELOCITY_BLOCKS if moving else ()),
+                        errors)
     ray = ray_jet(camera, layout, located.pixel, located.ray_o)
     cam = camera_jets(rig, state, layout)
     d_w = cam.R_wo @ ray
@@ -196,10 +212,10 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
     else:
         s = terrain_range(terrain, located, cam.p_o_w, d_w, layout)
     p = cam.p_o_w + s * d_w
-    der, value = p.der.copy(), p.val.copy()
+    der, p_val = p.der.copy(), p.val.copy()
     if plane:  # on the plane z = H exactly (locate's own rule), not to rounding
-        der[2], value[2] = h.der[0], H
-    point = propagate(("east", "north", "up"), ("m", "m", "m"), value, der, layout, errors)
+        der[2], p_val[2] = h.der[0], H
+    point = propagate(("east", "north", "up"), ("m", "m", "m"), p_val, der, layout, errors)
     ell = ellipse_of(point.value[:2], point.covariance[:2, :2])
     geo = None
     if origin is not None:
@@ -211,4 +227,10 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
     sin_g = np.abs(np.sum(d_w * n)) / np.sqrt(np.sum(d_w * d_w))
     g = np.arcsin(sin_g if sin_g < 1.0 else np.minimum(sin_g, 1.0))
     grazing = propagate(("grazing",), ("rad",), [located.grazing_angle], [g.der], layout, errors)
-    return GroundUncertainty(located, point, ell, geo, float(grazing.std[0]))
+    velocity = None
+    if moving:
+        v = ground_velocity_jet(camera, layout, cam, Jet(p_val, der), located.velocity_w,
+                                located.pixel_rate)
+        velocity = propagate(("east", "north", "up"), ("m/s",) * 3, v.val, v.der, layout,
+                             errors)
+    return GroundUncertainty(located, point, ell, geo, float(grazing.std[0]), velocity)

@@ -190,8 +190,12 @@ def _rays(cam: CameraParameters, camera: Intrinsics, uv: np.ndarray) -> np.ndarr
 def monte_carlo_locate(rig: Rig, state: State, pixel: Any, ground_height: float,
                        errors: InputErrors, n: int, seed: int | None = 0,
                        camera: Intrinsics | None = None, terrain: Any = None,
-                       max_range: float = math.inf) -> Samples:
+                       max_range: float = math.inf, pixel_rate: Any = None) -> Any:
     """Samples of the located point (east, north, up) in W [m] (module docstring).
+
+    With ``pixel_rate`` (du, dv) [px/s] (the plane only), also the target's velocity on the
+    plane [m/s] of each sample (its sampled pixel rate, camera and motion: the two equations of
+    :mod:`.ground_velocity` solved per sample), returned as (points, velocities).
 
     On the plane z = ``ground_height`` (plus its sampled error), or on ``terrain`` (a
     :class:`~gimbalpin.earth.terrain.Terrain` other than a plane; ``ground_height`` then 0):
@@ -207,7 +211,10 @@ def monte_carlo_locate(rig: Rig, state: State, pixel: Any, ground_height: float,
 
     if isinstance(terrain, PlaneTerrain):
         terrain, ground_height = None, terrain.z
-    d = draws(errors, rig, camera, LOCATE_BLOCKS, n, rng)
+    from .ground_velocity import VELOCITY_BLOCKS
+
+    names = LOCATE_BLOCKS + (VELOCITY_BLOCKS if pixel_rate is not None else ())
+    d = draws(errors, rig, camera, names, n, rng)
     o = _optical(rig, perturbed_states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
     uv = np.broadcast_to(np.asarray(pixel, dtype=float) + d.get("pixel", 0.0), (n, 2))
     ray = _rays(_camera(camera, d), camera, uv)
@@ -230,8 +237,33 @@ def monte_carlo_locate(rig: Rig, state: State, pixel: Any, ground_height: float,
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (H - o.p_f_w[:, 2]) / d_w[:, 2]
     p = o.p_f_w + s[:, None] * d_w
+    p[:, 2] = H
     p[~(s > 0)] = np.nan
-    return Samples(p)
+    if pixel_rate is None:
+        return Samples(p)
+    rate = np.asarray(pixel_rate, dtype=float) + d.get("pixel_rate", 0.0)
+    return Samples(p), Samples(_velocities(o, _camera(camera, d), p, rate, n))
+
+
+def _velocities(o: Any, cam: CameraParameters, p: np.ndarray, rate: np.ndarray, n: int
+                ) -> np.ndarray:
+    """(n, 3) velocities on the plane whose image moves at ``rate`` (n, 2), per sample."""
+    R = o.R_wf
+    rel = p - o.p_f_w
+    P = np.einsum("nji,nj->ni", R, rel)
+    base = o.v_f_w + np.cross(o.omega_f_w, rel)
+
+    def image_rate(v: np.ndarray) -> np.ndarray:
+        Pd = np.einsum("nji,nj->ni", R, v - base)
+        return np.asarray(pixel_and_rate(cam, P.T, Pd.T)[1]).T
+
+    b = image_rate(np.zeros((n, 3)))  # affine in v: its offset, then its two columns
+    A = np.stack([image_rate(np.tile(e, (n, 1))) - b for e in np.eye(3)[:2]], axis=2)
+    v = np.full((n, 3), np.nan)
+    ok = np.all(np.isfinite(A), axis=(1, 2)) & np.all(np.isfinite(b), axis=1)
+    v[ok, :2] = np.linalg.solve(A[ok], (np.broadcast_to(rate, (n, 2)) - b)[ok][..., None])[..., 0]
+    v[ok, 2] = 0.0
+    return v
 
 
 @dataclass(frozen=True)
