@@ -45,6 +45,7 @@ EXAMPLES = {
     "flyover.py": "nadir plan ['pitch_over']",
     "lens_field.py": "ground flow through the lens:",
     "footprints.py": "footprints of the ArduPilot flight:",
+    "ground_ellipses.py": "ground ellipses: first order agrees at 5 of 7 pixels",
 }
 
 
