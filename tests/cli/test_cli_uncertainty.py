@@ -155,3 +155,18 @@ def test_locate_velocity_with_its_uncertainty(tmp_path, capsys):
     assert res["point"]["velocity"] == pytest.approx(ref.velocity.value.tolist(), abs=1e-12)
     assert u["monte_carlo_velocity"]["samples"] == 5000
     assert u["first_order_trusted"] is True
+
+
+def test_no_pixel_or_a_free_yaw_gives_no_uncertainty_but_the_result(tmp_path, capsys):
+    behind = dict(STATE, point={"position": [1, 2, 60]})  # above the drone: behind the camera
+    res = run_json(capsys, ["velocity", write(tmp_path, behind), "--json"])
+    assert res["uncertainty"]["pixel"] is None and "front" in res["uncertainty"]["reason"]
+    assert "velocity_camera" in res["point"]
+    below = dict(STATE, body=dict(STATE["body"], rpy=[0, 0, 0.7], linear_velocity=[0, 0, 0],
+                                  angular_velocity=[0, 0, 0]),
+                 point={"position": [1 + 0.12 * np.cos(0.7) + 0.03 * np.sin(0.7),
+                                     2 + 0.12 * np.sin(0.7) - 0.03 * np.cos(0.7), 0.0],
+                        "velocity": [0, 0, 0]})
+    res = run_json(capsys, ["aim", write(tmp_path, below), "--json"])
+    assert res["yaw_free"] and res["uncertainty"]["angles"] is None
+    assert "free" in res["uncertainty"]["reason"]

@@ -181,11 +181,16 @@ def uncertainty(rig: Any, sc: Any, errors: Any, current_yaw: bool, monte_carlo: 
     file's gimbal fields and their rates; with ``monte_carlo`` samples, the sample
     covariances and their agreement with first order.
     """
+    from ..errors import SingularityError
     from ..uncertainty import compare
     from ..uncertainty.aim import aim_uncertainty, monte_carlo_aim
 
-    u = aim_uncertainty(rig, sc.state, sc.p_i_w, sc.v_i_w, errors, current_yaw=current_yaw,
-                        warn=False)
+    try:
+        u = aim_uncertainty(rig, sc.state, sc.p_i_w, sc.v_i_w, errors, current_yaw=current_yaw,
+                            warn=False)
+    except SingularityError as e:  # the yaw free (the nadir): its error unbounded
+        return ({"angles": None, "rates": None, "reason": str(e)},
+                [f"  the aim has no uncertainty here: {e}"])
     out = u.to_dict()
     out["units"] = ("angles: the state file's gimbal fields [rad] (covariance [rad^2]); "
                     "rates [rad/s]; budget: each input block's share of each variance")

@@ -66,10 +66,15 @@ def uncertainty(rig: Any, sc: Any, errors: Any, monte_carlo: int | None, seed: i
     Through the rig's camera; with ``monte_carlo`` samples, the sample covariances and their
     agreement with first order.
     """
+    from ..errors import InvalidInputError
     from ..uncertainty import compare, monte_carlo_pixel, pixel_uncertainty
     from .uncertainty import monte_carlo_lines, propagated_lines
 
-    u = pixel_uncertainty(rig, sc.state, sc.p_i_w, sc.v_i_w, errors)
+    try:
+        u = pixel_uncertainty(rig, sc.state, sc.p_i_w, sc.v_i_w, errors)
+    except InvalidInputError as e:  # no pixel (behind the camera, beyond the lens): none
+        return ({"pixel": None, "pixel_rate": None, "reason": str(e)},
+                [f"the point's pixel has no uncertainty: {e}"])
     out = u.to_dict()
     out["units"] = ("pixel (u, v) [px] through the rig's lens (covariance [px^2]), pixel_rate "
                     "[px/s]; budget: each input block's share of each variance")
