@@ -74,6 +74,34 @@ def test_point_in_optical_frame(name, frame):
         assert_close(J, central(f, layout.k), TOL, f"{name} Jacobian {i}")
 
 
+@pytest.mark.parametrize("name", ["head-bundled", "head-rotated", "head-yaw-pitch-roll"])
+def test_head_encoders(name):
+    """A head's state giving its joints' encoder angles: the gimbal blocks are the joints'."""
+    rig = RIGS[name]
+    rng = np.random.default_rng(len(name) + 3)
+    for i, sc in enumerate(sample_scenarios(rig, 3, seed=31)):
+        st = sc.state.replace(gimbal_joints=True, gimbal_yaw=rng.uniform(-1, 1),
+                              gimbal_pitch=rng.uniform(-0.8, 0.3), gimbal_roll=rng.uniform(
+                                  -0.3, 0.3), gimbal_yaw_rate=rng.uniform(-1, 1),
+                              gimbal_pitch_rate=rng.uniform(-1, 1),
+                              gimbal_roll_rate=rng.uniform(-1, 1))
+        layout = layout_for(rig, rig.intrinsics, STATE_BLOCKS)
+        cols = Cols(layout)
+        t, tv = sc.p_i_w, sc.v_i_w
+        P, Pd = point_in_optical(camera_jets(rig, st, layout), layout.seed("target", t),
+                                 layout.seed("target_velocity", tv))
+
+        def f(x, st=st, t=t, tv=tv, cols=cols):
+            m = camera_motion(rig, perturbed_state(st, x, cols, "world", True))
+            tt, vv = t + x[cols("target")], tv + x[cols("target_velocity")]
+            return np.concatenate([point_position(m, tt, "optical"),
+                                   point_velocity(m, tt, vv, "optical")])
+
+        assert_close(np.concatenate([P.val, Pd.val]), f(np.zeros(layout.k)), 1e-12, "value")
+        assert_close(np.concatenate([P.der, Pd.der]), central(f, layout.k), TOL,
+                     f"{name} encoders Jacobian {i}")
+
+
 @pytest.mark.parametrize("model", NAMES)
 @pytest.mark.parametrize("rig_name", ["default", "head-rotated", "lock"])
 def test_pixel_and_pixel_rate(model, rig_name):

@@ -28,7 +28,8 @@ def perturbed_state(state, x, cols, frame="world", head=False):
               gimbal_pitch_rate=state.gimbal_pitch_rate + gr[1], lock_yaw=state.lock_yaw)
     if head:
         kw.update(gimbal_roll=state.gimbal_roll + g[2],
-                  gimbal_roll_rate=state.gimbal_roll_rate + gr[2])
+                  gimbal_roll_rate=state.gimbal_roll_rate + gr[2],
+                  gimbal_joints=state.gimbal_joints)
     return gp.State.from_matrix(state.p_b_w + part("position", 3), R,
                                 state.v_b_w + part("velocity", 3),
                                 state.omega_b_b + part("body_rate", 3), **kw)

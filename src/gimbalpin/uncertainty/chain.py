@@ -149,14 +149,9 @@ def _gimbal_fields(rig: Rig, state: State, layout: Layout) -> tuple[Any, Any]:
 def camera_jets(rig: Rig, state: State, layout: Layout) -> CameraJets:
     """O's pose and twist at ``state`` with their derivatives (module docstring).
 
-    Raises:
-        InvalidInputError: a 3-axis head's state that gives its encoders' joint angles
-            (``gimbal_joints``; its angles are then the joints', not a camera attitude: not
-            yet propagated).
+    A 3-axis head's state may give the camera attitude the head holds or its joints' encoder
+    angles (``gimbal_joints``): the ``gimbal`` blocks are then the joints' (yaw, pitch, roll).
     """
-    if state.gimbal_joints:
-        raise InvalidInputError("gimbal.joints", "the camera attitude the head holds (the "
-                                "joints' encoders are not propagated yet)", "true")
     solver = rig.engine.solver
     R = np.asarray(state.R_wb)
     Rj = _attitude(R, layout)
@@ -167,7 +162,7 @@ def camera_jets(rig: Rig, state: State, layout: Layout) -> CameraJets:
     rows, wc = _rows(Rj), (w[0], w[1], w[2])
     if rig.head == "3-axis":  # the head's fields in its roles' order: yaw, roll, pitch
         j = solver.joints(rows, wc, ga[0], ga[2], ga[1], gr[0], gr[2], gr[1], state.lock_yaw,
-                          False, JET, None, "ignore")
+                          bool(state.gimbal_joints), JET, None, "ignore")
     else:
         j = solver.joints(rows, wc, ga[0], ga[1], gr[0], gr[1], state.lock_yaw, JET, None,
                           "ignore")
