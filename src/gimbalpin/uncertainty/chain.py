@@ -16,6 +16,9 @@ The chain, each link exact:
 5. O's pose and twist as jets: R_WO with derivative R_WO [J_omega dq]x, p_O with
    R_WO J_v dq, the twist [v_O; omega_O] in O with d twist.
 
+For the Monte Carlo (:mod:`.monte_carlo`) the same camera at N sampled states, by the batch
+path: a target in O (:func:`target_in_optical`), rays from O in W (:func:`rays_in_world`).
+
 The tests check every Jacobian against central finite differences of the reference path.
 """
 
@@ -28,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidInputError
+from ..motion.batch import batch_motion
 from .inputs import BLOCKS, InputErrors
 from .jet import Jet, constant, derivatives, seed
 from .jet_rules import JET
@@ -35,9 +39,10 @@ from .jet_rules import JET
 if TYPE_CHECKING:
     from ..model.camera import Intrinsics
     from ..motion.engine import Rig
-    from ..state import State
+    from ..state import State, StateBatch
 
-__all__ = ["CameraJets", "Layout", "camera_jets", "layout_for"]
+__all__ = ["CameraJets", "Layout", "camera_jets", "layout_for", "rays_in_world",
+           "target_in_optical"]
 
 _HAT = np.array([[[0, 0, 0], [0, 0, -1], [0, 1, 0]],
                  [[0, 0, 1], [0, 0, 0], [-1, 0, 0]],
@@ -216,3 +221,84 @@ def point_in_optical(cam: CameraJets, target: Any, target_velocity: Any) -> tupl
     P = Rt @ (target - cam.p_o_w)
     Pd = Rt @ target_velocity - cam.v_o_o - cross(cam.omega_o_o, P)
     return P, Pd
+
+
+# ------------------------------------------------------------------ many states (Monte Carlo)
+
+def _placed(x: np.ndarray, R: np.ndarray, t: np.ndarray | None, chunk: int = 8192
+            ) -> np.ndarray:
+    """(n, 3) rows (x - t) R of rows x (n, 3) (t None or zero: x R).
+
+    By columns, ``chunk`` rows at a time (in cache: 2-3x faster at 10^5 rows than whole
+    columns), and no BLAS call (whose threads stall for milliseconds on a busy machine).
+    """
+    out = np.empty(x.shape)
+    shift = t is not None and bool(t.any())
+    for start in range(0, len(x), chunk):
+        xs, o = x[start:start + chunk], out[start:start + chunk]
+        d = [xs[:, j] - t[j] if shift else xs[:, j] for j in range(3)]
+        for k in range(3):
+            o[:, k] = d[0] * R[0, k] + d[1] * R[1, k] + d[2] * R[2, k]
+    return out
+
+
+def target_in_optical(rig: Rig, batch: StateBatch, t: Any, tv: Any
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """A target in O at N states, by the batch path (the Monte Carlo's samples).
+
+    Eq. (18) in the batch path's own pass (the target as each state's point) where O is fixed
+    on C's joint, moved to O by its placement; else from O's pose and twist.
+
+    Args:
+        rig: the rig.
+        batch: the N states.
+        t: (3,) or (N, 3) the target in W [m].
+        tv: (3,) or (N, 3) its velocity in W [m/s].
+
+    Returns:
+        (P, Pd), each (N, 3): the target in O [m] and its velocity relative to O, in O [m/s].
+    """
+    placed = rig.engine.chain.optical_in_camera
+    if placed is not None:  # P = R_co^T (p_i_c - t_co), Pd = R_co^T pdot_i_c, as rows
+        m = batch_motion(rig, batch, t, tv, frames=("camera",), limits="ignore")
+        R, t_co = placed
+        return _placed(m.p_i_c, R, t_co), _placed(m.pdot_i_c, R, None)
+    o = batch_motion(rig, batch, frames=("optical",), limits="ignore").optical
+    RT, p, w, v = o.RT, o.p, o.omega, o.v  # (3, 3, N): RT[k] column k of R_WO; (3, N)
+    tw, vw = np.asarray(t, dtype=float), np.asarray(tv, dtype=float)
+    rel = (tw[:, None] if tw.ndim == 1 else tw.T) - p
+    vr = (vw[:, None] if vw.ndim == 1 else vw.T) - v - np.stack(
+        [w[1] * rel[2] - w[2] * rel[1], w[2] * rel[0] - w[0] * rel[2],
+         w[0] * rel[1] - w[1] * rel[0]])
+    P, Pd = np.empty((len(batch), 3)), np.empty((len(batch), 3))
+    for k in range(3):
+        P[:, k] = RT[k, 0] * rel[0] + RT[k, 1] * rel[1] + RT[k, 2] * rel[2]
+        Pd[:, k] = RT[k, 0] * vr[0] + RT[k, 1] * vr[1] + RT[k, 2] * vr[2]
+    return P, Pd
+
+
+def rays_in_world(rig: Rig, batch: StateBatch, ray: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """O's origin and rays from O at N states, by the batch path (the Monte Carlo's samples).
+
+    C's pose and O's placement in C where O is fixed on C's joint, else O's pose.
+
+    Args:
+        rig: the rig.
+        batch: the N states.
+        ray: (3,) one ray for all states or (3, N) one each, in O.
+
+    Returns:
+        (p_O, d_W), each (3, N): O's origin in W [m] and the rays in W.
+    """
+    placed = rig.engine.chain.optical_in_camera
+    if placed is not None:
+        c = batch_motion(rig, batch, frames=("camera",), limits="ignore").camera
+        R, t_co = placed
+        ray = sum(R[:, k, None] * ray[k] for k in range(3)) if ray.ndim == 2 else R @ ray
+        p = c.p if not t_co.any() else c.p + sum(c.RT[k] * t_co[k] for k in range(3))
+    else:
+        c = batch_motion(rig, batch, frames=("optical",), limits="ignore").optical
+        p = c.p
+    RT = c.RT  # (3, 3, N): RT[k] column k of the rotation to W
+    return p, RT[0] * ray[0, ...] + RT[1] * ray[1, ...] + RT[2] * ray[2, ...]

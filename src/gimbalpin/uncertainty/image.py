@@ -17,7 +17,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..motion import lens
 from ..motion import lens_distortion as ld
+from ..motion.kernels import kernels
 from .chain import Layout, camera_jets, layout_for, point_in_optical
 from .inputs import InputErrors
 from .jet import TIME, Jet
@@ -29,7 +31,7 @@ if TYPE_CHECKING:
     from ..state import State
 
 __all__ = ["PIXEL_BLOCKS", "CameraParameters", "PixelUncertainty", "camera_parameters",
-           "pixel_and_rate", "pixel_of", "pixel_uncertainty"]
+           "pixel_and_rate", "pixel_of", "pixel_uncertainty", "sample_pixels"]
 
 #: The blocks a world point's pixel depends on.
 PIXEL_BLOCKS = ("attitude", "position", "velocity", "body_rate", "gimbal", "gimbal_rate",
@@ -180,3 +182,40 @@ def _imaged(camera: Intrinsics, P: np.ndarray) -> None:
                                 "is not the lens's beyond it)", "a point beyond it")
 
 
+def sample_pixels(camera: Intrinsics, cam: CameraParameters, P: np.ndarray, Pd: np.ndarray,
+                  chunk: int) -> tuple[np.ndarray, np.ndarray]:
+    """(uv, uv_dot) (n, 2) [px, px/s] of points P (n, 3) in O moving at Pd (n, 3) [m/s].
+
+    The lens's formulas (:func:`pixel_and_rate`) through the cameras ``cam`` (one, or one per
+    sample), ``chunk`` samples at a time; where the camera is one for all samples and the
+    lens's compiled passes run, those passes (:func:`gimbalpin.motion.lens.project`,
+    :func:`~gimbalpin.motion.lens.pixel_velocity`: the same pixels, the rates within
+    rounding), the formulas only where they give none (behind, beyond the valid radius: the
+    formula's pixel there, as the formulas give it everywhere).
+    """
+    n = P.shape[0]
+    one = not any(isinstance(c, np.ndarray) for c in (cam.fx, cam.fy, cam.cx, cam.cy,
+                                                       cam.skew, *cam.coefficients))
+    if one and kernels(3 * n) is not None:
+        proj = lens.project(camera, P)
+        uv, uvd = proj.uv, lens.pixel_velocity(camera, P, Pd)
+        redo = np.flatnonzero(proj.behind | proj.beyond)
+        if redo.size:
+            a, b = pixel_and_rate(cam, P[redo].T, Pd[redo].T)
+            uv[redo], uvd[redo] = np.asarray(a).T, np.asarray(b).T
+        return uv, uvd
+    uv, uvd = np.empty((n, 2)), np.empty((n, 2))
+    for start in range(0, n, chunk):
+        sl = slice(start, start + chunk)
+        a, b = pixel_and_rate(_sliced(cam, sl), P[sl].T, Pd[sl].T)
+        uv[sl], uvd[sl] = np.asarray(a).T, np.asarray(b).T
+    return uv, uvd
+
+
+def _sliced(cam: CameraParameters, sl: slice) -> CameraParameters:
+    """The samples ``sl`` of per-sample camera numbers (those for all kept)."""
+    def part(x: Any) -> Any:
+        return x[sl] if isinstance(x, np.ndarray) else x
+
+    return CameraParameters(cam.model, part(cam.fx), part(cam.fy), part(cam.cx), part(cam.cy),
+                            part(cam.skew), tuple(part(c) for c in cam.coefficients))

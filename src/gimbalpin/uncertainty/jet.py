@@ -39,6 +39,11 @@ INPUTS = 1
 #: The tag of a time direction nested inside (the pixel's rate).
 TIME = 2
 
+_NDARRAY = np.ndarray
+_F64 = np.dtype(float)
+#: Numbers that broadcast against a der as they are (no trailing axis needed).
+_NUMBERS = (float, int, np.float64)
+
 
 def _tag(x: Any) -> int:
     return x.tag if isinstance(x, Jet) else 0
@@ -52,17 +57,42 @@ def base(x: Any) -> Any:
 
 
 def _e(x: Any) -> Any:
-    """``x`` with a trailing axis of length 1 (to broadcast against a der)."""
-    if isinstance(x, Jet):
-        return x[..., None]
-    return np.asarray(x)[..., None]
+    """``x`` ready to multiply a der: a trailing axis of length 1, none for a 0-d value.
+
+    (A 0-d value broadcasts against the der S + (k,) as it is; an array of shape S' needs the
+    axis so that it meets S, not k.)
+    """
+    t = type(x)
+    if t is _NDARRAY or t is Jet:
+        return x[..., None] if x.ndim else x
+    if t in _NUMBERS:
+        return x
+    x = np.asarray(x)
+    return x[..., None] if x.ndim else x
+
+
+def _jet(val: Any, der: Any, tag: int) -> Jet:
+    """A jet of a value already a float array, a numpy float or a jet (no conversion)."""
+    j = _new(Jet)
+    j.val, j.der, j.tag = val, der, tag
+    return j
+
+
+_new = object.__new__
+
+
+def _shape(x: Any) -> tuple[int, ...]:
+    while type(x) is Jet:
+        x = x.val
+    return x.shape if type(x) is _NDARRAY or type(x) is np.float64 else np.shape(x)
 
 
 class Jet:
     """A value and its derivatives in k directions (module docstring).
 
     Attributes:
-        val: the value, a float array of shape S (or a Jet of a lower tag, nested).
+        val: the value, a float array of shape S (a numpy float where S is ()), or a Jet of a
+            lower tag (nested).
         der: its derivatives, shape S + (k,): ``der[..., j]`` = d val / d direction j.
         tag: the level (:data:`INPUTS`, :data:`TIME`).
     """
@@ -71,7 +101,9 @@ class Jet:
     __array_priority__ = 1000
 
     def __init__(self, val: Any, der: Any, tag: int = INPUTS) -> None:
-        self.val = val if isinstance(val, Jet) else np.asarray(val, dtype=float)
+        if not (type(val) is Jet or type(val) is _NDARRAY and val.dtype is _F64):
+            val = np.asarray(val, dtype=float)
+        self.val = val
         self.der = der
         self.tag = tag
 
@@ -79,17 +111,17 @@ class Jet:
     @property
     def shape(self) -> tuple[int, ...]:
         """The value's shape S."""
-        return np.shape(base(self))
+        return _shape(self.val)
 
     @property
     def ndim(self) -> int:
         """len(S)."""
-        return len(self.shape)
+        return len(_shape(self.val))
 
     @property
     def k(self) -> int:
         """The number of directions."""
-        return int(np.shape(base(self.der))[-1])
+        return int(_shape(self.der)[-1])
 
     def __len__(self) -> int:
         return self.shape[0]
@@ -98,8 +130,10 @@ class Jet:
         return f"Jet(val={self.val!r}, der={self.der!r}, tag={self.tag})"
 
     def __getitem__(self, key: Any) -> Jet:
+        if type(key) is int:  # a leading index: the der's the same
+            return _jet(self.val[key], self.der[key], self.tag)
         key = key if isinstance(key, tuple) else (key,)
-        return Jet(self.val[key], self.der[(*key, slice(None))], self.tag)
+        return _jet(self.val[key], self.der[(*key, slice(None))], self.tag)
 
     def __setitem__(self, key: Any, value: Any) -> None:
         key = key if isinstance(key, tuple) else (key,)
@@ -115,71 +149,78 @@ class Jet:
     def T(self) -> Jet:  # noqa: N802 (numpy's name)
         """The transpose of the value's axes (the directions stay last)."""
         n = self.ndim
-        return Jet(self.val.T, self.der.transpose((*range(n - 1, -1, -1), n)), self.tag)
+        return _jet(self.val.T, self.der.transpose((*range(n - 1, -1, -1), n)), self.tag)
 
     def _constant(self, other: Any) -> bool:
         return _tag(other) < self.tag
 
     # ------------------------------------------------------------------ arithmetic
+    # (each operation's fast path first: the other operand a jet of this tag; then a higher
+    # tag's jet, which takes this one as its constant; then a constant of this one)
     def __neg__(self) -> Jet:
-        return Jet(-self.val, -self.der, self.tag)
+        return _jet(-self.val, -self.der, self.tag)
 
     def __pos__(self) -> Jet:
         return self
 
     def __add__(self, o: Any) -> Any:
-        if _tag(o) > self.tag:
-            return o.__radd__(self)
-        if self._constant(o):
-            v = self.val + o
-            return Jet(v, _grow(self.der, v), self.tag)
-        v = self.val + o.val
-        return Jet(v, self.der + o.der, self.tag)
+        if isinstance(o, Jet):
+            if o.tag == self.tag:
+                return _jet(self.val + o.val, self.der + o.der, self.tag)
+            if o.tag > self.tag:
+                return o.__radd__(self)
+        v = self.val + o
+        return _jet(v, self.der if type(o) in _NUMBERS else _grow(self.der, v), self.tag)
 
     def __radd__(self, o: Any) -> Jet:
         return self.__add__(o)
 
     def __sub__(self, o: Any) -> Any:
-        if _tag(o) > self.tag:
-            return o.__rsub__(self)
-        if self._constant(o):
-            v = self.val - o
-            return Jet(v, _grow(self.der, v), self.tag)
-        return Jet(self.val - o.val, self.der - o.der, self.tag)
+        if isinstance(o, Jet):
+            if o.tag == self.tag:
+                return _jet(self.val - o.val, self.der - o.der, self.tag)
+            if o.tag > self.tag:
+                return o.__rsub__(self)
+        v = self.val - o
+        return _jet(v, self.der if type(o) in _NUMBERS else _grow(self.der, v), self.tag)
 
     def __rsub__(self, o: Any) -> Jet:
         v = o - self.val
-        return Jet(v, _grow(-self.der, v), self.tag)
+        return _jet(v, -self.der if type(o) in _NUMBERS else _grow(-self.der, v), self.tag)
 
     def __rpow__(self, o: Any) -> Jet:
         raise TypeError("a constant to a jet's power is not differentiated here")
 
     def __mul__(self, o: Any) -> Any:
-        if _tag(o) > self.tag:
-            return o.__rmul__(self)
-        if self._constant(o):
-            return Jet(self.val * o, self.der * _e(o), self.tag)
-        return Jet(self.val * o.val, self.der * _e(o.val) + _e(self.val) * o.der, self.tag)
+        if isinstance(o, Jet):
+            if o.tag == self.tag:
+                sv, ov = self.val, o.val
+                return _jet(sv * ov, self.der * _e(ov) + _e(sv) * o.der, self.tag)
+            if o.tag > self.tag:
+                return o.__rmul__(self)
+        return _jet(self.val * o, self.der * _e(o), self.tag)
 
     def __rmul__(self, o: Any) -> Jet:
-        return Jet(o * self.val, _e(o) * self.der, self.tag)
+        return _jet(o * self.val, _e(o) * self.der, self.tag)
 
     def __truediv__(self, o: Any) -> Any:
-        if _tag(o) > self.tag:
-            return o.__rtruediv__(self)
-        if self._constant(o):
-            return Jet(self.val / o, self.der / _e(o), self.tag)
-        v = self.val / o.val
-        return Jet(v, (self.der - _e(v) * o.der) / _e(o.val), self.tag)
+        if isinstance(o, Jet):
+            if o.tag == self.tag:
+                ov = o.val
+                v = self.val / ov
+                return _jet(v, (self.der - _e(v) * o.der) / _e(ov), self.tag)
+            if o.tag > self.tag:
+                return o.__rtruediv__(self)
+        return _jet(self.val / o, self.der / _e(o), self.tag)
 
     def __rtruediv__(self, o: Any) -> Jet:
         v = o / self.val
-        return Jet(v, -_e(v / self.val) * self.der, self.tag)
+        return _jet(v, -_e(v / self.val) * self.der, self.tag)
 
     def __pow__(self, p: Any) -> Jet:
         if isinstance(p, Jet):
             raise TypeError("a jet's power is taken to a constant exponent only")
-        return Jet(self.val ** p, _e(p * self.val ** (p - 1)) * self.der, self.tag)
+        return _jet(self.val ** p, _e(p * self.val ** (p - 1)) * self.der, self.tag)
 
     def __matmul__(self, o: Any) -> Any:
         return _FUNCTIONS[np.matmul](self, o)
@@ -232,8 +273,8 @@ class Jet:
 
 def _grow(der: Any, val: Any) -> Any:
     """``der`` broadcast to ``val``'s shape + (k,) (a constant of a larger shape was added)."""
-    shape = np.shape(base(val))
-    if np.shape(base(der))[:-1] == shape:
+    shape = _shape(val)
+    if _shape(der)[:-1] == shape:
         return der
     if isinstance(der, Jet):
         return der * np.ones(shape + (1,))

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..numerics import Numerics, _first_array
-from .jet import _FUNCTIONS, _UFUNCS, Jet, _e, _grow, _tag, base
+from .jet import _FUNCTIONS, _UFUNCS, Jet, _e, _grow, _jet, _shape, _tag, base
 
 __all__ = ["JET", "column_stack", "concatenate", "matmul", "stack", "where"]
 
@@ -31,7 +31,8 @@ def _unary(f: Any, df: Any) -> Any:
     def rule(x: Any) -> Any:
         if not isinstance(x, Jet):
             return f(x)
-        return Jet(f(x.val), _e(df(x.val)) * x.der, x.tag)
+        v = x.val
+        return _jet(f(v), _e(df(v)) * x.der, x.tag)
     return rule
 
 
@@ -45,7 +46,7 @@ def _arctan2(y: Any, x: Any) -> Any:
         der = _e(xv / r2) * yd
     if xd is not None:
         der = der - _e(yv / r2) * xd
-    return Jet(v, _grow(der, v), tag)
+    return _jet(v, _grow(der, v), tag)
 
 
 def _hypot(a: Any, b: Any) -> Any:
@@ -57,7 +58,7 @@ def _hypot(a: Any, b: Any) -> Any:
         der = _e(av / h) * ad
     if bd is not None:
         der = der + _e(bv / h) * bd
-    return Jet(h, _grow(der, h), tag)
+    return _jet(h, _grow(der, h), tag)
 
 
 def _binary(name: str) -> Any:
@@ -81,7 +82,10 @@ def _compare(op: Any) -> Any:
 
 
 def _abs(x: Any) -> Any:
-    return where(base(x) < 0, -x, x)
+    b = base(x)
+    if type(b) is np.float64:  # one number: the branch itself (np.where's value and der)
+        return -x if b < 0 else x
+    return where(b < 0, -x, x)
 
 
 _UFUNCS.update({
@@ -125,13 +129,16 @@ def where(cond: Any, a: Any, b: Any) -> Any:
     tag = _top(a, b)
     if tag == 0:
         return np.where(cond, a, b)
+    if (type(cond) is bool or type(cond) is np.bool_) and _tag(a) == _tag(b) \
+            and _shape(a) == _shape(b):  # one condition, two jets alike: the branch itself
+        return a if cond else b
     (av, ad), (bv, bd) = _split(a, tag), _split(b, tag)
     v = where(cond, av, bv)
     k = (a if _tag(a) == tag else b).k
     zero = np.zeros((1,) * np.ndim(cond) + (k,))
     ad = zero if ad is None else ad
     bd = zero if bd is None else bd
-    return Jet(v, where(np.asarray(cond)[..., None], ad, bd), tag)
+    return _jet(v, where(np.asarray(cond)[..., None], ad, bd), tag)
 
 
 def _axis(axis: int, ndim: int) -> int:
@@ -146,7 +153,7 @@ def concatenate(arrays: Any, axis: int = 0) -> Any:
     ax = _axis(axis, j.ndim)
     vals = [a.val if _tag(a) == tag else a for a in arrays]
     ders = [a.der if _tag(a) == tag else np.zeros(np.shape(base(a)) + (j.k,)) for a in arrays]
-    return Jet(np.concatenate(vals, axis=ax), np.concatenate(ders, axis=ax), tag)
+    return _jet(np.concatenate(vals, axis=ax), np.concatenate(ders, axis=ax), tag)
 
 
 def stack(arrays: Any, axis: int = 0) -> Any:
@@ -186,7 +193,7 @@ def _sum(a: Any, axis: Any = None) -> Any:
         axis = tuple(range(a.ndim))
     axes = (axis,) if isinstance(axis, int) else axis
     axes = tuple(_axis(x, a.ndim) for x in axes)
-    return Jet(np.sum(a.val, axis=axes), np.sum(a.der, axis=axes), a.tag)
+    return _jet(np.sum(a.val, axis=axes), np.sum(a.der, axis=axes), a.tag)
 
 
 _FUNCTIONS.update({
@@ -203,8 +210,14 @@ def _first(cond: Any) -> int | None:
     return _first_array(np.asarray(base(cond)))
 
 
+def _atan2(y: Any, x: Any) -> Any:
+    return _arctan2(y, x) if _top(y, x) else np.arctan2(y, x)
+
+
 #: The configuration core's numerics on jets (:mod:`gimbalpin.numerics`): the core's own
-#: arithmetic, run once on jets, gives its exact Jacobian.
-JET = Numerics(sqrt=np.sqrt, atan2=np.arctan2, abs=_abs, cos=np.cos, sin=np.sin, where=where,
-               rint=np.rint, isnan=lambda x: np.isnan(base(x)), clip=lambda x, lo, hi:
+#: arithmetic, run once on jets, gives its exact Jacobian. (The rules themselves, not numpy's
+#: functions: the same values, without numpy's dispatch to the jet on every call.)
+JET = Numerics(sqrt=_UFUNCS[np.sqrt], atan2=_atan2, abs=_abs, cos=_UFUNCS[np.cos],
+               sin=_UFUNCS[np.sin], where=where, rint=np.rint,
+               isnan=lambda x: np.isnan(base(x)), clip=lambda x, lo, hi:
                where(base(x) < lo, lo, where(base(x) > hi, hi, x)), first_true=_first)

@@ -23,14 +23,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..checks.costs import check_memory
+from ..checks.values import warn_if_degrees
+from ..conventions import STATE_FIELDS
 from ..errors import InvalidInputError
 from ..motion import lens_distortion as ld
-from ..motion.batch import batch_motion
-from ..rotations import matrices_from_rotation_vectors
 from ..state import StateBatch
-from .chain import block_size
+from .chain import block_size, rays_in_world, target_in_optical
 from .ellipse import chi2_2
-from .image import CameraParameters, pixel_and_rate
+from .image import CameraParameters, sample_pixels
 from .inputs import InputErrors
 from .propagate import Propagated, relative_frobenius
 
@@ -45,6 +45,8 @@ __all__ = ["MAX_SAMPLES", "Agreement", "compare", "monte_carlo_locate", "monte_c
 MAX_SAMPLES = 10_000_000
 #: Bytes per sample the runs hold at once (states, frames, pixels: measured below 2 kB).
 _BYTES_PER_SAMPLE = 2048
+#: Samples a step of the numpy arithmetic over the samples takes (the batch path's block).
+CHUNK = 8192
 
 
 def draws(errors: InputErrors, rig: Rig, camera: Intrinsics, names: tuple[str, ...], n: int,
@@ -59,31 +61,103 @@ def draws(errors: InputErrors, rig: Rig, camera: Intrinsics, names: tuple[str, .
             continue
         w, V = np.linalg.eigh(errors.sized(name, size))
         L = V * np.sqrt(np.maximum(w, 0.0))
-        out[name] = rng.standard_normal((n, size)) @ L.T
+        out[name] = _times(rng.standard_normal((n, size)), L)
+    return out
+
+
+def _times(z: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """The product z @ L.T of z (n, m) and a small L (m, m), by columns.
+
+    No BLAS call (whose threads stall for milliseconds on a busy machine); the zeros of L
+    skipped (a diagonal L: z's columns scaled, exactly as the product gives them).
+    """
+    if not np.any(L - np.diag(np.diag(L))):
+        z *= np.diag(L)  # (z is the caller's fresh draw: scaled in place, no second array)
+        return z
+    out = np.empty(z.shape)
+    for i in range(L.shape[0]):
+        terms = [z[:, j] * L[i, j] for j in range(L.shape[1]) if L[i, j] != 0.0]
+        out[:, i] = sum(terms[1:], terms[0]) if terms else 0.0
     return out
 
 
 def _states(state: State, d: dict[str, np.ndarray], n: int, frame: str, head: bool
             ) -> StateBatch:
+    """The n perturbed states (module docstring), as the batch path reads them.
+
+    A field without errors is the state's own value broadcast to every sample (not copied);
+    the position, velocity and body rate draws of ``d`` become the batch's fields (the
+    state's values added in place). The batch is built from checked parts (the state's,
+    finite draws of bounded covariances; the attitudes rotations by construction), so none is
+    checked again, except the gimbal angles' degrees warning, as
+    :class:`~gimbalpin.state.StateBatch` warns it.
+    """
     def add(value: Any, name: str, i: int | None = None) -> Any:
         if name not in d:
-            return value
-        return value + (d[name] if i is None else d[name][:, i])
+            return np.broadcast_to(value, (n,) + np.shape(value))
+        if i is None:  # (n, 3): in place
+            out = d[name]
+            out += value
+            return _frozen(out)
+        return _frozen(value + d[name][:, i])
 
     R = state.R_wb
-    if "attitude" in d:
-        E = matrices_from_rotation_vectors(d["attitude"])
-        R = E @ R if frame == "world" else R @ E
+    R = _frozen(_perturbed_attitudes(R, d["attitude"], frame)) if "attitude" in d else \
+        np.broadcast_to(R, (n, 3, 3))
     gi = {"yaw": 0, "pitch": 1, "roll": 2}
-    g = {f: add(getattr(state, f"gimbal_{f}"), "gimbal", gi[f]) for f in gi
-         if head or f != "roll"}
-    gr = {f: add(getattr(state, f"gimbal_{f}_rate"), "gimbal_rate", gi[f]) for f in g}
-    kw = {f"gimbal_{f}": np.broadcast_to(v, (n,)) for f, v in g.items()}
-    kw.update({f"gimbal_{f}_rate": np.broadcast_to(v, (n,)) for f, v in gr.items()})
-    return StateBatch(np.broadcast_to(add(state.p_b_w, "position"), (n, 3)),
-                      np.broadcast_to(R, (n, 3, 3)), np.broadcast_to(add(state.v_b_w,
-                      "velocity"), (n, 3)), np.broadcast_to(add(state.omega_b_b, "body_rate"),
-                      (n, 3)), lock_yaw=state.lock_yaw, **kw)
+    kw = {}
+    for f, i in gi.items():
+        if head or f != "roll":
+            kw[f"gimbal_{f}"] = add(getattr(state, f"gimbal_{f}"), "gimbal", i)
+            kw[f"gimbal_{f}_rate"] = add(getattr(state, f"gimbal_{f}_rate"), "gimbal_rate", i)
+        else:
+            kw[f"gimbal_{f}"] = kw[f"gimbal_{f}_rate"] = np.broadcast_to(0.0, (n,))
+        if "gimbal" in d and (head or f != "roll"):
+            warn_if_degrees(kw[f"gimbal_{f}"], STATE_FIELDS[f"gimbal_{f}"])
+    lock = None if state.lock_yaw is None else np.broadcast_to(float(state.lock_yaw), (n,))
+    return StateBatch._trusted(  # (checked parts: the docstring)
+        p_b_w=add(state.p_b_w, "position"), R_wb=R, v_b_w=add(state.v_b_w, "velocity"),
+        omega_b_b=add(state.omega_b_b, "body_rate"), lock_yaw=lock,
+        gimbal_joints=np.broadcast_to(False, (n,)), **kw)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _perturbed_attitudes(R: np.ndarray, phi: np.ndarray, frame: str) -> np.ndarray:
+    """(n, 3, 3) exp([phi]x) R_WB (world) or R_WB exp([phi]x) (body) of rotation vectors phi.
+
+    Rodrigues' formula as :func:`gimbalpin.rotations.matrices_from_rotation_vectors` writes it
+    (its series below 1e-4 rad), by components, then the product; a body-frame error is the
+    world-frame error R_WB phi (R exp([phi]x) = exp([R phi]x) R). In chunks of
+    :data:`CHUNK` samples (their temporaries stay in cache: 3x faster at 10^5).
+    """
+    out = np.empty((len(phi), 3, 3))
+    for start in range(0, len(phi), CHUNK):
+        sl = slice(start, start + CHUNK)
+        x, y, z = phi[sl, 0], phi[sl, 1], phi[sl, 2]
+        if frame != "world":
+            x, y, z = (R[i, 0] * x + R[i, 1] * y + R[i, 2] * z for i in range(3))
+        xx, yy, zz = x * x, y * y, z * z
+        t2 = xx + yy + zz
+        t = np.sqrt(t2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a, b = np.sin(t) / t, (1.0 - np.cos(t)) / t2
+        small = t < 1e-4
+        if small.any():
+            a, b = np.where(small, 1.0 - t2 / 6.0, a), np.where(small, 0.5 - t2 / 24.0, b)
+        bx, by = b * x, b * y
+        xy, xz, yz = bx * y, bx * z, by * z
+        ax, ay, az = a * x, a * y, a * z
+        E = ((1.0 - b * (yy + zz), xy - az, xz + ay),
+             (xy + az, 1.0 - b * (xx + zz), yz - ax),
+             (xz - ay, yz + ax, 1.0 - b * (xx + yy)))
+        for i in range(3):  # E R by components (no BLAS call: _times)
+            for j in range(3):
+                out[sl, i, j] = E[i][0] * R[0, j] + E[i][1] * R[1, j] + E[i][2] * R[2, j]
+    return out
 
 
 def _camera(camera: Intrinsics, d: dict[str, np.ndarray]) -> CameraParameters:
@@ -130,10 +204,6 @@ class Samples:
         return np.atleast_2d(np.cov(self.kept, rowvar=False))
 
 
-def _optical(rig: Rig, batch: StateBatch) -> Any:
-    return batch_motion(rig, batch, frames=("optical",), limits="ignore").optical
-
-
 def monte_carlo_pixel(rig: Rig, state: State, target_w: Any, target_velocity_w: Any,
                       errors: InputErrors, n: int, seed: int | None = 0,
                       camera: Intrinsics | None = None) -> tuple[Samples, Samples]:
@@ -144,18 +214,15 @@ def monte_carlo_pixel(rig: Rig, state: State, target_w: Any, target_velocity_w: 
     from .image import PIXEL_BLOCKS
 
     d = draws(errors, rig, camera, PIXEL_BLOCKS, n, rng)
-    o = _optical(rig, _states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
+    batch = _states(state, d, n, errors.attitude_frame, rig.head == "3-axis")
     t = np.asarray(target_w, dtype=float) + d.get("target", 0.0)
     tv = (np.zeros(3) if target_velocity_w is None else np.asarray(target_velocity_w, float)) \
         + d.get("target_velocity", 0.0)
-    R, p = o.R_wf, o.p_f_w
-    rel = np.broadcast_to(t - p, (n, 3))
-    P = np.einsum("nji,nj->ni", R, rel)
-    Pd = np.einsum("nji,nj->ni", R, tv - o.v_f_w - np.cross(o.omega_f_w, rel))
-    uv, uvd = pixel_and_rate(_camera(camera, d), P.T, Pd.T)
-    uv, uvd = np.asarray(uv).T.copy(), np.asarray(uvd).T.copy()
-    bad = P[:, 2] <= 0 if not camera.fisheye else np.zeros(n, dtype=bool)
-    uv[bad], uvd[bad] = np.nan, np.nan
+    P, Pd = target_in_optical(rig, batch, t, tv)
+    uv, uvd = sample_pixels(camera, _camera(camera, d), P, Pd, CHUNK)
+    if not camera.fisheye:
+        bad = P[:, 2] <= 0
+        uv[bad], uvd[bad] = np.nan, np.nan
     return Samples(uv), Samples(uvd)
 
 
@@ -188,14 +255,17 @@ def monte_carlo_locate(rig: Rig, state: State, pixel: Any, ground_height: float,
     from .ground import LOCATE_BLOCKS
 
     d = draws(errors, rig, camera, LOCATE_BLOCKS, n, rng)
-    o = _optical(rig, _states(state, d, n, errors.attitude_frame, rig.head == "3-axis"))
-    uv = np.broadcast_to(np.asarray(pixel, dtype=float) + d.get("pixel", 0.0), (n, 2))
-    ray = _rays(_camera(camera, d), camera, uv)
-    d_w = np.einsum("nij,jn->ni", o.R_wf, ray)
+    batch = _states(state, d, n, errors.attitude_frame, rig.head == "3-axis")
+    uv = np.asarray(pixel, dtype=float) + d.get("pixel", 0.0)
+    if "pixel" in d or "intrinsics" in d or "distortion" in d:
+        ray = _rays(_camera(camera, d), camera, np.broadcast_to(uv, (n, 2)))
+    else:  # one pixel through one camera: one ray
+        ray = _rays(_camera(camera, d), camera, uv[None, :])[:, 0]
+    p_o, d_w = rays_in_world(rig, batch, ray)
     H = ground_height + (d["ground_height"][:, 0] if "ground_height" in d else 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = (H - o.p_f_w[:, 2]) / d_w[:, 2]
-    p = o.p_f_w + s[:, None] * d_w
+        s = (H - p_o[2]) / d_w[2]
+    p = (p_o + s * d_w).T.copy()
     p[~(s > 0)] = np.nan
     return Samples(p)
 
