@@ -196,6 +196,7 @@ def _sum(a: Any, axis: Any = None) -> Any:
     return _jet(np.sum(a.val, axis=axes), np.sum(a.der, axis=axes), a.tag)
 
 
+_UFUNCS[np.matmul] = matmul  # (an array @ a jet: numpy's matmul is a ufunc)
 _FUNCTIONS.update({
     np.where: where,
     np.concatenate: concatenate,
