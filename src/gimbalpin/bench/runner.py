@@ -29,6 +29,11 @@ runs them and reports. Each case times the candidate and its baseline alternatel
 (k) the footprint (:func:`gimbalpin.sensor.footprint.footprint`): one image's 100 border points
     met on an elevation model of a 1 arc-second tile's 3601 x 3601 nodes vs one ``locate`` of
     a pixel on the plane (issue 20's target: within 50x).
+(l) first-order uncertainty (:mod:`.uncertainty_cases`): ``pixel_uncertainty`` and
+    ``locate_uncertainty`` of one state vs the pixel and its rate alone and ``locate``
+    (issue 21's target: within 5x);
+(m) Monte Carlo: ``monte_carlo_pixel`` and ``monte_carlo_locate`` of 10^5 samples vs as many
+    batch evaluations of the same states (issue 21's target: within 2x).
 
 Every case also checks that the candidate agrees with the reference path; a disagreement or an
 exception is an error (non-zero exit), timing never is. Where an issue set a target ratio (a
@@ -37,7 +42,8 @@ it was met (``ratio <= target``, a row's ``met``) and lists every target at its 
 threshold and the measured ratio. ``--quick`` takes fewer repeats and skips the sizes no
 target is stated for, but runs each target at the N it is stated for (:data:`BATCH_STATES`
 states in (c), 10^4 and 10^6 points in (b), 10^6 in (g) and (j), a 1920x1080 image in (f),
-a 3601 x 3601 model in (k)), so that its verdicts are those of a full run, only noisier.
+a 3601 x 3601 model in (k), 10^5 samples in (m)), so that its verdicts are those of a full
+run, only noisier.
 
 ``gimbalpin bench`` and ``python -m gimbalpin.bench`` (and ``benchmarks/run.py``) share one
 definition of the options (:func:`add_arguments`) and one :func:`run`.
@@ -98,6 +104,7 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     from .read_cases import case_read
     from .timing import machine
     from .track_cases import case_track
+    from .uncertainty_cases import case_uncertainty
 
     rig = Rig.default() if rig is None else rig
     repeats = 3 if quick else 7
@@ -114,6 +121,7 @@ def run_suite(quick: bool = False, rig: Rig | None = None) -> dict[str, Any]:
     results += case_read(1 if quick else 5)  # (i) reading flights: per MB vs the library
     results += case_lens(repeats)  # (j) the lens: 10^6 points (issue 19's target), quick or not
     results += case_footprint(repeats)  # (k) a footprint on a 3601^2 model (issue 20's target)
+    results += case_uncertainty(repeats, quick)  # (l), (m): issue 21's uncertainty, 10^5 samples
     return {"machine": machine(), "quick": quick, "repeats": repeats,
             "results": add_verdicts(results)}
 
