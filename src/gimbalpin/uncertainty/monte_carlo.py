@@ -2,10 +2,16 @@
 
 Each input block's error is drawn from N(0, Sigma_b) (independent blocks, :mod:`.inputs`): the
 attitude as exp([delta]x) R_WB (world) or R_WB exp([delta]x) (body), every other block added.
-The N perturbed states run through the batch path (:func:`gimbalpin.motion.batch.batch_motion`);
+The N perturbed states run through the batch path (:func:`gimbalpin.motion.batch.batch_motion`:
+the target's position and velocity in O from its own pass, :func:`.chain.target_in_optical`);
 their pixels (of the perturbed target, through the perturbed camera) and ground points (of the
 perturbed pixel, through the perturbed lens's inverse, on the perturbed plane) by the same
-formulas on arrays.
+formulas on arrays (one camera for all samples: the lens's compiled passes,
+:func:`.image.sample_pixels`; one pixel through one camera: one ray).
+
+Speed (``gimbalpin bench``, case (m)): the numpy arithmetic over the samples runs in chunks of
+:data:`CHUNK` (in cache) and without BLAS calls (whose threads stall on a busy machine); what
+is left above the batch path itself is mostly numpy's normal draws (about 11 ns a number).
 
 :func:`compare` puts the sample covariance beside the first-order one: their relative Frobenius
 difference and the fraction of samples inside the first-order 95 % ellipse (95 % for a
@@ -60,24 +66,34 @@ def draws(errors: InputErrors, rig: Rig, camera: Intrinsics, names: tuple[str, .
         if not size:
             continue
         w, V = np.linalg.eigh(errors.sized(name, size))
-        L = V * np.sqrt(np.maximum(w, 0.0))
-        out[name] = _times(rng.standard_normal((n, size)), L)
+        out[name] = _drawn(rng, n, V * np.sqrt(np.maximum(w, 0.0)))
     return out
 
 
-def _times(z: np.ndarray, L: np.ndarray) -> np.ndarray:
-    """The product z @ L.T of z (n, m) and a small L (m, m), by columns.
+def _drawn(rng: np.random.Generator, n: int, L: np.ndarray) -> np.ndarray:
+    """(n, m) standard normals (the rows of ``rng.standard_normal((n, m))``) times L^T.
 
-    No BLAS call (whose threads stall for milliseconds on a busy machine); the zeros of L
-    skipped (a diagonal L: z's columns scaled, exactly as the product gives them).
+    Drawn and multiplied :data:`CHUNK` rows at a time (each chunk's normals still in cache;
+    consecutive rows of one C-order array are the same numbers as one call draws), by
+    columns: no BLAS call (whose threads stall for milliseconds on a busy machine), the zeros
+    of L skipped (a diagonal L: the columns scaled, exactly as the product gives them).
     """
-    if not np.any(L - np.diag(np.diag(L))):
-        z *= np.diag(L)  # (z is the caller's fresh draw: scaled in place, no second array)
-        return z
-    out = np.empty(z.shape)
-    for i in range(L.shape[0]):
-        terms = [z[:, j] * L[i, j] for j in range(L.shape[1]) if L[i, j] != 0.0]
-        out[:, i] = sum(terms[1:], terms[0]) if terms else 0.0
+    m = L.shape[0]
+    z = np.empty((n, m))
+    diagonal = not np.any(L - np.diag(np.diag(L)))
+    scale = np.tile(np.diag(L), CHUNK)  # (flat: numpy's loop over a trailing 3 is slow)
+    out = z if diagonal else np.empty((n, m))
+    for start in range(0, n, CHUNK):
+        zc = z[start:start + CHUNK]
+        rng.standard_normal(out=zc)
+        if diagonal:
+            flat = zc.reshape(-1)
+            flat *= scale[:flat.size]
+            continue
+        oc = out[start:start + CHUNK]
+        for i in range(m):
+            terms = [zc[:, j] * L[i, j] for j in range(m) if L[i, j] != 0.0]
+            oc[:, i] = sum(terms[1:], terms[0]) if terms else 0.0
     return out
 
 
@@ -95,10 +111,8 @@ def _states(state: State, d: dict[str, np.ndarray], n: int, frame: str, head: bo
     def add(value: Any, name: str, i: int | None = None) -> Any:
         if name not in d:
             return np.broadcast_to(value, (n,) + np.shape(value))
-        if i is None:  # (n, 3): in place
-            out = d[name]
-            out += value
-            return _frozen(out)
+        if i is None:  # (n, 3): in place, flat
+            return _frozen(_plus_rows(d[name], value))
         return _frozen(value + d[name][:, i])
 
     R = state.R_wb
@@ -119,6 +133,18 @@ def _states(state: State, d: dict[str, np.ndarray], n: int, frame: str, head: bo
         p_b_w=add(state.p_b_w, "position"), R_wb=R, v_b_w=add(state.v_b_w, "velocity"),
         omega_b_b=add(state.omega_b_b, "body_rate"), lock_yaw=lock,
         gimbal_joints=np.broadcast_to(False, (n,)), **kw)
+
+
+def _plus_rows(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``a += v`` for rows a (n, m) and one v (m,), in flat chunks; returns a.
+
+    (A broadcast over a trailing axis of 3 runs numpy's slow inner loop: 3-6x slower.)
+    """
+    tiled = np.tile(v, CHUNK)
+    for start in range(0, len(a), CHUNK):
+        flat = a[start:start + CHUNK].reshape(-1)
+        flat += tiled[:flat.size]
+    return a
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -215,9 +241,10 @@ def monte_carlo_pixel(rig: Rig, state: State, target_w: Any, target_velocity_w: 
 
     d = draws(errors, rig, camera, PIXEL_BLOCKS, n, rng)
     batch = _states(state, d, n, errors.attitude_frame, rig.head == "3-axis")
-    t = np.asarray(target_w, dtype=float) + d.get("target", 0.0)
-    tv = (np.zeros(3) if target_velocity_w is None else np.asarray(target_velocity_w, float)) \
-        + d.get("target_velocity", 0.0)
+    t = np.asarray(target_w, dtype=float)
+    tv = np.zeros(3) if target_velocity_w is None else np.asarray(target_velocity_w, float)
+    t = _plus_rows(d["target"], t) if "target" in d else t
+    tv = _plus_rows(d["target_velocity"], tv) if "target_velocity" in d else tv
     P, Pd = target_in_optical(rig, batch, t, tv)
     uv, uvd = sample_pixels(camera, _camera(camera, d), P, Pd, CHUNK)
     if not camera.fisheye:
