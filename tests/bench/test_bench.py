@@ -27,7 +27,8 @@ def test_quick_suite_reports_every_case_consistently(tmp_path, capsys):
             | {f"c-{m}-vs-follow" for m in BATCH_MODES[1:]} | {"b-1000", "b-100000"}
             | {"c-raw-head3"}  # the 3-axis head's batch path
             | {f"j-lens-{m}-{gp.motion.kernels.accelerator()}" for m, _, _ in LENSES}
-            | {"k-footprint-dem"})  # issue 20's footprint on a 3601 x 3601 model
+            | {"k-footprint-dem"}  # issue 20's footprint on a 3601 x 3601 model
+            | {"l-pixel", "l-locate", "m-pixel", "m-locate"})  # issue 21's uncertainty
     assert want <= keys, want - keys
     for r in report["results"]:
         if "candidate_us" in r:  # the ratio is the two times measured, not a number made up
