@@ -22,7 +22,7 @@ __all__ = ["add_uncertainty_options", "errors_of", "monte_carlo_lines", "propaga
 
 def add_uncertainty_options(p: argparse.ArgumentParser, monte_carlo: bool = True) -> None:
     """``--uncertainty FILE`` and, where the command samples, ``--monte-carlo N``, ``--seed``."""
-    from ..uncertainty.monte_carlo import MAX_SAMPLES
+    from ..uncertainty.sampling import MAX_SAMPLES
     from .common import seed, whole
 
     g = p.add_argument_group("uncertainty (README: How sure)")

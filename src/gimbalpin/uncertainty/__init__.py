@@ -8,7 +8,8 @@ differentiation (:mod:`.jet`) through the configuration core's own arithmetic an
 models', Pinocchio's frame Jacobians and velocity derivatives between (:mod:`.chain`), and the
 implicit function theorem where the result is solved for (the lens's inverse, the aim). Each
 input block's contribution is the error budget (:mod:`.propagate`); :mod:`.monte_carlo`
-samples the inputs through the batch path and says where first order breaks down.
+samples the inputs (:mod:`.sampling`) through the batch path, and :mod:`.agreement` says where
+first order breaks down.
 
 * :func:`pixel_uncertainty` (:mod:`.image`): a world point's pixel and pixel velocity;
 * :func:`locate_uncertainty` (:mod:`.ground`): the ground point a pixel sees, its ground
@@ -16,12 +17,13 @@ samples the inputs through the batch path and says where first order breaks down
 * :func:`aim_uncertainty` (:mod:`.aim`): the aim's angles and rates.
 """
 
+from .agreement import Agreement, compare
 from .aim import AimUncertainty, aim_uncertainty
 from .ellipse import GroundEllipse, ellipse_of
 from .ground import GroundUncertainty, locate_uncertainty
 from .image import PixelUncertainty, pixel_uncertainty
 from .inputs import InputErrors, errors_from_mapping
-from .monte_carlo import Agreement, compare, monte_carlo_locate, monte_carlo_pixel
+from .monte_carlo import monte_carlo_locate, monte_carlo_pixel
 from .propagate import Propagated
 
 __all__ = [

@@ -144,7 +144,7 @@ def monte_carlo_aim(rig: Rig, state: State, target_w: Any, target_velocity_w: An
         InvalidInputError: ``n`` beyond :data:`MAX_AIM_SAMPLES`.
     """
     from ..errors import GimbalpinError
-    from .monte_carlo import Samples, draws, perturbed_states
+    from .sampling import Samples, draws, perturbed_states
 
     if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= MAX_AIM_SAMPLES:
         raise InvalidInputError("monte_carlo", f"2 .. {MAX_AIM_SAMPLES} samples for an aim (one "
