@@ -242,3 +242,36 @@ def test_located_velocity(model):
         if done == 3:
             break
     assert done == 3
+
+
+@pytest.mark.parametrize("model", ["equidistant", "plumb_bob"])
+def test_principal_point_and_the_nadir(model):
+    """On the optical axis (a fisheye's formula has rho = 0 there) and straight down: finite,
+    exact Jacobians; only a ground height error straight down moves the point up alone."""
+    rng = np.random.default_rng(2)
+    rig = gp.Rig.default()
+    camera = random_model(rng, model)
+    st = gp.State.from_rpy([1, 2, 30], [0, 0, 0.3], gimbal_pitch=np.pi / 2)
+    blocks = ("attitude", "position", "gimbal", "intrinsics", "distortion", "pixel")
+    errors = InputErrors.from_std(**{b: 1.0 for b in blocks})
+    uv = (camera.cx, camera.cy)
+    g = locate_uncertainty(rig, st, uv, 0.0, errors, camera)
+    cols = Cols(g.point.layout)
+
+    def f(x):
+        return locate(rig, perturbed_state(st, x, cols), np.add(uv, x[cols("pixel")]), None,
+                      x[cols("ground_height")][0], perturbed_camera(camera, x, cols)).point_w
+
+    assert np.all(np.isfinite(g.point.jacobian))
+    assert_close(g.point.jacobian, central(f, g.point.layout.k), TOL, f"{model} on the axis")
+    only_h = locate_uncertainty(rig, st, uv, 0.0, InputErrors.from_std(ground_height=2.5),
+                                camera)
+    k = rig.intrinsics
+    nadir = locate_uncertainty(rig, st, (k.cx, k.cy), 0.0, InputErrors.from_std(
+        ground_height=2.5))
+    assert nadir.point.std[2] == pytest.approx(2.5, rel=1e-15)
+    assert np.all(nadir.point.std[:2] < 1e-12)
+    assert nadir.first_order_trusted and nadir.grazing_std == 0.0
+    assert only_h.point.std[2] == pytest.approx(2.5, rel=1e-15)
+    pu = pixel_uncertainty(rig, st, g.point.value, None, errors, camera)
+    assert np.all(np.isfinite(pu.pixel.covariance))

@@ -118,7 +118,7 @@ def test_grazing_ray_is_flagged():
 
 @pytest.mark.slow
 def test_first_orders_own_flag_matches_the_monte_carlo():
-    """first_order_trusted (the grazing angle's error under a tenth of it) where the Monte
+    """first_order_trusted (the grazing angle's error under 8 % of it) where the Monte
     Carlo agrees; not where it does not, over grazing angles and error sizes."""
     rig = gp.Rig.default()
     k = rig.intrinsics

@@ -205,7 +205,7 @@ def uncertainty(rig: Any, state: Any, pixel: Any, height: float, terrain: Any, e
     if not g.first_order_trusted:
         lines.append(f"  first order is doubtful here: the ray's grazing angle "
                      f"({math.degrees(g.located.grazing_angle):.3g} deg) is uncertain by "
-                     f"{math.degrees(g.grazing_std):.2g} deg at 1 sigma, more than a tenth of "
+                     f"{math.degrees(g.grazing_std):.2g} deg at 1 sigma, more than 8 % of "
                      "it" + ("" if monte_carlo else "; run --monte-carlo N to see the spread"))
     if origin is not None:
         ring = e.polygon(0.95, 36)

@@ -145,11 +145,17 @@ def pinhole_undistort(xd: np.ndarray, yd: np.ndarray, k: tuple[float, ...],
 
 # ------------------------------------------------------------------------- the fisheye
 
+def fisheye_ratio(t2: np.ndarray, k: tuple[float, ...]) -> np.ndarray:
+    """theta_d / theta = 1 + k1 t^2 + k2 t^4 + k3 t^6 + k4 t^8, of t^2 = theta^2."""
+    k1, k2, k3, k4 = k
+    return 1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))
+
+
 def _theta_d(t: np.ndarray, k: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """theta_d / theta = 1 + k1 t^2 + k2 t^4 + k3 t^6 + k4 t^8 and d(theta_d)/d(theta)."""
+    """theta_d / theta (:func:`fisheye_ratio`) and d(theta_d)/d(theta)."""
     k1, k2, k3, k4 = k
     t2 = t * t
-    ratio = 1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))
+    ratio = fisheye_ratio(t2, k)
     slope = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)))
     return ratio, slope
 

@@ -36,6 +36,7 @@ grazing angle; near grazing first order breaks down (:mod:`.monte_carlo` says wh
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -61,7 +62,7 @@ __all__ = ["LOCATE_BLOCKS", "TRUSTED_GRAZING_SHARE", "GroundUncertainty", "locat
            "terrain_range"]
 
 #: First order is trusted where the grazing angle's 1-sigma error is below this share of it.
-TRUSTED_GRAZING_SHARE = 0.1
+TRUSTED_GRAZING_SHARE = 0.08
 #: The blocks a located point depends on.
 LOCATE_BLOCKS = ("attitude", "position", "gimbal", "intrinsics", "distortion",
                  "ground_height", "pixel")
@@ -77,7 +78,9 @@ class GroundUncertainty:
         ellipse: the horizontal error ellipse.
         geodetic: (3, 3) covariance of (latitude [deg], longitude [deg], height [m]), or None
             without an origin.
-        grazing_std: the 1-sigma error of the ray's grazing angle [rad].
+        grazing_std: the 1-sigma error of the ray's grazing angle [rad] (to first order:
+            that of its sine over its cosine; 0 straight down the ground's normal).
+        sin_grazing_std: the 1-sigma error of its sine.
         velocity: :class:`~.propagate.Propagated` of the target's velocity (east, north, up)
             in W [m/s] from the pixel's rate (:mod:`.ground_velocity`), or None without one.
     """
@@ -89,14 +92,18 @@ class GroundUncertainty:
     grazing_std: float = 0.0
     velocity: Propagated | None = None
 
+    sin_grazing_std: float = 0.0
+
     @property
     def first_order_trusted(self) -> bool:
-        """The ray's grazing angle's 1-sigma error below :data:`TRUSTED_GRAZING_SHARE` of it.
+        """The grazing angle's 1-sigma error below :data:`TRUSTED_GRAZING_SHARE` of the angle.
 
         The ground point's range goes as 1 / sin(grazing angle): first order is its tangent,
-        good while the angle's error is a small part of the angle (a tenth: the range then
-        changes by about 10 % across 1 sigma, and its distribution stays near Gaussian). Beyond,
-        the ellipse is doubtful: the CLI says so and a Monte Carlo tells.
+        good while the angle's error is a small part of the angle (under 8 %: the range then
+        changes by under about 8 % across 1 sigma, and its distribution stays near Gaussian;
+        the Monte Carlo agrees there, tested). Beyond, the ellipse is doubtful: the CLI says so
+        and a Monte Carlo tells. The angle's error is its sine's over its cosine (the sine is
+        smooth where the angle is not: straight down the normal, its error of second order).
         """
         return self.grazing_std < TRUSTED_GRAZING_SHARE * self.located.grazing_angle
 
@@ -223,14 +230,15 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
 
         G = geodetic_jacobian(point.value, origin)
         geo = G @ point.covariance @ G.T
-    n = located.normal_w
-    sin_g = np.abs(np.sum(d_w * n)) / np.sqrt(np.sum(d_w * d_w))
-    g = np.arcsin(sin_g if sin_g < 1.0 else np.minimum(sin_g, 1.0))
-    grazing = propagate(("grazing",), ("rad",), [located.grazing_angle], [g.der], layout, errors)
+    sin_g = np.abs(np.sum(d_w * located.normal_w)) / np.sqrt(np.sum(d_w * d_w))
+    sin_std = float(propagate(("sin_grazing",), ("1",), [float(sin_g.val)], [sin_g.der],
+                              layout, errors).std[0])
+    cos_g = math.cos(located.grazing_angle)
+    grazing_std = sin_std / cos_g if cos_g > 1e-9 else 0.0
     velocity = None
     if moving:
         v = ground_velocity_jet(camera, layout, cam, Jet(p_val, der), located.velocity_w,
                                 located.pixel_rate)
         velocity = propagate(("east", "north", "up"), ("m/s",) * 3, v.val, v.der, layout,
                              errors)
-    return GroundUncertainty(located, point, ell, geo, float(grazing.std[0]), velocity)
+    return GroundUncertainty(located, point, ell, geo, grazing_std, velocity, sin_std)

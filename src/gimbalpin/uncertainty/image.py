@@ -78,28 +78,40 @@ def pixel_of(cam: CameraParameters, P: Any) -> Any:
     The formulas of :mod:`gimbalpin.motion.lens`; no validity check here (the caller's
     nominal path refuses points behind the camera or beyond the lens's valid radius).
     """
-    if cam.model == "equidistant":
-        d, _ = ld.fisheye_map(_points_rows(P), cam.coefficients)
-        xd, yd = d[:, 0], d[:, 1]
-        if np.ndim(_base(P)) == 1:
-            xd, yd = xd[0], yd[0]
+    if cam.model == "equidistant":  # x' = (theta_d / rho) X = ratio(theta^2) (theta / rho) X
+        X, Y, Z = P[0], P[1], P[2]
+        rho2 = X * X + Y * Y
+        t_rho = _angle_over_radius(rho2, Z)
+        m = ld.fisheye_ratio(t_rho * t_rho * rho2, cam.coefficients) * t_rho
+        xd, yd = m * X, m * Y
     else:
         x, y = P[0] / P[2], P[1] / P[2]
         xd, yd = (x, y) if cam.model == "pinhole" else ld.pinhole_distort(x, y, cam.k8)
     return np.stack([cam.fx * xd + cam.skew * yd + cam.cx, cam.fy * yd + cam.cy])
 
 
+def _angle_over_radius(rho2: Any, Z: Any) -> Any:
+    """Theta / rho, theta = atan2(rho, Z) (rho^2 = X^2 + Y^2), smooth on the optical axis.
+
+    Within 1e-4 Z of the axis its series (1 / Z) (1 - r + 3 r^2 / 5), r = rho^2 / (3 Z^2)
+    (exact to rounding there; the closed form's derivatives through sqrt(rho^2) are not
+    defined on the axis itself, where the fisheye's pixel is smooth).
+    """
+    near = np.asarray(_base(rho2) < 1e-8 * _base(Z) * _base(Z)) & np.asarray(_base(Z) > 0)
+    r = rho2 / (3.0 * Z * Z)
+    series = (1.0 - r + 1.8 * r * r) / Z
+    if np.all(near):
+        return series
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.sqrt(rho2)
+        closed = np.arctan2(rho, Z) / rho
+    return closed if not np.any(near) else np.where(near, series, closed)
+
+
 def _base(x: Any) -> Any:
     while isinstance(x, Jet):
         x = x.val
     return x
-
-
-def _points_rows(P: Any) -> Any:
-    """Points (3,) or (3, N) as the (N, 3) rows the fisheye map takes."""
-    if np.ndim(_base(P)) == 1:
-        return P[None, :]
-    return P.T
 
 
 def pixel_and_rate(cam: CameraParameters, P: Jet, Pd: Jet) -> tuple[Jet, Jet]:
