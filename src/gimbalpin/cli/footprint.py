@@ -9,6 +9,12 @@ files or neither). A flight's samples are its states at those times (as ``geotag
 :func:`gimbalpin.flight.geotag.states_at`); a sample without a footprint (its state the rig
 refuses, its image seeing no ground within the range, its border leaving the model) is left out
 with one warning; none left is an error.
+
+With input errors (a state file's ``uncertainty`` block, ``--uncertainty FILE`` over it, and
+for a flight log ``--uncertainty-from-log``: :mod:`gimbalpin.flight.uncertain_inputs`), each
+footprint's four corner pixels are located with their covariance on the same ground and
+written as their 95 % ellipses (:mod:`gimbalpin.flight.uncertain_footprint`), at most
+:data:`~gimbalpin.flight.uncertain_footprint.MAX_ELLIPSES` in a run.
 """
 
 from __future__ import annotations
@@ -22,8 +28,9 @@ import numpy as np
 from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, number, positive, whole
 from .flight import add_source_options, source_options
 from .geo import add_ground_options, add_origin_options, add_target_geo
+from .uncertainty import add_uncertainty_options
 
-__all__ = ["register", "run"]
+__all__ = ["add_log_errors_option", "errors_for", "register", "run"]
 
 #: Most footprints a command writes (a sample every 0.01 s of a 1-hour flight is 360 000).
 MAX_FOOTPRINTS = 100_000
@@ -87,11 +94,45 @@ def register(sub: Any) -> None:
     p.add_argument("--allow-invalid", action="store_true",
                    help="use samples a log's validity flags mark invalid")
     add_source_options(p)
+    add_uncertainty_options(p, monte_carlo=False)
+    add_log_errors_option(p, "each footprint's 95 % corner ellipses (kind \"ellipse\" in the "
+                             "files)")
     p.set_defaults(func=run)
 
 
+def add_log_errors_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--uncertainty-from-log``: the log's own errors per sample (``what`` they give)."""
+    g = p.add_argument_group("uncertainty from the flight log (README: How sure)")
+    g.add_argument("--uncertainty-from-log", action="store_true",
+                   help="a flight log: the errors it states of its own estimates at each "
+                        "sample (position, velocity, attitude, body rate where logged: PX4 "
+                        "eph/epv and EKF2 variances, ArduPilot XKV1/GPA, MAVLink accuracies, "
+                        "ROS covariances) as input errors for " + what + "; --uncertainty "
+                        "FILE's blocks fill those the log lacks, the log's win where both "
+                        "give one")
+
+
+def errors_for(args: argparse.Namespace, block: Any = None, series: Any = None,
+               log_time: Any = None) -> Any:
+    """The command's :class:`~gimbalpin.flight.uncertain_inputs.FlightErrors`, or None.
+
+    ``block``: a state file's ``uncertainty`` block; ``series``: the flight read (the log's
+    own errors on its samples, at ``log_time`` on the log's clock where given).
+    """
+    from ..flight.uncertain_inputs import flight_errors
+    from .uncertainty import errors_of
+
+    given = errors_of(args, block)
+    source = (f"--uncertainty {args.uncertainty}" + (" over the state file's block" if block
+                                                     else "")) if args.uncertainty else \
+        "the state file's uncertainty block"
+    path = args.flight if args.uncertainty_from_log else None
+    return flight_errors(given, source, path, series, log_time, **source_options(args))
+
+
 _FLIGHT_ONLY = (("every", "--every"), ("at_triggers", "--at-triggers"), ("times", "--times"),
-                ("gimbal", "--gimbal"), ("gimbal_from_log", "--gimbal-from-log"))
+                ("gimbal", "--gimbal"), ("gimbal_from_log", "--gimbal-from-log"),
+                ("uncertainty_from_log", "--uncertainty-from-log"))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -138,7 +179,7 @@ def _state_job(rig: Any, args: argparse.Namespace) -> dict[str, Any]:
     origin = resolve_origin(args, sc.origin, "the state file's")
     return {"states": StateBatch.from_states([sc.state]), "origin": origin, "t": None,
             "log_time": None, "images": None, "path": None, "own_target": sc.p_i_w,
-            "what": "the state"}
+            "what": "the state", "errors": errors_for(args, sc.uncertainty)}
 
 
 def _flight_job(rig: Any, args: argparse.Namespace, kind: str) -> dict[str, Any]:
@@ -189,7 +230,8 @@ def _flight_job(rig: Any, args: argparse.Namespace, kind: str) -> dict[str, Any]
         raise InvalidInputError("FLIGHT", "a flight of two samples or more", "one")
     return {"states": states_at(series, log_time), "origin": origin,
             "t": log_time - series.t0, "log_time": log_time, "images": images,
-            "path": series.states.p_b_w, "own_target": None, "what": "sample(s)"}
+            "path": series.states.p_b_w, "own_target": None, "what": "sample(s)",
+            "errors": errors_for(args, None, series, log_time)}
 
 
 def _warning() -> type[Warning]:
@@ -212,6 +254,13 @@ def _texts(rig: Any, args: argparse.Namespace, job: dict[str, Any]) -> tuple[str
                f"{when} with --per-side", "give a smaller --per-side" + (
                    "" if job["t"] is None else " or a larger --every" if when == "--every"
                    else ", or fewer photos (--times FILE)"))
+    if job["errors"] is not None:  # refused before any ray is traced
+        from ..flight.uncertain_footprint import LOCATE_BLOCKS, check_ellipse_cost
+
+        job["errors"].check(rig, rig.intrinsics, LOCATE_BLOCKS, "--uncertainty" if
+                            job["errors"].file is not None else "--uncertainty-from-log")
+        check_ellipse_cost(len(states), when if job["t"] is not None else "--uncertainty",
+                           "give a larger --every" if when == "--every" else "fewer photos")
     terrain, height, _ = ground_of(args, origin, states.p_b_w, args.max_range)
     got = footprints(rig, states, terrain, ground_height=height if terrain is None else 0.0,
                      per_side=args.per_side, max_range=args.max_range, origin=origin,
@@ -246,7 +295,35 @@ def _texts(rig: Any, args: argparse.Namespace, job: dict[str, Any]) -> tuple[str
                                 log_time=pick(job["log_time"]), images=pick(job["images"]),
                                 path_w=job["path"], target_w=target)
     job["written"], job["collection"] = [got[i] for i in ok], coll
+    if job["errors"] is not None:
+        _ellipses(rig, args, job, ok, terrain, height, pick)
     return geojson_text(coll), kml_text(coll)
+
+
+def _ellipses(rig: Any, args: argparse.Namespace, job: dict[str, Any], ok: list[int],
+              terrain: Any, height: float, pick: Any) -> None:
+    """The written footprints' corner ellipses, added to the collection (module docstring)."""
+    from ..flight.uncertain_footprint import corner_ellipses, ellipse_features, ellipse_summary
+
+    errors = job["errors"]
+    got, left = corner_ellipses(rig, job["states"], ok, errors.at, job["written"], terrain,
+                                height if terrain is None else 0.0, job["origin"])
+    if left["no_errors"]:
+        warnings.warn(f"{left['no_errors']} of {len(ok)} footprints without input errors at "
+                      "their time (outside the log's own): no ellipses", _warning(),
+                      stacklevel=2)
+    if left["no_ground"]:
+        warnings.warn(f"{left['no_ground']} corner(s) without an ellipse; the first, "
+                      f"{left['first']}", _warning(), stacklevel=2)
+    coll = job["collection"]
+    coll["features"] += ellipse_features(got, job["origin"], t=pick(job["t"]),
+                                         log_time=pick(job["log_time"]),
+                                         images=pick(job["images"]))
+    job["ellipses"] = ellipse_summary(got)
+    coll["gimbalpin"]["uncertainty"] = {
+        "sources": errors.sources(), "level": 0.95, **job["ellipses"],
+        "corners": "the corner pixels' centres (0, 0), (width - 1, 0), (width - 1, height - 1), "
+                   "(0, height - 1), located on the footprints' ground"}
 
 
 def _say(args: argparse.Namespace, job: dict[str, Any]) -> None:
@@ -258,3 +335,9 @@ def _say(args: argparse.Namespace, job: dict[str, Any]) -> None:
           f"{args.max_range:g} m; ground sample distance at the image's centre {shown}; "
           f"{sum(not f.simple for f in fps)} crossing themselves; heights "
           f"{job['collection']['gimbalpin']['height_datum']}")
+    if "ellipses" in job:
+        e = job["ellipses"]
+        a = e["semi_major_m_95"]
+        print(f"  {e['ellipses']} corner ellipse(s) (95 %)" + ("" if a is None else
+              f": semi-major median {a['median']:.3g} m, max {a['max']:.3g} m; dominant "
+              + ", ".join(f"{b} ({n})" for b, n in e["dominant"].items())))

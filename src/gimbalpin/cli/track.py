@@ -31,8 +31,10 @@ from .common import (
     whole,
 )
 from .flight import add_source_options, source_options
+from .footprint import add_log_errors_option, errors_for
 from .geo import add_origin_options, add_target_geo
 from .track_live import add_live_options, run_live_track
+from .uncertainty import add_uncertainty_options
 
 __all__ = ["add_mavlink_ids", "mavlink_ids", "register", "run"]
 
@@ -95,7 +97,9 @@ def register(sub: Any) -> None:
         "{strategy: {axis: {\"rate_limited_s\", \"acceleration_limited_s\"}}}, "
         "\"geodetic\": {\"origin\", \"target_start\", \"target_end\", \"camera_start\", "
         "\"camera_end\"} (each {\"lat\", \"lon\", \"height\", \"datum\"}; null: W's origin "
-        "unknown), ...} in px and s. The CSV's geodetic columns (target_latitude, "
+        "unknown), \"uncertainty\": {...} (with input errors: --uncertainty, "
+        "--uncertainty-from-log; else null), ...} in px and s. The CSV's geodetic columns "
+        "(target_latitude, "
         "target_longitude, target_altitude_amsl|_ellipsoid, camera_...) where an origin is "
         "known. With a [gimbal.dynamics] section in the rig config (the bundled rig has one), "
         "pixel_error is the limited gimbal's (its rate, acceleration limits, response and "
@@ -142,6 +146,10 @@ def register(sub: Any) -> None:
     add_mavlink_ids(p)
     add_source_options(p)
     add_live_options(p)
+    add_uncertainty_options(p, monte_carlo=False)
+    add_log_errors_option(p, "each command's target pixel covariance (at the commanded state) "
+                             "and aim angles' std (command_pixel_..._std, command_gimbal_..._std "
+                             "in the CSV)")
     p.set_defaults(func=run)
 
 
@@ -230,7 +238,7 @@ def _guard_targets(series: Any, args: argparse.Namespace) -> None:
                        series.row_label, constants=constants)
 
 
-def _guard_rows(result: Any, series: Any, args: argparse.Namespace) -> None:
+def _guard_rows(result: Any, series: Any, args: argparse.Namespace, unc: Any = None) -> None:
     """The per-sample CSV's output guard, as every other writer's (:mod:`gimbalpin.checks.results`).
 
     Every number cell of ``write_track_csv`` must be finite, except the pixel (u, v and its
@@ -247,6 +255,10 @@ def _guard_rows(result: Any, series: Any, args: argparse.Namespace) -> None:
         cols[f"command_{key}"] = getattr(result.commands, key)[of]
     sims, undefined = simulation_columns(result)  # the ideal and the limited gimbal's
     cols.update(sims)
+    if unc is not None:  # the commands' uncertainties: NaN off the command rows, or not computed
+        more, none = unc.columns(len(series.t))
+        cols.update(more)
+        undefined = {**undefined, **none}
     inputs, constants = _targets_inputs(series, args)
     ensure_finite_rows(cols, inputs, series.row_label, undefined=undefined, constants=constants)
 
@@ -279,6 +291,8 @@ def run(args: argparse.Namespace) -> int:
     from ..flight.track import track_flight, write_track_csv
 
     if is_connection(args.flight):
+        if args.uncertainty or args.uncertainty_from_log:
+            raise InvalidInputError("--uncertainty", "a flight file (not a live link)", "a link")
         return run_live_track(args)
     if args.out is None:
         raise InvalidInputError("--out", "the per-sample CSV (--out OUT.csv) for a flight file")
@@ -288,17 +302,24 @@ def run(args: argparse.Namespace) -> int:
     series = _read(args)
     origin = _place(series, args)
     _guard_targets(series, args)
+    errors = errors_for(args, None, series)  # (a malformed file refused before the track)
     result = track_flight(rig, series, args.target, args.target_velocity, args.command_rate)
+    unc = None
+    if errors is not None:
+        from ..flight.uncertain_track import track_uncertainty
+
+        unc = track_uncertainty(rig, result, errors)
     summary = result.summary()
+    summary["uncertainty"] = None if unc is None else unc.summary()
     invalid = getattr(series, "invalid", None)
     summary["log_invalid_samples"] = 0 if invalid is None else int(np.sum(invalid))
     ensure_finite(summary, {_option(args): args.target,
                             "--target-velocity": args.target_velocity}, "the tracking summary")
-    _guard_rows(result, series, args)
+    _guard_rows(result, series, args, unc)
     summary["geodetic"] = _geodetic(result, origin)
     written = [args.out]
     with out:
-        out.write_with(args.out, lambda tmp: write_track_csv(tmp, result, origin),
+        out.write_with(args.out, lambda tmp: write_track_csv(tmp, result, origin, unc),
                        "the per-sample CSV (--out)")
         if args.mavlink_out:
             written.append(_write_tlog(out, args, result, series))
@@ -307,7 +328,7 @@ def run(args: argparse.Namespace) -> int:
 
             title = (f"{Path(args.flight).name}: target {list(args.target)} m, rig "
                      f"{rig.settings.stabilizer_mode} mode")
-            out.write_with(args.plot, lambda tmp: plot_tracking(result, tmp, title),
+            out.write_with(args.plot, lambda tmp: plot_tracking(result, tmp, title, unc),
                            "the plot (--plot)")
             written.append(args.plot)
         if args.html:
@@ -332,6 +353,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {summary['log_invalid_samples']} samples use positions the log marks invalid "
               "(--allow-invalid)")
     _print_errors(summary)
+    for line in unc.lines() if unc is not None else []:
+        print(line)
     return 0
 
 

@@ -15,7 +15,9 @@
   (O's origin) and ``heights`` (the vertices' [m], in ``height_datum``);
 * a ``LineString``, ``kind`` ``"flight_path"``: the body's positions (a flight's samples, at
   most :data:`MAX_PATH_POINTS`, evenly thinned), with their ``heights``;
-* a ``Point``, ``kind`` ``"target"`` (where one is given), with its ``height``.
+* a ``Point``, ``kind`` ``"target"`` (where one is given), with its ``height``;
+* with input errors (``gimbalpin footprint --uncertainty``), a feature ``kind`` ``"ellipse"``
+  a corner of each footprint: its 95 % ground ellipse (:mod:`.uncertain_footprint`).
 
 Positions are [longitude, latitude] [deg, WGS-84] with :data:`DECIMALS` decimals (1e-9 deg:
 0.1 mm), longitudes of a ring or a line made continuous and within -180..180 (a feature that
@@ -32,7 +34,8 @@ ring closed and counter-clockwise, ``tessellate`` so that Google Earth drapes it
 terrain, clamped to the ground: a polygon computed on another ground model would otherwise
 float or sink), its properties as ``ExtendedData``; the flight path a ``LineString`` and the
 target a ``Point`` at their heights (``altitudeMode`` ``absolute``: KML's altitudes are above
-sea level) where those are AMSL, clamped to the ground where they are ellipsoidal.
+sea level) where those are AMSL, clamped to the ground where they are ellipsoidal; an ellipse
+a ``Polygon`` (or its ``LineString``, ``Point``) clamped to the ground as the footprints, in red.
 """
 
 from __future__ import annotations
@@ -196,9 +199,29 @@ def _coords(positions: Sequence[Sequence[float]], heights: Sequence[Any] | None)
 
 
 def _data(props: dict[str, Any]) -> str:
-    rows = "".join(f"<Data name={quoteattr(k)}><value>{escape(str(v))}</value></Data>"
-                   for k, v in props.items() if k not in ("heights", "kind") and v is not None)
+    rows = "".join(f"<Data name={quoteattr(k)}><value>"
+                   f"{escape(json.dumps(v) if isinstance(v, dict | list) else str(v))}</value>"
+                   "</Data>" for k, v in props.items()
+                   if k not in ("heights", "kind") and v is not None)
     return f"<ExtendedData>{rows}</ExtendedData>"
+
+
+def _ellipse_placemark(g: dict[str, Any], p: dict[str, Any]) -> str:
+    """A corner's 95 % ellipse as a placemark, clamped to the ground (module docstring)."""
+    when = p["image"] or (f"t = {p['t']:.3f} s" if p["t"] is not None else "")
+    label = f"{p['corner']} 95 % ellipse" + (f", {when}" if when else "")
+    head = f"<Placemark><name>{escape(label)}</name><styleUrl>#ellipse</styleUrl>{_data(p)}"
+    if g["type"] == "Polygon":
+        ring = [c[:2] for c in g["coordinates"][0]]
+        return (f"{head}<Polygon><tessellate>1</tessellate><outerBoundaryIs><LinearRing>"
+                f"<coordinates>{_coords(ring, None)}</coordinates></LinearRing>"
+                "</outerBoundaryIs></Polygon></Placemark>")
+    if g["type"] == "LineString":
+        pos = [c[:2] for c in g["coordinates"]]
+        return (f"{head}<LineString><tessellate>1</tessellate><coordinates>"
+                f"{_coords(pos, None)}</coordinates></LineString></Placemark>")
+    return (f"{head}<Point><coordinates>{_coords([g['coordinates'][:2]], None)}</coordinates>"
+            "</Point></Placemark>")
 
 
 def kml_text(collection: dict[str, Any], name: str = "gimbalpin footprints") -> str:
@@ -211,7 +234,9 @@ def kml_text(collection: dict[str, Any], name: str = "gimbalpin footprints") -> 
            '<Style id="footprint"><LineStyle><color>ff00a5ff</color><width>2</width>'
            "</LineStyle><PolyStyle><color>4000a5ff</color></PolyStyle></Style>",
            '<Style id="flight_path"><LineStyle><color>ffff5000</color><width>3</width>'
-           "</LineStyle></Style>"]
+           "</LineStyle></Style>",
+           '<Style id="ellipse"><LineStyle><color>ff2020e0</color><width>1</width>'
+           "</LineStyle><PolyStyle><color>302020e0</color></PolyStyle></Style>"]
     for f in collection["features"]:
         g, p = f["geometry"], f["properties"]
         if p["kind"] == "footprint":
@@ -221,6 +246,8 @@ def kml_text(collection: dict[str, Any], name: str = "gimbalpin footprints") -> 
                        f"{_data(p)}<Polygon><tessellate>1</tessellate><outerBoundaryIs>"
                        f"<LinearRing><coordinates>{_coords(ring, None)}</coordinates>"
                        "</LinearRing></outerBoundaryIs></Polygon></Placemark>")
+        elif p["kind"] == "ellipse":
+            out.append(_ellipse_placemark(g, p))
         elif p["kind"] == "flight_path":
             pos = [c[:2] for c in g["coordinates"]]
             out.append("<Placemark><name>flight path</name><styleUrl>#flight_path</styleUrl>"

@@ -16,6 +16,7 @@ from .track_states import STRATEGIES, with_gimbal
 if TYPE_CHECKING:
     from ..earth.geodetic import GeodeticOrigin
     from .track import TrackResult
+    from .uncertain_track import TrackUncertainty
 
 __all__ = ["camera_positions", "geodetic_track_columns", "simulation_columns",
            "write_track_csv"]
@@ -25,7 +26,8 @@ _ROLL = ("gimbal_roll", "gimbal_roll_rate")
 
 
 def write_track_csv(path: str | os.PathLike[str], result: TrackResult,
-                    origin: GeodeticOrigin | None = None) -> Path:
+                    origin: GeodeticOrigin | None = None,
+                    uncertainty: TrackUncertainty | None = None) -> Path:
     """Write one row per sample, atomically (an empty cell for NaN).
 
     Columns: ``t`` [s]; ``x, y, z`` (W_p_B [m]); ``target_x, target_y, target_z`` [m]; ``command``
@@ -41,7 +43,10 @@ def write_track_csv(path: str | os.PathLike[str], result: TrackResult,
     ``S_limited_R_rate_limited_s``, ``S_limited_R_acceleration_limited_s``: the time of the interval
     since the previous sample it was saturated so [s]; ``log_time``: the sample's time on the
     source's own clock [s] (a log's; a CSV's ``t``); with W's ``origin``, then the target's
-    and the camera's geodetic positions (:func:`geodetic_track_columns`).
+    and the camera's geodetic positions (:func:`geodetic_track_columns`); with the commands'
+    ``uncertainty`` (:mod:`.uncertain_track`), its columns ``command_pixel_u_std``, ...,
+    ``command_gimbal_yaw_std``, ... (:meth:`~.uncertain_track.TrackUncertainty.columns`) on
+    the command rows, empty on the others and where a command's could not be computed.
     """
     from ..io.writing import atomic_write
 
@@ -61,6 +66,8 @@ def write_track_csv(path: str | os.PathLike[str], result: TrackResult,
     cols["log_time"] = s.log_time  # the source's own clock [s]
     if origin is not None:
         cols.update(geodetic_track_columns(result, origin))
+    if uncertainty is not None:
+        cols.update(uncertainty.columns(len(s.t))[0])
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(list(cols))
