@@ -4,8 +4,8 @@ At each command k of a track (:mod:`gimbalpin.flight.track`; sample j = ``comman
 with that sample's input errors (:class:`~gimbalpin.flight.uncertain_inputs.FlightErrors`):
 
 * **the target's pixel**: :func:`~gimbalpin.uncertainty.image.pixel_uncertainty` at the
-  *commanded* state (``commands.states[k]``: the sample's body, the command's gimbal fields, as
-  the aim left them) and the target then (W_p_t(t_j), its velocity W_v_t). The aim puts the
+  *commanded* state (:func:`commanded_states`: the sample's body, the command's gimbal fields,
+  as the aim left them) and the target then (W_p_t(t_j), its velocity W_v_t). The aim puts the
   target at the principal point (cx, cy) of that state, so the pixel's covariance [px^2] is how
   far the inputs' errors move the target off it: the command's error budget in the image (a
   command clamped to the joint limits: about the pixel the clamped state images it at);
@@ -31,9 +31,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import GimbalpinError, InvalidInputError, SingularityError
+from ..state import StateBatch
 from ..uncertainty.aim import AIM_BLOCKS, aim_uncertainty
 from ..uncertainty.ellipse import ellipse_of
 from ..uncertainty.image import PIXEL_BLOCKS, pixel_uncertainty
+from .track_states import with_gimbal
 
 if TYPE_CHECKING:
     from ..motion.engine import Rig
@@ -42,7 +44,7 @@ if TYPE_CHECKING:
     from .uncertain_inputs import FlightErrors
 
 __all__ = ["MAX_UNCERTAIN_COMMANDS", "NEEDED_BLOCKS", "TrackUncertainty",
-           "check_uncertainty_cost", "track_uncertainty"]
+           "check_uncertainty_cost", "commanded_states", "track_uncertainty"]
 
 #: Most commands whose uncertainty one run computes (about 1.4 ms each here: one pixel and
 #: one aim uncertainty; 40 000 in about a minute).
@@ -218,6 +220,20 @@ def _previous(rig: Rig, result: TrackResult) -> np.ndarray:
     return np.column_stack([sol.angles["gimbal_yaw"], sol.angles["gimbal_pitch"]])
 
 
+def commanded_states(result: TrackResult) -> StateBatch:
+    """The K commanded states: each command's sample with its gimbal fields (state-file meaning).
+
+    ``commands.states``, except a 3-axis head's: those hold its joint angles
+    (``gimbal_joints``), replaced here by the commanded camera attitude (``gimbal_yaw``,
+    ``gimbal_pitch``, ``gimbal_roll`` and their rates), which the same head holds.
+    """
+    c = result.commands
+    if c.head_joints is None:
+        return c.states
+    return with_gimbal(result.series.states, c.index, c.gimbal_yaw, c.gimbal_pitch,
+                       c.gimbal_yaw_rate, c.gimbal_pitch_rate, c.gimbal_roll, c.gimbal_roll_rate)
+
+
 def track_uncertainty(rig: Rig, result: TrackResult, errors: FlightErrors) -> TrackUncertainty:
     """Each command's pixel and aim uncertainty (module docstring).
 
@@ -242,6 +258,7 @@ def track_uncertainty(rig: Rig, result: TrackResult, errors: FlightErrors) -> Tr
     pdom, adom = np.full(K, "", dtype=object), np.full(K, "", dtype=object)
     preason, areason = np.full(K, "", dtype=object), np.full(K, "", dtype=object)
     prev = _previous(rig, result)
+    commanded = commanded_states(result)
     v = result.target_velocity_w
     states = result.series.states
     for k, j in enumerate(np.asarray(c.index).tolist()):
@@ -251,13 +268,11 @@ def track_uncertainty(rig: Rig, result: TrackResult, errors: FlightErrors) -> Tr
             preason[k] = areason[k] = "no_errors"
             continue
         try:
-            p = pixel_uncertainty(rig, c.states[k], target, v, e, result.intrinsics)
+            p = pixel_uncertainty(rig, commanded[k], target, v, e, result.intrinsics)
             pixel[k], cov[k], rate[k] = p.pixel.value, p.pixel.covariance, p.pixel_rate.std
             pdom[k] = _dominant(p.pixel)
-        except InvalidInputError:
-            preason[k] = "not_imaged"
-        except GimbalpinError:
-            preason[k] = "refused"
+        except GimbalpinError as exc:  # (the target has no pixel: behind, beyond the lens)
+            preason[k] = "not_imaged" if getattr(exc, "field", None) == "target" else "refused"
         if c.out_of_reach[k] or c.singular[k]:
             areason[k] = "out_of_reach" if c.out_of_reach[k] else "singular"
             continue
