@@ -8,11 +8,16 @@ camera on it, pitched 63 deg down from the level (the log has no mount messages:
 held), and computes the camera's footprint every 5 s while the copter is airborne (above 3 m)
 and upright, on the ground plane at the origin's height (the log's first 3-D GPS fix; there is
 no elevation model in the repository: ``gimbalpin footprint ... --dem`` takes SRTM tiles).
+How sure (README "How sure"): each footprint's four corner pixels are located with their
+first-order covariance, from the log's own receiver accuracies (UBX3 hAcc, vAcc: position) and
+the errors of ERRORS for what the log does not state (its attitude, the gimbal's encoders),
+and their 95 % ground ellipses drawn at the corners.
 With a path, it draws them (the README's figure, docs/img/footprints.png): longitude and
 latitude axes with equal metres (the aspect 1 / cos(latitude)), no web tiles; the flight path,
-each footprint coloured by its time, and the ground sample distance at the image's centre.
-The same footprints as files: ``gimbalpin footprint LOG --gimbal 0,1.1 --every 5 --geojson
-f.geojson --kml f.kml``.
+each footprint coloured by its time, the corners' 95 % ellipses, and the ground sample
+distance at the image's centre. The same footprints and ellipses as files: ``gimbalpin
+footprint LOG --gimbal 0,1.1 --every 5 --geojson f.geojson --kml f.kml --uncertainty
+errors.json --uncertainty-from-log`` (errors.json: ERRORS below as a JSON object).
 """
 
 import os
@@ -26,7 +31,10 @@ from gimbalpin.earth.geodetic import GeodeticOrigin, geodetic_from_enu
 from gimbalpin.errors import GimbalpinError
 from gimbalpin.flight.geotag import states_at
 from gimbalpin.flight.sources import read_flight
+from gimbalpin.flight.uncertain_footprint import corner_ellipses
+from gimbalpin.flight.uncertain_inputs import flight_errors
 from gimbalpin.sensor.footprint import footprints
+from gimbalpin.uncertainty import errors_from_mapping
 
 DATA = Path(os.environ.get("GIMBALPIN_ARDUPILOT_DATA")
             or Path(__file__).resolve().parents[2] / "shared" / "data" / "ardupilot")
@@ -37,6 +45,9 @@ if not LOG.is_file():
 
 GIMBAL = (0.0, 1.1)  # yaw, pitch [rad] relative to S: 63 deg below the level
 EVERY = 5.0  # [s]
+#: What the log does not state: its attitude (0.5 deg level, 2 deg heading), the encoders.
+ERRORS = {"attitude": {"std": [0.5, 0.5, 2.0], "units": "deg"},
+          "gimbal": {"std": 0.2, "units": "deg"}}
 rig = gp.Rig.default()
 series = read_flight(LOG, gimbal=GIMBAL)
 origin = GeodeticOrigin.of(series.origin, series.datum)
@@ -54,6 +65,13 @@ print(f"footprints of the ArduPilot flight: {len(fps)} every {EVERY:g} s over "
       f"{origin.lon:.6f}; ground sample distance at the centre {gsd.min() * 100:.2f} to "
       f"{gsd.max() * 100:.2f} cm/px; areas {area.min():.0f} to {area.max():.0f} m^2; "
       f"{sum(not f.simple for f in fps)} crossing themselves")
+errors = flight_errors(errors_from_mapping(ERRORS), "ERRORS", LOG, series, series.t0 + t)
+ellipses, _ = corner_ellipses(rig, states, keep, errors.at, fps, origin=origin)
+a95 = np.array([e.located.ellipse.scale() * e.located.ellipse.semi_major for e in ellipses])
+print(f"corner ellipses (95 %): {len(ellipses)}, semi-major {np.median(a95):.2f} m median, "
+      f"{a95.max():.2f} m max; position (the log's UBX3) from "
+      f"{np.median([e.located.point.share()['position'][0] for e in ellipses]) * 100:.0f} % "
+      "of the east variance (median)")
 
 if len(sys.argv) > 1:
     from gimbalpin.plotting import plot_format, pyplot, save
@@ -74,6 +92,12 @@ if len(sys.argv) > 1:
     ax.add_collection(PolyCollection(rings, facecolors=cmap(norm(when), alpha=0.15),
                                      edgecolors=cmap(norm(when)), linewidths=1.0))
     ax.plot(path[:, 1], path[:, 0], color="0.25", lw=1.0, label="flight path (body)")
+    for n, e in enumerate(ellipses):
+        en = e.located.ellipse.polygon(0.95, 36)
+        ring = geodetic_from_enu(np.column_stack([en, np.full(len(en), e.located.point.value[2])]),
+                                 origin)
+        ax.plot(ring[:, 1], ring[:, 0], color="tab:red", lw=0.6, alpha=0.8,
+                label="95 % ellipses of the image's corners" if n == 0 else None)
     cams = np.array([geodetic_from_enu(f.camera_w, origin) for f in fps])
     ax.scatter(cams[:, 1], cams[:, 0], c=when, cmap=cmap, norm=norm, s=14, zorder=3,
                edgecolors="k", linewidths=0.4, label="camera at each footprint")
@@ -101,6 +125,7 @@ if len(sys.argv) > 1:
     ax.set_title(f"camera footprints every {EVERY:g} s, ArduPilot log171\ncamera "
                  f"{np.degrees(GIMBAL[1]):.0f} deg down, ground plane at the origin's height\n"
                  f"GSD at the image's centre {gsd.min() * 100:.1f} to {gsd.max() * 100:.1f} "
-                 "cm/px", fontsize=10)
+                 "cm/px\ncorners' 95 % ellipses: the log's GPS accuracy, 0.5/2 deg attitude, "
+                 "0.2 deg encoders", fontsize=10)
     ax.legend(loc="upper left", fontsize=8)
     print(f"wrote {save(fig, sys.argv[1], dpi=110, fmt=fmt)}")
