@@ -200,9 +200,9 @@ def test_refused_in_one_message(orbit):
     with pytest.raises(gp.InvalidInputError, match="--uncertainty: expected errors of an "
                                                    "input the results depend on"):
         track_uncertainty(rig, r, FlightErrors(InputErrors.from_std(ground_height=1.0), "f"))
-    with pytest.raises(gp.InvalidInputError, match="--command-rate"):
-        check_uncertainty_cost(40_001)
-    check_uncertainty_cost(40_000)
+    with pytest.raises(gp.InvalidInputError, match="--command-rate: expected at most 30,000"):
+        check_uncertainty_cost(30_001)
+    check_uncertainty_cost(30_000)
 
 
 def test_file_blocks_fill_the_logs_and_the_logs_win():

@@ -56,7 +56,7 @@ __all__ = ["CORNERS", "ELLIPSE_VERTICES", "LOCATE_BLOCKS", "MAX_ELLIPSES", "MIN_
 #: The corners, in the footprint's order (:data:`~gimbalpin.sensor.footprint.GSD_PIXELS`).
 CORNERS = GSD_PIXELS[1:]
 #: Most corner ellipses one run computes (4 a footprint; one locate_uncertainty each, about
-#: 0.75 ms here: 40 000 in about 30 s).
+#: 0.87 ms here, measured on the shared ArduPilot log: 40 000 in about 35 s).
 MAX_ELLIPSES = 40_000
 #: Vertices of an ellipse's ring (as ``gimbalpin locate --json``'s ``polygon_95_lon_lat``).
 ELLIPSE_VERTICES = 36
