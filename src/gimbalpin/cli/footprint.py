@@ -28,9 +28,9 @@ import numpy as np
 from .common import FMT, FRAMES_HELP, add_rig_options, floats, load_rig, number, positive, whole
 from .flight import add_source_options, source_options
 from .geo import add_ground_options, add_origin_options, add_target_geo
-from .uncertainty import add_uncertainty_options
+from .uncertainty import add_log_errors_option, add_uncertainty_options, errors_for
 
-__all__ = ["add_log_errors_option", "errors_for", "register", "run"]
+__all__ = ["register", "run"]
 
 #: Most footprints a command writes (a sample every 0.01 s of a 1-hour flight is 360 000).
 MAX_FOOTPRINTS = 100_000
@@ -98,36 +98,6 @@ def register(sub: Any) -> None:
     add_log_errors_option(p, "each footprint's 95 % corner ellipses (kind \"ellipse\" in the "
                              "files)")
     p.set_defaults(func=run)
-
-
-def add_log_errors_option(p: argparse.ArgumentParser, what: str) -> None:
-    """``--uncertainty-from-log``: the log's own errors per sample (``what`` they give)."""
-    g = p.add_argument_group("uncertainty from the flight log (README: How sure)")
-    g.add_argument("--uncertainty-from-log", action="store_true",
-                   help="a flight log: the errors it states of its own estimates at each "
-                        "sample (position, velocity, attitude, body rate where logged: PX4 "
-                        "eph/epv and EKF2 variances, ArduPilot XKV1/GPA, MAVLink accuracies, "
-                        "ROS covariances) as input errors for " + what + "; --uncertainty "
-                        "FILE's blocks fill those the log lacks, the log's win where both "
-                        "give one")
-
-
-def errors_for(args: argparse.Namespace, block: Any = None, series: Any = None,
-               log_time: Any = None) -> Any:
-    """The command's :class:`~gimbalpin.flight.uncertain_inputs.FlightErrors`, or None.
-
-    ``block``: a state file's ``uncertainty`` block; ``series``: the flight read (the log's
-    own errors on its samples, at ``log_time`` on the log's clock where given).
-    """
-    from ..flight.uncertain_inputs import flight_errors
-    from .uncertainty import errors_of
-
-    given = errors_of(args, block)
-    source = (f"--uncertainty {args.uncertainty}" + (" over the state file's block" if block
-                                                     else "")) if args.uncertainty else \
-        "the state file's uncertainty block"
-    path = args.flight if args.uncertainty_from_log else None
-    return flight_errors(given, source, path, series, log_time, **source_options(args))
 
 
 _FLIGHT_ONLY = (("every", "--every"), ("at_triggers", "--at-triggers"), ("times", "--times"),

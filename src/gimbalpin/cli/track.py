@@ -31,10 +31,9 @@ from .common import (
     whole,
 )
 from .flight import add_source_options, source_options
-from .footprint import add_log_errors_option, errors_for
 from .geo import add_origin_options, add_target_geo
 from .track_live import add_live_options, run_live_track
-from .uncertainty import add_uncertainty_options
+from .uncertainty import add_log_errors_option, add_uncertainty_options, errors_for
 
 __all__ = ["add_mavlink_ids", "mavlink_ids", "register", "run"]
 

@@ -17,7 +17,8 @@ from typing import Any
 
 from ..errors import InvalidInputError
 
-__all__ = ["add_uncertainty_options", "errors_of", "monte_carlo_lines", "propagated_lines"]
+__all__ = ["add_log_errors_option", "add_uncertainty_options", "errors_for", "errors_of",
+           "monte_carlo_lines", "propagated_lines"]
 
 
 def add_uncertainty_options(p: argparse.ArgumentParser, monte_carlo: bool = True) -> None:
@@ -97,3 +98,33 @@ def monte_carlo_lines(agreement: Any, scale: float = 1.0, unit: str = "") -> lis
     unit = f" {unit}" if unit else ""
     return [f"  Monte Carlo ({agreement.samples} samples): 1-sigma {std}{unit}",
             f"    {agreement.message}"]
+
+
+def add_log_errors_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--uncertainty-from-log``: the log's own errors per sample (``what`` they give)."""
+    g = p.add_argument_group("uncertainty from the flight log (README: How sure)")
+    g.add_argument("--uncertainty-from-log", action="store_true",
+                   help="a flight log: the errors it states of its own estimates at each "
+                        "sample (position, velocity, attitude, body rate where logged: PX4 "
+                        "eph/epv and EKF2 variances, ArduPilot XKV1/GPA, MAVLink accuracies, "
+                        "ROS covariances) as input errors for " + what + "; --uncertainty "
+                        "FILE's blocks fill those the log lacks, the log's win where both "
+                        "give one")
+
+
+def errors_for(args: argparse.Namespace, block: Any = None, series: Any = None,
+               log_time: Any = None) -> Any:
+    """The command's :class:`~gimbalpin.flight.uncertain_inputs.FlightErrors`, or None.
+
+    ``block``: a state file's ``uncertainty`` block; ``series``: the flight read (the log's
+    own errors on its samples, at ``log_time`` on the log's clock where given).
+    """
+    from ..flight.uncertain_inputs import flight_errors
+    from .flight import source_options
+
+    given = errors_of(args, block)
+    source = (f"--uncertainty {args.uncertainty}" + (" over the state file's block" if block
+                                                     else "")) if args.uncertainty else \
+        "the state file's uncertainty block"
+    path = args.flight if args.uncertainty_from_log else None
+    return flight_errors(given, source, path, series, log_time, **source_options(args))
