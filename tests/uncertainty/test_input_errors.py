@@ -74,3 +74,37 @@ def test_ellipse_axes_azimuth_and_coverage():
     d = on - e.center
     m2 = np.einsum("ni,ij,nj->n", d, np.linalg.inv(C), d)
     np.testing.assert_allclose(m2, chi2_2(0.95), rtol=1e-12)
+
+
+@pytest.mark.parametrize("block, match", [
+    ({"position": {"covariance": [[1e308, 0, 0], [0, 1e308, 0], [0, 0, 1e308]]}},
+     "standard deviations up to"),
+    ({"position": {"std": 1e300}}, "standard deviations up to"),
+    ({"attitude": {"std": 200, "units": "deg"}}, "standard deviations up to"),
+])
+def test_huge_errors_are_refused_before_any_arithmetic(block, match):
+    with pytest.raises(InvalidInputError, match=match):
+        errors_from_mapping(block)
+    with pytest.raises(InvalidInputError, match="uncertainty.position"):
+        InputErrors({"position": np.eye(3) * 1e308})
+
+
+def test_the_library_takes_a_block_and_refuses_other_things():
+    from gimbalpin.uncertainty.inputs import as_errors
+
+    e = as_errors({"pixel": {"std": 2.0}})
+    assert e.covariances["pixel"][0, 0] == 4.0
+    assert as_errors(None).blocks == ()
+    with pytest.raises(InvalidInputError, match="errors"):
+        as_errors([1, 2])
+    with pytest.raises(InvalidInputError, match="uncertainty.position"):
+        InputErrors({"position": "abc"})
+
+
+def test_chi_square_quantiles():
+    from gimbalpin.uncertainty.agreement import chi2_quantile
+
+    # the tables' values (e.g. NIST/SEMATECH e-Handbook, 1.3.6.7.4) to their printed digits
+    for dof, q in ((1, 3.841), (2, 5.991), (3, 7.815), (4, 9.488), (6, 12.592)):
+        assert chi2_quantile(dof, 0.95) == pytest.approx(q, abs=6e-4)
+    assert chi2_quantile(1, 0.95) == pytest.approx(1.959963984540054 ** 2, rel=1e-12)

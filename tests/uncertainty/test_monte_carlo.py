@@ -214,3 +214,28 @@ def test_located_velocity_agrees_with_monte_carlo():
     for first, s in ((g.point, p), (g.velocity, v)):
         a = compare(first, s, dims=2)
         assert a.relative_difference < 0.05 and abs(a.coverage - 0.95) <= 0.01, a.message
+
+
+def test_rank_deficient_covariances_are_judged_in_their_span():
+    """One error (the ground's height: an exactly linear map) moves the point along a line;
+    a 3-axis head's commanded roll has no error: neither is a breakdown of first order."""
+    rig = gp.Rig.default()
+    k = rig.intrinsics
+    st = gp.State.from_rpy([0, 0, 30], [0, 0, 0.3], gimbal_pitch=0.9)
+    errors = InputErrors.from_std(ground_height=0.5)
+    g = locate_uncertainty(rig, st, (k.cx + 200, k.cy), 0.0, errors)
+    a = compare(g.point, monte_carlo_locate(rig, st, (k.cx + 200, k.cy), 0.0, errors, 20_000,
+                                            3))
+    assert a.agrees and abs(a.coverage - 0.95) < 0.01, a.message
+    few = compare(g.point, monte_carlo_locate(rig, st, (k.cx + 200, k.cy), 0.0, errors, 20, 3))
+    assert not few.agrees and "too few samples" in few.message
+    from head3_rigs import bundled
+
+    head = bundled()
+    hs = gp.State.from_rpy([1, 2, 30], [0.05, -0.03, 0.7], [3, 0, 0])
+    e = InputErrors.from_std(position=0.5, target=0.3)
+    u = aim_uncertainty(head, hs, [15, 25, 0], None, e)
+    assert u.angles.std[2] < 1e-15  # the roll, commanded level
+    angles, _ = monte_carlo_aim(head, hs, [15, 25, 0], None, e, 2000, 1, u)
+    a = compare(u.angles, angles)
+    assert a.lost == 0 and abs(a.coverage - 0.95) < 0.02, a.message

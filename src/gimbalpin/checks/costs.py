@@ -27,6 +27,11 @@ from ..errors import InvalidInputError
 
 __all__ = [
     "FLOW_BYTES_PER_PIXEL",
+    "MAX_AIM_SAMPLES",
+    "MAX_ELLIPSES",
+    "MAX_MONTE_CARLO_SAMPLES",
+    "MAX_UNCERTAIN_COMMANDS",
+    "MAX_UNCERTAINTY_STD",
     "MAX_CHECK_SAMPLES",
     "MAX_CONFIG_BYTES",
     "MAX_CSV_BYTES",
@@ -133,6 +138,22 @@ MAX_LOG_QUATERNION_REPAIR = 0.01
 #: Most error lines the viewer's server writes (one per error); then one line saying how many
 #: more it left out.
 MAX_SERVER_LOG_LINES = 100
+
+# ------------------------------------------------------------------ uncertainty
+#: Largest standard deviation of each kind of input error (README "How sure"): beyond, first
+#: order means nothing and a sampled attitude wraps (angles pi/2 rad; rates [rad/s], lengths
+#: [m], speeds [m/s], pixels [px], pixel rates [px/s], lens coefficients).
+MAX_UNCERTAINTY_STD = {"angle": 1.5707963267948966, "rate": 100.0, "length": 1e5,
+                       "speed": 1e3, "px": 1e5, "px/s": 1e6, "1": 1e3}
+#: Most samples of one Monte Carlo (their memory is checked too).
+MAX_MONTE_CARLO_SAMPLES = 10_000_000
+#: Most samples of an aim's Monte Carlo (one aim each: about 0.1 ms on a 2-axis rig, 0.6 ms
+#: on a 3-axis head).
+MAX_AIM_SAMPLES = 100_000
+#: Most footprint corner ellipses one run writes (4 a footprint; 0.9 ms each).
+MAX_ELLIPSES = 40_000
+#: Most track commands one run gives an uncertainty (2 ms each).
+MAX_UNCERTAIN_COMMANDS = 30_000
 
 
 def format_bytes(n: float) -> str:

@@ -159,10 +159,11 @@ def run(args: argparse.Namespace) -> int:
                                 index=e.index) from None
     errors = errors_of(args, sc.uncertainty)
     lines: list[str] = []
-    if errors is not None:
-        if args.pixel is not None:
-            raise InvalidInputError("--pixel", "no pixel with the aim's uncertainty (only the "
-                                    "aim on the optical axis is propagated)", "given")
+    if errors is not None and args.pixel is not None:  # the aim at a pixel: not propagated
+        why = "the aim held at a pixel (--pixel) is not propagated; only the aim on the axis"
+        res["uncertainty"] = {"angles": None, "rates": None, "reason": why}
+        lines = [f"  the aim has no uncertainty here: {why}"]
+    elif errors is not None:
         res["uncertainty"], lines = uncertainty(rig, sc, errors, _gives_yaw(args.state),
                                                 args.monte_carlo, args.seed)
     from ..checks.results import ensure_finite

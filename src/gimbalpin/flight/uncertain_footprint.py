@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..checks.costs import MAX_ELLIPSES
 from ..earth.geodetic import GeodeticOrigin, geodetic_from_enu
 from ..errors import GimbalpinError, InvalidInputError
 from ..sensor.footprint import GSD_PIXELS, gsd_pixels
@@ -55,9 +56,6 @@ __all__ = ["CORNERS", "ELLIPSE_VERTICES", "LOCATE_BLOCKS", "MAX_ELLIPSES", "MIN_
 
 #: The corners, in the footprint's order (:data:`~gimbalpin.sensor.footprint.GSD_PIXELS`).
 CORNERS = GSD_PIXELS[1:]
-#: Most corner ellipses one run computes (4 a footprint; one locate_uncertainty each, about
-#: 0.87 ms here, measured on the shared ArduPilot log: 40 000 in about 35 s).
-MAX_ELLIPSES = 40_000
 #: Vertices of an ellipse's ring (as ``gimbalpin locate --json``'s ``polygon_95_lon_lat``).
 ELLIPSE_VERTICES = 36
 #: Below this 95 % semi-axis [m] an ellipse is a line (its minor) or a point (both).

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..checks.costs import MAX_UNCERTAIN_COMMANDS
 from ..errors import GimbalpinError, InvalidInputError, SingularityError
 from ..state import StateBatch
 from ..uncertainty.aim import AIM_BLOCKS, aim_uncertainty
@@ -46,10 +47,6 @@ if TYPE_CHECKING:
 __all__ = ["MAX_UNCERTAIN_COMMANDS", "NEEDED_BLOCKS", "TrackUncertainty",
            "check_uncertainty_cost", "commanded_states", "track_uncertainty"]
 
-#: Most commands whose uncertainty one run computes (about 2.0 ms each here, measured on the
-#: shared ArduPilot log's 2089 commands: one pixel and one aim uncertainty; 30 000, 50 min at
-#: 10 Hz, in about a minute).
-MAX_UNCERTAIN_COMMANDS = 30_000
 #: The blocks the pixel or the aim depends on.
 NEEDED_BLOCKS = tuple(dict.fromkeys(PIXEL_BLOCKS + AIM_BLOCKS))
 _SCALE_95 = math.sqrt(-2.0 * math.log(0.05))

@@ -21,11 +21,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..checks.costs import MAX_AIM_SAMPLES
 from ..errors import InvalidInputError, SingularityError
 from ..sensor.aim import aim
 from ..sensor.aimed import AimResult
 from .chain import camera_jets, cross, layout_for, point_in_optical
-from .inputs import InputErrors
+from .inputs import InputErrors, as_errors
 from .propagate import Propagated, propagate
 
 if TYPE_CHECKING:
@@ -88,7 +89,7 @@ def aim_uncertainty(rig: Rig, state: State, target_w: Any, target_velocity_w: An
         if aim_options.get(name) is not None:
             raise InvalidInputError(name, "no such option for the aim's uncertainty (only the "
                                     "aim on the optical axis is propagated)", "given")
-    errors = InputErrors() if errors is None else errors
+    errors = as_errors(errors)
     result = aim(rig, state, target_w, target_velocity_w, **aim_options)
     if result.yaw_free:
         raise SingularityError("the aim's yaw", 0.0, 0.0, "the target is on the yaw axis "
@@ -127,9 +128,6 @@ def aim_uncertainty(rig: Rig, state: State, target_w: Any, target_velocity_w: An
 
 
 
-#: The most samples of an aim's Monte Carlo (one aim per sample: about 0.1 ms each on a
-#: 2-axis rig, 0.6 ms on a 3-axis head).
-MAX_AIM_SAMPLES = 100_000
 
 
 def monte_carlo_aim(rig: Rig, state: State, target_w: Any, target_velocity_w: Any,
@@ -149,6 +147,7 @@ def monte_carlo_aim(rig: Rig, state: State, target_w: Any, target_velocity_w: An
     if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= MAX_AIM_SAMPLES:
         raise InvalidInputError("monte_carlo", f"2 .. {MAX_AIM_SAMPLES} samples for an aim (one "
                                 "aim each)", repr(n))
+    errors = as_errors(errors)
     rng = np.random.default_rng(seed)
     d = draws(errors, rig, rig.intrinsics, AIM_BLOCKS, n, rng)
     batch = perturbed_states(state, d, n, errors.attitude_frame, rig.head == "3-axis")

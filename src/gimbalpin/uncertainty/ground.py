@@ -49,7 +49,7 @@ from .chain import Layout, camera_jets, layout_for
 from .ellipse import GroundEllipse, ellipse_of
 from .ground_velocity import VELOCITY_BLOCKS, ground_velocity_jet
 from .image import camera_parameters, pixel_of
-from .inputs import InputErrors
+from .inputs import InputErrors, as_errors
 from .jet import Jet, seed, value
 from .propagate import Propagated, propagate
 
@@ -199,7 +199,7 @@ def locate_uncertainty(rig: Rig, state: State, pixel: Any, ground_height: float 
             :func:`~gimbalpin.sensor.locate.locate` (a ``ground_height`` with a terrain, a ray
             that misses the terrain).
     """
-    errors = InputErrors() if errors is None else errors
+    errors = as_errors(errors)
     camera = rig.intrinsics if camera is None else camera
     located = locate(rig, state, pixel, pixel_rate, ground_height, camera, terrain=terrain)
     moving = located.velocity_w is not None

@@ -21,7 +21,7 @@ from ..motion import lens
 from ..motion import lens_distortion as ld
 from ..motion.kernels import kernels
 from .chain import Layout, camera_jets, layout_for, point_in_optical
-from .inputs import InputErrors
+from .inputs import InputErrors, as_errors
 from .jet import TIME, Jet
 from .propagate import Propagated, propagate
 
@@ -161,7 +161,7 @@ def pixel_uncertainty(rig: Rig, state: State, target_w: Any, target_velocity_w: 
         InvalidInputError: the point is behind the camera or beyond the lens's valid radius
             (no pixel, so no pixel's uncertainty).
     """
-    errors = InputErrors() if errors is None else errors
+    errors = as_errors(errors)
     camera = rig.intrinsics if camera is None else camera
     layout = layout_for(rig, camera, PIXEL_BLOCKS, errors)
     t = layout.seed("target", _vec(target_w, "target"))

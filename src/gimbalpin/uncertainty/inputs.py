@@ -51,10 +51,11 @@ from typing import Any
 
 import numpy as np
 
+from ..checks.costs import MAX_UNCERTAINTY_STD
 from ..checks.values import as_array, as_mapping, as_scalar, no_unknown_keys
 from ..errors import InvalidInputError
 
-__all__ = ["ATTITUDE_FRAMES", "BLOCKS", "UNITS", "InputErrors", "errors_from_mapping"]
+__all__ = ["ATTITUDE_FRAMES", "BLOCKS", "UNITS", "InputErrors", "as_errors", "errors_from_mapping"]
 
 #: The blocks: name -> (size or None where the rig or camera sets it, unit kind).
 BLOCKS: dict[str, tuple[int | None, str]] = {
@@ -76,8 +77,7 @@ UNITS: dict[str, dict[str, float]] = {
 ATTITUDE_FRAMES = ("world", "body")
 #: Largest accepted standard deviation of each kind (beyond, first order means nothing and a
 #: sampled attitude wraps): angles pi/2, lengths 1e5 m, pixels 1e5 px.
-MAX_STD = {"angle": math.pi / 2, "rate": 100.0, "length": 1e5, "speed": 1e3, "px": 1e5,
-           "px/s": 1e6, "1": 1e3}
+MAX_STD = MAX_UNCERTAINTY_STD
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,11 +157,19 @@ def _si(block: str) -> str:
 
 
 def _checked_covariance(cov: Any, where: str, kind: str) -> np.ndarray:
-    c = np.array(cov, dtype=float)
+    try:
+        c = np.array(cov, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(where, "a square covariance of numbers",
+                                type(cov).__name__) from None
     if c.ndim != 2 or c.shape[0] != c.shape[1] or c.shape[0] == 0:
         raise InvalidInputError(where, "a square covariance", f"shape {c.shape}")
     if not np.all(np.isfinite(c)):
         raise InvalidInputError(where, "finite covariances", "a NaN or infinity")
+    top = float(np.max(np.abs(c)))
+    if top > MAX_STD[kind] ** 2:
+        raise InvalidInputError(where, f"standard deviations up to {MAX_STD[kind]:g} "
+                                f"{next(iter(UNITS[kind]))}", f"a variance of {top:.6g}")
     if not np.allclose(c, c.T, rtol=1e-9, atol=1e-300):
         raise InvalidInputError(where, "a symmetric covariance", "an asymmetric matrix")
     c = 0.5 * (c + c.T)
@@ -219,6 +227,10 @@ def errors_from_mapping(data: Any, where: str = "uncertainty") -> InputErrors:
             if np.any(std < 0):
                 raise InvalidInputError(f"{here}.std", "standard deviations >= 0",
                                         f"{float(np.min(std)):g}")
+            if np.any(std * factor > MAX_STD[kind]):
+                raise InvalidInputError(f"{here}.std", f"standard deviations up to "
+                                        f"{MAX_STD[kind]:g} {_si(name)}",
+                                        f"{float(np.max(std)):g} {units}")
             covs[name] = np.diag((std * factor) ** 2)
         else:
             rows = block["covariance"]
@@ -227,5 +239,27 @@ def errors_from_mapping(data: Any, where: str = "uncertainty") -> InputErrors:
                                         "numbers)", type(rows).__name__)
             m = len(rows)
             c = as_array(rows, f"{here}.covariance", (m,))
+            if np.any(np.abs(c) * factor * factor > MAX_STD[kind] ** 2):
+                raise InvalidInputError(f"{here}.covariance", f"standard deviations up to "
+                                        f"{MAX_STD[kind]:g} {_si(name)}",
+                                        f"a variance of {float(np.max(np.abs(c))):g} {units}^2")
             covs[name] = c * factor * factor
     return InputErrors(covs, frame)
+
+
+def as_errors(errors: Any) -> InputErrors:
+    """``errors`` as :class:`InputErrors`.
+
+    One itself, a state file's block (a mapping), or None (no errors).
+
+    Raises:
+        InvalidInputError: anything else, or a malformed block.
+    """
+    if errors is None:
+        return InputErrors()
+    if isinstance(errors, InputErrors):
+        return errors
+    if isinstance(errors, Mapping):
+        return errors_from_mapping(errors)
+    raise InvalidInputError("errors", "an InputErrors or a state file's uncertainty block (a "
+                            "mapping of blocks)", type(errors).__name__)

@@ -24,7 +24,7 @@ from ..motion import lens_distortion as ld
 from ..motion.batch import batch_motion
 from .chain import rays_in_world, target_in_optical
 from .image import CameraParameters, pixel_and_rate, sample_pixels
-from .inputs import InputErrors
+from .inputs import InputErrors, as_errors
 from .sampling import CHUNK, Samples, camera_samples, checked_n, draws, perturbed_states, plus_rows
 
 if TYPE_CHECKING:
@@ -40,6 +40,7 @@ def monte_carlo_pixel(rig: Rig, state: State, target_w: Any, target_velocity_w: 
                       camera: Intrinsics | None = None) -> tuple[Samples, Samples]:
     """Samples of the pixel (u, v) [px] and its rate [px/s] (module docstring)."""
     n = checked_n(n)
+    errors = as_errors(errors)
     camera = rig.intrinsics if camera is None else camera
     rng = np.random.default_rng(seed)
     from .image import PIXEL_BLOCKS
@@ -94,6 +95,7 @@ def monte_carlo_locate(rig: Rig, state: State, pixel: Any, ground_height: float,
     (as first order takes it); a ray that misses it within ``max_range`` is lost.
     """
     n = checked_n(n)
+    errors = as_errors(errors)
     camera = rig.intrinsics if camera is None else camera
     rng = np.random.default_rng(seed)
     from ..earth.terrain import PlaneTerrain

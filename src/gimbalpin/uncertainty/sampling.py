@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..checks.costs import check_memory
+from ..checks.costs import MAX_MONTE_CARLO_SAMPLES, check_memory
 from ..checks.values import warn_if_degrees
 from ..conventions import STATE_FIELDS
 from ..errors import InvalidInputError
@@ -33,7 +33,7 @@ __all__ = ["CHUNK", "MAX_SAMPLES", "Samples", "camera_samples", "checked_n", "dr
            "perturbed_states"]
 
 #: The most samples one run takes.
-MAX_SAMPLES = 10_000_000
+MAX_SAMPLES = MAX_MONTE_CARLO_SAMPLES
 #: Bytes per sample the runs hold at once (states, frames, pixels: measured below 2 kB).
 _BYTES_PER_SAMPLE = 2048
 #: Samples a step of the numpy arithmetic over the samples takes (the batch path's block).
