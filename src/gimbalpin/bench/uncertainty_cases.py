@@ -44,7 +44,7 @@ from ..motion import lens
 from ..motion.batch import batch_motion
 from ..motion.engine import Rig
 from ..motion.kinematics import camera_motion
-from ..motion.optics import image_motion
+from ..motion.optics import image_from_optical, image_motion
 from ..sensor.locate import locate
 from ..state import State, StateBatch
 from ..uncertainty import (
@@ -181,15 +181,28 @@ def _first_order(rig: Rig, state: State, camera: Intrinsics, repeats: int, inner
     return out
 
 
-def _evaluations(rig: Rig, batch: StateBatch, point: np.ndarray, camera: Intrinsics) -> Any:
-    """The baseline: the batch path with ``point`` at every state, in O, through the lens."""
+def _evaluations(rig: Rig, batch: StateBatch, point: np.ndarray, camera: Intrinsics,
+                 velocity: np.ndarray | None = None) -> Any:
+    """The baseline: the batch path with ``point`` at every state, in O, through the lens.
+
+    With ``velocity`` (the point's, in W), its pixel velocity too, as the Monte Carlo gives it
+    (:func:`gimbalpin.motion.optics.image_from_optical`: the lens's Jacobian times its
+    velocity in O): the batch evaluation of the same outputs.
+    """
     R, t_co = rig.engine.chain.optical_in_camera
-    pc = batch_motion(rig, batch, point, frames=("camera",), limits="ignore").p_i_c
+    m = batch_motion(rig, batch, point, velocity, frames=("camera",), limits="ignore")
+    pc = m.p_i_c
     d = [pc[:, j] - t_co[j] for j in range(3)]
     P = np.empty(pc.shape)
     for k in range(3):  # R_co^T (p_i_c - t_co) by columns (no BLAS call: its threads stall)
         P[:, k] = d[0] * R[0, k] + d[1] * R[1, k] + d[2] * R[2, k]
-    return lens.project(camera, P).uv
+    if velocity is None:
+        return lens.project(camera, P).uv
+    vc = m.pdot_i_c
+    Pd = np.empty(pc.shape)
+    for k in range(3):
+        Pd[:, k] = vc[:, 0] * R[0, k] + vc[:, 1] * R[1, k] + vc[:, 2] * R[2, k]
+    return image_from_optical(P, Pd, camera).uv
 
 
 def _monte_carlo(rig: Rig, state: State, camera: Intrinsics, n: int, repeats: int
@@ -229,8 +242,10 @@ def _monte_carlo(rig: Rig, state: State, camera: Intrinsics, n: int, repeats: in
         if rig.engine.chain.optical_in_camera is None:  # pragma: no cover - the bundled rig's
             raise BenchError("(m) the bundled rig's optical frame is not fixed on its camera")
 
-        def base(batch: StateBatch = batch, point: np.ndarray = point) -> Any:
-            return _evaluations(rig, batch, point, camera)
+        moving = tv if name == "pixel" else None
+
+        def base(batch: StateBatch = batch, point: np.ndarray = point, v: Any = moving) -> Any:
+            return _evaluations(rig, batch, point, camera, v)
 
         if not np.all(np.isfinite(base())):
             raise BenchError(f"(m) {name}: a baseline point outside the lens's valid radius")

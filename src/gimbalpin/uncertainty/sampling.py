@@ -19,6 +19,7 @@ from ..checks.costs import MAX_MONTE_CARLO_SAMPLES, check_memory
 from ..checks.values import warn_if_degrees
 from ..conventions import STATE_FIELDS
 from ..errors import InvalidInputError
+from ..motion.kernels import kernels
 from ..state import StateBatch
 from .chain import block_size
 from .image import CameraParameters
@@ -147,9 +148,17 @@ def _perturbed_attitudes(R: np.ndarray, phi: np.ndarray, frame: str) -> np.ndarr
     Rodrigues' formula as :func:`gimbalpin.rotations.matrices_from_rotation_vectors` writes it
     (its series below 1e-4 rad), by components, then the product; a body-frame error is the
     world-frame error R_WB phi (R exp([phi]x) = exp([R phi]x) R). In chunks of
-    :data:`CHUNK` samples (their temporaries stay in cache: 3x faster at 10^5).
+    :data:`CHUNK` samples (their temporaries stay in cache: 3x faster at 10^5); where the
+    accelerator runs, one compiled pass (:mod:`._numba_sampling`, the same arithmetic).
     """
     out = np.empty((len(phi), 3, 3))
+    if kernels(phi.size) is not None:
+        from . import _numba_sampling  # numba runs (checked above): never imported otherwise
+
+        _numba_sampling.perturbed_attitudes(np.ascontiguousarray(R, dtype=float),
+                                            np.ascontiguousarray(phi, dtype=float),
+                                            frame == "world", out)
+        return out
     for start in range(0, len(phi), CHUNK):
         sl = slice(start, start + CHUNK)
         x, y, z = phi[sl, 0], phi[sl, 1], phi[sl, 2]
