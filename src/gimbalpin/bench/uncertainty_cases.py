@@ -44,7 +44,7 @@ from ..motion import lens
 from ..motion.batch import batch_motion
 from ..motion.engine import Rig
 from ..motion.kinematics import camera_motion
-from ..motion.optics import image_from_optical, image_motion
+from ..motion.optics import image_motion
 from ..sensor.locate import locate
 from ..state import State, StateBatch
 from ..uncertainty import (
@@ -186,8 +186,8 @@ def _evaluations(rig: Rig, batch: StateBatch, point: np.ndarray, camera: Intrins
     """The baseline: the batch path with ``point`` at every state, in O, through the lens.
 
     With ``velocity`` (the point's, in W), its pixel velocity too, as the Monte Carlo gives it
-    (:func:`gimbalpin.motion.optics.image_from_optical`: the lens's Jacobian times its
-    velocity in O): the batch evaluation of the same outputs.
+    (:func:`gimbalpin.motion.lens.pixel_velocity`: the lens's exact Jacobian times its
+    velocity in O, one compiled pass): the batch evaluation of the same two outputs.
     """
     R, t_co = rig.engine.chain.optical_in_camera
     m = batch_motion(rig, batch, point, velocity, frames=("camera",), limits="ignore")
@@ -202,7 +202,7 @@ def _evaluations(rig: Rig, batch: StateBatch, point: np.ndarray, camera: Intrins
     Pd = np.empty(pc.shape)
     for k in range(3):
         Pd[:, k] = vc[:, 0] * R[0, k] + vc[:, 1] * R[1, k] + vc[:, 2] * R[2, k]
-    return image_from_optical(P, Pd, camera).uv
+    return lens.project(camera, P).uv, lens.pixel_velocity(camera, P, Pd)
 
 
 def _monte_carlo(rig: Rig, state: State, camera: Intrinsics, n: int, repeats: int
