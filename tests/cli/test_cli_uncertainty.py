@@ -170,3 +170,33 @@ def test_no_pixel_or_a_free_yaw_gives_no_uncertainty_but_the_result(tmp_path, ca
     res = run_json(capsys, ["aim", write(tmp_path, below), "--json"])
     assert res["yaw_free"] and res["uncertainty"]["angles"] is None
     assert "free" in res["uncertainty"]["reason"]
+
+
+def test_locate_on_an_srtm_tile_with_its_uncertainty(tmp_path, capsys):
+    """--dem with errors: the library's covariance on the same DEM, and the Monte Carlo's
+    samples met on the model (agreeing)."""
+    from dem_files import relief_tile
+    from gimbalpin.earth.dem import DemTerrain
+    from gimbalpin.earth.geodetic import GeodeticOrigin
+    from gimbalpin.earth.srtm import read_hgt
+
+    def relief(lat, lon):  # a slope and a ridge
+        return 400.0 + 300.0 * (lat - 47.5) + 200.0 * np.exp(-((lon - 8.5) / 0.01) ** 2)
+
+    tile, _ = relief_tile(tmp_path, 47, 8, 1201, relief)
+    data = dict(STATE, origin={"lat": 47.5, "lon": 8.49, "height": 420.0},
+                uncertainty={"attitude": {"std": [0.05, 0.05, 0.2], "units": "deg"},
+                             "position": {"std": 0.5}, "ground_height": {"std": 0.3}})
+    data["body"] = dict(STATE["body"], position=[0.0, 0.0, 300.0])
+    path = write(tmp_path, data)
+    res = run_json(capsys, ["locate", path, "--pixel", "900", "700", "--dem", str(tile),
+                            "--monte-carlo", "20000", "--json"])
+    st = gp.State.from_dict(data, require_gimbal=True)
+    terrain = DemTerrain(read_hgt(tile), GeodeticOrigin(47.5, 8.49, 420.0))
+    errors = InputErrors.from_std(attitude=np.radians([0.05, 0.05, 0.2]), position=0.5,
+                                  ground_height=0.3)
+    ref = locate_uncertainty(gp.Rig.default(), st, (900, 700), 0.0, errors, terrain=terrain)
+    u = res["uncertainty"]
+    np.testing.assert_allclose(u["point"]["covariance"], ref.point.covariance, rtol=1e-9,
+                               atol=1e-12)
+    assert u["monte_carlo"]["agrees"], u["monte_carlo"]["message"]
