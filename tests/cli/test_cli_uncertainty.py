@@ -200,3 +200,30 @@ def test_locate_on_an_srtm_tile_with_its_uncertainty(tmp_path, capsys):
     np.testing.assert_allclose(u["point"]["covariance"], ref.point.covariance, rtol=1e-9,
                                atol=1e-12)
     assert u["monte_carlo"]["agrees"], u["monte_carlo"]["message"]
+
+
+def test_every_command_has_help(capsys):
+    """Every command's --help prints (a help text's unescaped '%' made argparse raise)."""
+    import argparse
+
+    from gimbalpin.cli.main import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for name in sub.choices:
+        try:
+            code = main([name, "--help"])
+        except SystemExit as e:
+            code = e.code
+        assert code == 0, name
+        assert "usage" in capsys.readouterr().out, name
+
+
+def test_the_uncertainty_file_is_an_input_never_overwritten(tmp_path, capsys):
+    unc = write(tmp_path, {"position": {"std": 1.0}}, "unc.json")
+    before = (tmp_path / "unc.json").read_text()
+    one_line_error(capsys, ["footprint", write(tmp_path, STATE), "--geojson", unc,
+                            "--uncertainty", unc], "input")
+    assert (tmp_path / "unc.json").read_text() == before
+    empty = write(tmp_path, {}, "empty.json")
+    one_line_error(capsys, ["locate", write(tmp_path, STATE), "--pixel", "100", "400",
+                            "--uncertainty", empty], "--uncertainty")

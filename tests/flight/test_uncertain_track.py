@@ -227,3 +227,20 @@ def test_file_blocks_fill_the_logs_and_the_logs_win():
         log, attitude=None)).at(0).attitude_frame == "world"  # the file's, the log giving none
     assert FlightErrors(None, "", replace(log, attitude=att * np.nan, position=pos * np.nan)
                         ).at(0) is None
+
+
+def test_every_command_whose_yaw_is_held_has_no_aim_uncertainty():
+    """Near the nadir a track holds the yaw (free, or its plan): those commands are not the
+    aim's function, so no aim std (found by an adversarial pass: 8-28 rad were reported)."""
+    t = np.arange(0.0, 10.0, 0.1)
+    n = len(t)
+    p = np.column_stack([t - 5.0, np.zeros(n), np.full(n, 30.0)])
+    series = FlightSeries(t, gp.StateBatch(p, np.eye(3), [1.0, 0.0, 0.0]))
+    rig = gp.Rig.default()
+    r = track_flight(rig, series, [0.0, 0.0, 0.0], command_rate=10.0)
+    held = np.asarray(r.commands.yaw_free)
+    assert held.any()
+    u = track_uncertainty(rig, r, FlightErrors(ERRORS, "test"))
+    assert np.all(u.aim_reason[held] == "yaw_free")
+    assert np.isnan(u.angles_std[held]).all() and np.isnan(u.rates_std[held]).all()
+    assert np.isfinite(u.angles_std[~held & (u.aim_reason == "")]).all()

@@ -311,7 +311,7 @@ def load_rig(args: argparse.Namespace) -> Any:
 INPUT_ARGUMENTS = {"state": "the state file", "states": "the states CSV", "log": "the flight log",
                    "flight": "the flight", "depth": "the depth image", "config": "the rig config",
                    "urdf": "the rig URDF", "uav": "the UAV's URDF", "compare": "the recorded "
-                   "report"}
+                   "report", "uncertainty": "the input errors (--uncertainty)"}
 
 
 def outputs_for(args: argparse.Namespace, rig: Any = None, **kwargs: Any) -> Any:

@@ -95,7 +95,7 @@ def register(sub: Any) -> None:
                    help="use samples a log's validity flags mark invalid")
     add_source_options(p)
     add_uncertainty_options(p, monte_carlo=False)
-    add_log_errors_option(p, "each footprint's 95 % corner ellipses (kind \"ellipse\" in the "
+    add_log_errors_option(p, "each footprint's 95 %% corner ellipses (kind \"ellipse\" in the "
                              "files)")
     p.set_defaults(func=run)
 
@@ -311,3 +311,7 @@ def _say(args: argparse.Namespace, job: dict[str, Any]) -> None:
         print(f"  {e['ellipses']} corner ellipse(s) (95 %)" + ("" if a is None else
               f": semi-major median {a['median']:.3g} m, max {a['max']:.3g} m; dominant "
               + ", ".join(f"{b} ({n})" for b, n in e["dominant"].items())))
+        if e.get("first_order_doubtful"):
+            print(f"  first order is doubtful for {e['first_order_doubtful']} of them (their rays "
+                  "graze the ground for their errors; property first_order_trusted false): "
+                  "check one with gimbalpin locate ... --monte-carlo N")

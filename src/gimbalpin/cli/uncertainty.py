@@ -60,7 +60,11 @@ def errors_of(args: argparse.Namespace, block: Any) -> Any:
         if not isinstance(data, dict):
             raise InvalidInputError("--uncertainty", "a JSON object of blocks (attitude, "
                                     "position, ...)", type(data).__name__)
-        merged.update(data.get("uncertainty", data) if set(data) == {"uncertainty"} else data)
+        blocks = data.get("uncertainty", data) if set(data) == {"uncertainty"} else data
+        if not blocks:
+            raise InvalidInputError("--uncertainty", "at least one block (attitude, position, "
+                                    "gimbal, pixel, ...)", "an empty object")
+        merged.update(blocks)
     if not merged:
         if getattr(args, "monte_carlo", None) is not None:
             raise InvalidInputError("--monte-carlo", "input errors to sample (the state "

@@ -24,7 +24,9 @@ features), ``t``, ``log_time``, ``image`` (as the footprint's), ``level`` (0.95)
 ``azimuth_deg`` (the major axis, clockwise from north), ``std_east_m``, ``std_north_m``,
 ``std_up_m``, ``dominant`` (the input block of the largest share of the horizontal variance,
 east + north), ``share`` (block -> its fraction of it), ``height`` [m] (the located point's, in
-``height_datum``).
+``height_datum``), ``first_order_trusted`` (false where the ray's grazing angle is too
+uncertain for first order: :attr:`~gimbalpin.uncertainty.ground.GroundUncertainty.
+first_order_trusted`; the ellipse is then doubtful).
 """
 
 from __future__ import annotations
@@ -200,15 +202,21 @@ def ellipse_features(ellipses: Sequence[CornerEllipse], origin: Any, *,
                                                           strict=True)},
             "dominant": dominant, "share": {b: _num(x, 6) for b, x in share.items()},
             "height": _num(geodetic_from_enu(p.value, o)[2], 4), "height_datum": o.datum,
+            "first_order_trusted": bool(e.located.first_order_trusted),
         }
         out.append({"type": "Feature", "geometry": _geometry(e, o, three), "properties": props})
     return out
 
 
 def ellipse_summary(ellipses: Sequence[CornerEllipse]) -> dict[str, Any]:
-    """{"ellipses", "semi_major_m_95": {"median", "max"}, "dominant": {block: count}}."""
+    """The ellipses in brief, for the summary.
+
+    {"ellipses", "semi_major_m_95": {"median", "max"}, "dominant": {block: count},
+    "first_order_doubtful": how many}.
+    """
     a = np.array([e.located.ellipse.scale() * e.located.ellipse.semi_major for e in ellipses])
     dom: dict[str, int] = {}
+    doubtful = sum(not e.located.first_order_trusted for e in ellipses)
     for e in ellipses:
         d = e.dominant()[0]
         if d is not None:
@@ -216,5 +224,6 @@ def ellipse_summary(ellipses: Sequence[CornerEllipse]) -> dict[str, Any]:
     return {"ellipses": len(ellipses),
             "semi_major_m_95": None if not a.size else {"median": float(np.median(a)),
                                                        "max": float(np.max(a))},
-            "dominant": dict(sorted(dom.items(), key=lambda x: -x[1]))}
+            "dominant": dict(sorted(dom.items(), key=lambda x: -x[1])),
+            "first_order_doubtful": doubtful}
 

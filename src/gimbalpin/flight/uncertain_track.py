@@ -274,6 +274,9 @@ def track_uncertainty(rig: Rig, result: TrackResult, errors: FlightErrors) -> Tr
         if c.out_of_reach[k] or c.singular[k]:
             areason[k] = "out_of_reach" if c.out_of_reach[k] else "singular"
             continue
+        if c.yaw_free[k]:  # the yaw held (the nadir, or a plan): not the aim's function
+            areason[k] = "yaw_free"
+            continue
         try:
             a = aim_uncertainty(rig, states[j], target, v, e, previous=tuple(prev[k]),
                                 warn=False)
