@@ -280,7 +280,8 @@ def _ellipses(rig: Any, args: argparse.Namespace, job: dict[str, Any], ok: list[
                                 height if terrain is None else 0.0, job["origin"])
     if left["no_errors"]:
         warnings.warn(f"{left['no_errors']} of {len(ok)} footprints without input errors at "
-                      "their time (outside the log's own): no ellipses", _warning(),
+                      "their time (outside the log's samples, or a value the log gives "
+                      "as NaN or infinite there): no ellipses", _warning(),
                       stacklevel=2)
     if left["no_ground"]:
         warnings.warn(f"{left['no_ground']} corner(s) without an ellipse; the first, "

@@ -175,7 +175,8 @@ class LogErrors:
                 if missing == "omit":
                     continue
                 raise InputFileError(self.path, f"{self.source[b]}: no {b} error at {when} "
-                                                "(outside the log's samples, or not logged)")
+                                                "(outside the log's samples, not logged, or "
+                                                "logged as NaN or infinite there)")
             covs[b] = c
         try:
             return InputErrors(covs, self.attitude_frame)
