@@ -15,6 +15,7 @@ import pytest
 
 import gimbalpin as gp
 from ardupilot_data import LOG171, needs_log171
+from cli_runs import one_line_error, write
 from dataflash_logs import KNOWN_ORIGIN, write_known_log
 from dem_files import geodetic_truth, relief_tile
 from gimbalpin.cli import main
@@ -38,12 +39,6 @@ try:
     from shapely.geometry import shape
 except ImportError:  # pragma: no cover - not a test dependency
     shape = None
-
-
-def write(tmp_path, data, name="s.json"):
-    path = tmp_path / name
-    path.write_text(json.dumps(data))
-    return str(path)
 
 
 # ------------------------------------------------------------------ RFC 7946, the test's own
@@ -256,14 +251,6 @@ def test_on_an_srtm_tile_locate_and_the_footprint_meet_the_exact_ground(tmp_path
 def _stdout(capsys, argv):
     assert main(argv) == 0, capsys.readouterr().err
     return capsys.readouterr().out
-
-
-def one_line_error(capsys, argv, *needles):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1, err
-    for n in needles:
-        assert n in err[0], err[0]
 
 
 def test_errors_are_one_line_and_write_neither_file(tmp_path, capsys):

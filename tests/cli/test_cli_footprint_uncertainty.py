@@ -15,6 +15,7 @@ from test_cli_footprint import check_kml, check_rfc7946, read_geojson
 
 import gimbalpin as gp
 from ardupilot_data import LOG171, needs_log171
+from cli_runs import one_line_error, write
 from dem_files import relief_tile
 from gimbalpin.cli import main
 from gimbalpin.earth.dem import DemTerrain
@@ -38,19 +39,6 @@ STATE = {"body": {"position": [40.0, -25.0, 90.0], "rpy": [0.05, -0.02, 0.7]},
          "origin": {"lat": ORIGIN[0], "lon": ORIGIN[1], "height": ORIGIN[2], "datum": "AMSL"},
          "uncertainty": BLOCK}
 S95 = np.sqrt(-2.0 * np.log(0.05))
-
-
-def write(tmp_path, data, name="s.json"):
-    path = tmp_path / name
-    path.write_text(json.dumps(data))
-    return str(path)
-
-
-def one_line_error(capsys, argv, match):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err and match in err, err
-    return err
 
 
 def corners(k):

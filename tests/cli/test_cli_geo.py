@@ -14,6 +14,7 @@ import pymap3d
 import pytest
 
 import gimbalpin as gp
+from cli_runs import one_line_error, run_json, write
 from gimbalpin.bench.track_cases import orbit_flight
 from gimbalpin.cli import main
 from gimbalpin.conventions import R_ENU_NED
@@ -43,26 +44,6 @@ def ecef_of_w(p_w, origin):
     sl, cl, so, co = np.sin(lat), np.cos(lat), np.sin(lon), np.cos(lon)
     R = np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
     return ecef(*origin[:3]) + np.atleast_2d(p_w) @ R
-
-
-def write(tmp_path, data, name="s.json"):
-    path = tmp_path / name
-    path.write_text(json.dumps(data))
-    return str(path)
-
-
-def run_json(capsys, argv):
-    assert main(argv) == 0, capsys.readouterr().err
-    return json.loads(capsys.readouterr().out)
-
-
-def one_line_error(capsys, argv, *needles):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err, err
-    for needle in needles:
-        assert needle in err, err
-    return err
 
 
 def txt(values):

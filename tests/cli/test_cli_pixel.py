@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
+from cli_runs import one_line_error, run_json, write
 from gimbalpin.cli import main
 from gimbalpin.motion import lens
 from gimbalpin.motion.optics import image_motion
@@ -32,25 +33,6 @@ def config(tmp_path, camera, name="lens.toml"):
     path = tmp_path / name
     path.write_text(text + "\n[camera]\n" + "\n".join(lines) + "\n")
     return str(path)
-
-
-def write(tmp_path, data, name="s.json"):
-    path = tmp_path / name
-    path.write_text(json.dumps(data))
-    return str(path)
-
-
-def run_json(capsys, argv):
-    assert main(argv) == 0
-    return json.loads(capsys.readouterr().out)
-
-
-def one_line_error(capsys, argv, *words):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err, err
-    assert all(w in err for w in words), err
-    return err
 
 
 @pytest.mark.parametrize("pixel", [(1500.0, 300.0), (100.0, 900.0), (960.0, 540.0)])

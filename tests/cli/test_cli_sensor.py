@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
+from cli_runs import one_line_error, run_json, write
 from gimbalpin.bench.track_cases import orbit_flight
 from gimbalpin.cli import main
 from gimbalpin.flight.replay import STATE_COLUMNS
@@ -22,24 +23,6 @@ STATE = {"body": {"position": [0, 0, 30], "rpy": [0.17, 0.09, 0.70],
          "point": {"position": [20, 28, 0], "velocity": [1.0, -0.5, 0.0]}}
 #: For locate: the gimbal is the camera's (35 deg down).
 LOOKING = dict(STATE, gimbal={"yaw": 0.3, "pitch": 0.6, "yaw_rate": 0.2, "pitch_rate": -0.1})
-
-
-def write(tmp_path, data, name="s.json"):
-    path = tmp_path / name
-    path.write_text(json.dumps(data))
-    return str(path)
-
-
-def run_json(capsys, argv):
-    assert main(argv) == 0
-    return json.loads(capsys.readouterr().out)
-
-
-def one_line_error(capsys, argv, match):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err and match in err, err
-    return err
 
 
 def test_aim_json_pastes_back(tmp_path, capsys):

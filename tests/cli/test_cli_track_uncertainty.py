@@ -13,6 +13,7 @@ import pytest
 
 import gimbalpin as gp
 from ardupilot_data import LOG171, needs_log171
+from cli_runs import one_line_error
 from gimbalpin.cli import main
 from gimbalpin.flight.log_errors import log_errors
 from gimbalpin.flight.sources import read_flight
@@ -28,13 +29,6 @@ from log_error_logs import write_px4
 TARGET = [0.0, 0.0, 0.0]
 FILE = {"position": {"std": 100.0}, "gimbal": {"std": 0.2, "units": "deg"},
         "intrinsics": {"std": [3, 3, 1, 1]}}
-
-
-def one_line_error(capsys, argv, match):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err and match in err, err
-    return err
 
 
 def merged(le, j, file_errors):

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import gimbalpin as gp
+from cli_runs import one_line_error, run_json, write
 from gimbalpin.cli import main
 from gimbalpin.uncertainty import InputErrors, locate_uncertainty, pixel_uncertainty
 from gimbalpin.uncertainty.aim import aim_uncertainty
@@ -27,24 +28,6 @@ EXPECTED = InputErrors.from_std("body", attitude=np.radians([0.2, 0.2, 2]),
                                 position=[1.5, 1.5, 3], gimbal=np.radians(0.1), target=0.5)
 EXPECTED = InputErrors({**EXPECTED.covariances, "pixel": np.array([[1, 0.2], [0.2, 2]])},
                        "body")
-
-
-def write(tmp_path, data, name="s.json"):
-    path = tmp_path / name
-    path.write_text(json.dumps(data))
-    return str(path)
-
-
-def run_json(capsys, argv):
-    assert main(argv) == 0
-    return json.loads(capsys.readouterr().out)
-
-
-def one_line_error(capsys, argv, match):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err and match in err, err
-    return err
 
 
 def test_locate_gives_the_library_covariance_and_ellipse(tmp_path, capsys):
