@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from .. import vectors
 from ..errors import InvalidInputError
 from ..motion.batch import batch_motion
 from .inputs import BLOCKS, InputErrors
@@ -44,9 +45,7 @@ if TYPE_CHECKING:
 __all__ = ["CameraJets", "Layout", "camera_jets", "layout_for", "rays_in_world",
            "target_in_optical"]
 
-_HAT = np.array([[[0, 0, 0], [0, 0, -1], [0, 1, 0]],
-                 [[0, 0, 1], [0, 0, 0], [-1, 0, 0]],
-                 [[0, -1, 0], [1, 0, 0], [0, 0, 0]]], dtype=float)  # [e_i]x
+_HAT = np.array([pin.skew(e) for e in np.eye(3)])  # [e_i]x, Pinocchio's skew
 
 
 @dataclass(frozen=True)
@@ -201,9 +200,8 @@ def camera_jets(rig: Rig, state: State, layout: Layout) -> CameraJets:
 
 
 def cross(a: Any, b: Any) -> Any:
-    """A x b of (3,) jets or arrays."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    """A x b of (3,) jets or arrays, stacked (:func:`gimbalpin.vectors.cross`'s components)."""
+    return np.stack(vectors.cross(a, b))
 
 
 def point_in_optical(cam: CameraJets, target: Any, target_velocity: Any) -> tuple[Any, Any]:
@@ -262,9 +260,7 @@ def target_in_optical(rig: Rig, batch: StateBatch, t: Any, tv: Any
     RT, p, w, v = o.RT, o.p, o.omega, o.v  # (3, 3, N): RT[k] column k of R_WO; (3, N)
     tw, vw = np.asarray(t, dtype=float), np.asarray(tv, dtype=float)
     rel = (tw[:, None] if tw.ndim == 1 else tw.T) - p
-    vr = (vw[:, None] if vw.ndim == 1 else vw.T) - v - np.stack(
-        [w[1] * rel[2] - w[2] * rel[1], w[2] * rel[0] - w[0] * rel[2],
-         w[0] * rel[1] - w[1] * rel[0]])
+    vr = (vw[:, None] if vw.ndim == 1 else vw.T) - v - np.stack(vectors.cross(w, rel))
     P, Pd = np.empty((len(batch), 3)), np.empty((len(batch), 3))
     for k in range(3):
         P[:, k] = RT[k, 0] * rel[0] + RT[k, 1] * rel[1] + RT[k, 2] * rel[2]
